@@ -1,0 +1,141 @@
+"""The game's parameters: one frozen, validated dataclass (SPEC.md, "Units and parameters").
+
+All lengths are in units of R_com, angles in radians, one step is one unit of time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+#: Budget sources: SPEC.md's quadratic table (the paper's numbers) or the project's own baseline.
+BUDGET_SOURCES = ("table", "derived")
+ACTION_TYPES = ("continuous", "discrete")
+
+
+def _fail(field: str, given: object, allowed: str) -> None:
+    raise ValueError(f"RelayConfig.{field}: got {given!r}; allowed: {allowed}")
+
+
+@dataclass(frozen=True)
+class RelayConfig:
+    """Every parameter of the relay game.
+
+    Construct it with keyword arguments; every field is checked in ``__post_init__`` and a
+    ``ValueError`` names the field, the value given and the allowed range.
+    """
+
+    n_agents: int = 3
+    """K, the number of drones (integer >= 1)."""
+    directional: bool = False
+    """Drones transmit through an L-element array (C_dir = 1) instead of isotropically."""
+    jammer: bool = False
+    """One jammer is present (C_jam = ``jammer_strength``), else C_jam = 0."""
+    r_com: float = 1.0
+    """Isotropic, jammer-free communication range (length unit); > 0."""
+    sigma_p: float = 0.2
+    """Largest displacement of a drone per step, in R_com; > 0."""
+    sigma_phi: float = math.pi / 8
+    """Largest antenna turn per step, in radians; > 0."""
+    c_pos: float = 0.5
+    """Weight of the motion cost c_pos * |dp|^2; >= 0."""
+    c_phi: float = 0.1
+    """Weight of the steering cost c_phi * dphi^2; >= 0."""
+    gamma: float = 0.99
+    """Discount factor, in (0, 1]."""
+    sinr_threshold: float = 1.0
+    """SINR_0, the link threshold; > 0."""
+    n_elements: int = 2
+    """L, the number of array elements of a directional drone (integer >= 1)."""
+    jammer_strength: float = 3.0
+    """C_jam when the jammer is on; >= 0."""
+    sigma_j: float = 0.1
+    """Jammer speed: length of its displacement per step, in R_com; >= 0."""
+    horizon_factor: float = 1.5
+    """C_time of T_max: 1.5 for evaluation (the default), 1.0 for training; > 0."""
+    budget: str = "table"
+    """Where budget(R; K) comes from: "table" (SPEC.md, K <= 20) or "derived"."""
+    noise_pos: float = 0.0
+    """Std of Gaussian noise added to each position coordinate after a move (0 = deterministic)."""
+    noise_phi: float = 0.0
+    """Std of Gaussian noise added to each antenna orientation after a turn (0 = deterministic)."""
+
+    def __post_init__(self) -> None:
+        k = self.n_agents
+        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+            _fail("n_agents", k, "an integer >= 1")
+        for name in ("directional", "jammer"):
+            if not isinstance(getattr(self, name), bool):
+                _fail(name, getattr(self, name), "True or False")
+        for name in ("r_com", "sigma_p", "sigma_phi", "sinr_threshold", "horizon_factor"):
+            self._check_real(name, lower=0.0, strict=True)
+        for name in ("c_pos", "c_phi", "jammer_strength", "sigma_j", "noise_pos", "noise_phi"):
+            self._check_real(name, lower=0.0, strict=False)
+        self._check_real("gamma", lower=0.0, strict=True)
+        if self.gamma > 1.0:
+            _fail("gamma", self.gamma, "a number in (0, 1]")
+        n = self.n_elements
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            _fail("n_elements", n, "an integer >= 1")
+        if self.budget not in BUDGET_SOURCES:
+            _fail("budget", self.budget, " or ".join(repr(s) for s in BUDGET_SOURCES))
+        if self.budget == "table" and k > 20:
+            _fail(
+                "budget",
+                self.budget,
+                f"'table' covers n_agents <= 20 only (n_agents={k}); use budget='derived'",
+            )
+
+    def _check_real(self, name: str, lower: float, strict: bool) -> None:
+        value = getattr(self, name)
+        rel = ">" if strict else ">="
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if ok:
+            ok = value > lower if strict else value >= lower
+        if not ok:
+            _fail(name, value, f"a finite number {rel} {lower:g}")
+
+    @property
+    def c_jam(self) -> float:
+        """C_jam of the SINR: ``jammer_strength`` with the jammer on, else 0."""
+        return self.jammer_strength if self.jammer else 0.0
+
+    @property
+    def action_dim(self) -> int:
+        """Continuous action components per drone: 2 (dp) or 3 (dp, dphi) when directional."""
+        return 3 if self.directional else 2
+
+    @property
+    def scenario(self) -> str:
+        """Short scenario name: "iso", "iso-jam", "dir" or "dir-jam"."""
+        return ("dir" if self.directional else "iso") + ("-jam" if self.jammer else "")
+
+    @property
+    def max_steps(self) -> int:
+        """T_max = ceil(C_time * ((1.1 R_max + 2 R_com) / sigma_p + K)), R_max = (K + 4) R_com."""
+        return horizon(self.n_agents, self.r_com, self.sigma_p, self.horizon_factor)
+
+
+def horizon(n_agents: int, r_com: float, sigma_p: float, horizon_factor: float) -> int:
+    """T_max of SPEC.md ("Horizon"), in steps.
+
+    The argument of ceil is rounded to 9 decimals first, so that a value that is an integer in
+    exact arithmetic (K = 2: 45) is not pushed up by floating-point error.
+    """
+    r_max = (n_agents + 4) * r_com
+    raw = horizon_factor * ((1.1 * r_max + 2 * r_com) / sigma_p + n_agents)
+    return int(math.ceil(round(raw, 9)))
+
+
+SCENARIOS: dict[str, tuple[bool, bool]] = {
+    "iso": (False, False),
+    "iso-jam": (False, True),
+    "dir": (True, False),
+    "dir-jam": (True, True),
+}
+"""Scenario name -> (directional, jammer)."""
+
+
+def config_field_names() -> tuple[str, ...]:
+    """Names of all RelayConfig fields (the game parameters an env accepts as kwargs)."""
+    return tuple(f.name for f in fields(RelayConfig))

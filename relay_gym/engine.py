@@ -1,0 +1,287 @@
+"""The batched relay-game engine: one step function for n games of K drones (SPEC.md, "One step").
+
+Every view of the game (the Gymnasium env, the vector env, the PettingZoo view, the SB3 slot
+VecEnv, the baseline and the evaluation harness) drives this class; none of them repeats a rule.
+
+State arrays (float64 unless noted; lengths in R_com, angles in radians)::
+
+    R          (n,)        base distance; sender at (0, 0), receiver at (R, 0)
+    budget     (n,)        budget(R; K)
+    pos        (n, K, 2)   drone positions p_k
+    phi        (n, K)      antenna orientations phi_k in [0, 2 pi)
+    holds      (n, K)      bool, message flags b_k
+    w          (n,)        int8, end-of-game variable (0 before, 1 at, 2 after delivery)
+    jam_pos    (n, 2)      jammer position p_j
+    jam_vel    (n, 2)      jammer displacement per step dp_j
+    t          (n,)        int64, steps played in the current episode
+
+Episode bookkeeping: ``disc_cost`` (sum_t gamma^t cost_t), ``discount`` (gamma^t),
+``path_length`` (D_tot so far) and ``t_del`` (T, or -1 before delivery).
+
+A game is *active* while w = 0 and t < T_max. Stepping a game that is not active changes
+nothing and gives reward 0 (the absorbing end; a delivered game's w still goes 1 -> 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from relay_gym.budget import budget_values
+from relay_gym.comms import link_succeeds, wrap_angle, array_gain
+from relay_gym.config import RelayConfig
+from relay_gym.initial_states import JAMMER_AREA_RADIUS, InitialStates, distance_to_segment
+
+_STATE_FIELDS = (
+    "R", "budget", "pos", "phi", "holds", "w", "jam_pos", "jam_vel", "t",
+    "disc_cost", "discount", "path_length", "t_del",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one batched step returns; every array is shaped (n,)."""
+
+    reward: np.ndarray  # r_t = -cost_t + gamma * budget * [w_{t+1} = 1]
+    cost: np.ndarray  # cost_t (clipped actions)
+    terminated: np.ndarray  # bool: delivered at this step
+    truncated: np.ndarray  # bool: reached T_max at this step without delivery
+
+
+class RelayEngine:
+    """n games of the relay game of ``config``, stepped together.
+
+    Args:
+        config: the game's parameters.
+        n_envs: number of games in the batch (>= 1).
+    """
+
+    def __init__(self, config: RelayConfig, n_envs: int) -> None:
+        if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
+            raise ValueError(f"RelayEngine.n_envs: got {n_envs!r}; allowed: an integer >= 1")
+        self.config = config
+        self.n_envs = int(n_envs)
+        self.n_agents = config.n_agents
+        self.max_steps = config.max_steps
+        n, K = self.n_envs, self.n_agents
+        self.R = np.ones(n)
+        self.budget = np.zeros(n)
+        self.pos = np.zeros((n, K, 2))
+        self.phi = np.zeros((n, K))
+        self.holds = np.zeros((n, K), dtype=bool)
+        self.w = np.zeros(n, dtype=np.int8)
+        self.jam_pos = np.zeros((n, 2))
+        self.jam_vel = np.zeros((n, 2))
+        self.t = np.zeros(n, dtype=np.int64)
+        self.disc_cost = np.zeros(n)
+        self.discount = np.ones(n)
+        self.path_length = np.zeros(n)
+        self.t_del = np.full(n, -1, dtype=np.int64)
+        self.w[:] = 2  # no game is active before its first reset
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, states: InitialStates, index: Any = None) -> None:
+        """Start new episodes from ``states`` in the games at ``index`` (all games if None).
+
+        ``index`` is a bool mask (n,) or integer indices; ``states`` holds one state per selected
+        game, in order. This is the one reset path: autoreset of some games goes through it too.
+        """
+        idx = self._indices(index)
+        if len(states) != idx.shape[0]:
+            raise ValueError(
+                f"RelayEngine.reset: got {len(states)} states for {idx.shape[0]} games"
+            )
+        if states.n_agents != self.n_agents:
+            raise ValueError(
+                f"RelayEngine.reset: states have K={states.n_agents}; the engine has K={self.n_agents}"
+            )
+        if idx.shape[0] == 0:
+            return
+        self.R[idx] = states.R
+        self.budget[idx] = budget_values(self.config, states.R)
+        self.pos[idx] = states.agent_pos
+        self.phi[idx] = np.mod(states.agent_phi, 2 * np.pi)
+        self.holds[idx] = False
+        self.w[idx] = 0
+        self.jam_pos[idx] = states.jammer_pos
+        self.jam_vel[idx] = states.jammer_vel
+        self.t[idx] = 0
+        self.disc_cost[idx] = 0.0
+        self.discount[idx] = 1.0
+        self.path_length[idx] = 0.0
+        self.t_del[idx] = -1
+
+    def _indices(self, index: Any) -> np.ndarray:
+        if index is None:
+            return np.arange(self.n_envs)
+        index = np.asarray(index)
+        if index.dtype == bool:
+            if index.shape != (self.n_envs,):
+                raise ValueError(f"RelayEngine: mask shape {index.shape} != ({self.n_envs},)")
+            return np.flatnonzero(index)
+        return np.atleast_1d(index).astype(np.int64)
+
+    # ------------------------------------------------------------------ step
+    @property
+    def active(self) -> np.ndarray:
+        """(n,) bool: games still being played (w = 0 and t < T_max)."""
+        return (self.w == 0) & (self.t < self.max_steps)
+
+    @property
+    def done(self) -> np.ndarray:
+        """(n,) bool: games whose episode has ended (delivered or truncated)."""
+        return ~self.active
+
+    def step(
+        self, dp: np.ndarray, dphi: np.ndarray | None = None, rng: np.random.Generator | None = None
+    ) -> StepResult:
+        """Advance every game by one step.
+
+        Args:
+            dp: (n, K, 2) requested displacements in R_com; scaled onto the ball of radius
+                sigma_p when longer.
+            dphi: (n, K) requested antenna turns in radians, clipped to [-sigma_phi, sigma_phi];
+                ignored (taken as 0) in isotropic scenarios. None means no turn.
+            rng: generator for the optional transition noise (needed only when it is on).
+
+        Raises:
+            ValueError: for a wrong shape or a non-finite value; the state is then unchanged.
+        """
+        cfg = self.config
+        n, K = self.n_envs, self.n_agents
+        dp = np.asarray(dp, dtype=np.float64)
+        if dp.shape != (n, K, 2):
+            raise ValueError(f"RelayEngine.step: dp has shape {dp.shape}; expected {(n, K, 2)}")
+        if not np.isfinite(dp).all():
+            raise ValueError("RelayEngine.step: dp contains NaN or infinite values; must be finite")
+        if cfg.directional and dphi is not None:
+            dphi = np.asarray(dphi, dtype=np.float64)
+            if dphi.shape != (n, K):
+                raise ValueError(f"RelayEngine.step: dphi has shape {dphi.shape}; expected {(n, K)}")
+            if not np.isfinite(dphi).all():
+                raise ValueError("RelayEngine.step: dphi contains NaN or infinite values")
+        else:
+            dphi = None
+
+        active = self.active
+        delivered_before = self.w == 1
+        # 1. clip (inactive games do not move)
+        norm2 = np.einsum("nkd,nkd->nk", dp, dp)
+        too_long = norm2 > cfg.sigma_p**2
+        if too_long.any():
+            dp = dp * np.where(too_long, cfg.sigma_p / np.sqrt(np.where(too_long, norm2, 1.0)), 1.0)[..., None]
+            norm2 = np.where(too_long, cfg.sigma_p**2, norm2)
+        all_active = bool(active.all())
+        if not all_active:
+            dp = dp * active[:, None, None]
+            norm2 = norm2 * active[:, None]
+        # 2. move
+        self.pos += dp
+        if dphi is not None:
+            dphi = np.clip(dphi, -cfg.sigma_phi, cfg.sigma_phi)
+            if not all_active:
+                dphi = dphi * active[:, None]
+            self.phi = np.mod(self.phi + dphi, 2 * np.pi)
+        if cfg.noise_pos > 0 or cfg.noise_phi > 0:
+            self._add_noise(active, rng)
+        # 3. jammer
+        if cfg.jammer:
+            outside = distance_to_segment(self.jam_pos[:, None, :], self.R)[:, 0] > JAMMER_AREA_RADIUS * cfg.r_com
+            flip = outside & active
+            self.jam_vel[flip] *= -1.0
+            self.jam_pos += self.jam_vel * active[:, None]
+        # 4. messages, with the holders from before this step
+        heard = self._heard_by(self.holds)  # (n, K + 1): drones, then the receiver
+        if not all_active:
+            heard &= active[:, None]
+        self.holds |= heard[:, :K]
+        delivered_now = heard[:, K]
+        # reward and bookkeeping
+        cost = cfg.c_pos * norm2.sum(axis=1)
+        if dphi is not None:
+            cost = cost + cfg.c_phi * np.einsum("nk,nk->n", dphi, dphi)
+        reward = -cost + cfg.gamma * self.budget * delivered_now
+        self.disc_cost += self.discount * cost
+        self.path_length += np.sqrt(norm2).sum(axis=1)
+        self.discount = np.where(active, self.discount * cfg.gamma, self.discount)
+        self.t += active
+        self.t_del[delivered_now] = self.t[delivered_now]
+        # 5. end of game
+        self.w[delivered_before] = 2
+        self.w[delivered_now] = 1
+        truncated = active & ~delivered_now & (self.t >= self.max_steps)
+        return StepResult(reward=reward, cost=cost, terminated=delivered_now, truncated=truncated)
+
+    def _heard_by(self, holders: np.ndarray) -> np.ndarray:
+        """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
+        a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
+        cfg = self.config
+        n, K = self.n_envs, self.n_agents
+        tx = np.empty((n, K + 1, 2))  # sender, then drones
+        tx[:, 0] = 0.0
+        tx[:, 1:] = self.pos
+        rx = np.empty((n, K + 1, 2))  # drones, then receiver
+        rx[:, :K] = self.pos
+        rx[:, K, 0] = self.R
+        rx[:, K, 1] = 0.0
+        delta = rx[:, None, :, :] - tx[:, :, None, :]  # (n, tx, rx, 2)
+        dist2 = np.einsum("ntrd,ntrd->ntr", delta, delta)
+        gain = np.ones((n, K + 1, K + 1))
+        if cfg.directional:
+            theta = np.arctan2(delta[:, 1:, :, 1], delta[:, 1:, :, 0]) - self.phi[:, :, None]
+            gain[:, 1:, :] = array_gain(wrap_angle(theta), cfg.n_elements)
+        jam_dist2 = None
+        if cfg.jammer:
+            dj = rx - self.jam_pos[:, None, :]
+            jam_dist2 = np.einsum("nrd,nrd->nr", dj, dj)[:, None, :]
+        ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
+        sending = np.empty((n, K + 1), dtype=bool)
+        sending[:, 0] = True
+        sending[:, 1:] = holders
+        return np.any(ok & sending[:, :, None], axis=1)
+
+    def _add_noise(self, active: np.ndarray, rng: np.random.Generator | None) -> None:
+        if rng is None:
+            raise ValueError("RelayEngine.step: transition noise is on, so an rng is required")
+        cfg = self.config
+        if cfg.noise_pos > 0:
+            self.pos += rng.normal(0.0, cfg.noise_pos, self.pos.shape) * active[:, None, None]
+        if cfg.noise_phi > 0 and cfg.directional:
+            noise = rng.normal(0.0, cfg.noise_phi, self.phi.shape) * active[:, None]
+            self.phi = np.mod(self.phi + noise, 2 * np.pi)
+
+    # ------------------------------------------------------------------ metrics
+    @property
+    def value(self) -> np.ndarray:
+        """(n,) V so far: gamma^T budget - sum_{t<T} gamma^t cost_t once delivered, else
+        -sum gamma^t cost_t (the episode's V once it has ended)."""
+        delivered = self.w >= 1
+        return np.where(delivered, self.discount * self.budget, 0.0) - self.disc_cost
+
+    def episode_metrics(self, index: Any = None) -> dict[str, np.ndarray]:
+        """Per-episode metrics of the games at ``index``: success, T_del (T_max when not
+        delivered), D_tot, V and budget, each an array over the selected games."""
+        idx = self._indices(index)
+        success = self.w[idx] >= 1
+        return {
+            "success": success,
+            "T_del": np.where(success, self.t_del[idx], self.max_steps),
+            "D_tot": self.path_length[idx].copy(),
+            "V": self.value[idx],
+            "budget": self.budget[idx].copy(),
+        }
+
+    # ------------------------------------------------------------------ snapshots
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """A copy of every state and bookkeeping array (for replay and takeover)."""
+        return {name: getattr(self, name).copy() for name in _STATE_FIELDS}
+
+    def restore(self, snapshot: dict[str, np.ndarray]) -> None:
+        """Put back a state taken by :meth:`snapshot` (of an engine with the same n and K)."""
+        for name in _STATE_FIELDS:
+            value = snapshot[name]
+            if value.shape != getattr(self, name).shape:
+                raise ValueError(f"RelayEngine.restore: {name} has shape {value.shape}")
+            setattr(self, name, value.copy())

@@ -63,6 +63,8 @@ def budget_values(config: RelayConfig, R: np.ndarray | float) -> np.ndarray:
     """budget(R; K) for the config's K and budget source, shape of R."""
     if config.budget == "table":
         return table_budget(R, config.n_agents)
+    if config.budget == "none":
+        return np.zeros_like(np.asarray(R, dtype=np.float64))
     if _derived_provider is None:
         # The baseline package registers the provider on import.
         import relay_gym.baseline  # noqa: F401

@@ -8,8 +8,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-#: Budget sources: SPEC.md's quadratic table (the paper's numbers) or the project's own baseline.
-BUDGET_SOURCES = ("table", "derived")
+#: Budget sources: SPEC.md's quadratic table (the paper's numbers), the project's own baseline, or
+#: "none" (budget 0: the dimensioning runs that derive the budget, and cost-only studies).
+BUDGET_SOURCES = ("table", "derived", "none")
 ACTION_TYPES = ("continuous", "discrete")
 
 
@@ -54,7 +55,7 @@ class RelayConfig:
     horizon_factor: float = 1.5
     """C_time of T_max: 1.5 for evaluation (the default), 1.0 for training; > 0."""
     budget: str = "table"
-    """Where budget(R; K) comes from: "table" (SPEC.md, K <= 20) or "derived"."""
+    """Where budget(R; K) comes from: "table" (SPEC.md, K <= 20), "derived" or "none" (0)."""
     noise_pos: float = 0.0
     """Std of Gaussian noise added to each position coordinate after a move (0 = deterministic)."""
     noise_phi: float = 0.0

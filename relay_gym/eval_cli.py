@@ -1,0 +1,284 @@
+"""``relay-eval``: play policies on the fixed evaluation states and report their figures.
+
+Examples::
+
+    relay-eval                                   # baseline, 1,000 states of K = 3, all scenarios
+    relay-eval --policy baseline --scenario iso dir-jam --agents 1 3 5 --n-states 10000 --out DIR
+    relay-eval --policy baseline --scenario iso --states shared/reference/states_K3_first500.csv
+
+A run folder ``DIR`` holds ``results.csv`` (one line per played state), ``summary.csv`` (one line
+per (scenario, K, policy) of this invocation) and ``run.json`` (the run's configuration and the
+commands that wrote the folder). A run that is cut off and started again with the same command
+skips the states already in ``results.csv``; more scenarios, K, policies or states can be added to
+a folder later, but a run with another state source, horizon factor, budget or game parameters is
+refused (use another ``--out``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.evaluation.policies import policy_descriptions, policy_names
+from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
+from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
+from relay_gym.evaluation.summary import format_table, summarize, write_summary
+from relay_gym.states import EVAL_BASE_SEED, EVAL_SET_SIZE, evaluation_states, load_states
+
+#: Where runs go when --out is not given (relative to the working directory).
+DEFAULT_OUT_ROOT = Path("eval") / "out"
+#: --n-states when not given: enough for a quick look in under a minute.
+DEFAULT_N_STATES = 1000
+#: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
+_PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    policies = "; ".join(f"{k}: {v}" for k, v in policy_descriptions().items())
+    parser = argparse.ArgumentParser(
+        prog="relay-eval",
+        description=(
+            "Play policies on fixed initial states of the relay game (every state through the "
+            "batched engine) and write per-state results and a summary per (scenario, K, "
+            "policy). With no arguments: the baseline on the first 1,000 fixed states of K = 3 "
+            "in all four scenarios, into eval/out/."
+        ),
+        epilog=(
+            "States: by default the fixed evaluation sets of relay_gym.states (10,000 per K "
+            f"from seed {EVAL_BASE_SEED}; --n-states n takes the first n of them). Outputs in "
+            "--out: results.csv (idx,K,scenario,policy,R,success,T_del,D_tot,V,budget), "
+            "summary.csv, run.json. Rerunning a command resumes it."
+        ),
+    )
+    parser.add_argument(
+        "--policy",
+        nargs="+",
+        default=["baseline"],
+        choices=policy_names(),
+        metavar="NAME",
+        help=f"policies to evaluate, each on the same states (default: baseline). {policies}",
+    )
+    parser.add_argument(
+        "--scenario",
+        nargs="+",
+        default=["all"],
+        choices=[*SCENARIOS, "all"],
+        metavar="NAME",
+        help="scenarios: iso, iso-jam, dir, dir-jam, or all (default: all)",
+    )
+    parser.add_argument(
+        "--agents",
+        nargs="+",
+        type=int,
+        metavar="K",
+        help="numbers of drones K to evaluate (default: 3); not with --states",
+    )
+    parser.add_argument(
+        "--n-states",
+        type=int,
+        metavar="N",
+        help=(
+            f"states per K: the first N of the fixed evaluation sequence (default: "
+            f"{DEFAULT_N_STATES}; {EVAL_SET_SIZE} is the paper's full set); not with --states"
+        ),
+    )
+    parser.add_argument(
+        "--states",
+        metavar="FILE",
+        help=(
+            "evaluate the states of a CSV file instead (relay-gym or reference format, detected "
+            "from the header; K taken from the file)"
+        ),
+    )
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        help=(
+            "run folder (default: eval/out/<states>_h<horizon factor>_<budget>, e.g. "
+            f"eval/out/seed{EVAL_BASE_SEED}_h1.5_table)"
+        ),
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=EVAL_BASE_SEED,
+        help=(
+            f"seed of the evaluation state sequence (default: {EVAL_BASE_SEED}, the fixed sets); "
+            "not with --states"
+        ),
+    )
+    parser.add_argument(
+        "--policy-seed",
+        type=int,
+        default=0,
+        help="seed of stochastic policies such as random (default: 0)",
+    )
+    parser.add_argument(
+        "--horizon-factor",
+        type=float,
+        default=1.5,
+        help="C_time of T_max (default: 1.5, the evaluation horizon; 1.0 is the training one)",
+    )
+    parser.add_argument(
+        "--budget",
+        choices=["table", "derived"],
+        default="table",
+        help="budget source: the paper's table (default; K <= 20) or derived from the baseline",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=0,
+        help=(
+            "worker processes (default: 0 = auto, one for small runs, two for runs of "
+            f"{4 * CHUNK_SIZE} states or more)"
+        ),
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def _states_tag(args: argparse.Namespace) -> str:
+    return Path(args.states).stem if args.states else f"seed{args.seed}"
+
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _game_params(extra: dict[str, float]) -> dict:
+    """The RelayConfig fields shared by every job of the run (defaults, or fixed by a file)."""
+    params = {k: v for k, v in asdict(RelayConfig(**extra)).items() if k not in _PER_JOB_FIELDS}
+    return params
+
+
+def _check_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    if args.states and (args.agents is not None or args.n_states is not None):
+        parser.error("--states takes K and the states from the file: do not give --agents or "
+                     "--n-states with it")  # fmt: skip
+    if args.states and args.seed != EVAL_BASE_SEED:
+        parser.error("--seed chooses sampled states: do not give it with --states")
+    if args.agents is not None and any(k < 1 for k in args.agents):
+        parser.error(f"--agents: got {args.agents}; every K must be an integer >= 1")
+    if args.n_states is not None and args.n_states < 1:
+        parser.error(f"--n-states: got {args.n_states}; must be >= 1")
+    if args.seed < 0:
+        parser.error(f"--seed: got {args.seed}; must be >= 0")
+    if not args.horizon_factor > 0:
+        parser.error(f"--horizon-factor: got {args.horizon_factor}; must be > 0")
+    if args.workers < 0:
+        parser.error(f"--workers: got {args.workers}; must be >= 0 (0 = auto)")
+
+
+def _unique(items: list) -> list:
+    return list(dict.fromkeys(items))
+
+
+def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
+    """The jobs of a run, its identity and this request, from parsed arguments."""
+    scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
+    policies = _unique(args.policy)
+    if args.states:
+        path = Path(args.states)
+        state_file = load_states(path)
+        agents = [state_file.n_agents]
+        sets = {state_file.n_agents: (state_file.idx, state_file.states)}
+        extra = state_file.params
+        source = {
+            "source": "file",
+            "path": str(path.resolve()),
+            "sha256": _file_digest(path),
+            "format": state_file.format,
+        }
+        n_states = len(state_file.idx)
+    else:
+        agents = _unique(args.agents if args.agents is not None else [3])
+        n_states = args.n_states if args.n_states is not None else DEFAULT_N_STATES
+        extra = {}
+        sets = {K: evaluation_states(RelayConfig(n_agents=K), n_states, args.seed) for K in agents}
+        source = {"source": "evaluation sequence", "seed": args.seed}
+    jobs = []
+    for K in agents:
+        idx, states = sets[K]
+        for scenario in scenarios:
+            directional, jammer = SCENARIOS[scenario]
+            config = RelayConfig(
+                n_agents=K,
+                directional=directional,
+                jammer=jammer,
+                horizon_factor=args.horizon_factor,
+                budget=args.budget,
+                **extra,
+            )
+            jobs += [Job(config, policy, idx, states) for policy in policies]
+    identity = {
+        "states": source,
+        "horizon_factor": args.horizon_factor,
+        "budget": args.budget,
+        "policy_seed": args.policy_seed,
+        "chunk_size": CHUNK_SIZE,
+        "game": _game_params(extra),
+    }
+    request = {
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "argv": list(args.argv),
+        "scenarios": scenarios,
+        "agents": agents,
+        "policies": policies,
+        "n_states": n_states,
+    }
+    return jobs, identity, request
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``relay-eval`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
+    _check_args(parser, args)
+    try:
+        jobs, identity, request = plan(args)
+        out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / (
+            f"{_states_tag(args)}_h{args.horizon_factor:g}_{args.budget}"
+        )  # fmt: skip
+        results = open_run_folder(out, identity, request)
+    except ValueError as exc:
+        parser.exit(2, f"relay-eval: error: {exc}\n")
+    chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
+    n_states = sum(len(job.idx) for job in jobs)
+    print(
+        f"relay-eval: {len(jobs)} (scenario, K, policy) jobs, {n_states} episodes -> {out}",
+        flush=True,
+    )
+    t0 = time.perf_counter()
+    try:
+        written = run_chunks(chunks, results, workers=args.workers, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(
+            f"\nrelay-eval: interrupted; finished chunks are in {out / RESULTS_NAME}. "
+            "Run the same command again to continue.",
+            file=sys.stderr,
+        )
+        return 130
+    except ValueError as exc:
+        parser.exit(2, f"relay-eval: error: {exc}\n")
+    elapsed = time.perf_counter() - t0
+    groups = [(j.scenario, j.config.n_agents, j.policy, j.idx) for j in jobs]
+    rows = summarize(read_results(out / RESULTS_NAME), groups)
+    write_summary(out / "summary.csv", rows)
+    print(format_table(rows))
+    print(
+        f"relay-eval: played {written} episodes in {elapsed:.1f} s "
+        f"({n_states - written} already in the folder). Results: {out / RESULTS_NAME}, "
+        f"summary: {out / 'summary.csv'}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

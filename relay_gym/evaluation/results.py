@@ -1,0 +1,158 @@
+"""The per-state results file of a run folder and the run's description (``run.json``).
+
+``results.csv`` has the header :data:`RESULT_COLUMNS` and one line per played state::
+
+    idx,K,scenario,policy,R,success,T_del,D_tot,V,budget
+
+``idx`` is the state's index in its state set, ``success`` 1 or 0, ``T_del`` in steps (T_max
+when not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact). Lines are appended
+chunk by chunk and flushed, so a run that is cut off keeps every finished chunk; a line cut in
+half by the interruption is dropped when the file is opened again. A line is identified by its
+key (scenario, K, policy, idx); a rerun skips the keys already in the file.
+
+``run.json`` describes the run folder: ``identity`` (what every result in the folder shares: the
+state source, the horizon factor, the budget source, the policy seed, the chunk size and the game
+parameters) and ``requests`` (each invocation's command line, scenarios, K, policies and state
+count). A run whose identity differs from the folder's is refused, so results of different
+configurations never mix.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R", "success", "T_del", "D_tot", "V", "budget")
+RESULTS_NAME = "results.csv"
+RUN_NAME = "run.json"
+
+#: (scenario, K, policy, idx)
+Key = tuple[str, int, str, int]
+
+
+def format_rows(
+    scenario: str, K: int, policy: str, idx: np.ndarray, R: np.ndarray, metrics: dict
+) -> list[tuple[Key, str]]:
+    """(key, CSV line) per state of a played chunk; ``metrics`` as ``rollout`` returns them."""
+    lines = []
+    cols = zip(
+        idx.tolist(),
+        R.tolist(),
+        metrics["success"].tolist(),
+        metrics["T_del"].tolist(),
+        metrics["D_tot"].tolist(),
+        metrics["V"].tolist(),
+        metrics["budget"].tolist(),
+        strict=True,
+    )
+    for i, r, ok, t_del, d_tot, v, budget in cols:
+        line = (
+            f"{i},{K},{scenario},{policy},{r!r},{int(ok)},{int(t_del)},{d_tot!r},{v!r},{budget!r}"
+        )
+        lines.append(((scenario, K, policy, i), line))
+    return lines
+
+
+class ResultsFile:
+    """``DIR/results.csv``: opened for appending, with the keys already written in ``done``."""
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+        self.done: set[Key] = set()
+        if self.path.exists() and self.path.stat().st_size > 0:
+            self._repair_and_scan()
+        else:
+            with open(self.path, "w") as fh:
+                fh.write(",".join(RESULT_COLUMNS) + "\n")
+
+    def _repair_and_scan(self) -> None:
+        text = self.path.read_text()
+        if not text.endswith("\n"):  # the last line was cut off by an interruption
+            text = text[: text.rfind("\n") + 1]
+            self.path.write_text(text)
+        lines = text.splitlines()
+        if not lines or lines[0] != ",".join(RESULT_COLUMNS):
+            raise ValueError(
+                f"{self.path}: not a relay-eval results file (header "
+                f"{lines[0] if lines else ''!r}; expected {','.join(RESULT_COLUMNS)!r})"
+            )
+        for line_no, line in enumerate(lines[1:], start=2):
+            f = line.split(",")
+            if len(f) != len(RESULT_COLUMNS):
+                raise ValueError(
+                    f"{self.path}, line {line_no}: {len(f)} fields; expected {len(RESULT_COLUMNS)}"
+                )
+            self.done.add((f[2], int(f[1]), f[3], int(f[0])))
+
+    def append(self, rows: list[tuple[Key, str]]) -> int:
+        """Append the rows whose key is not written yet; flush to disk; return how many."""
+        new = [(key, line) for key, line in rows if key not in self.done]
+        if new:
+            with open(self.path, "a") as fh:
+                fh.write("".join(line + "\n" for _, line in new))
+                fh.flush()
+                os.fsync(fh.fileno())
+            self.done.update(key for key, _ in new)
+        return len(new)
+
+
+def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Every line of a results file as column arrays (numbers as numbers)."""
+    lines = Path(path).read_text().splitlines()[1:]
+    fields = [line.split(",") for line in lines if line.count(",") == len(RESULT_COLUMNS) - 1]
+    cols = list(zip(*fields, strict=True)) if fields else [()] * len(RESULT_COLUMNS)
+    raw = dict(zip(RESULT_COLUMNS, cols, strict=True))
+    return {
+        "idx": np.array(raw["idx"], dtype=np.int64),
+        "K": np.array(raw["K"], dtype=np.int64),
+        "scenario": np.array(raw["scenario"], dtype=str),
+        "policy": np.array(raw["policy"], dtype=str),
+        "R": np.array(raw["R"], dtype=np.float64),
+        "success": np.array(raw["success"], dtype=np.int64).astype(bool),
+        "T_del": np.array(raw["T_del"], dtype=np.int64),
+        "D_tot": np.array(raw["D_tot"], dtype=np.float64),
+        "V": np.array(raw["V"], dtype=np.float64),
+        "budget": np.array(raw["budget"], dtype=np.float64),
+    }
+
+
+def open_run_folder(
+    out: str | os.PathLike, identity: dict[str, Any], request: dict[str, Any]
+) -> ResultsFile:
+    """Create or reopen the run folder ``out`` for a run of ``identity``; record ``request``.
+
+    Raises ``ValueError`` when the folder holds results of another identity, or results without
+    a ``run.json``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    run_path, results_path = out / RUN_NAME, out / RESULTS_NAME
+    identity = json.loads(json.dumps(identity))  # normalised (tuples -> lists) for comparison
+    if run_path.exists():
+        run = json.loads(run_path.read_text())
+        old = run.get("identity")
+        if old != identity:
+            diff = sorted(
+                k for k in set(old or {}) | set(identity) if (old or {}).get(k) != identity.get(k)
+            )
+            details = "; ".join(
+                f"{k}: folder has {(old or {}).get(k)!r}, this run {identity.get(k)!r}"
+                for k in diff
+            )
+            raise ValueError(
+                f"{out}: holds results of another configuration ({details}); use another --out "
+                "or remove the folder"
+            )
+    elif results_path.exists():
+        raise ValueError(f"{out}: has a {RESULTS_NAME} but no {RUN_NAME}; use another --out")
+    else:
+        run = {"identity": identity, "requests": []}
+    run["requests"].append(request)
+    tmp = run_path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(run, indent=2) + "\n")
+    tmp.replace(run_path)
+    return ResultsFile(results_path)

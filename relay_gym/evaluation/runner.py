@@ -1,0 +1,147 @@
+"""Play policies on state sets in chunks: the work of a ``relay-eval`` run.
+
+A run is a list of :class:`Job` (one scenario, K and policy on one state set). Each job's states
+are cut into fixed chunks of :data:`CHUNK_SIZE` consecutive states (fixed by position in the set,
+not by what is already done, so a resumed run plays exactly the chunks an uninterrupted run would
+and a stochastic policy draws the same actions). A chunk is played with
+:func:`relay_gym.rollout.rollout` (one batched engine for the whole chunk); its rows are appended
+to the results file as soon as it finishes. Chunks whose states are all in the file are skipped.
+With more than one worker the chunks run in a process pool.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.evaluation.policies import make_policy
+from relay_gym.evaluation.results import Key, ResultsFile, format_rows
+from relay_gym.initial_states import InitialStates
+from relay_gym.rollout import rollout
+
+#: States per chunk (one batched rollout).
+CHUNK_SIZE = 500
+#: Below this many states to play, ``workers=0`` (auto) plays in this process.
+POOL_THRESHOLD = 4 * CHUNK_SIZE
+
+
+@dataclass(frozen=True)
+class Job:
+    """One policy on one state set in one game (config fixes K and the scenario)."""
+
+    config: RelayConfig
+    policy: str
+    idx: np.ndarray  # (n,) state indices, unique
+    states: InitialStates  # n states, in the order of idx
+
+    @property
+    def scenario(self) -> str:
+        return self.config.scenario
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """A slice of a job's states, played in one rollout (picklable for the process pool)."""
+
+    config: RelayConfig
+    policy: str
+    policy_seed: int
+    idx: np.ndarray  # (m,)
+    states: InitialStates  # m states
+
+    def keys(self) -> list[Key]:
+        K, s, p = self.config.n_agents, self.config.scenario, self.policy
+        return [(s, K, p, int(i)) for i in self.idx]
+
+
+def chunk_seed(policy_seed: int, scenario: str, K: int, first_idx: int) -> int:
+    """The seed a stochastic policy gets for the chunk starting at state ``first_idx``."""
+    scenario_id = list(SCENARIOS).index(scenario)
+    seq = np.random.SeedSequence([policy_seed, K, scenario_id, first_idx])
+    return int(seq.generate_state(1, dtype=np.uint32)[0])
+
+
+def make_chunks(job: Job, policy_seed: int, chunk_size: int = CHUNK_SIZE) -> list[Chunk]:
+    """The job's fixed chunks (consecutive positions of its state set)."""
+    chunks = []
+    for start in range(0, len(job.idx), chunk_size):
+        sl = slice(start, start + chunk_size)
+        idx = job.idx[sl]
+        seed = chunk_seed(policy_seed, job.scenario, job.config.n_agents, int(idx[0]))
+        chunks.append(Chunk(job.config, job.policy, seed, idx, job.states.subset(sl)))
+    return chunks
+
+
+def play_chunk(chunk: Chunk) -> list[tuple[Key, str]]:
+    """Play the chunk's policy from each of its states; (key, CSV line) per state."""
+    policy = make_policy(chunk.policy, chunk.config, chunk.policy_seed)
+    metrics = rollout(policy, chunk.config, chunk.states)
+    return format_rows(
+        chunk.config.scenario,
+        chunk.config.n_agents,
+        chunk.policy,
+        chunk.idx,
+        chunk.states.R,
+        metrics,
+    )
+
+
+def resolve_workers(workers: int, n_to_play: int) -> int:
+    """Worker processes for ``n_to_play`` states: ``workers`` if > 0, else auto (1 for small
+    runs, else up to 2, the cores of the project's reference machine)."""
+    if workers > 0:
+        return workers
+    if n_to_play < POOL_THRESHOLD:
+        return 1
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def run_chunks(
+    chunks: list[Chunk], results: ResultsFile, workers: int = 0, progress: bool = True
+) -> int:
+    """Play every chunk with a state not yet in ``results``; append rows as chunks finish.
+
+    Returns the number of rows written. On an interruption (Ctrl-C or an error) every chunk
+    finished so far is already in the file; the exception is re-raised.
+    """
+    todo = [c for c in chunks if any(k not in results.done for k in c.keys())]
+    n_total = sum(len(c.idx) for c in chunks)
+    n_todo = sum(len(c.idx) for c in todo)
+    workers = resolve_workers(workers, n_todo)
+    bar = tqdm(
+        total=n_total, initial=n_total - n_todo, unit="state", disable=not progress, smoothing=0.1
+    )
+    written = 0
+    try:
+        if workers == 1 or len(todo) <= 1:
+            for chunk in todo:
+                written += results.append(play_chunk(chunk))
+                bar.update(len(chunk.idx))
+        else:
+            written = _run_pool(todo, results, workers, bar)
+    finally:
+        bar.close()
+    return written
+
+
+def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) -> int:
+    written = 0
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    try:
+        pending = {pool.submit(play_chunk, c): c for c in todo}
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                chunk = pending.pop(future)
+                written += results.append(future.result())
+                bar.update(len(chunk.idx))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return written

@@ -1,14 +1,30 @@
 """Observations computed from the engine, batched (SPEC.md, "Observations").
 
-Global state (the centralized env's observation and the input of centralized critics), float32,
-one row per game, in this order::
+Three kinds, chosen in the views by their ``observation`` kwarg; each has a size function and a
+names function that names every entry (``observation_names(config, kind, agent)[7]`` says what
+index 7 means). Lengths are in R_com, dp_x = p_x - p_k, and every array is float32.
+
+Global state (the centralized env's observation and the input of centralized critics), one row
+per game, in this order::
 
     R
     for each drone k = 0..K-1:  x_k, y_k, [cos phi_k, sin phi_k if directional], b_k
     [jammer x, jammer y, jammer dx, jammer dy   if the jammer is on]
 
-Antenna and jammer fields are present exactly in the scenarios that have them.
-:func:`global_state_names` names every entry.
+Local (the paper's MAPPO observation), one row per drone k, (n, K, D)::
+
+    dp_s, dp_r, [dp_jam, v_jam if jammer], [cos phi_k, sin phi_k if directional], b_k,
+    then for every other drone i by ascending distance from k (ties by index):
+        dp_i, [cos phi_i, sin phi_i if directional], b_i
+
+MADDPG (the paper's), one row per drone k (0-based; the paper's k-1 shift with 1-based k)::
+
+    dp_e for e = k+1..K-1, s, r, 0..k-1        (the cyclic order, bases in between)
+    b_i  for i = k, k+1..K-1, 0..k-1           (own flag first)
+    [dp_jam, v_jam if jammer], [cos phi_i, sin phi_i for i = k, k+1..K-1, 0..k-1 if directional]
+
+Antenna and jammer fields are present exactly in the scenarios that have them. The global state
+of each drone's game is what the ``"global"`` kind gives every drone.
 """
 
 from __future__ import annotations
@@ -38,20 +54,256 @@ def global_state_names(config: RelayConfig) -> list[str]:
     return names
 
 
-def global_state(engine: RelayEngine) -> np.ndarray:
-    """(n, global_state_size) float32: the global state of every game."""
+def global_state(engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
+    """(n, global_state_size) float32: the global state of every game (of the games at integer
+    ``index`` when given)."""
     cfg = engine.config
-    n, K = engine.n_envs, engine.n_agents
+    R, pos, phi, holds, jam_pos, jam_vel = _selected(engine, index)
+    n, K = R.shape[0], engine.n_agents
     per_drone = 5 if cfg.directional else 3
     out = np.empty((n, global_state_size(cfg)), dtype=np.float32)
-    out[:, 0] = engine.R
+    out[:, 0] = R
     drones = out[:, 1 : 1 + K * per_drone].reshape(n, K, per_drone)
-    drones[..., 0:2] = engine.pos
+    drones[..., 0:2] = pos
     if cfg.directional:
-        drones[..., 2] = np.cos(engine.phi)
-        drones[..., 3] = np.sin(engine.phi)
-    drones[..., -1] = engine.holds
+        drones[..., 2] = np.cos(phi)
+        drones[..., 3] = np.sin(phi)
+    drones[..., -1] = holds
     if cfg.jammer:
-        out[:, -4:-2] = engine.jam_pos
-        out[:, -2:] = engine.jam_vel
+        out[:, -4:-2] = jam_pos
+        out[:, -2:] = jam_vel
     return out
+
+
+# ---------------------------------------------------------------------- per-drone observations
+#: Observation kinds a per-drone view offers (the ``observation`` kwarg of the views).
+OBSERVATION_KINDS = ("local", "maddpg", "global")
+
+
+def check_observation_kind(kind: object) -> str:
+    """The kind if it is "local", "maddpg" or "global"; else a ValueError."""
+    if kind not in OBSERVATION_KINDS:
+        raise ValueError(
+            f"observation: got {kind!r}; allowed: {' or '.join(map(repr, OBSERVATION_KINDS))}"
+        )
+    return str(kind)
+
+
+def _other_fields(config: RelayConfig) -> list[str]:
+    """Fields of another drone's block in the local view."""
+    return ["dx", "dy"] + (["cos_phi", "sin_phi"] if config.directional else []) + ["has_message"]
+
+
+def local_observation_size(config: RelayConfig) -> int:
+    """Length of one drone's local (MAPPO) observation."""
+    own = 4 + (4 if config.jammer else 0) + (2 if config.directional else 0) + 1
+    return own + (config.n_agents - 1) * len(_other_fields(config))
+
+
+def local_observation_names(config: RelayConfig) -> list[str]:
+    """Name of every entry of the local observation (the same for every drone).
+
+    ``nearest_j`` is the j-th closest other drone (j = 1 is the closest; ties by drone index).
+    """
+    names = ["sender.dx", "sender.dy", "receiver.dx", "receiver.dy"]
+    if config.jammer:
+        names += ["jammer.dx", "jammer.dy", "jammer.vx", "jammer.vy"]
+    if config.directional:
+        names += ["self.cos_phi", "self.sin_phi"]
+    names.append("self.has_message")
+    for j in range(1, config.n_agents):
+        names += [f"nearest_{j}.{field}" for field in _other_fields(config)]
+    return names
+
+
+def maddpg_observation_size(config: RelayConfig) -> int:
+    """Length of one drone's MADDPG observation."""
+    K = config.n_agents
+    return 2 * (K + 1) + K + (4 if config.jammer else 0) + (2 * K if config.directional else 0)
+
+
+def maddpg_order(n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cyclic orders of the MADDPG view, with drones 0-based and bases s = K, r = K + 1.
+
+    Returns ``entities`` (K, K + 1): for drone k, the entities whose offsets it sees, in order
+    k+1..K-1, s, r, 0..k-1 (SPEC.md's shift((dp_1..dp_K, dp_s, dp_r) without k; k-1), 1-based);
+    and ``drones`` (K, K): the drones whose flags (and antenna fields) it sees, k, k+1..K-1,
+    0..k-1 (shift((b_1..b_K); k-1)).
+    """
+    K = n_agents
+    seq = np.arange(K + 2)  # drones 0..K-1, then s = K, r = K + 1
+    entities = np.empty((K, K + 1), dtype=np.int64)
+    for k in range(K):
+        without_k = np.delete(seq, k)  # drones 0..K-1 except k, s, r
+        entities[k] = np.roll(without_k, -k)  # move the first k entries to the end
+    drones = (np.arange(K)[:, None] + np.arange(K)[None, :]) % K
+    return entities, drones
+
+
+def _entity_name(config: RelayConfig, e: int) -> str:
+    K = config.n_agents
+    return f"drone_{e}" if e < K else ("sender" if e == K else "receiver")
+
+
+def maddpg_observation_names(config: RelayConfig, agent: int) -> list[str]:
+    """Name of every entry of drone ``agent``'s MADDPG observation (0-based ``agent``).
+
+    The order depends on the drone, so the names do too: ``drone_i.dx`` is p_i - p_agent.
+    """
+    K = config.n_agents
+    _check_agent(config, agent)
+    entities, drones = maddpg_order(K)
+    names = []
+    for e in entities[agent]:
+        names += [f"{_entity_name(config, int(e))}.dx", f"{_entity_name(config, int(e))}.dy"]
+    names += [f"drone_{int(i)}.has_message" for i in drones[agent]]
+    if config.jammer:
+        names += ["jammer.dx", "jammer.dy", "jammer.vx", "jammer.vy"]
+    if config.directional:
+        for i in drones[agent]:
+            names += [f"drone_{int(i)}.cos_phi", f"drone_{int(i)}.sin_phi"]
+    return names
+
+
+def _check_agent(config: RelayConfig, agent: object) -> int:
+    K = config.n_agents
+    if isinstance(agent, bool) or not isinstance(agent, (int, np.integer)) or not 0 <= agent < K:
+        raise ValueError(f"agent: got {agent!r}; allowed: an integer in 0..{K - 1}")
+    return int(agent)
+
+
+def observation_size(config: RelayConfig, kind: str) -> int:
+    """Length of one drone's observation of ``kind`` ("local", "maddpg" or "global")."""
+    kind = check_observation_kind(kind)
+    if kind == "local":
+        return local_observation_size(config)
+    if kind == "maddpg":
+        return maddpg_observation_size(config)
+    return global_state_size(config)
+
+
+def observation_names(config: RelayConfig, kind: str, agent: int = 0) -> list[str]:
+    """Name of every entry of drone ``agent``'s observation of ``kind``.
+
+    Only the MADDPG names depend on ``agent``; the local and global names are the same for all.
+    """
+    kind = check_observation_kind(kind)
+    _check_agent(config, agent)
+    if kind == "local":
+        return local_observation_names(config)
+    if kind == "maddpg":
+        return maddpg_observation_names(config, agent)
+    return global_state_names(config)
+
+
+def _selected(engine: RelayEngine, index: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """(R, pos, phi, holds, jam_pos, jam_vel) of the games at ``index`` (all if None)."""
+    arrays = (engine.R, engine.pos, engine.phi, engine.holds, engine.jam_pos, engine.jam_vel)
+    if index is None:
+        return arrays
+    return tuple(a[index] for a in arrays)
+
+
+def local_observations(engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
+    """(n, K, local_observation_size) float32: every drone's local (MAPPO) observation.
+
+    Row [g, k] is drone k of game g (of the games at integer ``index``, all if None)::
+
+        dp_s (2), dp_r (2), [dp_jam (2), v_jam (2)], [cos phi_k, sin phi_k], b_k,
+        then for each other drone i by ascending |p_i - p_k| (ties by index):
+            dp_i (2), [cos phi_i, sin phi_i], b_i
+
+    with dp_x = p_x - p_k in R_com and v_jam the jammer's displacement per step.
+    """
+    cfg = engine.config
+    R, pos, phi, holds, jam_pos, jam_vel = _selected(engine, index)
+    n, K = pos.shape[0], cfg.n_agents
+    out = np.empty((n, K, local_observation_size(cfg)), dtype=np.float32)
+    out[..., 0:2] = -pos  # p_s = (0, 0)
+    out[..., 2] = R[:, None] - pos[..., 0]
+    out[..., 3] = -pos[..., 1]
+    c = 4
+    if cfg.jammer:
+        out[..., 4:6] = jam_pos[:, None, :] - pos
+        out[..., 6:8] = jam_vel[:, None, :]
+        c = 8
+    if cfg.directional:
+        cos_phi, sin_phi = np.cos(phi), np.sin(phi)  # (n, K)
+        out[..., c] = cos_phi
+        out[..., c + 1] = sin_phi
+        c += 2
+    out[..., c] = holds
+    c += 1
+    if K == 1:
+        return out
+    x, y = pos[..., 0], pos[..., 1]  # (n, K)
+    dx = x[:, None, :] - x[:, :, None]  # (n, K, K): [g, k, i] = x_i - x_k
+    dy = y[:, None, :] - y[:, :, None]
+    dist2 = dx * dx + dy * dy
+    dist2[:, np.arange(K), np.arange(K)] = -1.0  # drone k itself sorts first, then is dropped
+    order = np.argsort(dist2, axis=2, kind="stable")[:, :, 1:]  # (n, K, K - 1)
+    n_fields = 5 if cfg.directional else 3
+    fields = np.empty((n, K, n_fields))  # per drone: x, y, [cos phi, sin phi], b
+    fields[..., 0:2] = pos
+    if cfg.directional:
+        fields[..., 2] = cos_phi
+        fields[..., 3] = sin_phi
+    fields[..., -1] = holds
+    flat = order + (np.arange(n) * K)[:, None, None]  # (n, K, K - 1) rows of fields
+    gathered = np.take(fields.reshape(n * K, n_fields), flat, axis=0)  # (n, K, K - 1, F)
+    gathered[..., 0:2] -= pos[:, :, None, :]  # p_i - p_k
+    out[..., c:] = gathered.reshape(n, K, -1)
+    return out
+
+
+def maddpg_observations(engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
+    """(n, K, maddpg_observation_size) float32: every drone's MADDPG observation.
+
+    Row [g, k] is drone k (0-based) of game g::
+
+        dp_e (2) for e in k+1..K-1, s, r, 0..k-1      (K + 1 offsets, p_e - p_k)
+        b_i for i in k, k+1..K-1, 0..k-1              (K flags, own first)
+        [dp_jam (2), v_jam (2)]                        (jammer on)
+        [cos phi_i, sin phi_i for i in k, k+1..K-1, 0..k-1]   (directional)
+
+    This is SPEC.md's shift(...; k-1) with 1-based k; the jammer and antenna fields are the
+    local view's, appended, with the antennas in the flags' cyclic order.
+    """
+    cfg = engine.config
+    R, pos, phi, holds, jam_pos, jam_vel = _selected(engine, index)
+    n, K = pos.shape[0], cfg.n_agents
+    entities, drones = maddpg_order(K)
+    points = np.zeros((n, K + 2, 2))  # drones, s = (0, 0), r = (R, 0)
+    points[:, :K] = pos
+    points[:, K + 1, 0] = R
+    out = np.empty((n, K, maddpg_observation_size(cfg)), dtype=np.float32)
+    m = 2 * (K + 1)
+    offsets = out[..., :m].reshape(n, K, K + 1, 2)
+    offsets[...] = points[:, entities, :] - pos[:, :, None, :]  # (n, K, K + 1, 2)
+    out[..., m : m + K] = holds[:, drones]
+    c = m + K
+    if cfg.jammer:
+        out[..., c : c + 2] = jam_pos[:, None, :] - pos
+        out[..., c + 2 : c + 4] = jam_vel[:, None, :]
+        c += 4
+    if cfg.directional:
+        antennas = out[..., c:].reshape(n, K, K, 2)
+        antennas[..., 0] = np.cos(phi)[:, drones]
+        antennas[..., 1] = np.sin(phi)[:, drones]
+    return out
+
+
+def agent_observations(
+    engine: RelayEngine, kind: str, index: np.ndarray | None = None
+) -> np.ndarray:
+    """(n, K, observation_size(config, kind)) float32: every drone's observation of ``kind``.
+
+    ``"global"`` gives every drone of a game the same row: the game's global state.
+    """
+    kind = check_observation_kind(kind)
+    if kind == "local":
+        return local_observations(engine, index)
+    if kind == "maddpg":
+        return maddpg_observations(engine, index)
+    state = global_state(engine, index)  # (n, G)
+    return np.repeat(state[:, None, :], engine.n_agents, axis=1)

@@ -1,0 +1,182 @@
+"""The relay game as a PettingZoo ``ParallelEnv``: one agent per drone (needs ``pettingzoo``).
+
+## Description
+K drones relay a message from the sender base at (0, 0) to the receiver base at (R, 0)
+(SPEC.md). This view is a batch-of-one adapter over :class:`relay_gym.engine.RelayEngine`:
+the game logic lives there only.
+
+## Agents
+``drone_0 .. drone_{K-1}``; all of them act at every step until the game ends, then ``agents``
+is empty.
+
+## Action Space (per agent)
+``Box(-1, 1, (2,))`` (isotropic) or ``Box(-1, 1, (3,))`` (directional) with
+``action_type="continuous"``: dp = sigma_p a[0:2] (clipped onto the ball), dphi = sigma_phi a[2].
+``Discrete(9)`` or ``Discrete(27)`` with ``action_type="discrete"`` (SPEC.md, "Actions").
+
+## Observation Space (per agent)
+``Box(-inf, inf, (D,), float32)`` with the layout of ``observation`` ("local", "maddpg" or
+"global", see :mod:`relay_gym.observations`); ``observation_names(agent)`` names every entry.
+``state()`` is the global state, in ``state_space``.
+
+## Rewards
+Every drone gets the team reward r_t = -cost_t + gamma budget(R; K) [delivered at this step],
+whose discounted sum is the episode value V.
+
+## Starting State
+``reset(seed=...)`` draws from SPEC.md's distribution with the env's own generator;
+``reset(options={"state": {...}})`` starts from an explicit state
+(:func:`relay_gym.initial_states.initial_state_from_dict`). Other option keys are ignored.
+
+## Episode End
+Termination of every drone on delivery; truncation of every drone at t = T_max without it.
+The infos of that last step carry ``episode_metrics`` (success, T_del, D_tot, V, budget).
+
+## Arguments
+``parallel_env(config=None, action_type="continuous", observation="local", **game_params)``,
+``game_params`` being RelayConfig fields (``n_agents``, ``directional``, ``jammer``, ...).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from relay_gym.actions import ActionDecoder, check_action_type, drone_action_space
+from relay_gym.config import RelayConfig
+from relay_gym.engine import RelayEngine
+from relay_gym.initial_states import initial_state_from_dict, sample_initial_states
+from relay_gym.observations import (
+    agent_observations,
+    check_observation_kind,
+    global_state,
+    global_state_size,
+    observation_names,
+    observation_size,
+)
+from relay_gym.view_config import agent_names, config_from_kwargs, metrics_as_python
+
+
+class RelayParallelEnv(ParallelEnv):
+    """The relay game with one PettingZoo agent per drone (see the module docstring)."""
+
+    metadata = {"name": "relay_v0", "render_modes": [], "is_parallelizable": True}
+
+    def __init__(
+        self,
+        config: RelayConfig | None = None,
+        action_type: str = "continuous",
+        observation: str = "local",
+        **game_params: Any,
+    ) -> None:
+        self.config = config_from_kwargs(config, game_params, "parallel_env")
+        self.action_type = check_action_type(action_type)
+        self.observation_kind = check_observation_kind(observation)
+        self.render_mode = None
+        self.possible_agents = agent_names(self.config.n_agents)
+        self.agents: list[str] = []
+        self._index = {a: k for k, a in enumerate(self.possible_agents)}
+        self._decoder = ActionDecoder(self.config, self.action_type, name="actions")
+        self._engine = RelayEngine(self.config, 1)
+        self._rng = np.random.default_rng()
+        obs_dim = observation_size(self.config, self.observation_kind)
+        self._obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), dtype=np.float32)
+        self._act_space = drone_action_space(self.config, self.action_type)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+        self.state_space = spaces.Box(
+            -np.inf, np.inf, (global_state_size(self.config),), dtype=np.float32
+        )
+        self.max_cycles = self.config.max_steps
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        """The observation space of ``agent`` (the same object at every call)."""
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        """The action space of ``agent`` (the same object at every call)."""
+        return self.action_spaces[agent]
+
+    @property
+    def engine(self) -> RelayEngine:
+        """The batch-of-one engine this view drives (read it, do not step it)."""
+        return self._engine
+
+    def observation_names(self, agent: str | int = 0) -> list[str]:
+        """Name of every entry of ``agent``'s observation (an agent ID or a drone index)."""
+        k = self._index[agent] if isinstance(agent, str) else agent
+        return observation_names(self.config, self.observation_kind, k)
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
+        """Start an episode: drawn with the env's generator, or ``options["state"]``."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if options and "state" in options:
+            states = initial_state_from_dict(self.config, options["state"])
+        else:
+            states = sample_initial_states(self.config, 1, self._rng)
+        self._engine.reset(states)
+        self.agents = list(self.possible_agents)
+        return self._observations(), {a: {} for a in self.agents}
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """One step of the game with every live drone's action."""
+        if not self.agents:
+            raise ValueError("step: the episode has ended (or not started); call reset() first")
+        missing = [a for a in self.agents if a not in actions]
+        extra = sorted(set(actions) - set(self.agents))
+        if missing or extra:
+            raise ValueError(
+                f"actions: missing agents {missing}, unknown agents {extra}; "
+                f"expected exactly {self.agents}"
+            )
+        joint = np.stack([np.asarray(actions[a]) for a in self.possible_agents])[None]
+        dp, dphi = self._decoder.decode(joint, 1)
+        result = self._engine.step(dp, dphi, self._rng)
+        obs = self._observations()
+        reward = float(result.reward[0])
+        terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
+        agents = self.agents
+        rewards = {a: reward for a in agents}
+        terminations = {a: terminated for a in agents}
+        truncations = {a: truncated for a in agents}
+        if terminated or truncated:
+            metrics = metrics_as_python(self._engine.episode_metrics(), 0)
+            infos = {a: {"episode_metrics": dict(metrics)} for a in agents}
+            self.agents = []
+        else:
+            infos = {a: {} for a in agents}
+        return obs, rewards, terminations, truncations, infos
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        obs = agent_observations(self._engine, self.observation_kind)[0]  # (K, D)
+        return {a: obs[k] for k, a in enumerate(self.possible_agents)}
+
+    def state(self) -> np.ndarray:
+        """The global state (global_state_size,) float32 of the current game."""
+        return global_state(self._engine)[0]
+
+    def render(self) -> None:
+        """No rendering in this view (render_mode is None)."""
+        return None
+
+    def close(self) -> None:
+        pass
+
+
+def parallel_env(
+    config: RelayConfig | None = None,
+    action_type: str = "continuous",
+    observation: str = "local",
+    **game_params: Any,
+) -> RelayParallelEnv:
+    """A PettingZoo ParallelEnv of the relay game (see :class:`RelayParallelEnv`).
+
+    Example: ``parallel_env(n_agents=5, directional=True, jammer=True, action_type="discrete")``.
+    """
+    return RelayParallelEnv(config, action_type, observation, **game_params)

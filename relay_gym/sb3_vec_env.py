@@ -1,0 +1,367 @@
+"""Stable-Baselines3 VecEnvs over the batched engine (needs the ``sb3`` extra).
+
+Two views, both subclasses of ``stable_baselines3.common.vec_env.VecEnv`` and both thin adapters
+over one :class:`relay_gym.engine.RelayEngine` of ``n_games`` games:
+
+* :func:`slot_vec_env` / :class:`RelaySlotVecEnv`: one slot per drone, for one policy shared by
+  all drones. ``num_envs = n_games * K``; slot ``g * K + k`` is drone k of game g. A slot
+  observes its drone's observation (``observation="local"``, ``"maddpg"`` or ``"global"``) and,
+  with ``with_global_state=True``, that observation followed by the game's global state::
+
+      obs[:, :agent_obs_size]   the drone's own observation     (actor input)
+      obs[:, agent_obs_size:]   the global state of its game    (centralized-critic input)
+
+  It acts for its drone (``Box(-1, 1, (2 or 3,))`` or ``Discrete(9 or 27)``) and gets the team
+  reward. SB3's ``ep_rew_mean`` / ``ep_len_mean`` are team returns and lengths: the episode record
+  ``info["episode"]`` is given once per game, in slot ``g * K`` only.
+* :func:`game_vec_env` / :class:`RelayGameVecEnv`: the centralized game batched, one slot per
+  game, observation the global state and the joint action (``Box(-1, 1, (K, 2 or 3))`` or
+  ``MultiDiscrete([9 or 27] * K)``), as the centralized Gymnasium env, for comparison runs.
+
+End of an episode, as SB3's ``DummyVecEnv`` and ``Monitor`` do it: when a game ends (delivery or
+T_max) all its slots are done together, its slots' infos carry ``terminal_observation`` (the
+slot's last observation), ``TimeLimit.truncated`` (True for a T_max end without delivery, so SB3
+bootstraps it) and ``episode_metrics`` (success, T_del, D_tot, V, budget); the game restarts
+from a new initial state, whose observation the step returns.
+
+Seeding: every game is drawn from one ``np.random.Generator`` of the VecEnv. ``seed(s)`` (or the
+``seed`` argument) restarts it from ``s`` at the next ``reset()``. ``set_options({"state": ...})``
+makes the next ``reset()`` start the games from that explicit state (per game: the option of
+slot ``g * K``); autoresets always draw.
+
+All slots share one engine, so ``get_attr`` / ``set_attr`` / ``env_method`` act on this object
+(``get_attr("game_index")`` and ``get_attr("agent_index")`` give the per-slot values) and
+``env_is_wrapped`` is False for every slot (no Gymnasium wrapper is involved).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from relay_gym.actions import (
+    ActionDecoder,
+    check_action_type,
+    drone_action_space,
+    joint_action_space,
+)
+from relay_gym.config import RelayConfig
+from relay_gym.engine import RelayEngine
+from relay_gym.initial_states import (
+    InitialStates,
+    initial_state_from_dict,
+    sample_initial_states,
+)
+from relay_gym.observations import (
+    agent_observations,
+    check_observation_kind,
+    global_state,
+    global_state_size,
+    observation_names,
+    observation_size,
+)
+from relay_gym.view_config import config_from_kwargs, metrics_as_python
+
+_PER_SLOT_ATTRS = ("game_index", "agent_index")
+
+
+def _check_n_games(n_games: object) -> int:
+    if isinstance(n_games, bool) or not isinstance(n_games, (int, np.integer)) or n_games < 1:
+        raise ValueError(f"n_games: got {n_games!r}; allowed: an integer >= 1")
+    return int(n_games)
+
+
+class _RelayBatchVecEnv(VecEnv):
+    """What both views share: the engine, the generator, autoreset and the infos."""
+
+    def __init__(
+        self,
+        n_games: int,
+        slots_per_game: int,
+        config: RelayConfig,
+        action_type: str,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        seed: int | None,
+    ) -> None:
+        self.config = config
+        self.n_games = _check_n_games(n_games)
+        self.n_agents = config.n_agents
+        self.action_type = check_action_type(action_type)
+        self.render_mode = None
+        self._spg = slots_per_game
+        n_slots = self.n_games * slots_per_game
+        slots = np.arange(n_slots)
+        self.game_index = slots // slots_per_game  # (num_envs,) game of each slot
+        self.agent_index = slots % slots_per_game  # (num_envs,) drone of each slot (0 if joint)
+        self.engine = RelayEngine(config, self.n_games)
+        self._decoder = ActionDecoder(config, self.action_type, name="actions")
+        self._rng = np.random.default_rng(seed)
+        self._ep_return = np.zeros(self.n_games)  # undiscounted team return so far
+        self._actions: np.ndarray | None = None
+        self._t_start = time.time()
+        self._blank_infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
+        super().__init__(n_slots, observation_space, action_space)
+
+    # ------------------------------------------------------------------ observations
+    def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        """(games, slots_per_game, obs_dim) float32 for the games at ``index`` (all if None)."""
+        raise NotImplementedError
+
+    def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
+        """The engine-batch form (n_games, K, ...) of SB3's per-slot actions."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ SB3 API
+    def reset(self) -> np.ndarray:
+        """Start every game; returns (num_envs, obs_dim) observations."""
+        if self._seeds[0] is not None:
+            self._rng = np.random.default_rng(self._seeds[0])
+        states = self._reset_states()
+        self._reset_seeds()
+        self._reset_options()
+        self.engine.reset(states)
+        self._ep_return[:] = 0.0
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return self._observe().reshape(self.num_envs, -1)
+
+    def _reset_states(self) -> InitialStates:
+        """One initial state per game: the ``"state"`` option of its first slot, else drawn."""
+        options = [self._options[g * self._spg] for g in range(self.n_games)]
+        explicit = [o.get("state") if o else None for o in options]
+        if all(s is None for s in explicit):
+            return sample_initial_states(self.config, self.n_games, self._rng)
+        drawn = sample_initial_states(self.config, self.n_games, self._rng)
+        parts = [
+            drawn.subset(g) if s is None else initial_state_from_dict(self.config, s)
+            for g, s in enumerate(explicit)
+        ]
+        return InitialStates.concatenate(parts)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise ValueError("step_wait: no actions; call step_async(actions) first")
+        dp, dphi = self._decoder.decode(self._joint_actions(self._actions), self.n_games)
+        self._actions = None
+        result = self.engine.step(dp, dphi, self._rng)
+        self._ep_return += result.reward
+        obs = self._observe()  # (n_games, spg, obs_dim)
+        ended = result.terminated | result.truncated  # (n_games,)
+        spg = self._spg
+        rewards = np.repeat(result.reward.astype(np.float32), spg)
+        dones = np.repeat(ended, spg)
+        if any(self._blank_infos):  # someone wrote into a blank info: start clean ones
+            self._blank_infos = [{} for _ in range(self.num_envs)]
+        infos = self._blank_infos.copy()
+        if ended.any():
+            self._end_episodes(np.flatnonzero(ended), result.truncated, obs, infos)
+        return obs.reshape(self.num_envs, -1), rewards, dones, infos
+
+    def _end_episodes(
+        self, games: np.ndarray, truncated: np.ndarray, obs: np.ndarray, infos: list[dict]
+    ) -> None:
+        """Fill the infos of the slots of ``games``, then restart those games (``obs`` too)."""
+        spg = self._spg
+        terminal = obs[games].copy()  # (m, spg, obs_dim)
+        metrics = self.engine.episode_metrics(games)
+        returns = self._ep_return[games].copy()
+        lengths = self.engine.t[games].copy()
+        elapsed = round(time.time() - self._t_start, 6)
+        self.engine.reset(sample_initial_states(self.config, games.shape[0], self._rng), games)
+        self._ep_return[games] = 0.0
+        obs[games] = self._observe(games)
+        for j, g in enumerate(games.tolist()):
+            m = metrics_as_python(metrics, j)
+            cut = bool(truncated[g])
+            for k in range(spg):
+                infos[g * spg + k] = {
+                    "terminal_observation": terminal[j, k],
+                    "TimeLimit.truncated": cut,
+                    "episode_metrics": m,
+                }
+            infos[g * spg]["episode"] = {"r": float(returns[j]), "l": int(lengths[j]), "t": elapsed}
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Restart the games' generator from ``seed`` at the next ``reset()``.
+
+        All slots share that one generator, so every slot reports the same seed.
+        """
+        if seed is None:
+            seed = int(np.random.default_rng().integers(0, 2**32 - 1))
+        self._seeds = [int(seed)] * self.num_envs
+        return self._seeds
+
+    def close(self) -> None:
+        pass
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, (int, np.integer)):
+            return [int(indices)]
+        return [int(i) for i in indices] if isinstance(indices, Iterable) else list(indices)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute for each slot: per-slot for ``game_index`` / ``agent_index``, else the
+        shared attribute of this VecEnv (the same object for every slot)."""
+        idx = self._indices(indices)
+        if attr_name in _PER_SLOT_ATTRS:
+            values = getattr(self, attr_name)
+            return [int(values[i]) for i in idx]
+        value = getattr(self, attr_name)
+        return [value for _ in idx]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set a shared attribute. All slots share one engine, so it is set for every slot."""
+        if attr_name in _PER_SLOT_ATTRS:
+            raise ValueError(f"set_attr: {attr_name!r} is fixed by the slot layout")
+        self._indices(indices)
+        setattr(self, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
+        """Call a method of this VecEnv once and return its result for each slot of ``indices``."""
+        idx = self._indices(indices)
+        result = getattr(self, method_name)(*method_args, **method_kwargs)
+        return [result for _ in idx]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """False for every slot: the slots are views of the engine, not wrapped Gymnasium envs.
+
+        (The episode records are the VecEnv's own; SB3's ``evaluate_policy`` then counts each
+        slot's episodes from its rewards, which are the team's.)"""
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+
+class RelaySlotVecEnv(_RelayBatchVecEnv):
+    """``n_games`` relay games with one SB3 slot per drone (see the module docstring)."""
+
+    def __init__(
+        self,
+        n_games: int,
+        config: RelayConfig | None = None,
+        action_type: str = "continuous",
+        observation: str = "local",
+        with_global_state: bool = False,
+        seed: int | None = None,
+        **game_params: Any,
+    ) -> None:
+        config = config_from_kwargs(config, game_params, "slot_vec_env")
+        self.observation_kind = check_observation_kind(observation)
+        if not isinstance(with_global_state, bool):
+            raise ValueError(
+                f"with_global_state: got {with_global_state!r}; allowed: True or False"
+            )
+        self.with_global_state = with_global_state
+        #: Length of the drone's own observation: obs[:, :agent_obs_size].
+        self.agent_obs_size = observation_size(config, self.observation_kind)
+        #: Length of the global state part: obs[:, agent_obs_size:] (0 without it).
+        self.global_state_size = global_state_size(config) if with_global_state else 0
+        dim = self.agent_obs_size + self.global_state_size
+        obs_space = spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float32)
+        act_space = drone_action_space(config, action_type)
+        super().__init__(n_games, config.n_agents, config, action_type, obs_space, act_space, seed)
+
+    def observation_names(self, agent: int = 0) -> list[str]:
+        """Name of every entry of drone ``agent``'s slot observation (global part prefixed
+        ``global.``)."""
+        names = observation_names(self.config, self.observation_kind, agent)
+        if self.with_global_state:
+            names = names + [f"global.{s}" for s in observation_names(self.config, "global")]
+        return names
+
+    def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        own = agent_observations(self.engine, self.observation_kind, index)  # (n, K, D)
+        if not self.with_global_state:
+            return own
+        state = global_state(self.engine, index)  # (n, G)
+        n, K = own.shape[0], self.n_agents
+        out = np.empty((n, K, own.shape[2] + state.shape[1]), dtype=np.float32)
+        out[..., : own.shape[2]] = own
+        out[..., own.shape[2] :] = state[:, None, :]
+        return out
+
+    def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
+        arr = np.asarray(actions)
+        n, K = self.n_games, self.n_agents
+        if self.action_type == "continuous":
+            expected = (self.num_envs, self.config.action_dim)
+        else:
+            expected = (self.num_envs,)
+            if arr.shape == (self.num_envs, 1):  # some SB3 paths keep a trailing axis
+                arr = arr[:, 0]
+        if arr.shape != expected:
+            raise ValueError(f"actions: got shape {arr.shape}; expected {expected}")
+        return arr.reshape((n, K) + arr.shape[1:])
+
+
+class RelayGameVecEnv(_RelayBatchVecEnv):
+    """``n_games`` centralized relay games, one SB3 slot per game (see the module docstring)."""
+
+    def __init__(
+        self,
+        n_games: int,
+        config: RelayConfig | None = None,
+        action_type: str = "continuous",
+        seed: int | None = None,
+        **game_params: Any,
+    ) -> None:
+        config = config_from_kwargs(config, game_params, "game_vec_env")
+        dim = global_state_size(config)
+        obs_space = spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float32)
+        act_space = joint_action_space(config, action_type)
+        super().__init__(n_games, 1, config, action_type, obs_space, act_space, seed)
+
+    def observation_names(self) -> list[str]:
+        """Name of every entry of a slot's observation (the global state)."""
+        return observation_names(self.config, "global")
+
+    def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        return global_state(self.engine, index)[:, None, :]  # (n, 1, G)
+
+    def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
+        return np.asarray(actions)  # (n_games, K, d) or (n_games, K): the decoder checks it
+
+
+def slot_vec_env(
+    n_games: int,
+    config: RelayConfig | None = None,
+    action_type: str = "continuous",
+    observation: str = "local",
+    with_global_state: bool = False,
+    seed: int | None = None,
+    **game_params: Any,
+) -> RelaySlotVecEnv:
+    """An SB3 VecEnv of ``n_games`` games with one slot per drone (``num_envs = n_games * K``).
+
+    Example: ``slot_vec_env(256, n_agents=9, directional=True, action_type="discrete")``.
+    """
+    return RelaySlotVecEnv(
+        n_games, config, action_type, observation, with_global_state, seed, **game_params
+    )
+
+
+def game_vec_env(
+    n_games: int,
+    config: RelayConfig | None = None,
+    action_type: str = "continuous",
+    seed: int | None = None,
+    **game_params: Any,
+) -> RelayGameVecEnv:
+    """An SB3 VecEnv of ``n_games`` centralized games (global state in, joint action out)."""
+    return RelayGameVecEnv(n_games, config, action_type, seed, **game_params)

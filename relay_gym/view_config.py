@@ -1,0 +1,48 @@
+"""Game parameters of the multi-agent views: a RelayConfig, or its fields as keyword arguments."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from relay_gym.config import RelayConfig, config_field_names
+
+
+def config_from_kwargs(
+    config: RelayConfig | None, game_kwargs: dict[str, Any], where: str
+) -> RelayConfig:
+    """The game's config: ``config`` itself, or a RelayConfig built from ``game_kwargs``.
+
+    ``game_kwargs`` may hold only RelayConfig fields (``n_agents``, ``directional``, ...), and not
+    together with ``config``; anything else is a ``ValueError`` naming ``where`` and the keys.
+    """
+    allowed = config_field_names()
+    unknown = sorted(set(game_kwargs) - set(allowed))
+    if unknown:
+        raise ValueError(
+            f"{where}: unknown keyword arguments {unknown}; game parameters are {list(allowed)}"
+        )
+    if config is not None:
+        if not isinstance(config, RelayConfig):
+            raise ValueError(f"{where}.config: got {type(config).__name__}; expected RelayConfig")
+        if game_kwargs:
+            raise ValueError(
+                f"{where}: got config and game parameters {sorted(game_kwargs)}; give one of them"
+            )
+        return config
+    return RelayConfig(**game_kwargs)
+
+
+def agent_names(n_agents: int) -> list[str]:
+    """The agent IDs ``drone_0 .. drone_{K-1}``."""
+    return [f"drone_{k}" for k in range(n_agents)]
+
+
+def metrics_as_python(metrics: dict[str, Any], j: int) -> dict[str, float | int | bool]:
+    """Entry ``j`` of the engine's batched episode metrics as plain Python scalars."""
+    return {
+        "success": bool(metrics["success"][j]),
+        "T_del": int(metrics["T_del"][j]),
+        "D_tot": float(metrics["D_tot"][j]),
+        "V": float(metrics["V"][j]),
+        "budget": float(metrics["budget"][j]),
+    }

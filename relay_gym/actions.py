@@ -70,14 +70,18 @@ class ActionDecoder:
         self._turns = np.array([-config.sigma_phi, 0.0, config.sigma_phi])
         self.n_choices = n_discrete_actions(config)
 
-    def decode(self, actions: object, n: int) -> tuple[np.ndarray, np.ndarray | None]:
-        """(dp, dphi) for a batch of ``n`` joint actions."""
+    def decode(self, actions: object, n: int | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """(dp, dphi) for a batch of ``n`` joint actions, or for one unbatched joint action
+        (shape (K, ...)) when ``n`` is None; the results always carry the batch axis."""
         K = self.config.n_agents
         arr = np.asarray(actions)
+        batch = () if n is None else (n,)
         if self.action_type == "continuous":
-            shape = (n, K, self.config.action_dim)
+            shape = batch + (K, self.config.action_dim)
             if arr.shape != shape:
                 raise ValueError(f"{self.name}: got shape {arr.shape}; expected {shape}")
+            if n is None:
+                arr = arr[None]
             if arr.dtype.kind not in "fiu":
                 raise ValueError(f"{self.name}: got dtype {arr.dtype}; expected a float array")
             arr = arr.astype(np.float64, copy=False)
@@ -86,9 +90,11 @@ class ActionDecoder:
             dp = self.config.sigma_p * arr[..., :2]
             dphi = self.config.sigma_phi * arr[..., 2] if self.config.directional else None
             return dp, dphi
-        shape = (n, K)
+        shape = batch + (K,)
         if arr.shape != shape:
             raise ValueError(f"{self.name}: got shape {arr.shape}; expected {shape}")
+        if n is None:
+            arr = arr[None]
         if arr.dtype.kind == "f":
             if not np.isfinite(arr).all() or not np.all(arr == np.round(arr)):
                 raise ValueError(f"{self.name}: got non-integer values; expected integers")

@@ -7,7 +7,7 @@ The derived budget (from the project's own baseline, any K) plugs in through
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -90,7 +90,9 @@ class RelayConfig:
     def _check_real(self, name: str, lower: float, strict: bool) -> None:
         value = getattr(self, name)
         rel = ">" if strict else ">="
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        ok = (
+            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        )
         if ok:
             ok = value > lower if strict else value >= lower
         if not ok:

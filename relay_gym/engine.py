@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from relay_gym.budget import budget_values
-from relay_gym.comms import link_succeeds, wrap_angle, array_gain
+from relay_gym.comms import array_gain, link_succeeds, wrap_angle
 from relay_gym.config import RelayConfig
-from relay_gym.initial_states import JAMMER_AREA_RADIUS, InitialStates, distance_to_segment
+from relay_gym.initial_states import JAMMER_AREA_RADIUS, InitialStates
 
 _STATE_FIELDS = (
     "R", "budget", "pos", "phi", "holds", "w", "jam_pos", "jam_vel", "t",
@@ -95,7 +95,8 @@ class RelayEngine:
             )
         if states.n_agents != self.n_agents:
             raise ValueError(
-                f"RelayEngine.reset: states have K={states.n_agents}; the engine has K={self.n_agents}"
+                f"RelayEngine.reset: states have K={states.n_agents}; "
+                f"the engine has K={self.n_agents}"
             )
         if idx.shape[0] == 0:
             return
@@ -159,39 +160,51 @@ class RelayEngine:
         if cfg.directional and dphi is not None:
             dphi = np.asarray(dphi, dtype=np.float64)
             if dphi.shape != (n, K):
-                raise ValueError(f"RelayEngine.step: dphi has shape {dphi.shape}; expected {(n, K)}")
+                raise ValueError(
+                    f"RelayEngine.step: dphi has shape {dphi.shape}; expected {(n, K)}"
+                )
             if not np.isfinite(dphi).all():
                 raise ValueError("RelayEngine.step: dphi contains NaN or infinite values")
         else:
             dphi = None
 
-        active = self.active
-        delivered_before = self.w == 1
-        # 1. clip (inactive games do not move)
-        norm2 = np.einsum("nkd,nkd->nk", dp, dp)
-        too_long = norm2 > cfg.sigma_p**2
-        if too_long.any():
-            dp = dp * np.where(too_long, cfg.sigma_p / np.sqrt(np.where(too_long, norm2, 1.0)), 1.0)[..., None]
-            norm2 = np.where(too_long, cfg.sigma_p**2, norm2)
+        active = (self.w == 0) & (self.t < self.max_steps)
         all_active = bool(active.all())
+        delivered_before = self.w == 1
+        # 1. clip onto the ball of radius sigma_p (inactive games do not move)
+        norm2 = (dp * dp).sum(axis=2)  # (n, K)
+        s2 = cfg.sigma_p * cfg.sigma_p
+        if norm2.max() > s2:
+            too_long = norm2 > s2
+            dp = (
+                dp
+                * np.where(too_long, cfg.sigma_p / np.sqrt(np.maximum(norm2, s2)), 1.0)[..., None]
+            )
+            norm2 = np.minimum(norm2, s2)
         if not all_active:
             dp = dp * active[:, None, None]
             norm2 = norm2 * active[:, None]
         # 2. move
         self.pos += dp
         if dphi is not None:
-            dphi = np.clip(dphi, -cfg.sigma_phi, cfg.sigma_phi)
+            dphi = np.minimum(np.maximum(dphi, -cfg.sigma_phi), cfg.sigma_phi)
             if not all_active:
                 dphi = dphi * active[:, None]
             self.phi = np.mod(self.phi + dphi, 2 * np.pi)
         if cfg.noise_pos > 0 or cfg.noise_phi > 0:
             self._add_noise(active, rng)
-        # 3. jammer
+        # 3. jammer: reflect its displacement when it is outside C, then move
         if cfg.jammer:
-            outside = distance_to_segment(self.jam_pos[:, None, :], self.R)[:, 0] > JAMMER_AREA_RADIUS * cfg.r_com
-            flip = outside & active
-            self.jam_vel[flip] *= -1.0
-            self.jam_pos += self.jam_vel * active[:, None]
+            jx, jy = self.jam_pos[:, 0], self.jam_pos[:, 1]
+            gap_x = jx - np.minimum(np.maximum(jx, 0.0), self.R)
+            outside = gap_x * gap_x + jy * jy > (JAMMER_AREA_RADIUS * cfg.r_com) ** 2
+            if not all_active:
+                outside &= active
+            self.jam_vel[outside] *= -1.0
+            if all_active:
+                self.jam_pos += self.jam_vel
+            else:
+                self.jam_pos += self.jam_vel * active[:, None]
         # 4. messages, with the holders from before this step
         heard = self._heard_by(self.holds)  # (n, K + 1): drones, then the receiver
         if not all_active:
@@ -201,16 +214,22 @@ class RelayEngine:
         # reward and bookkeeping
         cost = cfg.c_pos * norm2.sum(axis=1)
         if dphi is not None:
-            cost = cost + cfg.c_phi * np.einsum("nk,nk->n", dphi, dphi)
-        reward = -cost + cfg.gamma * self.budget * delivered_now
+            cost += cfg.c_phi * (dphi * dphi).sum(axis=1)
+        reward = -cost
+        if delivered_now.any():
+            reward += cfg.gamma * self.budget * delivered_now
         self.disc_cost += self.discount * cost
         self.path_length += np.sqrt(norm2).sum(axis=1)
-        self.discount = np.where(active, self.discount * cfg.gamma, self.discount)
+        if all_active:
+            self.discount *= cfg.gamma
+        else:
+            self.discount[active] *= cfg.gamma
         self.t += active
-        self.t_del[delivered_now] = self.t[delivered_now]
-        # 5. end of game
-        self.w[delivered_before] = 2
-        self.w[delivered_now] = 1
+        if delivered_now.any():
+            self.t_del[delivered_now] = self.t[delivered_now]
+            self.w[delivered_now] = 1
+        if delivered_before.any():
+            self.w[delivered_before] = 2
         truncated = active & ~delivered_now & (self.t >= self.max_steps)
         return StepResult(reward=reward, cost=cost, terminated=delivered_now, truncated=truncated)
 
@@ -227,20 +246,23 @@ class RelayEngine:
         rx[:, K, 0] = self.R
         rx[:, K, 1] = 0.0
         delta = rx[:, None, :, :] - tx[:, :, None, :]  # (n, tx, rx, 2)
-        dist2 = np.einsum("ntrd,ntrd->ntr", delta, delta)
-        gain = np.ones((n, K + 1, K + 1))
+        dx, dy = delta[..., 0], delta[..., 1]
+        dist2 = dx * dx + dy * dy  # (n, tx, rx)
         if cfg.directional:
-            theta = np.arctan2(delta[:, 1:, :, 1], delta[:, 1:, :, 0]) - self.phi[:, :, None]
+            gain = np.ones((n, K + 1, K + 1))
+            theta = np.arctan2(dy[:, 1:], dx[:, 1:]) - self.phi[:, :, None]
             gain[:, 1:, :] = array_gain(wrap_angle(theta), cfg.n_elements)
+        else:
+            gain = 1.0
         jam_dist2 = None
         if cfg.jammer:
             dj = rx - self.jam_pos[:, None, :]
-            jam_dist2 = np.einsum("nrd,nrd->nr", dj, dj)[:, None, :]
+            jam_dist2 = (dj * dj).sum(axis=2)[:, None, :]  # (n, 1, rx)
         ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
-        sending = np.empty((n, K + 1), dtype=bool)
+        sending = np.empty((n, K + 1, 1), dtype=bool)
         sending[:, 0] = True
-        sending[:, 1:] = holders
-        return np.any(ok & sending[:, :, None], axis=1)
+        sending[:, 1:, 0] = holders
+        return (ok & sending).any(axis=1)
 
     def _add_noise(self, active: np.ndarray, rng: np.random.Generator | None) -> None:
         if rng is None:

@@ -12,8 +12,9 @@ jammer point (n, 2 uniforms), jammer heading offset (n).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,7 @@ class InitialStates:
     def n_agents(self) -> int:
         return int(self.agent_pos.shape[1])
 
-    def subset(self, index: Any) -> "InitialStates":
+    def subset(self, index: Any) -> InitialStates:
         """The states at ``index`` (an int, slice, mask or index array), still batched."""
         idx = np.arange(len(self))[index]
         idx = np.atleast_1d(idx)
@@ -63,7 +64,7 @@ class InitialStates:
         }
 
     @staticmethod
-    def concatenate(parts: list["InitialStates"]) -> "InitialStates":
+    def concatenate(parts: list[InitialStates]) -> InitialStates:
         """One batch from several."""
         return InitialStates(
             R=np.concatenate([p.R for p in parts]),

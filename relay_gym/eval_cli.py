@@ -23,8 +23,9 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from relay_gym.budget import budget_values
 from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.evaluation.policies import policy_descriptions, policy_names
+from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
 from relay_gym.evaluation.summary import format_table, summarize, write_summary
@@ -246,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / (
             f"{_states_tag(args)}_h{args.horizon_factor:g}_{args.budget}"
         )  # fmt: skip
+        for job in jobs:  # fail early, before any folder is written
+            budget_values(job.config, float(job.config.n_agents))  # a derived budget: made here
+            make_policy(job.policy, job.config, args.policy_seed)
         results = open_run_folder(out, identity, request)
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")

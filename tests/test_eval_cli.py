@@ -269,3 +269,20 @@ def test_baseline_through_the_cli_delivers_everywhere(tmp_path):
     assert all(r["success"] == "1" for r in rows)
     summary = _read_csv(out / "summary.csv")
     assert len(summary) == 8 and all(float(s["success_rate"]) == 1.0 for s in summary)
+
+
+def test_a_policy_that_cannot_be_made_fails_before_the_folder_is_written(tmp_path, capsys):
+    from relay_gym.evaluation import policies
+
+    def broken(config, seed):
+        raise ValueError("policy 'broken': its package is missing")
+
+    policies.register_policy("broken", broken, "for this test")
+    try:
+        with pytest.raises(SystemExit) as exc:
+            eval_cli.main(["--policy", "broken", "--out", str(tmp_path / "o"), "--no-progress"])
+    finally:
+        del policies._REGISTRY["broken"]
+    assert exc.value.code == 2
+    assert "its package is missing" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

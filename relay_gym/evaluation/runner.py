@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
@@ -133,7 +134,7 @@ def run_chunks(
 def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) -> int:
     written = 0
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
     try:
         pending = {pool.submit(play_chunk, c): c for c in todo}
         while pending:
@@ -145,3 +146,8 @@ def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) 
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return written
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the main process, which stops the run cleanly."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -1,0 +1,187 @@
+"""The baseline executor: turns relay plans into actions, step by step, from the real engine state.
+
+Rules (one step, every game at once; "stage" = the highest chain position whose drone holds the
+message, -1 before the retriever holds it):
+
+* Passive drones, and chain drones that have passed the message on (position < stage), stay
+  and keep their antenna still: they pay nothing.
+* The retriever, before it holds the message, flies to its retrieval point; in jammed scenarios
+  it heads straight for the sender instead (the jammer shrinks the range, so the retrieval point
+  is no promise). Once at its retrieval point without the message it flies on to the sender.
+* Chain drones that wait for the message fly at sigma_p to their relay point and wait there.
+* The carrier (the drone at the stage) flies towards its target (the next drone's relay point, or
+  the receiver for the last one) until it is within R_com of it. When it is there and the link
+  has not succeeded (next drone late, jammer, antenna), it flies on towards the next drone's
+  *actual* position (or the receiver) until the hand-over happens; at distance 0 every link
+  succeeds, so the chain cannot stall forever.
+* Motion steps are sigma_p long, shortened to land exactly on a goal.
+* Directional scenarios: every chain drone that still has to transmit turns its antenna towards
+  its next receiver (the next drone's relay point; for the carrier, the next drone's actual
+  position or the receiver), at most sigma_phi per step and as late as it can (deferred steering):
+  with L a lower bound on the steps until its hand-over (its own flight plus the carrying distances
+  of the drones before it, one step per hand-over at least), it turns
+  clip(|delta| - (L - 1) sigma_phi, 0, sigma_phi) this step, so the last turns are full ones and
+  it is aligned when the hand-over can first happen.
+* Re-planning: every plan has a deadline (1.5 times its own estimate of the steps it needs, plus
+  ``REPLAN_SLACK``); a game still undelivered at its deadline is re-planned from its current state
+  (holders count as retrieved), with a new deadline.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from relay_gym.baseline.planner import Plan, plan_games
+from relay_gym.comms import wrap_angle
+from relay_gym.engine import RelayEngine
+
+#: Steps added to 1.5 x a plan's estimated duration before it is re-planned.
+REPLAN_SLACK = 10
+_AT = 1e-9
+
+
+def _toward(frm: np.ndarray, to: np.ndarray, stop: np.ndarray | float, step: float) -> np.ndarray:
+    """Displacement (..., 2) from ``frm`` towards ``to`` that ends ``stop`` short of it, at most
+    ``step`` long; zero when already within ``stop``."""
+    delta = to - frm
+    dist = np.hypot(delta[..., 0], delta[..., 1])
+    length = np.clip(dist - stop, 0.0, step)
+    scale = np.where(dist > 0, length / np.where(dist > 0, dist, 1.0), 0.0)
+    return delta * scale[..., None]
+
+
+class PlanExecutor:
+    """Holds the plans of the n games of one engine and computes their actions."""
+
+    def __init__(self, engine: RelayEngine) -> None:
+        self.engine = engine
+        cfg = engine.config
+        n, K = engine.n_envs, engine.n_agents
+        self.chain = np.full((n, K), -1, dtype=np.int64)
+        self.rank = np.full((n, K), -1, dtype=np.int64)
+        self.point = np.zeros((n, K, 2))
+        self.length = np.ones(n, dtype=np.int64)
+        self.deadline = np.zeros(n, dtype=np.int64)
+        self.n_replans = np.zeros(n, dtype=np.int64)
+        self._jam = cfg.jammer
+        self._dir = cfg.directional
+
+    # ------------------------------------------------------------------ planning
+    def plan(self, index: np.ndarray) -> None:
+        """Plan games ``index`` (int array) from their current engine state."""
+        idx = np.asarray(index, dtype=np.int64)
+        if idx.size == 0:
+            return
+        eng = self.engine
+        cfg = eng.config
+        p = plan_games(eng.pos[idx], eng.R[idx], eng.holds[idx], cfg.r_com)
+        self._store(idx, p)
+
+    def _store(self, idx: np.ndarray, p: Plan) -> None:
+        eng = self.engine
+        cfg = eng.config
+        self.chain[idx] = p.chain
+        self.rank[idx] = p.rank
+        self.point[idx] = p.point
+        self.length[idx] = p.length
+        # estimate: every drone's flight to its point, then the carrying distance, 1 step / hop
+        fly = np.hypot(*np.moveaxis(p.point - eng.pos[idx], -1, 0))  # (m, K)
+        fly = np.where(p.rank >= 0, fly, 0.0).max(axis=1)
+        est = np.ceil((fly + p.distance) / cfg.sigma_p) + p.length + 1
+        self.deadline[idx] = eng.t[idx] + np.ceil(1.5 * est).astype(np.int64) + REPLAN_SLACK
+
+    # ------------------------------------------------------------------ acting
+    def actions(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """(dp (n, K, 2), dphi (n, K) or None) for the current engine state."""
+        eng = self.engine
+        cfg = eng.config
+        n, K = eng.n_envs, eng.n_agents
+        late = eng.active & (eng.t >= self.deadline)
+        if late.any():
+            idx = np.flatnonzero(late)
+            self.n_replans[idx] += 1
+            self.plan(idx)
+        g = np.arange(n)
+        pos, rank, chain = eng.pos, self.rank, self.chain
+        sp, rc = cfg.sigma_p, cfg.r_com
+        in_chain = rank >= 0
+        stage = np.where(eng.holds & in_chain, rank, -1).max(axis=1)  # (n,)
+        pr = np.zeros((n, 2))
+        pr[:, 0] = eng.R
+        # next drone of every chain drone (-1: the receiver), its relay point and position
+        nxt_rank = rank + 1
+        has_next = in_chain & (nxt_rank < self.length[:, None])
+        nxt = np.where(
+            has_next, np.take_along_axis(chain, np.clip(nxt_rank, 0, K - 1), axis=1), -1
+        )
+        nxt_c = np.clip(nxt, 0, K - 1)
+        nxt_point = np.where(has_next[..., None], self.point[g[:, None], nxt_c], pr[:, None])
+        nxt_pos = np.where(has_next[..., None], pos[g[:, None], nxt_c], pr[:, None])
+        st = stage[:, None]
+        carrier = in_chain & (rank == st)
+        waiting = in_chain & (rank > st)
+        # carrier: to its target until within r_com, then on to the actual next receiver
+        d_tgt = np.hypot(*np.moveaxis(nxt_point - pos, -1, 0))
+        arrived = d_tgt <= rc * (1 + 1e-9) + _AT
+        dp_carry = np.where(
+            arrived[..., None], _toward(pos, nxt_pos, 0.0, sp), _toward(pos, nxt_point, rc, sp)
+        )
+        # waiting drones: to the relay point; the retriever: retrieval point or the sender
+        retriever = waiting & (rank == 0)
+        d_pt = np.hypot(*np.moveaxis(self.point - pos, -1, 0))
+        to_sender = retriever & ((d_pt <= _AT) | self._jam)
+        goal = np.where(to_sender[..., None], 0.0, self.point)
+        dp_wait = _toward(pos, goal, 0.0, sp)
+        dp = np.where(carrier[..., None], dp_carry, np.where(waiting[..., None], dp_wait, 0.0))
+        dphi = self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt) if self._dir else None
+        return dp, dphi
+
+    def _steer(
+        self,
+        stage: np.ndarray,
+        carrier: np.ndarray,
+        waiting: np.ndarray,
+        nxt_point: np.ndarray,
+        nxt_pos: np.ndarray,
+        d_tgt: np.ndarray,
+        d_pt: np.ndarray,
+    ) -> np.ndarray:
+        """Deferred antenna turns (n, K) of the chain drones that still have to transmit."""
+        eng = self.engine
+        cfg = eng.config
+        n, K = eng.n_envs, eng.n_agents
+        sp, rc, sphi = cfg.sigma_p, cfg.r_com, cfg.sigma_phi
+        pos = eng.pos
+        g = np.arange(n)
+        # aim: carrier at the actual next receiver; waiting drones from their relay point
+        aim_from = np.where(carrier[..., None], pos, self.point)
+        aim_to = np.where(carrier[..., None], nxt_pos, nxt_point)
+        delta = aim_to - aim_from
+        want = np.arctan2(delta[..., 1], delta[..., 0])
+        turn = wrap_angle(want - eng.phi)
+        # lower bound L on the steps until each drone's hand-over, along the chain
+        carry = np.maximum(0.0, np.hypot(*np.moveaxis(nxt_point - self.point, -1, 0)) - rc)
+        own = np.maximum(1.0, np.ceil(carry / sp - 1e-9))  # (n, K) by drone
+        bound = np.zeros((n, K))
+        acc = np.zeros(n)
+        for r in range(K):
+            j = self.chain[:, r]
+            on = j >= 0
+            jc = np.clip(j, 0, K - 1)
+            if r == 0:
+                first = np.where(
+                    stage >= 0, 0.0, np.ceil(d_pt[g, jc] / sp - 1e-9)
+                )  # retriever still flying to its retrieval point
+                acc = first
+            is_carrier = carrier[g, jc]
+            here = np.where(
+                is_carrier,
+                np.maximum(1.0, np.ceil(np.maximum(0.0, d_tgt[g, jc] - rc) / sp - 1e-9)),
+                acc + own[g, jc],
+            )
+            acc = np.where(on & (r >= np.maximum(stage, 0)), here, acc)
+            bound[g[on], jc[on]] = acc[on]
+        amount = np.clip(np.abs(turn) - (bound - 1.0) * sphi, 0.0, sphi)
+        amount = np.minimum(amount, np.abs(turn))
+        active = carrier | waiting
+        return np.where(active, np.sign(turn) * amount, 0.0)

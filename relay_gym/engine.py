@@ -80,6 +80,11 @@ class RelayEngine:
         self.path_length = np.zeros(n)
         self.t_del = np.full(n, -1, dtype=np.int64)
         self.w[:] = 2  # no game is active before its first reset
+        # link buffers, reused every step: constant rows are set once
+        self._tx = np.zeros((n, K + 1, 2))  # sender, then drones
+        self._rx = np.zeros((n, K + 1, 2))  # drones, then receiver (R, 0)
+        self._sending = np.ones((n, K + 1, 1), dtype=bool)  # the sender always sends
+        self._gain = np.ones((n, K + 1, K + 1)) if config.directional else 1.0
 
     # ------------------------------------------------------------------ reset
     def reset(self, states: InitialStates, index: Any = None) -> None:
@@ -101,6 +106,7 @@ class RelayEngine:
         if idx.shape[0] == 0:
             return
         self.R[idx] = states.R
+        self._rx[idx, self.n_agents, 0] = states.R  # the receiver base
         self.budget[idx] = budget_values(self.config, states.R)
         self.pos[idx] = states.agent_pos
         self.phi[idx] = np.mod(states.agent_phi, 2 * np.pi)
@@ -211,12 +217,13 @@ class RelayEngine:
             heard &= active[:, None]
         self.holds |= heard[:, :K]
         delivered_now = heard[:, K]
+        any_delivered = bool(delivered_now.any())
         # reward and bookkeeping
         cost = cfg.c_pos * norm2.sum(axis=1)
         if dphi is not None:
             cost += cfg.c_phi * (dphi * dphi).sum(axis=1)
         reward = -cost
-        if delivered_now.any():
+        if any_delivered:
             reward += cfg.gamma * self.budget * delivered_now
         self.disc_cost += self.discount * cost
         self.path_length += np.sqrt(norm2).sum(axis=1)
@@ -225,7 +232,7 @@ class RelayEngine:
         else:
             self.discount[active] *= cfg.gamma
         self.t += active
-        if delivered_now.any():
+        if any_delivered:
             self.t_del[delivered_now] = self.t[delivered_now]
             self.w[delivered_now] = 1
         if delivered_before.any():
@@ -237,30 +244,23 @@ class RelayEngine:
         """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
         a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
         cfg = self.config
-        n, K = self.n_envs, self.n_agents
-        tx = np.empty((n, K + 1, 2))  # sender, then drones
-        tx[:, 0] = 0.0
+        K = self.n_agents
+        tx, rx = self._tx, self._rx
         tx[:, 1:] = self.pos
-        rx = np.empty((n, K + 1, 2))  # drones, then receiver
         rx[:, :K] = self.pos
-        rx[:, K, 0] = self.R
-        rx[:, K, 1] = 0.0
         delta = rx[:, None, :, :] - tx[:, :, None, :]  # (n, tx, rx, 2)
         dx, dy = delta[..., 0], delta[..., 1]
         dist2 = dx * dx + dy * dy  # (n, tx, rx)
+        gain = self._gain
         if cfg.directional:
-            gain = np.ones((n, K + 1, K + 1))
             theta = np.arctan2(dy[:, 1:], dx[:, 1:]) - self.phi[:, :, None]
             gain[:, 1:, :] = array_gain(wrap_angle(theta), cfg.n_elements)
-        else:
-            gain = 1.0
         jam_dist2 = None
         if cfg.jammer:
             dj = rx - self.jam_pos[:, None, :]
             jam_dist2 = (dj * dj).sum(axis=2)[:, None, :]  # (n, 1, rx)
         ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
-        sending = np.empty((n, K + 1, 1), dtype=bool)
-        sending[:, 0] = True
+        sending = self._sending
         sending[:, 1:, 0] = holders
         return (ok & sending).any(axis=1)
 
@@ -307,3 +307,4 @@ class RelayEngine:
             if value.shape != getattr(self, name).shape:
                 raise ValueError(f"RelayEngine.restore: {name} has shape {value.shape}")
             setattr(self, name, value.copy())
+        self._rx[:, self.n_agents, 0] = self.R

@@ -33,7 +33,7 @@ Termination of every drone on delivery; truncation of every drone at t = T_max w
 The infos of that last step carry ``episode_metrics`` (success, T_del, D_tot, V, budget).
 
 ## Arguments
-``parallel_env(config=None, action_type="continuous", observation="local", **game_params)``,
+``parallel_env(*, config=None, action_type="continuous", observation="local", **game_params)``,
 ``game_params`` being RelayConfig fields (``n_agents``, ``directional``, ``jammer``, ...).
 """
 
@@ -67,6 +67,7 @@ class RelayParallelEnv(ParallelEnv):
 
     def __init__(
         self,
+        *,
         config: RelayConfig | None = None,
         action_type: str = "continuous",
         observation: str = "local",
@@ -90,7 +91,6 @@ class RelayParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(
             -np.inf, np.inf, (global_state_size(self.config),), dtype=np.float32
         )
-        self.max_cycles = self.config.max_steps
 
     def observation_space(self, agent: str) -> spaces.Space:
         """The observation space of ``agent`` (the same object at every call)."""
@@ -170,6 +170,7 @@ class RelayParallelEnv(ParallelEnv):
 
 
 def parallel_env(
+    *,
     config: RelayConfig | None = None,
     action_type: str = "continuous",
     observation: str = "local",
@@ -179,4 +180,6 @@ def parallel_env(
 
     Example: ``parallel_env(n_agents=5, directional=True, jammer=True, action_type="discrete")``.
     """
-    return RelayParallelEnv(config, action_type, observation, **game_params)
+    return RelayParallelEnv(
+        config=config, action_type=action_type, observation=observation, **game_params
+    )

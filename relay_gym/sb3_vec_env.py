@@ -254,6 +254,7 @@ class RelaySlotVecEnv(_RelayBatchVecEnv):
     def __init__(
         self,
         n_games: int,
+        *,
         config: RelayConfig | None = None,
         action_type: str = "continuous",
         observation: str = "local",
@@ -316,6 +317,7 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
     def __init__(
         self,
         n_games: int,
+        *,
         config: RelayConfig | None = None,
         action_type: str = "continuous",
         seed: int | None = None,
@@ -340,6 +342,7 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
 
 def slot_vec_env(
     n_games: int,
+    *,
     config: RelayConfig | None = None,
     action_type: str = "continuous",
     observation: str = "local",
@@ -352,16 +355,25 @@ def slot_vec_env(
     Example: ``slot_vec_env(256, n_agents=9, directional=True, action_type="discrete")``.
     """
     return RelaySlotVecEnv(
-        n_games, config, action_type, observation, with_global_state, seed, **game_params
+        n_games,
+        config=config,
+        action_type=action_type,
+        observation=observation,
+        with_global_state=with_global_state,
+        seed=seed,
+        **game_params,
     )
 
 
 def game_vec_env(
     n_games: int,
+    *,
     config: RelayConfig | None = None,
     action_type: str = "continuous",
     seed: int | None = None,
     **game_params: Any,
 ) -> RelayGameVecEnv:
     """An SB3 VecEnv of ``n_games`` centralized games (global state in, joint action out)."""
-    return RelayGameVecEnv(n_games, config, action_type, seed, **game_params)
+    return RelayGameVecEnv(
+        n_games, config=config, action_type=action_type, seed=seed, **game_params
+    )

@@ -3,6 +3,9 @@ equality of trajectories with the engine and the PettingZoo view, and SB3's chec
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import gymnasium
 import numpy as np
 import pytest
@@ -261,3 +264,12 @@ def test_sb3_check_env_on_the_centralized_env(env_id: str) -> None:
     env = gymnasium.make(env_id)
     check_env(env.unwrapped, warn=True)
     check_env(env, warn=True)
+
+
+def test_core_package_imports_without_sb3_or_pettingzoo() -> None:
+    code = (
+        "import sys, relay_gym, relay_gym.observations, relay_gym.view_config\n"
+        "heavy = {'stable_baselines3', 'torch', 'pettingzoo'} & set(sys.modules)\n"
+        "assert not heavy, heavy\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -37,7 +37,7 @@ All slots share one engine, so ``get_attr`` / ``set_attr`` / ``env_method`` act 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -207,8 +207,12 @@ class _RelayBatchVecEnv(VecEnv):
         if indices is None:
             return list(range(self.num_envs))
         if isinstance(indices, (int, np.integer)):
-            return [int(indices)]
-        return [int(i) for i in indices] if isinstance(indices, Iterable) else list(indices)
+            indices = [indices]
+        idx = [int(i) for i in indices]
+        bad = [i for i in idx if not 0 <= i < self.num_envs]
+        if bad:
+            raise ValueError(f"indices: got {bad}; allowed: 0..{self.num_envs - 1}")
+        return idx
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attribute for each slot: per-slot for ``game_index`` / ``agent_index``, else the

@@ -63,6 +63,7 @@ class PlanExecutor:
         self.length = np.ones(n, dtype=np.int64)
         self.deadline = np.zeros(n, dtype=np.int64)
         self.n_replans = np.zeros(n, dtype=np.int64)
+        self.waited = np.zeros((n, K), dtype=bool)  # at its point last step, still no message
         self._jam = cfg.jammer
         self._dir = cfg.directional
 
@@ -83,6 +84,7 @@ class PlanExecutor:
         self.chain[idx] = p.chain
         self.rank[idx] = p.rank
         self.point[idx] = p.point
+        self.waited[idx] = False
         self.length[idx] = p.length
         # estimate: every drone's flight to its point, then the carrying distance, 1 step / hop
         fly = np.hypot(*np.moveaxis(p.point - eng.pos[idx], -1, 0))  # (m, K)
@@ -122,14 +124,17 @@ class PlanExecutor:
         waiting = in_chain & (rank > st)
         # carrier: to its target until within r_com, then on to the actual next receiver
         d_tgt = np.hypot(*np.moveaxis(nxt_point - pos, -1, 0))
-        arrived = d_tgt <= rc * (1 + 1e-9) + _AT
+        reach = rc
+        arrived = d_tgt <= reach * (1 + 1e-9) + _AT
         dp_carry = np.where(
-            arrived[..., None], _toward(pos, nxt_pos, 0.0, sp), _toward(pos, nxt_point, rc, sp)
+            arrived[..., None], _toward(pos, nxt_pos, 0.0, sp), _toward(pos, nxt_point, reach, sp)
         )
         # waiting drones: to the relay point; the retriever: retrieval point or the sender
         retriever = waiting & (rank == 0)
         d_pt = np.hypot(*np.moveaxis(self.point - pos, -1, 0))
-        to_sender = retriever & ((d_pt <= _AT) | self._jam)
+        at_point = retriever & (d_pt <= _AT)
+        to_sender = retriever & ((at_point & self.waited) | self._jam)
+        self.waited = at_point
         goal = np.where(to_sender[..., None], 0.0, self.point)
         dp_wait = _toward(pos, goal, 0.0, sp)
         dp = np.where(carrier[..., None], dp_carry, np.where(waiting[..., None], dp_wait, 0.0))

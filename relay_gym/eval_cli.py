@@ -28,7 +28,7 @@ from relay_gym.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
-from relay_gym.evaluation.summary import format_table, summarize, write_summary
+from relay_gym.evaluation.summary import format_markdown, format_table, summarize, write_summary
 from relay_gym.states import EVAL_BASE_SEED, EVAL_SET_SIZE, evaluation_states, load_states
 
 #: Where runs go when --out is not given (relative to the working directory).
@@ -141,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the summary as a Markdown table as well"
+    )
     return parser
 
 
@@ -276,6 +279,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = summarize(read_results(out / RESULTS_NAME), groups)
     write_summary(out / "summary.csv", rows)
     print(format_table(rows))
+    if args.markdown:
+        print(format_markdown(rows))
     print(
         f"relay-eval: played {written} episodes in {elapsed:.1f} s "
         f"({n_states - written} already in the folder). Results: {out / RESULTS_NAME}, "

@@ -45,7 +45,7 @@ def test_passive_on_hand_states(tmp_path, capsys):
     _hand_states(states)
     out = tmp_path / "run"
     argv = ["--policy", "passive", "--scenario", "iso", "dir", "--states", str(states)]
-    assert eval_cli.main(argv + ["--out", str(out), "--no-progress"]) == 0
+    assert eval_cli.main(argv + ["--out", str(out), "--no-progress", "--markdown"]) == 0
     rows = _read_csv(out / "results.csv")
     assert list(rows[0]) == ["idx", "K", "scenario", "policy", "R", "success", "T_del", "D_tot",
                              "V", "budget"]  # fmt: skip
@@ -76,6 +76,8 @@ def test_passive_on_hand_states(tmp_path, capsys):
         assert float(s["D_tot_mean"]) == 0.0
     printed = capsys.readouterr().out
     assert "50.00" in printed and str(out / "results.csv") in printed
+    v_half = f"{0.5 * 0.99**2 * budget2:.4f}"
+    assert f"| dir | 1 | passive | 2 | 50.00 | {v_half} | {v_half} | 2.00 | 0.00 |" in printed
     run = json.loads((out / "run.json").read_text())
     assert run["identity"]["states"]["source"] == "file"
     assert run["identity"]["horizon_factor"] == 1.5

@@ -288,3 +288,20 @@ def test_a_policy_that_cannot_be_made_fails_before_the_folder_is_written(tmp_pat
     assert exc.value.code == 2
     assert "its package is missing" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_console_script_runs(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / "relay-eval"
+    if not script.exists():
+        pytest.skip("the relay-eval console script is not installed in this environment")
+    out = tmp_path / "run"
+    argv = [str(script), "--policy", "passive", "--scenario", "iso", "--agents", "2",
+            "--n-states", "3", "--out", str(out), "--no-progress"]  # fmt: skip
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert len(_lines(out / "results.csv")) == 3
+    assert "relay-eval: played 3 episodes" in done.stdout

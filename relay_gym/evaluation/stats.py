@@ -1,0 +1,335 @@
+"""Statistics of per-state results: point estimates, stratified bootstrap intervals, paired
+comparisons with the baseline (numpy only, seeded).
+
+Point estimates
+---------------
+``mean``, ``median`` and ``iqm``, the interquartile mean of rliable (Agarwal et al. 2021): the
+mean of the middle 50% of the sorted values. With n values, sorted value i (0-based) stands for
+the quantile interval [i / n, (i + 1) / n]; its weight is the length of that interval's overlap
+with [0.25, 0.75], divided by 0.5. When n is divisible by 4 this drops exactly the lowest and
+highest n / 4 values (IQM of 1..8 = mean of 3, 4, 5, 6 = 4.5); otherwise the two boundary
+values enter with fractional weights (IQM of 1..5 = (0.15 * 2 + 0.2 * 3 + 0.15 * 4) / 0.5 = 3).
+
+Confidence intervals
+--------------------
+Percentile intervals of a stratified bootstrap: each resample draws, within every stratum, as
+many states (with replacement) as the stratum holds, so the mix of strata (for instance the
+dense and sparse games, or the R-bins of :func:`r_bins`) is the same in every resample. The
+interval is the (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of the statistic over
+``n_resamples`` resamples (default 2,000), drawn from ``np.random.default_rng(seed)`` (default
+seed 0), so the same call gives the same interval. A constant sample has a zero-width interval;
+so does a stratified sample that is constant within each stratum.
+
+Paired comparisons
+------------------
+For a policy and the baseline played on the same states, the difference per state is
+``policy - baseline``; its mean (with its bootstrap interval, resampling states, so pairs stay
+together) is the mean paired difference. The policy *beats* the baseline in a state when its V
+is strictly greater; ties (equal V, e.g. both passive in a trivial state) count as not beating,
+and their share is reported separately as ``tie_share``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+#: Resamples of the bootstrap when not given.
+N_RESAMPLES = 2000
+#: Seed of the bootstrap's generator when not given.
+BOOTSTRAP_SEED = 0
+#: Largest number of resampled values held in memory at once (resamples x states).
+_BLOCK_VALUES = 2_000_000
+
+Statistic = Callable[[np.ndarray], np.ndarray]
+
+
+def _as_sample(values: object, name: str = "values") -> np.ndarray:
+    x = np.asarray(values, dtype=np.float64)
+    if x.ndim != 1:
+        raise ValueError(f"{name}: got shape {x.shape}; expected a 1-d array")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name}: contains NaN or infinite values; must be finite")
+    return x
+
+
+def iqm_weights(n: int) -> np.ndarray:
+    """(n,) weights of the sorted values in the interquartile mean (they sum to 1)."""
+    if n < 1:
+        raise ValueError(f"iqm_weights: n must be >= 1, got {n}")
+    lo = np.arange(n) / n  # sorted value i covers [i/n, (i+1)/n]
+    hi = (np.arange(n) + 1) / n
+    overlap = np.clip(np.minimum(hi, 0.75) - np.maximum(lo, 0.25), 0.0, None)
+    return overlap / 0.5
+
+
+def iqm(values: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Interquartile mean along ``axis`` (fractional weights; see the module docstring)."""
+    x = np.sort(np.asarray(values, dtype=np.float64), axis=axis)
+    w = iqm_weights(x.shape[axis])
+    return np.tensordot(np.moveaxis(x, axis, -1), w, axes=([-1], [0]))
+
+
+def _mean(x: np.ndarray) -> np.ndarray:
+    return x.mean(axis=-1)
+
+
+def _median(x: np.ndarray) -> np.ndarray:
+    return np.median(x, axis=-1)
+
+
+def _iqm(x: np.ndarray) -> np.ndarray:
+    return iqm(x, axis=-1)
+
+
+#: name -> statistic over the last axis.
+STATISTICS: dict[str, Statistic] = {"mean": _mean, "median": _median, "iqm": _iqm}
+
+
+def _statistic(name: str) -> Statistic:
+    if name not in STATISTICS:
+        raise ValueError(f"statistic: got {name!r}; allowed: {', '.join(STATISTICS)}")
+    return STATISTICS[name]
+
+
+def _strata_index(strata: object, n: int) -> list[np.ndarray]:
+    """The state indices of each stratum (one stratum of all n states if ``strata`` is None)."""
+    if strata is None:
+        return [np.arange(n)]
+    s = np.asarray(strata)
+    if s.shape != (n,):
+        raise ValueError(f"strata: got shape {s.shape}; expected ({n},), one label per state")
+    _, inverse = np.unique(s, return_inverse=True)
+    return [np.flatnonzero(inverse == j) for j in range(inverse.max() + 1)]
+
+
+def bootstrap_distribution(
+    values: object,
+    statistic: str | Statistic = "mean",
+    strata: object = None,
+    n_resamples: int = N_RESAMPLES,
+    seed: int | np.random.Generator = BOOTSTRAP_SEED,
+) -> np.ndarray:
+    """(n_resamples,) values of ``statistic`` over stratified bootstrap resamples of ``values``.
+
+    ``statistic`` is a name of :data:`STATISTICS` or a function reducing the last axis of a
+    (B, n) array. ``strata`` (n,) labels the states' strata (None: one stratum). ``seed`` is an
+    integer or a ``np.random.Generator``.
+    """
+    x = _as_sample(values)
+    n = x.shape[0]
+    if n == 0:
+        raise ValueError("bootstrap: values is empty")
+    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
+        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
+    if n_resamples < 1:
+        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    stat = _statistic(statistic) if isinstance(statistic, str) else statistic
+    groups = _strata_index(strata, n)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    out = np.empty(int(n_resamples))
+    block = max(1, _BLOCK_VALUES // n)
+    for start in range(0, int(n_resamples), block):
+        b = min(block, int(n_resamples) - start)
+        parts = [x[g[rng.integers(0, g.shape[0], size=(b, g.shape[0]))]] for g in groups]
+        out[start : start + b] = stat(np.concatenate(parts, axis=1))  # (b, n) -> (b,)
+    return out
+
+
+def bootstrap_ci(
+    values: object,
+    statistic: str | Statistic = "mean",
+    strata: object = None,
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = 0.95,
+    seed: int | np.random.Generator = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Percentile ``confidence`` interval (low, high) of ``statistic`` by stratified bootstrap."""
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    dist = bootstrap_distribution(values, statistic, strata, n_resamples, seed)
+    lo, hi = np.quantile(dist, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return float(lo), float(hi)
+
+
+def describe(
+    values: object,
+    strata: object = None,
+    statistics: Sequence[str] = ("mean", "median", "iqm"),
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = 0.95,
+    seed: int = BOOTSTRAP_SEED,
+) -> dict[str, float]:
+    """``{stat: estimate, stat_lo: .., stat_hi: ..}`` for each statistic (NaN for no values).
+
+    Each statistic's interval uses its own generator ``default_rng(seed)``, so adding a
+    statistic does not change the others' intervals.
+    """
+    x = _as_sample(values)
+    row: dict[str, float] = {}
+    for name in statistics:
+        if x.shape[0] == 0:
+            row[name] = row[f"{name}_lo"] = row[f"{name}_hi"] = math.nan
+            continue
+        row[name] = float(_statistic(name)(x))
+        row[f"{name}_lo"], row[f"{name}_hi"] = bootstrap_ci(
+            x, name, strata, n_resamples, confidence, seed
+        )
+    return row
+
+
+def paired_difference(
+    policy: object,
+    baseline: object,
+    strata: object = None,
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = 0.95,
+    seed: int = BOOTSTRAP_SEED,
+) -> dict[str, float]:
+    """Mean of ``policy - baseline`` per state and its interval: ``{diff, diff_lo, diff_hi}``."""
+    a, b = _as_sample(policy, "policy"), _as_sample(baseline, "baseline")
+    if a.shape != b.shape:
+        raise ValueError(
+            f"paired_difference: policy has {a.shape[0]} states, baseline {b.shape[0]}"
+        )
+    if a.shape[0] == 0:
+        return {"diff": math.nan, "diff_lo": math.nan, "diff_hi": math.nan}
+    d = a - b
+    lo, hi = bootstrap_ci(d, "mean", strata, n_resamples, confidence, seed)
+    return {"diff": float(d.mean()), "diff_lo": lo, "diff_hi": hi}
+
+
+def win_share(policy: object, baseline: object) -> dict[str, float]:
+    """``{win_share, tie_share}``: fractions of states with policy V > baseline V (strictly), and
+    with equal V (ties do not count as wins)."""
+    a, b = _as_sample(policy, "policy"), _as_sample(baseline, "baseline")
+    if a.shape != b.shape:
+        raise ValueError(f"win_share: policy has {a.shape[0]} states, baseline {b.shape[0]}")
+    if a.shape[0] == 0:
+        return {"win_share": math.nan, "tie_share": math.nan}
+    return {"win_share": float(np.mean(a > b)), "tie_share": float(np.mean(a == b))}
+
+
+def r_bins(R: object, n_agents: object, n_bins: int = 4, r_com: float = 1.0) -> np.ndarray:
+    """(n,) integer stratum labels: K times ``n_bins`` plus the bin of R in [K, K + 4] R_com.
+
+    With the default 4 bins of width 1 R_com, bin 0 holds the dense games (R in [K, K + 1]) and
+    bins 1..3 the sparse ones. R outside [K, K + 4] goes to the first or last bin.
+    """
+    R = np.asarray(R, dtype=np.float64)
+    K = np.broadcast_to(np.asarray(n_agents, dtype=np.int64), R.shape)
+    b = np.floor((R / r_com - K) * n_bins / 4.0).astype(np.int64)
+    return K * n_bins + np.clip(b, 0, n_bins - 1)
+
+
+# ---------------------------------------------------------------------- results tables
+#: Columns a per-state results table gains when paired with the baseline: the baseline's figures
+#: for the same (scenario, K, idx) and the differences policy - baseline (NaN without a baseline
+#: row for that state).
+PAIRED_EXTRA_COLUMNS = (
+    "success_base", "V_base", "T_del_base", "D_tot_base", "dV", "dT_del", "dD_tot",
+)  # fmt: skip
+
+#: The metrics summarised per group; T_del over the delivered states only.
+SUMMARY_METRICS = ("V", "T_del", "D_tot")
+
+
+def pair_with_baseline(
+    results: dict[str, np.ndarray], baseline: str = "baseline"
+) -> dict[str, np.ndarray]:
+    """``results`` (columns as ``relay_gym.evaluation.results.read_results`` returns them) with
+    :data:`PAIRED_EXTRA_COLUMNS` added, matched on (scenario, K, idx).
+
+    ``success_base`` is 1.0 / 0.0 (NaN when unmatched); ``dT_del`` uses T_del as written
+    (T_max for a failed episode). The baseline's own rows get differences 0.
+    """
+    is_base = results["policy"] == baseline
+    lookup = {
+        (s, int(k), int(i)): j
+        for j, (s, k, i) in enumerate(
+            zip(results["scenario"], results["K"], results["idx"], strict=True)
+        )
+        if is_base[j]
+    }
+    n = results["idx"].shape[0]
+    match = np.array(
+        [
+            lookup.get((s, int(k), int(i)), -1)
+            for s, k, i in zip(results["scenario"], results["K"], results["idx"], strict=True)
+        ],
+        dtype=np.int64,
+    ).reshape(n)  # (n,) row of the baseline's result for the same state, -1 if none
+    found = match >= 0
+    out = dict(results)
+    for col, src in (("success_base", "success"), ("V_base", "V"), ("T_del_base", "T_del"),
+                     ("D_tot_base", "D_tot")):  # fmt: skip
+        base = np.full(n, np.nan)
+        base[found] = results[src][match[found]].astype(np.float64)
+        out[col] = base
+    out["dV"] = results["V"] - out["V_base"]
+    out["dT_del"] = results["T_del"] - out["T_del_base"]
+    out["dD_tot"] = results["D_tot"] - out["D_tot_base"]
+    return out
+
+
+def summary_columns(statistics: Sequence[str] = ("mean", "median", "iqm")) -> list[str]:
+    """Column names of :func:`summarize_paired`'s rows, in order."""
+    cols = ["scenario", "K", "policy", "n", "success_rate", "success_rate_lo", "success_rate_hi"]
+    for m in SUMMARY_METRICS:
+        for s in statistics:
+            cols += [f"{m}_{s}", f"{m}_{s}_lo", f"{m}_{s}_hi"]
+    for m in SUMMARY_METRICS:
+        cols += [f"d{m}_mean", f"d{m}_mean_lo", f"d{m}_mean_hi"]
+    return cols + ["n_paired", "win_share", "tie_share"]
+
+
+def summarize_paired(
+    results: dict[str, np.ndarray],
+    groups: Sequence[tuple[str, int, str, np.ndarray]],
+    baseline: str = "baseline",
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = 0.95,
+    seed: int = BOOTSTRAP_SEED,
+    n_bins: int = 4,
+    r_com: float = 1.0,
+) -> list[dict]:
+    """One row per group (scenario, K, policy, idx of the states asked for), columns
+    :func:`summary_columns`.
+
+    Per group: success rate; mean, median and IQM of V (all states), T_del (delivered states)
+    and D_tot (all states), each with its interval; the mean paired difference policy - baseline
+    of V and D_tot over the states the baseline was played on, and of T_del over the states
+    both delivered; the win and tie shares of V. Strata: :func:`r_bins` of R (``n_bins`` per K).
+    Intervals are seeded per group and column with ``seed``, so a row does not depend on which
+    other groups are summarised.
+    """
+    paired = pair_with_baseline(results, baseline)
+    rows = []
+    for scenario, K, policy, idx in groups:
+        mask = (paired["scenario"] == scenario) & (paired["K"] == K)
+        mask &= (paired["policy"] == policy) & np.isin(paired["idx"], idx)
+        g = {c: v[mask] for c, v in paired.items()}
+        strata = r_bins(g["R"], K, n_bins, r_com)
+        ok = g["success"]
+        row: dict = {"scenario": scenario, "K": int(K), "policy": policy, "n": int(mask.sum())}
+        s = describe(ok.astype(np.float64), strata, ("mean",), n_resamples, confidence, seed)
+        row.update(success_rate=s["mean"], success_rate_lo=s["mean_lo"],
+                   success_rate_hi=s["mean_hi"])  # fmt: skip
+        for m in SUMMARY_METRICS:
+            sel = ok if m == "T_del" else np.ones_like(ok)
+            d = describe(g[m][sel], strata[sel], ("mean", "median", "iqm"), n_resamples,
+                         confidence, seed)  # fmt: skip
+            row.update({f"{m}_{k}": v for k, v in d.items()})
+        has_base = ~np.isnan(g["V_base"])
+        for m in SUMMARY_METRICS:
+            sel = has_base & (ok & (g["success_base"] == 1.0) if m == "T_del" else has_base)
+            p = paired_difference(g[m][sel], g[f"{m}_base"][sel], strata[sel], n_resamples,
+                                  confidence, seed)  # fmt: skip
+            row.update({f"d{m}_mean": p["diff"], f"d{m}_mean_lo": p["diff_lo"],
+                        f"d{m}_mean_hi": p["diff_hi"]})  # fmt: skip
+        row["n_paired"] = int(has_base.sum())
+        row.update(win_share(g["V"][has_base], g["V_base"][has_base]))
+        rows.append(row)
+    return rows

@@ -111,7 +111,9 @@ def test_single_game_form_matches_the_batch(scenario):
         while eng.active.any():
             a = pol.act(_exact_obs(eng))
             assert a.shape == (3, cfg.action_dim) and np.abs(a).max() <= 1.0
-            eng.step(a[None, :, :2] * cfg.sigma_p, a[None, :, 2] * cfg.sigma_phi if directional else None)
+            eng.step(
+                a[None, :, :2] * cfg.sigma_p, a[None, :, 2] * cfg.sigma_phi if directional else None
+            )
         m = eng.episode_metrics()
         assert m["T_del"][0] == batch["T_del"][i]
         assert m["V"][0] == pytest.approx(batch["V"][i], abs=1e-9)

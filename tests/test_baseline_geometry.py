@@ -56,8 +56,9 @@ def _relay(p, hat_k=(1.0, 0.0), c_k=0.5, R=5.0, extra=()):
     K = len(pts)
     pr = np.array([[[R, 0.0]]])
     node = np.ones((1, 1, K), bool)
-    q, i = relay_points(pos, np.array([[hat_k]]), np.array([[c_k]]), pr, node,
-                        np.zeros((1, 1, K), bool), 1.0)
+    q, i = relay_points(
+        pos, np.array([[hat_k]]), np.array([[c_k]]), pr, node, np.zeros((1, 1, K), bool), 1.0
+    )
     return q[0, 0], i[0, 0]
 
 

@@ -113,9 +113,7 @@ class PlanExecutor:
         # next drone of every chain drone (-1: the receiver), its relay point and position
         nxt_rank = rank + 1
         has_next = in_chain & (nxt_rank < self.length[:, None])
-        nxt = np.where(
-            has_next, np.take_along_axis(chain, np.clip(nxt_rank, 0, K - 1), axis=1), -1
-        )
+        nxt = np.where(has_next, np.take_along_axis(chain, np.clip(nxt_rank, 0, K - 1), axis=1), -1)
         nxt_c = np.clip(nxt, 0, K - 1)
         nxt_point = np.where(has_next[..., None], self.point[g[:, None], nxt_c], pr[:, None])
         nxt_pos = np.where(has_next[..., None], pos[g[:, None], nxt_c], pr[:, None])
@@ -138,7 +136,11 @@ class PlanExecutor:
         goal = np.where(to_sender[..., None], 0.0, self.point)
         dp_wait = _toward(pos, goal, 0.0, sp)
         dp = np.where(carrier[..., None], dp_carry, np.where(waiting[..., None], dp_wait, 0.0))
-        dphi = self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt) if self._dir else None
+        dphi = (
+            self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt)
+            if self._dir
+            else None
+        )
         return dp, dphi
 
     def _steer(

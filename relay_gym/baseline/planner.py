@@ -176,9 +176,7 @@ def _chains_from_paths(
     return chain, length
 
 
-def _best_retriever(
-    total: np.ndarray, hops: np.ndarray, allowed: np.ndarray
-) -> np.ndarray:
+def _best_retriever(total: np.ndarray, hops: np.ndarray, allowed: np.ndarray) -> np.ndarray:
     """(n,) index of the best retriever: shortest, then fewest hops, then lowest index."""
     total = np.where(allowed, total, np.inf)
     best = total.min(axis=1, keepdims=True)
@@ -334,9 +332,7 @@ def _feasible_push(
     return s0 + f * push
 
 
-def plan_games(
-    pos: np.ndarray, R: np.ndarray, holds: np.ndarray, r_com: float
-) -> Plan:
+def plan_games(pos: np.ndarray, R: np.ndarray, holds: np.ndarray, r_com: float) -> Plan:
     """Relay plans for n games from their current state.
 
     Args:

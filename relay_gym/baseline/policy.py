@@ -88,7 +88,7 @@ class BaselinePolicy:
         if self._mirror is None:
             self._mirror = RelayEngine(cfg, 1)
             self._mirror_exec = PlanExecutor(self._mirror)
-        eng, ex = self._mirror, self._mirror_exec
+        ex = self._mirror_exec
         assert ex is not None
         self._fill_mirror(obs)
         if not self._planned:

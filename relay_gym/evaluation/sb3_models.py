@@ -1,0 +1,342 @@
+"""Stable-Baselines3 models as harness policies: saved with metadata, loaded as a BatchPolicy.
+
+Files
+-----
+``save_sb3_model(model, "dir/name.zip", ...)`` writes two files side by side:
+
+* ``dir/name.zip``: the model, as ``model.save`` writes it;
+* ``dir/name.meta.json``: what the harness needs to play it (:func:`meta_path`)::
+
+      {"format": "relay-gym-sb3", "version": 1, "algorithm": "PPO",
+       "view": "slot" | "game", "scenario": "iso", "n_agents": 3,
+       "observation": "local" | "maddpg" | "global", "with_global_state": false,
+       "action_type": "continuous" | "discrete", "horizon_factor": 1.0,
+       "obs_dim": 19, "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {}}
+
+``view`` "slot" is :func:`relay_gym.sb3_vec_env.slot_vec_env` (one slot per drone, one policy
+shared by all drones; the slot's observation is the drone's ``observation``, followed by the
+game's global state when ``with_global_state``); "game" is
+:func:`relay_gym.sb3_vec_env.game_vec_env` (one slot per game: global state in, joint action
+out; ``observation`` is then "global").
+
+Playing
+-------
+:func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
+SAC, TD3, DDPG, DQN) and returns an :class:`SB3Policy`. Each step it builds, for every game
+still active, exactly the observation the model was trained on, from the engine's state with
+:mod:`relay_gym.observations`, and calls ``model.predict`` once for the whole batch.
+
+K and scenario
+--------------
+Every observation layout of this project has a size fixed by K and the scenario (the local view
+has K - 1 neighbour blocks, the MADDPG view K + 1 offsets, the global state K drone blocks, and
+jammer and antenna fields come and go with the scenario), and the joint action of the game view
+has K rows. So no layout transfers to another K or scenario, and :func:`load_sb3_policy` refuses
+such a config with a ``ValueError`` naming the trained and the requested K or scenario. Other
+game parameters (horizon factor, sigma_p, budget, ...) do not change the layout and are accepted.
+
+Actions are deterministic by default; ``deterministic=False`` samples from the model's
+distribution with torch's generator forked and seeded from the policy's own seed at each step, so
+stochastic runs are reproducible and the global torch state is left untouched.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from relay_gym.actions import check_action_type
+from relay_gym.config import SCENARIOS, RelayConfig, config_field_names
+from relay_gym.engine import RelayEngine
+from relay_gym.observations import (
+    agent_observations,
+    check_observation_kind,
+    global_state,
+    global_state_size,
+    observation_size,
+)
+
+META_FORMAT = "relay-gym-sb3"
+META_VERSION = 1
+VIEWS = ("slot", "game")
+#: SB3 algorithm classes by the name saved in the metadata.
+ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG", "DQN")
+
+
+def model_path(path: str | os.PathLike) -> Path:
+    """The ``.zip`` path of a model path given with or without the suffix."""
+    p = Path(path)
+    return p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
+
+
+def meta_path(path: str | os.PathLike) -> Path:
+    """The metadata file beside a model: ``dir/name.zip`` -> ``dir/name.meta.json``."""
+    p = model_path(path)
+    return p.with_name(p.name[: -len(".zip")] + ".meta.json")
+
+
+def obs_dim(config: RelayConfig, view: str, observation: str, with_global_state: bool) -> int:
+    """Length of one slot's observation in ``view`` for ``config``'s game."""
+    if view == "game":
+        return global_state_size(config)
+    size = observation_size(config, observation)
+    return size + (global_state_size(config) if with_global_state else 0)
+
+
+def _check_view(view: object, observation: object, with_global_state: object) -> None:
+    if view not in VIEWS:
+        raise ValueError(f"view: got {view!r}; allowed: 'slot' or 'game'")
+    check_observation_kind(observation)
+    if not isinstance(with_global_state, bool):
+        raise ValueError(f"with_global_state: got {with_global_state!r}; allowed: True or False")
+    if view == "game" and (observation != "global" or with_global_state):
+        raise ValueError(
+            f"view 'game' observes the global state: observation must be 'global' and "
+            f"with_global_state False (got {observation!r}, {with_global_state!r})"
+        )
+
+
+def save_sb3_model(
+    model: Any,
+    path: str | os.PathLike,
+    *,
+    scenario: str,
+    n_agents: int,
+    view: str,
+    observation: str,
+    with_global_state: bool,
+    action_type: str,
+    horizon_factor: float,
+    config: RelayConfig | None = None,
+    extra: dict[str, Any] | None = None,
+) -> Path:
+    """Save an SB3 ``model`` to ``path`` (``.zip`` added if missing) and its metadata beside it.
+
+    ``scenario`` ("iso", "iso-jam", "dir", "dir-jam"), ``n_agents`` (K), ``view``, ``observation``,
+    ``with_global_state``, ``action_type`` and ``horizon_factor`` describe the env the model was
+    trained on; ``config``, when given, records every other game parameter too (it must agree with
+    the named fields). ``extra`` is stored as is (JSON-serialisable: e.g. training steps, seed).
+    Returns the path of the ``.zip``.
+    """
+    if scenario not in SCENARIOS:
+        raise ValueError(f"scenario: got {scenario!r}; allowed: {', '.join(SCENARIOS)}")
+    _check_view(view, observation, with_global_state)
+    check_action_type(action_type)
+    directional, jammer = SCENARIOS[scenario]
+    if config is None:
+        config = RelayConfig(
+            n_agents=n_agents,
+            directional=directional,
+            jammer=jammer,
+            horizon_factor=horizon_factor,
+        )
+    wanted = {"n_agents": n_agents, "scenario": scenario, "horizon_factor": horizon_factor}
+    for name, value in wanted.items():
+        if getattr(config, name) != value:
+            raise ValueError(
+                f"save_sb3_model: config.{name} is {getattr(config, name)!r} but {name}={value!r}"
+            )
+    algorithm = type(model).__name__
+    if algorithm not in ALGORITHMS:
+        raise ValueError(
+            f"save_sb3_model: model is a {algorithm}; allowed: {', '.join(ALGORITHMS)}"
+        )
+    dim = obs_dim(config, view, observation, with_global_state)
+    shape = tuple(model.observation_space.shape)
+    if shape != (dim,):
+        raise ValueError(
+            f"save_sb3_model: the model observes shape {shape}, but the {view} view with "
+            f"observation {observation!r} (with_global_state={with_global_state}) of K={n_agents}, "
+            f"{scenario} has ({dim},)"
+        )
+    import stable_baselines3
+
+    zip_path = model_path(path)
+    zip_path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(str(zip_path))
+    meta = {
+        "format": META_FORMAT,
+        "version": META_VERSION,
+        "algorithm": algorithm,
+        "view": view,
+        "scenario": scenario,
+        "n_agents": int(n_agents),
+        "observation": observation,
+        "with_global_state": with_global_state,
+        "action_type": action_type,
+        "horizon_factor": float(horizon_factor),
+        "obs_dim": dim,
+        "game": dataclasses.asdict(config),
+        "sb3_version": stable_baselines3.__version__,
+        "extra": extra or {},
+    }
+    meta_path(zip_path).write_text(json.dumps(meta, indent=2) + "\n")
+    return zip_path
+
+
+def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
+    """The metadata saved beside the model at ``path``; ``ValueError`` if missing or invalid."""
+    mp = meta_path(path)
+    if not mp.exists():
+        raise ValueError(
+            f"SB3 model {str(model_path(path))!r}: no metadata file {str(mp)!r}; save models with "
+            "relay_gym.evaluation.sb3_models.save_sb3_model"
+        )
+    try:
+        meta = json.loads(mp.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{str(mp)!r}: not valid JSON ({exc})") from None
+    if meta.get("format") != META_FORMAT or meta.get("version") != META_VERSION:
+        raise ValueError(
+            f"{str(mp)!r}: format {meta.get('format')!r} version {meta.get('version')!r}; "
+            f"expected {META_FORMAT!r} version {META_VERSION}"
+        )
+    missing = [k for k in ("algorithm", "view", "scenario", "n_agents", "observation",
+                           "with_global_state", "action_type") if k not in meta]  # fmt: skip
+    if missing:
+        raise ValueError(f"{str(mp)!r}: missing fields {missing}")
+    if meta["algorithm"] not in ALGORITHMS:
+        raise ValueError(
+            f"{str(mp)!r}: algorithm {meta['algorithm']!r}; allowed: {', '.join(ALGORITHMS)}"
+        )
+    _check_view(meta["view"], meta["observation"], meta["with_global_state"])
+    return meta
+
+
+def trained_config(meta: dict[str, Any]) -> RelayConfig:
+    """The RelayConfig the model was trained on, from its metadata."""
+    game = {k: v for k, v in meta.get("game", {}).items() if k in config_field_names()}
+    if not game:
+        directional, jammer = SCENARIOS[meta["scenario"]]
+        game = {"n_agents": meta["n_agents"], "directional": directional, "jammer": jammer,
+                "horizon_factor": meta.get("horizon_factor", 1.5)}  # fmt: skip
+    return RelayConfig(**game)
+
+
+def check_compatible(meta: dict[str, Any], config: RelayConfig, name: str = "model") -> None:
+    """``ValueError`` unless ``config`` has the model's K and scenario (module docstring)."""
+    if config.n_agents != meta["n_agents"]:
+        raise ValueError(
+            f"{name}: trained for K={meta['n_agents']}, requested K={config.n_agents}; its "
+            f"{meta['view']} view with observation {meta['observation']!r} has a size fixed by K, "
+            "so it cannot play another K"
+        )
+    if config.scenario != meta["scenario"]:
+        raise ValueError(
+            f"{name}: trained on scenario {meta['scenario']!r}, requested {config.scenario!r}; "
+            "the observation's jammer and antenna fields depend on the scenario"
+        )
+
+
+class SB3Policy:
+    """A loaded SB3 model playing batches of games (a :class:`relay_gym.policy.BatchPolicy`).
+
+    Attributes: ``model`` (the SB3 model), ``meta`` (its metadata), ``config``, ``action_type``,
+    ``deterministic``.
+    """
+
+    def __init__(
+        self,
+        model: Any,
+        meta: dict[str, Any],
+        config: RelayConfig,
+        deterministic: bool = True,
+        seed: int | None = 0,
+    ) -> None:
+        check_compatible(meta, config)
+        self.model = model
+        self.meta = meta
+        self.config = config
+        self.view = meta["view"]
+        self.observation = meta["observation"]
+        self.with_global_state = bool(meta["with_global_state"])
+        self.action_type = check_action_type(meta["action_type"])
+        self.deterministic = bool(deterministic)
+        self._rng = np.random.default_rng(seed)
+        dim = obs_dim(config, self.view, self.observation, self.with_global_state)
+        if tuple(model.observation_space.shape) != (dim,):
+            raise ValueError(
+                f"model: observes shape {tuple(model.observation_space.shape)}, but its metadata "
+                f"describes ({dim},)"
+            )
+
+    def reset_batch(self, engine: RelayEngine, index: np.ndarray) -> None:
+        """Nothing to do: the models are memoryless (feed-forward) policies."""
+
+    def observations(self, engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
+        """The model's input for the games at ``index``: (m * K, D) in the slot view (rows
+        ``g * K + k``), (m, G) in the game view; float32."""
+        if self.view == "game":
+            return global_state(engine, index)  # (m, G)
+        own = agent_observations(engine, self.observation, index)  # (m, K, D)
+        if self.with_global_state:
+            state = global_state(engine, index)  # (m, G)
+            rep = np.broadcast_to(state[:, None, :], own.shape[:2] + state.shape[1:])
+            own = np.concatenate([own, rep], axis=2)  # (m, K, D + G)
+        return own.reshape(-1, own.shape[2])
+
+    def _predict(self, obs: np.ndarray) -> np.ndarray:
+        if self.deterministic:
+            actions, _ = self.model.predict(obs, deterministic=True)
+            return actions
+        import torch
+
+        step_seed = int(self._rng.integers(0, 2**63 - 1))
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(step_seed)
+            actions, _ = self.model.predict(obs, deterministic=False)
+        return actions
+
+    def act_batch(self, engine: RelayEngine) -> np.ndarray:
+        """Joint actions (n, K, action_dim) or (n, K) for every game; ended games get zeros."""
+        n, K = engine.n_envs, engine.n_agents
+        active = np.flatnonzero(engine.active)
+        if self.action_type == "continuous":
+            out = np.zeros((n, K, self.config.action_dim))
+        else:
+            out = np.zeros((n, K), dtype=np.int64)
+        if active.shape[0] == 0:
+            return out
+        actions = np.asarray(self._predict(self.observations(engine, active)))
+        out[active] = actions.reshape((active.shape[0],) + out.shape[1:])
+        return out
+
+
+def _algorithm_class(name: str) -> Any:
+    import stable_baselines3
+
+    return getattr(stable_baselines3, name)
+
+
+def load_sb3_policy(
+    path: str | os.PathLike,
+    config: RelayConfig | None = None,
+    deterministic: bool = True,
+    seed: int | None = 0,
+    device: str = "cpu",
+) -> SB3Policy:
+    """Load the SB3 model at ``path`` and its metadata; return it as a BatchPolicy for ``config``.
+
+    ``config`` None plays the game the model was trained on (:func:`trained_config`). A config of
+    another K or scenario is refused (``ValueError`` naming both). ``seed`` drives the sampling
+    of stochastic actions (``deterministic=False``) only.
+    """
+    zip_path = model_path(path)
+    if not zip_path.exists():
+        raise ValueError(f"SB3 model: file {str(zip_path)!r} does not exist")
+    meta = read_metadata(zip_path)
+    if config is None:
+        config = trained_config(meta)
+    check_compatible(meta, config, f"model {str(zip_path)!r}")
+    model = _algorithm_class(meta["algorithm"]).load(str(zip_path), device=device)
+    return SB3Policy(model, meta, config, deterministic=deterministic, seed=seed)
+
+
+def is_model_path(name: str) -> bool:
+    """Whether a ``--policy`` name denotes a model file (ends in ``.zip``)."""
+    return name.endswith(".zip")

@@ -1,0 +1,91 @@
+"""Policies from Python entry points: ``--policy pkg.mod:make_policy``.
+
+An entry point names a callable as ``module:attribute`` (the attribute may be dotted, e.g.
+``pkg.mod:Factory.build``). The callable takes the game's :class:`~relay_gym.config.RelayConfig`
+and returns a :class:`~relay_gym.policy.BatchPolicy`; if it also accepts a keyword ``seed``
+(or ``**kwargs``), the harness passes the policy seed too, so stochastic policies stay seeded.
+This is how policies that are not SB3 model files (the later MAPPO and MADDPG ones) plug in.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from collections.abc import Callable
+from typing import Any
+
+from relay_gym.config import ACTION_TYPES, RelayConfig
+from relay_gym.policy import BatchPolicy
+
+_SPEC = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
+
+
+def is_entry_point(name: str) -> bool:
+    """Whether a ``--policy`` name has the form ``module:callable``."""
+    return bool(_SPEC.match(name))
+
+
+def resolve_entry_point(spec: str) -> Callable[..., Any]:
+    """The callable named by ``spec`` (``module:attribute``); ``ValueError`` naming what fails."""
+    if not isinstance(spec, str) or not _SPEC.match(spec):
+        raise ValueError(
+            f"entry point: got {spec!r}; expected 'module:callable', e.g. 'my_pkg.policies:make'"
+        )
+    module_name, attr_path = spec.split(":")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(
+            f"entry point {spec!r}: cannot import module {module_name!r} ({exc})"
+        ) from None
+    for part in attr_path.split("."):
+        if not hasattr(obj, part):
+            raise ValueError(
+                f"entry point {spec!r}: {getattr(obj, '__name__', module_name)!r} has no "
+                f"attribute {part!r}"
+            )
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise ValueError(
+            f"entry point {spec!r}: {attr_path!r} is a {type(obj).__name__}, not callable"
+        )
+    return obj
+
+
+def _takes_seed(factory: Callable[..., Any]) -> bool:
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    return any(p.name == "seed" or p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
+
+
+def check_policy(policy: object, where: str) -> BatchPolicy:
+    """``policy`` if it implements the BatchPolicy protocol; else a ``ValueError``."""
+    missing = [m for m in ("reset_batch", "act_batch") if not callable(getattr(policy, m, None))]
+    if not hasattr(policy, "action_type"):
+        missing.insert(0, "action_type")
+    if missing:
+        raise ValueError(
+            f"{where}: returned a {type(policy).__name__}, which does not implement the "
+            f"BatchPolicy protocol (relay_gym.policy): missing {', '.join(missing)}"
+        )
+    action_type = policy.action_type  # type: ignore[attr-defined]
+    if action_type not in ACTION_TYPES:
+        raise ValueError(
+            f"{where}: policy.action_type is {action_type!r}; allowed: "
+            f"{' or '.join(map(repr, ACTION_TYPES))}"
+        )
+    return policy  # type: ignore[return-value]
+
+
+def load_entry_point(spec: str, config: RelayConfig, seed: int | None = None) -> BatchPolicy:
+    """Call the entry point ``spec`` with ``config`` (and ``seed=seed`` if it takes one and
+    ``seed`` is not None); return the BatchPolicy it makes."""
+    factory = resolve_entry_point(spec)
+    if seed is not None and _takes_seed(factory):
+        policy = factory(config, seed=seed)
+    else:
+        policy = factory(config)
+    return check_policy(policy, f"entry point {spec!r}")

@@ -1,0 +1,199 @@
+"""Baseline fallback: the baseline takes over where a policy would fail (paper, "Results").
+
+The paper: "because the system is deterministic, success or failure can be determined at any
+time; if a state leads to failure, the baseline, which guarantees delivery on time, can be used".
+:func:`fallback_rollout` makes that concrete:
+
+1. The policy is played from every state (one batched engine), and the engine's state is
+   recorded with ``engine.snapshot()`` before every step (snapshot s is the state after s steps).
+2. States where the policy delivers keep their own episode (takeover step -1).
+3. For a state where it fails, a *takeover at step s* restores snapshot s (policy's steps 0..s-1
+   played, its costs and path length kept) and lets a fresh ``BaselinePolicy(config)`` plan from
+   there (``reset_batch``: holders count as retrieved) and play to the end of the episode, within
+   the same T_max. The fallback episode is the takeover at the *last* step s that still delivers;
+   its metrics (success, T_del, D_tot, V, budget) are those of the combined episode, as the
+   engine counts them.
+
+Finding s. Takeover at s = 0 is the baseline alone, which delivers in every state (the
+baseline's guarantee); takeover at s = T_max leaves no step and fails. ``search="bisect"``
+(default) bisects [0, T_max] per state, all failing states batched in one engine per round
+(about log2(T_max) baseline rollouts): it keeps an interval (lo, hi) with a delivering takeover
+at lo and a failing one at hi, so the step it returns is verified to deliver and the one after
+it verified to fail. If success is not monotone in s (a later takeover delivers after an earlier
+one failed), bisection returns *a* step with that property, not necessarily the last;
+``search="scan"`` tries every s from T_max - 1 down and returns the last delivering step
+exactly, at about T_max / log2(T_max) times the cost. A state where even s = 0 fails (the
+baseline's guarantee broken) keeps the policy's own episode and takeover step -1.
+
+The game must be deterministic (no transition noise), else the replay is not the game.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from relay_gym.actions import ActionDecoder
+from relay_gym.config import RelayConfig
+from relay_gym.engine import RelayEngine
+from relay_gym.initial_states import InitialStates
+from relay_gym.policy import BatchPolicy
+
+SEARCHES = ("bisect", "scan")
+#: When the baseline takes over a failing state: at the last step that still delivers (the
+#: issue's rule), or at the start (the baseline's own episode: the policy is not used at all).
+TAKEOVERS = ("last", "start")
+#: Label of a policy with the baseline fallback in results tables: "<policy>+fallback".
+FALLBACK_SUFFIX = "+fallback"
+_METRICS = ("success", "T_del", "D_tot", "V", "budget")
+
+
+def fallback_name(policy_name: str) -> str:
+    """The label of ``policy_name`` played with the baseline fallback."""
+    return policy_name + FALLBACK_SUFFIX
+
+
+@dataclass(frozen=True)
+class FallbackResult:
+    """Per state (arrays of length n): the combined episodes' ``metrics`` (as ``rollout``
+    returns them), the policy's own ``own_metrics``, ``takeover_step`` (the step from which the
+    baseline played; -1 where the policy's own episode is kept) and ``n_replays`` (baseline
+    rollouts run, for information)."""
+
+    metrics: dict[str, np.ndarray]
+    own_metrics: dict[str, np.ndarray]
+    takeover_step: np.ndarray  # (n,) int64
+    n_replays: int
+
+    @property
+    def rescued(self) -> np.ndarray:
+        """(n,) bool: states the policy alone fails and the fallback delivers."""
+        return self.takeover_step >= 0
+
+
+def _default_baseline(config: RelayConfig) -> BatchPolicy:
+    from relay_gym.baseline import BaselinePolicy
+
+    return BaselinePolicy(config)
+
+
+def play_recorded(
+    policy: BatchPolicy, config: RelayConfig, states: InitialStates
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Play ``policy`` from ``states``; (metrics, history) with history[field] shaped
+    (steps + 1, n, ...): the engine's snapshot before each step and after the last."""
+    n = len(states)
+    engine = RelayEngine(config, n)
+    engine.reset(states)
+    policy.reset_batch(engine, np.arange(n))
+    decoder = ActionDecoder(config, policy.action_type, name="policy action")
+    snapshots = [engine.snapshot()]
+    while engine.active.any():
+        dp, dphi = decoder.decode(policy.act_batch(engine), n)
+        engine.step(dp, dphi)
+        snapshots.append(engine.snapshot())
+    history = {f: np.stack([s[f] for s in snapshots]) for f in snapshots[0]}
+    return engine.episode_metrics(), history
+
+
+def takeover(
+    config: RelayConfig,
+    history: dict[str, np.ndarray],
+    games: np.ndarray,
+    steps: np.ndarray,
+    make_baseline: Callable[[RelayConfig], BatchPolicy] = _default_baseline,
+) -> dict[str, np.ndarray]:
+    """Metrics of the episodes of ``games`` (m,) taken over by the baseline at ``steps`` (m,)
+    (snapshot ``steps[i]`` of game ``games[i]``, then the baseline to the end)."""
+    m = games.shape[0]
+    engine = RelayEngine(config, m)
+    last = next(iter(history.values())).shape[0] - 1
+    engine.restore({f: a[np.minimum(steps, last), games] for f, a in history.items()})
+    baseline = make_baseline(config)
+    baseline.reset_batch(engine, np.arange(m))
+    decoder = ActionDecoder(config, baseline.action_type, name="baseline action")
+    while engine.active.any():
+        dp, dphi = decoder.decode(baseline.act_batch(engine), m)
+        engine.step(dp, dphi)
+    return engine.episode_metrics()
+
+
+def fallback_rollout(
+    policy: BatchPolicy,
+    config: RelayConfig,
+    states: InitialStates,
+    search: str = "bisect",
+    make_baseline: Callable[[RelayConfig], BatchPolicy] = _default_baseline,
+    when: str = "last",
+) -> FallbackResult:
+    """Play ``policy`` from ``states`` with the baseline taking over where it fails (see the
+    module docstring). ``make_baseline(config)`` makes the fallback policy (default: the
+    baseline). ``when="start"`` replaces a failing episode by the baseline's own from step 0
+    instead of searching the last delivering step (the other reading of the paper's remark:
+    failure is known before the game starts)."""
+    if search not in SEARCHES:
+        raise ValueError(f"search: got {search!r}; allowed: 'bisect' or 'scan'")
+    if when not in TAKEOVERS:
+        raise ValueError(f"when: got {when!r}; allowed: 'last' or 'start'")
+    if config.noise_pos > 0 or config.noise_phi > 0:
+        raise ValueError(
+            "fallback: the game has transition noise (noise_pos="
+            f"{config.noise_pos}, noise_phi={config.noise_phi}); the fallback replays a "
+            "deterministic game, so both must be 0"
+        )
+    if len(states) == 0:
+        raise ValueError("fallback: states is empty")
+    own, history = play_recorded(policy, config, states)
+    metrics = {k: v.copy() for k, v in own.items()}
+    n = len(states)
+    step = np.full(n, -1, dtype=np.int64)
+    failed = np.flatnonzero(~own["success"])
+    result = FallbackResult(metrics, own, step, 0)
+    if failed.shape[0] == 0:
+        return result
+    t_max = config.max_steps
+    replays = 0
+
+    def record(games: np.ndarray, steps: np.ndarray, got: dict[str, np.ndarray]) -> None:
+        for k in _METRICS:
+            metrics[k][games] = got[k]
+        step[games] = steps
+
+    if search == "scan" and when == "last":
+        todo = failed
+        for s in range(t_max - 1, -1, -1):
+            if todo.shape[0] == 0:
+                break
+            got = takeover(config, history, todo, np.full(todo.shape[0], s), make_baseline)
+            replays += 1
+            ok = got["success"]
+            record(todo[ok], np.full(int(ok.sum()), s), {k: v[ok] for k, v in got.items()})
+            todo = todo[~ok]
+        return FallbackResult(metrics, own, step, replays)
+
+    # takeover at 0 (the baseline alone); then bisection: lo delivers, hi fails
+    got = takeover(
+        config, history, failed, np.zeros(failed.shape[0], dtype=np.int64), make_baseline
+    )
+    replays += 1
+    ok = got["success"]
+    games = failed[ok]
+    record(games, np.zeros(games.shape[0], dtype=np.int64), {k: v[ok] for k, v in got.items()})
+    if when == "start":
+        return FallbackResult(metrics, own, step, replays)
+    lo = np.zeros(games.shape[0], dtype=np.int64)
+    hi = np.full(games.shape[0], t_max, dtype=np.int64)
+    while True:
+        open_ = np.flatnonzero(hi - lo > 1)
+        if open_.shape[0] == 0:
+            break
+        mid = (lo[open_] + hi[open_]) // 2
+        got = takeover(config, history, games[open_], mid, make_baseline)
+        replays += 1
+        ok = got["success"]
+        record(games[open_[ok]], mid[ok], {k: v[ok] for k, v in got.items()})
+        lo[open_[ok]] = mid[ok]
+        hi[open_[~ok]] = mid[~ok]
+    return FallbackResult(metrics, own, step, replays)

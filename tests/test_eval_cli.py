@@ -305,3 +305,19 @@ def test_console_script_runs(tmp_path):
     assert done.returncode == 0, done.stderr
     assert len(_lines(out / "results.csv")) == 3
     assert "relay-eval: played 3 episodes" in done.stdout
+
+
+def test_results_file_refusals(tmp_path):
+    from relay_gym.evaluation.results import ResultsFile, format_rows
+
+    metrics = {k: np.zeros(1) for k in ("success", "T_del", "D_tot", "V", "budget")}
+    with pytest.raises(ValueError, match="must not contain commas"):
+        format_rows("iso", 1, "models/a,b.zip", np.array([0]), np.array([2.0]), metrics)
+    other = tmp_path / "other.csv"
+    other.write_text("idx,R\n1,2\n")
+    with pytest.raises(ValueError, match="not a relay-eval results file"):
+        ResultsFile(other)
+    broken = tmp_path / "broken.csv"
+    broken.write_text("idx,K,scenario,policy,R,success,T_del,D_tot,V,budget\n0,1,iso\n")
+    with pytest.raises(ValueError, match="line 2: 3 fields"):
+        ResultsFile(broken)

@@ -37,7 +37,13 @@ Key = tuple[str, int, str, int]
 def format_rows(
     scenario: str, K: int, policy: str, idx: np.ndarray, R: np.ndarray, metrics: dict
 ) -> list[tuple[Key, str]]:
-    """(key, CSV line) per state of a played chunk; ``metrics`` as ``rollout`` returns them."""
+    """(key, CSV line) per state of a played chunk; ``metrics`` as ``rollout`` returns them.
+
+    Raises ``ValueError`` for a scenario or policy label that a CSV field cannot hold as is."""
+    for name, label in (("scenario", scenario), ("policy", policy)):
+        if any(c in label for c in ',"\n\r'):
+            raise ValueError(f"results: {name} label {label!r} must not contain commas, quotes "
+                             "or line breaks")  # fmt: skip
     lines = []
     cols = zip(
         idx.tolist(),

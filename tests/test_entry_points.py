@@ -45,3 +45,16 @@ def test_spec_syntax() -> None:
 def test_bad_entry_points(spec: str, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         load_entry_point(spec, RelayConfig(n_agents=2))
+
+
+def test_resolve_policy_by_kind() -> None:
+    from relay_gym.evaluation.entry_points import resolve_policy
+    from relay_gym.policy import PassivePolicy
+
+    cfg = RelayConfig(n_agents=1)
+    assert isinstance(resolve_policy("passive", cfg), PassivePolicy)
+    assert resolve_policy(f"{HELPERS}:make_east", cfg, seed=3).seed == 3
+    with pytest.raises(ValueError, match="does not exist"):
+        resolve_policy("no/such/model.zip", cfg)
+    with pytest.raises(ValueError, match="allowed"):
+        resolve_policy("no_such_policy", cfg)

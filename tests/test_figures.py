@@ -86,3 +86,25 @@ def test_value_histograms_and_budget(tmp_path) -> None:
     _non_empty(F.plot_budget([1, 3, 21], tmp_path / "budget", sources=("table",)))
     with pytest.raises(ValueError, match="sources"):
         F.plot_budget([1], tmp_path / "b", sources=("guess",))
+
+
+def test_plot_command(tmp_path, capsys) -> None:
+    from relay_gym.evaluation.results import RESULT_COLUMNS
+
+    res = _results()
+    csv = tmp_path / "results.csv"
+    lines = [",".join(RESULT_COLUMNS)]
+    for j in range(res["idx"].shape[0]):
+        row = [res[c][j] if c != "budget" else 1.0 for c in RESULT_COLUMNS]
+        row[RESULT_COLUMNS.index("success")] = int(row[RESULT_COLUMNS.index("success")])
+        lines.append(",".join(str(v) for v in row))
+    csv.write_text("\n".join(lines) + "\n")
+    assert F.plot_main(["paired", "--results", str(csv), "--policy", "p"]) == 0
+    _non_empty([tmp_path / "paired_p_V.png", tmp_path / "paired_p_D_tot.pdf"])
+    out = tmp_path / "b"
+    assert F.plot_main(["budget", "--agents", "2", "--sources", "table", "--out", str(out)]) == 0
+    _non_empty([tmp_path / "b.png"])
+    with pytest.raises(SystemExit) as exc:
+        F.plot_main(["gif", "--policy", "no_such_module_xyz:make"])
+    assert exc.value.code == 2
+    assert "cannot import module" in capsys.readouterr().err

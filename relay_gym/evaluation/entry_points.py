@@ -89,3 +89,27 @@ def load_entry_point(spec: str, config: RelayConfig, seed: int | None = None) ->
     else:
         policy = factory(config)
     return check_policy(policy, f"entry point {spec!r}")
+
+
+def resolve_policy(
+    name: str, config: RelayConfig, seed: int = 0, deterministic: bool = True
+) -> BatchPolicy:
+    """The policy a ``--policy`` name denotes, for ``config``'s game:
+
+    * a name ending in ``.zip``: an SB3 model file with its metadata
+      (:func:`relay_gym.evaluation.sb3_models.load_sb3_policy`; ``deterministic`` and ``seed``
+      apply to its actions);
+    * ``module:callable``: an entry point (:func:`load_entry_point`, with ``seed``);
+    * anything else: a registered policy (``relay_gym.evaluation.policies.make_policy``).
+
+    Every failure is a ``ValueError`` naming the policy.
+    """
+    from relay_gym.evaluation.sb3_models import is_model_path, load_sb3_policy
+
+    if is_model_path(name):
+        return load_sb3_policy(name, config, deterministic=deterministic, seed=seed)
+    if ":" in name:
+        return load_entry_point(name, config, seed=seed)
+    from relay_gym.evaluation.policies import make_policy
+
+    return make_policy(name, config, seed)

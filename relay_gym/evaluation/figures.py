@@ -107,7 +107,7 @@ def plot_paired(
     paths = []
     for m in metrics:
         label, higher_better = METRICS[m]
-        fig = _new_figure(3.1 * len(ks) + 0.6, 3.35 * len(scen) + 1.0)
+        fig = _new_figure(max(3.1 * len(ks) + 0.6, 6.0), 3.35 * len(scen) + 1.0)
         axes = fig.subplots(len(scen), len(ks), squeeze=False)
         for i, s in enumerate(scen):
             for j, k in enumerate(ks):
@@ -545,6 +545,11 @@ def _states(args: argparse.Namespace, config: RelayConfig, idx: Sequence[int]) -
     return states.subset(np.asarray(idx))
 
 
+def _label(name: str) -> str:
+    """A short label for a policy name: a model file's stem, else the name."""
+    return Path(name).stem if name.endswith(".zip") else name
+
+
 def _policy(args: argparse.Namespace, name: str, config: RelayConfig) -> BatchPolicy:
     from relay_gym.evaluation.entry_points import resolve_policy
 
@@ -585,7 +590,7 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
     if args.figure == "trajectories":
         config = _game(args, args.agents[0])
         states = _states(args, config, args.states)
-        policies = {name: _policy(args, name, config) for name in args.policy}
+        policies = {_label(name): _policy(args, name, config) for name in args.policy}
         labels = [f"state {i}" for i in args.states]
         return plot_trajectories(config, states, policies, args.out, labels)
     if args.figure == "histograms":
@@ -598,9 +603,9 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
             config = _game(args, K)
             states = _states(args, config, list(range(args.n_states)))
             values[K] = rollout(_policy(args, args.policy, config), config, states)["V"]
-        return plot_value_histograms(values, args.out, f"{args.policy}, {args.scenario}")
+        return plot_value_histograms(values, args.out, f"{_label(args.policy)}, {args.scenario}")
     config = _game(args, args.agents[0])
     states = _states(args, config, [args.state])
     policy = _policy(args, args.policy, config)
-    title = f"{args.policy}, {args.scenario}, K={config.n_agents}, state {args.state}"
+    title = f"{_label(args.policy)}, {args.scenario}, K={config.n_agents}, state {args.state}"
     return [animate_episode(config, states, policy, args.out, fps=args.fps, title=title)]

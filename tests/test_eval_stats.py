@@ -152,3 +152,17 @@ def test_paired_columns_and_summary():
     # T_del strata: each state of idx 0, 2 is its own R-bin (1.5 -> bin 0, 2.0 -> bin 1), so the
     # stratified interval of the mean T_del is degenerate
     assert row["T_del_mean_lo"] == row["T_del_mean_hi"] == 6.5
+
+
+def test_write_paired_csv(tmp_path) -> None:
+    from relay_gym.evaluation.stats import write_paired_csv
+
+    res = _results(
+        [(0, 1, "iso", "baseline", 1.5, 1, 10, 2.0, 1.0), (0, 1, "iso", "p", 1.5, 0, 58, 3.0, -0.5)]
+    )
+    path = tmp_path / "paired.csv"
+    write_paired_csv(path, pair_with_baseline(res))
+    head, base, pol = path.read_text().splitlines()
+    assert head.endswith("success_base,V_base,T_del_base,D_tot_base,dV,dT_del,dD_tot")
+    # p on state 0: dV = -0.5 - 1.0 = -1.5, dT_del = 58 - 10 = 48, dD_tot = 3.0 - 2.0 = 1.0
+    assert pol == "0,1,iso,p,1.5,0,58,3.0,-0.5,1.0,1.0,1.0,10.0,2.0,-1.5,48.0,1.0"

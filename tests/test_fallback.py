@@ -102,3 +102,16 @@ def test_bad_input() -> None:
     with pytest.raises(ValueError, match="when"):
         fallback_rollout(PassivePolicy(), RelayConfig(n_agents=1), states, when="early")
     assert fallback_name("ppo.zip") == "ppo.zip+fallback"
+
+
+def test_fallback_rows_label_both_episodes() -> None:
+    from relay_gym.evaluation.fallback import fallback_rows
+
+    cfg = RelayConfig(n_agents=1)
+    states = sample_states(cfg, 3, 9)
+    rows = fallback_rows("passive", PassivePolicy(), cfg, np.array([5, 6, 7]), states)
+    keys = [k for k, _ in rows]
+    assert keys[:3] == [("iso", 1, "passive", i) for i in (5, 6, 7)]
+    assert keys[3:] == [("iso", 1, "passive+fallback", i) for i in (5, 6, 7)]
+    # every fallback row is a delivered episode (success column = 1)
+    assert all(line.split(",")[5] == "1" for _, line in rows[3:])

@@ -197,3 +197,18 @@ def fallback_rollout(
         lo[open_[ok]] = mid[ok]
         hi[open_[~ok]] = mid[~ok]
     return FallbackResult(metrics, own, step, replays)
+
+
+def fallback_rows(
+    label: str, policy: BatchPolicy, config: RelayConfig, idx: np.ndarray, states: InitialStates
+) -> list[tuple[tuple[str, int, str, int], str]]:
+    """Results-file rows of a chunk played with the fallback: the policy's own episodes under
+    ``label`` and the fallback episodes under ``fallback_name(label)`` (same format as
+    ``relay_gym.evaluation.results.format_rows``, which writes them)."""
+    from relay_gym.evaluation.results import format_rows
+
+    r = fallback_rollout(policy, config, states)
+    K, scenario = config.n_agents, config.scenario
+    return format_rows(scenario, K, label, idx, states.R, r.own_metrics) + format_rows(
+        scenario, K, fallback_name(label), idx, states.R, r.metrics
+    )

@@ -32,6 +32,7 @@ and their share is reported separately as ``tie_share``.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -333,3 +334,25 @@ def summarize_paired(
         row.update(win_share(g["V"][has_base], g["V_base"][has_base]))
         rows.append(row)
     return rows
+
+
+def write_paired_csv(path: str | os.PathLike, paired: dict[str, np.ndarray]) -> None:
+    """Write :func:`pair_with_baseline`'s columns as a CSV: the results columns, then
+    :data:`PAIRED_EXTRA_COLUMNS` (floats in ``repr``, NaN as ``nan``)."""
+    from relay_gym.evaluation.results import RESULT_COLUMNS
+
+    columns = list(RESULT_COLUMNS) + list(PAIRED_EXTRA_COLUMNS)
+    n = paired["idx"].shape[0]
+
+    def cell(c: str, j: int) -> str:
+        v = paired[c][j]
+        if c == "success":
+            return str(int(v))
+        if isinstance(v, (float, np.floating)):
+            return repr(float(v))
+        return str(v)
+
+    with open(path, "w") as fh:
+        fh.write(",".join(columns) + "\n")
+        for j in range(n):
+            fh.write(",".join(cell(c, j) for c in columns) + "\n")

@@ -1,4 +1,4 @@
-"""The harness's figures (matplotlib, Agg; each written as PNG and PDF, the GIF as GIF).
+"""The harness's figures (matplotlib's Agg canvas, no pyplot): PNG and PDF, the animation a GIF.
 
 * :func:`plot_paired`: policy versus baseline, state by state, one figure per metric (V, T_del,
   D_tot), one panel per (scenario, K): a scatter of the policy's figure (y) against the
@@ -28,22 +28,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-from relay_gym.actions import ActionDecoder  # noqa: E402
-from relay_gym.budget import budget_values  # noqa: E402
-from relay_gym.config import SCENARIOS, RelayConfig  # noqa: E402
-from relay_gym.engine import RelayEngine  # noqa: E402
-from relay_gym.initial_states import InitialStates  # noqa: E402
-from relay_gym.policy import BatchPolicy  # noqa: E402
-from relay_gym.render import HOLDER_COLOUR, EpisodeTrace, draw_scene  # noqa: E402
+from relay_gym.actions import ActionDecoder
+from relay_gym.budget import budget_values
+from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.engine import RelayEngine
+from relay_gym.initial_states import InitialStates
+from relay_gym.policy import BatchPolicy
+from relay_gym.render import HOLDER_COLOUR, EpisodeTrace, draw_scene
 
 #: Metric -> (axis label, True if higher is better).
 METRICS = {

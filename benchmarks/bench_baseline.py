@@ -22,8 +22,9 @@ import numpy as np
 
 from relay_gym.baseline import BaselinePolicy
 from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.initial_states import InitialStates, sample_initial_states
+from relay_gym.initial_states import sample_initial_states
 from relay_gym.rollout import rollout
+from relay_gym.states import load_states
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
@@ -84,26 +85,8 @@ def grid(n: int, seed: int, workers: int, chunk: int) -> None:
         )
 
 
-def load_reference_states(path: Path) -> InitialStates:
-    """The public reference code's state CSV (idx, R, ..., agentN_x, agentN_y, agentN_phi)."""
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
-    K = int(rows[0]["K"])
-    R = np.array([float(r["R"]) for r in rows])
-    pos = np.array(
-        [
-            [[float(r[f"agent{k}_x"]), float(r[f"agent{k}_y"])] for k in range(1, K + 1)]
-            for r in rows
-        ]
-    )
-    phi = np.array([[float(r[f"agent{k}_phi"]) for k in range(1, K + 1)] for r in rows])
-    jp = np.array([[float(r["jammer_x"]), float(r["jammer_y"])] for r in rows])
-    jv = np.array([[float(r["jammer_dx"]), float(r["jammer_dy"])] for r in rows])
-    return InitialStates(R, pos, phi, jp, jv)
-
-
 def reference() -> None:
-    states = load_reference_states(REFERENCE / "states_K3_first500.csv")
+    states = load_states(REFERENCE / "states_K3_first500.csv").states
     with open(REFERENCE / "baseline_reported_K3_iso_nojam_first500.csv") as f:
         rows = list(csv.DictReader(f))
     ref = {

@@ -9,24 +9,13 @@ import numpy as np
 from gymnasium import spaces
 
 from relay_gym.actions import ActionDecoder, check_action_type, joint_action_space
-from relay_gym.config import RelayConfig
 from relay_gym.engine import RelayEngine
 from relay_gym.initial_states import initial_state_from_dict, sample_initial_states
 from relay_gym.observations import global_state, global_state_size
 from relay_gym.render import EpisodeTrace, SceneRenderer
+from relay_gym.view_config import config_from_kwargs, metrics_as_python
 
 RESET_OPTION_KEYS = ("state",)
-
-
-def metrics_to_python(metrics: dict[str, np.ndarray], i: int) -> dict[str, Any]:
-    """Game ``i``'s entry of engine episode metrics as plain Python numbers."""
-    return {
-        "success": bool(metrics["success"][i]),
-        "T_del": int(metrics["T_del"][i]),
-        "D_tot": float(metrics["D_tot"][i]),
-        "V": float(metrics["V"][i]),
-        "budget": float(metrics["budget"][i]),
-    }
 
 
 def check_reset_options(options: dict[str, Any] | None) -> dict[str, Any]:
@@ -148,13 +137,9 @@ class RelayEnv(gym.Env):
         render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
-        self.config = RelayConfig(
-            n_agents=n_agents,
-            directional=directional,
-            jammer=jammer,
-            horizon_factor=horizon_factor,
-            **game_params,
-        )
+        game = dict(n_agents=n_agents, directional=directional, jammer=jammer)
+        game.update(horizon_factor=horizon_factor, **game_params)
+        self.config = config_from_kwargs(None, game, "RelayEnv")
         self.action_type = check_action_type(action_type)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -201,7 +186,7 @@ class RelayEnv(gym.Env):
         truncated = bool(result.truncated[0])
         info = self._info()
         if terminated or truncated:
-            info["episode_metrics"] = metrics_to_python(self.engine.episode_metrics(), 0)
+            info["episode_metrics"] = metrics_as_python(self.engine.episode_metrics(), 0)
         if self.render_mode is not None:
             self._trail.append(self.engine.pos[0].copy())
             self._jammer_trail.append(self.engine.jam_pos[0].copy())

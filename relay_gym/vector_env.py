@@ -17,7 +17,6 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from relay_gym.actions import ActionDecoder, check_action_type, joint_action_space
-from relay_gym.config import RelayConfig
 from relay_gym.engine import RelayEngine
 from relay_gym.env import check_reset_options
 from relay_gym.initial_states import (
@@ -26,6 +25,7 @@ from relay_gym.initial_states import (
     sample_initial_states,
 )
 from relay_gym.observations import global_state, global_state_size
+from relay_gym.view_config import config_from_kwargs
 
 AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
@@ -64,13 +64,9 @@ class RelayVectorEnv(VectorEnv):
     ) -> None:
         if render_mode is not None:
             raise ValueError(f"RelayVectorEnv.render_mode: got {render_mode!r}; allowed: None")
-        self.config = RelayConfig(
-            n_agents=n_agents,
-            directional=directional,
-            jammer=jammer,
-            horizon_factor=horizon_factor,
-            **game_params,
-        )
+        game = dict(n_agents=n_agents, directional=directional, jammer=jammer)
+        game.update(horizon_factor=horizon_factor, **game_params)
+        self.config = config_from_kwargs(None, game, "RelayVectorEnv")
         self.action_type = check_action_type(action_type)
         if isinstance(autoreset_mode, AutoresetMode):
             mode = autoreset_mode

@@ -45,6 +45,10 @@ def test_unknown_action_type_and_render_mode():
         RelayEnv(render_mode="ascii")
     with pytest.raises(ValueError, match="n_agents"):
         gym.make("relay_gym/RelayIso-v0", n_agents=-1)
+    with pytest.raises(ValueError, match=r"unknown keyword arguments \['speed'\]"):
+        RelayEnv(speed=3.0)
+    with pytest.raises(ValueError, match=r"unknown keyword arguments \['speed'\]"):
+        RelayVectorEnv(num_envs=2, speed=3.0)
 
 
 def _env(**kwargs):

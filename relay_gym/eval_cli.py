@@ -5,13 +5,23 @@ Examples::
     relay-eval                                   # baseline, 1,000 states of K = 3, all scenarios
     relay-eval --policy baseline --scenario iso dir-jam --agents 1 3 5 --n-states 10000 --out DIR
     relay-eval --policy baseline --scenario iso --states shared/reference/states_K3_first500.csv
+    relay-eval --policy passive random models/m.zip pkg.mod:make_policy --fallback baseline
+    relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
-A run folder ``DIR`` holds ``results.csv`` (one line per played state), ``summary.csv`` (one line
-per (scenario, K, policy) of this invocation) and ``run.json`` (the run's configuration and the
-commands that wrote the folder). A run that is cut off and started again with the same command
-skips the states already in ``results.csv``; more scenarios, K, policies or states can be added to
-a folder later, but a run with another state source, horizon factor, budget or game parameters is
-refused (use another ``--out``).
+Policies are registered names (baseline, passive, random), SB3 model files (``.zip`` with the
+metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them) or Python entry
+points ``module:callable``. The baseline is always played too (unless ``--no-baseline``), so that
+every policy is paired with it state by state.
+
+A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended
+chunk by chunk), ``results_paired.csv`` (the same lines with the baseline's figures for the same
+state and the differences), ``summary.csv`` (one line per (scenario, K, policy) of this
+invocation, with bootstrap intervals) and ``run.json`` (the run's configuration, what each policy
+label stands for, and the commands that wrote the folder). A run that is cut off and started again
+with the same command skips the states already in ``results.csv``; more scenarios, K, policies or
+states can be added to a folder later, but a run with another state source, horizon factor,
+budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a policy label that now
+stands for another model file, is refused (use another ``--out``).
 """
 
 from __future__ import annotations
@@ -25,10 +35,23 @@ from pathlib import Path
 
 from relay_gym.budget import budget_values
 from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.evaluation.entry_points import is_entry_point, resolve_policy
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
-from relay_gym.evaluation.summary import format_markdown, format_table, summarize, write_summary
+from relay_gym.evaluation.sb3_models import is_model_path, meta_path, model_path
+from relay_gym.evaluation.stats import (
+    BOOTSTRAP_SEED,
+    N_RESAMPLES,
+    pair_with_baseline,
+    summarize_paired,
+    write_paired_csv,
+)
+from relay_gym.evaluation.summary import (
+    format_paired_markdown,
+    format_paired_table,
+    write_paired_summary,
+)
 from relay_gym.states import EVAL_BASE_SEED, EVAL_SET_SIZE, evaluation_states, load_states
 
 #: Where runs go when --out is not given (relative to the working directory).
@@ -37,6 +60,13 @@ DEFAULT_OUT_ROOT = Path("eval") / "out"
 DEFAULT_N_STATES = 1000
 #: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
 _PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
+#: The per-state results paired with the baseline (rewritten after every run).
+PAIRED_NAME = "results_paired.csv"
+SUMMARY_NAME = "summary.csv"
+#: The policy every other one is paired with.
+BASELINE = "baseline"
+#: The plot sub-commands (relay_gym.evaluation.figures).
+PLOT_FIGURES = ("paired", "trajectories", "histograms", "budget", "gif")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,17 +82,56 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=(
             "States: by default the fixed evaluation sets of relay_gym.states (10,000 per K "
             f"from seed {EVAL_BASE_SEED}; --n-states n takes the first n of them). Outputs in "
-            "--out: results.csv (idx,K,scenario,policy,R,success,T_del,D_tot,V,budget), "
-            "summary.csv, run.json. Rerunning a command resumes it."
+            "--out: results.csv (idx,K,scenario,policy,R,success,T_del,D_tot,V,budget; appended "
+            f"in chunks of {CHUNK_SIZE} states, so an interrupted run loses at most the chunks "
+            "in flight), results_paired.csv (the same columns, then success_base, V_base, "
+            "T_del_base, D_tot_base, dV, dT_del, dD_tot: the baseline's figures for that state "
+            "and the differences policy - baseline), summary.csv (per scenario, K and policy: "
+            "success rate; mean, median and IQM of V, T_del (delivered states) and D_tot; mean "
+            "paired differences; win and tie shares; every estimate with a 95% stratified-"
+            "bootstrap interval), run.json. Rerunning a command resumes it. "
+            "Figures: relay-eval plot {paired,trajectories,histograms,budget,gif} ... "
+            "(see relay-eval plot --help and relay-eval plot FIGURE --help)."
         ),
     )
     parser.add_argument(
         "--policy",
         nargs="+",
         default=["baseline"],
-        choices=policy_names(),
         metavar="NAME",
-        help=f"policies to evaluate, each on the same states (default: baseline). {policies}",
+        help=(
+            "policies to evaluate, each on the same states (default: baseline): registered "
+            f"names ({policies}); an SB3 model file ending in .zip with its .meta.json beside "
+            "it (relay_gym.evaluation.sb3_models.save_sb3_model); or a Python entry point "
+            "module:callable returning a BatchPolicy for a RelayConfig. The label in the "
+            "results is the name as given"
+        ),
+    )
+    parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help=(
+            "sample the actions of SB3 models from their distribution (seeded by --policy-seed) "
+            "instead of taking the most likely action (the default)"
+        ),
+    )
+    parser.add_argument(
+        "--fallback",
+        choices=["baseline"],
+        help=(
+            "also report each policy with the baseline taking over, in the states where the "
+            "policy alone fails, from the last step at which it can still deliver within "
+            "T_max; written under the label <policy>+fallback beside the policy's own rows"
+        ),
+    )
+    parser.add_argument(
+        "--no-baseline",
+        action="store_true",
+        help=(
+            "do not add the baseline when it is not among --policy (by default it is played "
+            "on the same states, for the paired columns and differences; without it they are "
+            "empty)"
+        ),
     )
     parser.add_argument(
         "--scenario",
@@ -140,7 +209,24 @@ def build_parser() -> argparse.ArgumentParser:
             f"{4 * CHUNK_SIZE} states or more)"
         ),
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--bootstrap",
+        type=int,
+        default=N_RESAMPLES,
+        metavar="B",
+        help=f"bootstrap resamples of the summary's intervals (default: {N_RESAMPLES})",
+    )
+    parser.add_argument(
+        "--bootstrap-seed",
+        type=int,
+        default=BOOTSTRAP_SEED,
+        help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})",
+    )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (by default: states done and an estimate of the time left)",
+    )
     parser.add_argument(
         "--markdown", action="store_true", help="print the summary as a Markdown table as well"
     )
@@ -177,16 +263,58 @@ def _check_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> No
         parser.error(f"--horizon-factor: got {args.horizon_factor}; must be > 0")
     if args.workers < 0:
         parser.error(f"--workers: got {args.workers}; must be >= 0 (0 = auto)")
+    if args.bootstrap < 1:
+        parser.error(f"--bootstrap: got {args.bootstrap}; must be >= 1")
 
 
 def _unique(items: list) -> list:
     return list(dict.fromkeys(items))
 
 
+def policy_spec(name: str) -> tuple[dict, str]:
+    """What a ``--policy`` name stands for (recorded in ``run.json``: a label may not change its
+    meaning within a run folder) and the name its policy is made from in the workers.
+
+    A model file: its absolute path and the sha256 of the ``.zip`` and of its metadata file (a
+    retrained or edited model is another policy); an entry point: its ``module:callable``; a
+    registered policy: its name. ``ValueError`` for a label a CSV field cannot hold, and for a
+    name that is none of these.
+    """
+    if any(c in name for c in ',"\n\r'):
+        raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
+                         "or line breaks (it is the label in the results)")  # fmt: skip
+    if is_model_path(name):
+        zip_path = model_path(name).resolve()
+        if not zip_path.exists():
+            raise ValueError(f"--policy: model file {name!r} does not exist")
+        meta = meta_path(zip_path)
+        spec = {
+            "kind": "sb3 model",
+            "path": str(zip_path),
+            "sha256": _file_digest(zip_path),
+            "meta_sha256": _file_digest(meta) if meta.exists() else None,
+        }
+        return spec, str(zip_path)
+    if ":" in name:
+        if not is_entry_point(name):
+            raise ValueError(f"--policy: got {name!r}; an entry point has the form "
+                             "module:callable, e.g. my_pkg.policies:make_policy")  # fmt: skip
+        return {"kind": "entry point", "spec": name}, name
+    if name not in policy_names():
+        raise ValueError(
+            f"--policy: got {name!r}; allowed: {', '.join(policy_names())}, an SB3 model file "
+            "ending in .zip, or an entry point module:callable"
+        )
+    return {"kind": "registered", "name": name}, name
+
+
 def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     """The jobs of a run, its identity and this request, from parsed arguments."""
     scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
     policies = _unique(args.policy)
+    if BASELINE not in policies and not args.no_baseline:
+        policies.insert(0, BASELINE)  # every policy is paired with the baseline
+    specs = {name: policy_spec(name) for name in policies}
     if args.states:
         path = Path(args.states)
         state_file = load_states(path)
@@ -219,7 +347,18 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
                 budget=args.budget,
                 **extra,
             )
-            jobs += [Job(config, policy, idx, states) for policy in policies]
+            jobs += [
+                Job(
+                    config,
+                    policy,
+                    idx,
+                    states,
+                    deterministic=not args.stochastic,
+                    fallback=bool(args.fallback) and policy != BASELINE,
+                    source=specs[policy][1],
+                )  # fmt: skip
+                for policy in policies
+            ]
     identity = {
         "states": source,
         "horizon_factor": args.horizon_factor,
@@ -227,6 +366,8 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         "policy_seed": args.policy_seed,
         "chunk_size": CHUNK_SIZE,
         "game": _game_params(extra),
+        "deterministic": not args.stochastic,
+        "fallback": args.fallback or "none",
     }
     request = {
         "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -235,15 +376,24 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         "agents": agents,
         "policies": policies,
         "n_states": n_states,
+        "policy_specs": {name: spec for name, (spec, _) in specs.items()},
     }
     return jobs, identity, request
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``relay-eval`` console script; returns the exit status."""
+    """Entry point of the ``relay-eval`` console script; returns the exit status.
+
+    ``relay-eval plot FIGURE ...`` makes a figure (:func:`relay_gym.evaluation.figures.plot_main`);
+    anything else is an evaluation run."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == "plot":
+        from relay_gym.evaluation.figures import plot_main
+
+        return plot_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
-    args.argv = sys.argv[1:] if argv is None else list(argv)
+    args.argv = argv
     _check_args(parser, args)
     try:
         jobs, identity, request = plan(args)
@@ -252,14 +402,19 @@ def main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         for job in jobs:  # fail early, before any folder is written
             budget_values(job.config, float(job.config.n_agents))  # a derived budget: made here
-            make_policy(job.policy, job.config, args.policy_seed)
-        results = open_run_folder(out, identity, request)
+            resolve_policy(job.source or job.policy, job.config, args.policy_seed,
+                           deterministic=job.deterministic)  # fmt: skip
+            if job.fallback:
+                _check_fallback(job.config)
+        results = open_run_folder(out, identity, request, request["policy_specs"])
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
     chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
     n_states = sum(len(job.idx) for job in jobs)
+    n_rows = sum(len(job.idx) * len(job.labels()) for job in jobs)
+    fallback = f", {n_rows - n_states} with the baseline fallback" if args.fallback else ""
     print(
-        f"relay-eval: {len(jobs)} (scenario, K, policy) jobs, {n_states} episodes -> {out}",
+        f"relay-eval: {len(jobs)} (scenario, K, policy) jobs, {n_rows} episodes{fallback} -> {out}",
         flush=True,
     )
     t0 = time.perf_counter()
@@ -275,18 +430,40 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
     elapsed = time.perf_counter() - t0
-    groups = [(j.scenario, j.config.n_agents, j.policy, j.idx) for j in jobs]
-    rows = summarize(read_results(out / RESULTS_NAME), groups)
-    write_summary(out / "summary.csv", rows)
-    print(format_table(rows))
+    table = read_results(out / RESULTS_NAME)
+    _write_paired(out / PAIRED_NAME, table)
+    groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]
+    rows = summarize_paired(
+        table, groups, baseline=BASELINE, n_resamples=args.bootstrap, seed=args.bootstrap_seed
+    )
+    write_paired_summary(out / SUMMARY_NAME, rows)
+    print(format_paired_table(rows))
     if args.markdown:
-        print(format_markdown(rows))
+        print(format_paired_markdown(rows))
     print(
         f"relay-eval: played {written} episodes in {elapsed:.1f} s "
-        f"({n_states - written} already in the folder). Results: {out / RESULTS_NAME}, "
-        f"summary: {out / 'summary.csv'}"
+        f"({n_rows - written} already in the folder). Results: {out / RESULTS_NAME}, paired "
+        f"with the baseline: {out / PAIRED_NAME}, summary: {out / SUMMARY_NAME}"
     )
     return 0
+
+
+def _check_fallback(config: RelayConfig) -> None:
+    """``ValueError`` unless the baseline fallback can be played in ``config``'s game."""
+    if config.noise_pos > 0 or config.noise_phi > 0:
+        raise ValueError(
+            f"--fallback: the game has transition noise (noise_pos={config.noise_pos}, "
+            f"noise_phi={config.noise_phi}); the fallback replays a deterministic game"
+        )
+    make_policy(BASELINE, config)
+
+
+def _write_paired(path: Path, table: dict) -> None:
+    """Every results line of the folder with the baseline's figures for the same state and the
+    differences (:func:`relay_gym.evaluation.stats.pair_with_baseline`); replaces ``path``."""
+    tmp = path.with_name(path.name + ".tmp")
+    write_paired_csv(tmp, pair_with_baseline(table, BASELINE))
+    tmp.replace(path)
 
 
 if __name__ == "__main__":

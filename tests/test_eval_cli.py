@@ -44,7 +44,8 @@ def test_passive_on_hand_states(tmp_path, capsys):
     states = tmp_path / "hand.csv"
     _hand_states(states)
     out = tmp_path / "run"
-    argv = ["--policy", "passive", "--scenario", "iso", "dir", "--states", str(states)]
+    argv = ["--policy", "passive", "--scenario", "iso", "dir", "--states", str(states),
+            "--no-baseline"]  # fmt: skip
     assert eval_cli.main(argv + ["--out", str(out), "--no-progress", "--markdown"]) == 0
     rows = _read_csv(out / "results.csv")
     assert list(rows[0]) == ["idx", "K", "scenario", "policy", "R", "success", "T_del", "D_tot",
@@ -72,12 +73,19 @@ def test_passive_on_hand_states(tmp_path, capsys):
         # two values, 0.99^2 budget(2) and 0: mean = median = half the first
         assert float(s["V_mean"]) == pytest.approx(0.5 * 0.99**2 * budget2, rel=1e-12)
         assert float(s["V_median"]) == pytest.approx(0.5 * 0.99**2 * budget2, rel=1e-12)
-        assert float(s["T_del_mean_success"]) == 2.0
+        assert float(s["T_del_mean"]) == 2.0  # over the delivered states only
         assert float(s["D_tot_mean"]) == 0.0
+        # R = 2 and R = 3 fall in different R-bins of K = 1 ([2, 3) and [3, 4)), so the
+        # stratified bootstrap redraws each state from a stratum of one: zero-width intervals
+        assert float(s["V_mean_lo"]) == float(s["V_mean_hi"]) == float(s["V_mean"])
+        assert float(s["success_rate_lo"]) == float(s["success_rate_hi"]) == 0.5
+        # --no-baseline: nothing to pair with
+        assert s["n_paired"] == "0" and s["dV_mean"] == "nan"
     printed = capsys.readouterr().out
-    assert "50.00" in printed and str(out / "results.csv") in printed
-    v_half = f"{0.5 * 0.99**2 * budget2:.4f}"
-    assert f"| dir | 1 | passive | 2 | 50.00 | {v_half} | {v_half} | 2.00 | 0.00 |" in printed
+    assert "50.0 [50.0, 50.0]" in printed and str(out / "results.csv") in printed
+    v = f"{0.5 * 0.99**2 * budget2:.3f}"
+    line = f"| dir | 1 | passive | 2 | 50.0 [50.0, 50.0] | {v} [{v}, {v}] | {v} | 2.0 | 0.00 |"
+    assert line + " - | - |" in printed  # no baseline: no difference, no win share
     run = json.loads((out / "run.json").read_text())
     assert run["identity"]["states"]["source"] == "file"
     assert run["identity"]["horizon_factor"] == 1.5
@@ -88,7 +96,8 @@ def test_horizon_factor_option_changes_t_max(tmp_path):
     states = tmp_path / "hand.csv"
     _hand_states(states)
     out = tmp_path / "run"
-    argv = ["--policy", "passive", "--scenario", "iso", "--states", str(states), "--out", str(out)]
+    argv = ["--policy", "passive", "--scenario", "iso", "--states", str(states), "--out", str(out),
+            "--no-baseline"]  # fmt: skip
     assert eval_cli.main(argv + ["--horizon-factor", "1.0", "--no-progress"]) == 0
     # T_max = ceil(1.0 * 38.5) = 39 for K = 1 (SPEC.md: 39)
     assert [r["T_del"] for r in _read_csv(out / "results.csv")] == ["2", "39"]
@@ -101,7 +110,7 @@ def _lines(path):
 def test_resume_after_interruption(tmp_path, monkeypatch, capsys):
     # 1,200 states of K = 2 in chunks of 500: chunks start at 0, 500 and 1000
     argv = ["--policy", "random", "--scenario", "iso", "--agents", "2", "--n-states", "1200",
-            "--workers", "1", "--no-progress"]  # fmt: skip
+            "--workers", "1", "--no-progress", "--no-baseline"]  # fmt: skip
     reference = tmp_path / "uninterrupted"
     assert eval_cli.main(argv + ["--out", str(reference)]) == 0
 
@@ -142,7 +151,7 @@ def test_resume_after_interruption(tmp_path, monkeypatch, capsys):
 
 def test_process_pool_gives_the_same_results(tmp_path):
     base = ["--policy", "random", "passive", "--scenario", "dir-jam", "--agents", "1",
-            "--n-states", "1100", "--no-progress"]  # fmt: skip
+            "--n-states", "1100", "--no-progress", "--no-baseline"]  # fmt: skip
     one, two = tmp_path / "one", tmp_path / "two"
     assert eval_cli.main(base + ["--workers", "1", "--out", str(one)]) == 0
     assert eval_cli.main(base + ["--workers", "2", "--out", str(two)]) == 0
@@ -153,7 +162,7 @@ def test_process_pool_gives_the_same_results(tmp_path):
 def test_summary_covers_only_the_requested_states(tmp_path):
     out = tmp_path / "run"
     base = ["--policy", "passive", "--scenario", "iso", "--agents", "1", "--out", str(out),
-            "--no-progress"]  # fmt: skip
+            "--no-progress", "--no-baseline"]  # fmt: skip
     assert eval_cli.main(base + ["--n-states", "300"]) == 0
     assert eval_cli.main(base + ["--n-states", "40"]) == 0
     assert len(_lines(out / "results.csv")) == 300
@@ -179,7 +188,7 @@ def test_reference_format_file_takes_k_from_the_file(tmp_path):
     path.write_text(header + "\n" + line + "\n")
     out = tmp_path / "run"
     argv = ["--policy", "passive", "--scenario", "iso", "--states", str(path), "--out", str(out)]
-    assert eval_cli.main(argv + ["--no-progress"]) == 0
+    assert eval_cli.main(argv + ["--no-progress", "--no-baseline"]) == 0
     (row,) = _read_csv(out / "results.csv")
     assert (row["idx"], row["K"], row["success"], row["T_del"]) == ("7", str(K), "1", "3")
     # budget(3; 2) from SPEC.md's table, V = 0.99^3 budget
@@ -190,7 +199,7 @@ def test_reference_format_file_takes_k_from_the_file(tmp_path):
 def test_refuses_a_folder_of_another_configuration(tmp_path, capsys):
     out = tmp_path / "run"
     base = ["--policy", "passive", "--scenario", "iso", "--agents", "1", "--n-states", "20",
-            "--out", str(out), "--no-progress"]  # fmt: skip
+            "--out", str(out), "--no-progress", "--no-baseline"]  # fmt: skip
     assert eval_cli.main(base) == 0
     with pytest.raises(SystemExit) as exc:
         eval_cli.main(base + ["--horizon-factor", "1.0"])
@@ -207,7 +216,10 @@ def test_refuses_a_folder_of_another_configuration(tmp_path, capsys):
         (["--agents", "0"], "every K must be"),
         (["--n-states", "0"], "--n-states"),
         (["--workers", "-1"], "--workers"),
-        (["--policy", "nobody"], "invalid choice"),
+        (["--policy", "nobody"], "allowed: baseline, passive, random, an SB3 model file"),
+        (["--policy", "models/none.zip"], "does not exist"),
+        (["--policy", "bad-name:x"], "has the form module:callable"),
+        (["--bootstrap", "0"], "--bootstrap"),
         (["--scenario", "space"], "invalid choice"),
         (["--agents", "21"], "budget"),
     ],
@@ -237,7 +249,9 @@ def test_help_documents_every_option(capsys):
     assert exc.value.code == 0
     text = capsys.readouterr().out
     for option in ("--policy", "--scenario", "--agents", "--n-states", "--states", "--out",
-                   "--seed", "--horizon-factor", "--budget", "--workers"):  # fmt: skip
+                   "--seed", "--horizon-factor", "--budget", "--workers", "--stochastic",
+                   "--fallback", "--no-baseline", "--bootstrap", "--bootstrap-seed",
+                   "relay-eval plot"):  # fmt: skip
         assert option in text
 
 
@@ -300,7 +314,7 @@ def test_console_script_runs(tmp_path):
         pytest.skip("the relay-eval console script is not installed in this environment")
     out = tmp_path / "run"
     argv = [str(script), "--policy", "passive", "--scenario", "iso", "--agents", "2",
-            "--n-states", "3", "--out", str(out), "--no-progress"]  # fmt: skip
+            "--n-states", "3", "--out", str(out), "--no-progress", "--no-baseline"]  # fmt: skip
     done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert len(_lines(out / "results.csv")) == 3

@@ -13,8 +13,10 @@ key (scenario, K, policy, idx); a rerun skips the keys already in the file.
 ``run.json`` describes the run folder: ``identity`` (what every result in the folder shares: the
 state source, the horizon factor, the budget source, the policy seed, the chunk size and the game
 parameters) and ``requests`` (each invocation's command line, scenarios, K, policies and state
-count). A run whose identity differs from the folder's is refused, so results of different
-configurations never mix.
+count), and ``policies`` (what each policy label stands for: a registered name, an entry point,
+or a model file's path and sha256). A run whose identity differs from the folder's, or that uses
+a label for something else (a retrained model under the same file name), is refused, so results
+of different configurations never mix.
 """
 
 from __future__ import annotations
@@ -127,12 +129,19 @@ def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
 
 
 def open_run_folder(
-    out: str | os.PathLike, identity: dict[str, Any], request: dict[str, Any]
+    out: str | os.PathLike,
+    identity: dict[str, Any],
+    request: dict[str, Any],
+    policies: dict[str, dict[str, Any]] | None = None,
 ) -> ResultsFile:
     """Create or reopen the run folder ``out`` for a run of ``identity``; record ``request``.
 
-    Raises ``ValueError`` when the folder holds results of another identity, or results without
-    a ``run.json``.
+    ``policies`` (label -> what the label stands for, e.g. a model file's path and sha256) is
+    merged into the folder's ``policies``: new labels are added, and a label already in the
+    folder must stand for the same thing.
+
+    Raises ``ValueError`` when the folder holds results of another identity, a label of
+    ``policies`` the folder knows as something else, or results without a ``run.json``.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -157,6 +166,16 @@ def open_run_folder(
         raise ValueError(f"{out}: has a {RESULTS_NAME} but no {RUN_NAME}; use another --out")
     else:
         run = {"identity": identity, "requests": []}
+    if policies:
+        known = run.setdefault("policies", {})
+        for label, spec in json.loads(json.dumps(policies)).items():
+            if label in known and known[label] != spec:
+                raise ValueError(
+                    f"{out}: policy {label!r} stood for {known[label]!r} in the runs in this "
+                    f"folder, this run it is {spec!r} (a changed model file?); use another --out "
+                    "or remove the folder"
+                )
+            known[label] = spec
     run["requests"].append(request)
     tmp = run_path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(run, indent=2) + "\n")

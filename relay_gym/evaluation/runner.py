@@ -5,8 +5,16 @@ are cut into fixed chunks of :data:`CHUNK_SIZE` consecutive states (fixed by pos
 not by what is already done, so a resumed run plays exactly the chunks an uninterrupted run would
 and a stochastic policy draws the same actions). A chunk is played with
 :func:`relay_gym.rollout.rollout` (one batched engine for the whole chunk); its rows are appended
-to the results file as soon as it finishes. Chunks whose states are all in the file are skipped.
-With more than one worker the chunks run in a process pool.
+to the results file as soon as it finishes, so an interrupted run loses at most the chunks in
+flight. Chunks whose states are all in the file are skipped. With more than one worker the chunks
+run in a process pool.
+
+A chunk's policy is made in the process that plays it, from its name
+(:func:`relay_gym.evaluation.entry_points.resolve_policy`: registered names, SB3 model files,
+``module:callable``). With ``fallback`` a chunk is played by
+:func:`relay_gym.evaluation.fallback.fallback_rows` and writes two rows per state: the policy's
+own episode under its label and the episode with the baseline taking over under
+``<label>+fallback``.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
@@ -21,7 +30,8 @@ import numpy as np
 from tqdm import tqdm
 
 from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.evaluation.policies import make_policy
+from relay_gym.evaluation.entry_points import resolve_policy
+from relay_gym.evaluation.fallback import fallback_name, fallback_rows
 from relay_gym.evaluation.results import Key, ResultsFile, format_rows
 from relay_gym.initial_states import InitialStates
 from relay_gym.rollout import rollout
@@ -34,12 +44,23 @@ POOL_THRESHOLD = 4 * CHUNK_SIZE
 
 @dataclass(frozen=True)
 class Job:
-    """One policy on one state set in one game (config fixes K and the scenario)."""
+    """One policy on one state set in one game (config fixes K and the scenario).
+
+    ``policy`` is the label written to the results; ``source`` the name the policy is made from
+    (default: the label; e.g. a model file's absolute path). ``deterministic`` applies to SB3
+    models; ``fallback`` adds the ``<label>+fallback`` rows (baseline takeover)."""
 
     config: RelayConfig
     policy: str
     idx: np.ndarray  # (n,) state indices, unique
     states: InitialStates  # n states, in the order of idx
+    deterministic: bool = True
+    fallback: bool = False
+    source: str | None = None
+
+    def labels(self) -> list[str]:
+        """The policy labels this job writes (its own, and its fallback label)."""
+        return [self.policy, fallback_name(self.policy)] if self.fallback else [self.policy]
 
     @property
     def scenario(self) -> str:
@@ -55,10 +76,15 @@ class Chunk:
     policy_seed: int
     idx: np.ndarray  # (m,)
     states: InitialStates  # m states
+    deterministic: bool = True
+    fallback: bool = False
+    source: str | None = None
 
     def keys(self) -> list[Key]:
-        K, s, p = self.config.n_agents, self.config.scenario, self.policy
-        return [(s, K, p, int(i)) for i in self.idx]
+        """The result keys the chunk writes (with ``fallback``: also the fallback label's)."""
+        K, s = self.config.n_agents, self.config.scenario
+        labels = [self.policy, fallback_name(self.policy)] if self.fallback else [self.policy]
+        return [(s, K, p, int(i)) for p in labels for i in self.idx]
 
 
 def chunk_seed(policy_seed: int, scenario: str, K: int, first_idx: int) -> int:
@@ -75,13 +101,33 @@ def make_chunks(job: Job, policy_seed: int, chunk_size: int = CHUNK_SIZE) -> lis
         sl = slice(start, start + chunk_size)
         idx = job.idx[sl]
         seed = chunk_seed(policy_seed, job.scenario, job.config.n_agents, int(idx[0]))
-        chunks.append(Chunk(job.config, job.policy, seed, idx, job.states.subset(sl)))
+        chunks.append(
+            Chunk(
+                job.config,
+                job.policy,
+                seed,
+                idx,
+                job.states.subset(sl),
+                job.deterministic,
+                job.fallback,
+                job.source,
+            )  # fmt: skip
+        )
     return chunks
 
 
 def play_chunk(chunk: Chunk) -> list[tuple[Key, str]]:
-    """Play the chunk's policy from each of its states; (key, CSV line) per state."""
-    policy = make_policy(chunk.policy, chunk.config, chunk.policy_seed)
+    """Play the chunk's policy from each of its states; (key, CSV line) per state and label."""
+    policy = resolve_policy(
+        chunk.source or chunk.policy,
+        chunk.config,
+        chunk.policy_seed,
+        deterministic=chunk.deterministic,
+    )
+    if _IN_WORKER and "torch" in sys.modules:  # one thread per worker: the pool fills the cores
+        sys.modules["torch"].set_num_threads(1)
+    if chunk.fallback:
+        return fallback_rows(chunk.policy, policy, chunk.config, chunk.idx, chunk.states)
     metrics = rollout(policy, chunk.config, chunk.states)
     return format_rows(
         chunk.config.scenario,
@@ -148,6 +194,12 @@ def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) 
     return written
 
 
+#: True in the pool's worker processes.
+_IN_WORKER = False
+
+
 def _ignore_sigint() -> None:
     """Workers leave Ctrl-C to the main process, which stops the run cleanly."""
+    global _IN_WORKER
+    _IN_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)

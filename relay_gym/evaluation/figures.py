@@ -407,17 +407,21 @@ def build_plot_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
 
-    def game_args(p: argparse.ArgumentParser, agents_default: list[int]) -> None:
+    def game_args(p: argparse.ArgumentParser, agents_default: list[int], one_k: bool) -> None:
         p.add_argument(
             "--scenario", default="iso", choices=list(SCENARIOS), help="scenario (default: iso)"
         )
         p.add_argument(
             "--agents",
-            nargs="+",
+            nargs=1 if one_k else "+",
             type=int,
             default=agents_default,
             metavar="K",
-            help=f"numbers of drones K (default: {agents_default})",
+            help=(
+                "number of drones K of the game (default: 3)"
+                if one_k
+                else f"numbers of drones K (default: {' '.join(map(str, agents_default))})"
+            ),
         )
         p.add_argument(
             "--horizon-factor",
@@ -475,8 +479,13 @@ def build_plot_parser() -> argparse.ArgumentParser:
         metavar="IDX",
         help="indices of evaluation states (columns; default: 0 1)",
     )
-    p.add_argument("--out", default="trajectories", metavar="STEM", help="output stem")
-    game_args(p, [3])
+    p.add_argument(
+        "--out",
+        default="trajectories",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: trajectories)",
+    )
+    game_args(p, [3], one_k=True)
 
     p = sub.add_parser("histograms", help="value histograms of one policy for several K")
     p.add_argument(
@@ -489,8 +498,13 @@ def build_plot_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="first N evaluation states per K (default: 1000)",
     )
-    p.add_argument("--out", default="value_histograms", metavar="STEM", help="output stem")
-    game_args(p, [2, 10, 20])
+    p.add_argument(
+        "--out",
+        default="value_histograms",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: value_histograms)",
+    )
+    game_args(p, [2, 10, 20], one_k=False)
 
     p = sub.add_parser("budget", help="budget(R; K) against R for several K")
     p.add_argument(
@@ -509,7 +523,12 @@ def build_plot_parser() -> argparse.ArgumentParser:
         help="budget sources (default: both)",
     )
     p.add_argument("--linear", action="store_true", help="linear instead of log y axis")
-    p.add_argument("--out", default="budget", metavar="STEM", help="output stem")
+    p.add_argument(
+        "--out",
+        default="budget",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: budget)",
+    )
 
     p = sub.add_parser("gif", help="an animated GIF of one episode")
     p.add_argument(
@@ -517,8 +536,10 @@ def build_plot_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--state", type=int, default=0, metavar="IDX", help="evaluation state index")
     p.add_argument("--fps", type=int, default=8, help="frames per second (default: 8)")
-    p.add_argument("--out", default="episode.gif", metavar="PATH", help="output GIF")
-    game_args(p, [3])
+    p.add_argument(
+        "--out", default="episode.gif", metavar="PATH", help="output GIF (default: episode.gif)"
+    )
+    game_args(p, [3], one_k=True)
     return parser
 
 

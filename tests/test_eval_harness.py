@@ -130,6 +130,24 @@ def test_sb3_model_and_entry_point_end_to_end(tmp_path, tiny_model) -> None:
     assert [s["policy"] for s in summary] == labels
 
 
+def test_stochastic_model_actions_are_seeded_per_chunk(tmp_path, tiny_model) -> None:
+    out = tmp_path / "run"
+    model = str(tiny_model)
+    argv = ["--policy", model, "--stochastic", "--scenario", "iso", "--agents", "2",
+            "--n-states", "40", "--no-baseline", "--policy-seed", "7"]  # fmt: skip
+    assert _run(*argv, "--out", str(out)) == 0
+    rows = sorted(_rows(out / "results.csv"), key=lambda r: int(r["idx"]))
+    # one chunk (40 < 500 states): sampled with the seed of the chunk starting at state 0
+    cfg = RelayConfig(n_agents=2)
+    _, states = evaluation_states(cfg, 40)
+    seed = runner.chunk_seed(7, "iso", 2, 0)
+    ref = rollout(load_sb3_policy(tiny_model, cfg, deterministic=False, seed=seed), cfg, states)
+    np.testing.assert_array_equal([float(r["V"]) for r in rows], ref["V"])
+    greedy = rollout(load_sb3_policy(tiny_model, cfg), cfg, states)
+    assert not np.array_equal(ref["V"], greedy["V"])  # sampling changes some episodes
+    assert json.loads((out / "run.json").read_text())["identity"]["deterministic"] is False
+
+
 def test_model_for_another_k_is_refused_before_anything_is_written(tmp_path, tiny_model, capsys):
     out = tmp_path / "run"
     with pytest.raises(SystemExit) as exc:

@@ -3,7 +3,8 @@
 budget(R; K) = gamma^{-T#} sum_{t < T#} gamma^t sum_k |dp_{k,t}|^2 of the baseline *executed in
 the engine* from the dimensioning state x# (every drone at (1.1 R, 0)) in the isotropic,
 jammer-free game with C_time = 1.5, T# its delivery time; smoothed by a quadratic least-squares
-fit a R^2 + b R + c over ``GRID_POINTS`` equally spaced R in [K, K + 4] R_com.
+fit a R^2 + b R + c over ``GRID_POINTS`` equally spaced R in [K, K + 4] R_com, clipped at 0
+(a budget is never negative; the fit dips below 0 only near R = R_com for K = 1).
 
 The samples are taken with the game's own R_com, sigma_p, gamma and SINR_0 (the fields that
 change the baseline's motion); the run uses c_pos = 1 and c_phi = 0 so that the engine's
@@ -27,7 +28,7 @@ from relay_gym.initial_states import dimensioning_states
 
 #: R samples per K in [K, K + 4] R_com.
 GRID_POINTS = 41
-_CACHE_VERSION = 1
+_CACHE_VERSION = 2  # bump whenever the baseline's motion changes (it defines the samples)
 _memory: dict[tuple, tuple[float, float, float]] = {}
 
 
@@ -97,7 +98,8 @@ def derived_budget(config: RelayConfig, R: np.ndarray) -> np.ndarray:
     :func:`relay_gym.budget.register_derived_budget`)."""
     a, b, c = derived_budget_coefficients(config)
     R = np.asarray(R, dtype=np.float64)
-    return a * R * R + b * R + c
+    # the fit can dip just below 0 near R = R_com (K = 1), where the true budget is about 0
+    return np.maximum(a * R * R + b * R + c, 0.0)
 
 
 def _cache_file() -> Path | None:

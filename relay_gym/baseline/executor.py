@@ -8,12 +8,15 @@ message, -1 before the retriever holds it):
 * The retriever, before it holds the message, flies to its retrieval point; in jammed scenarios
   it heads straight for the sender instead (the jammer shrinks the range, so the retrieval point
   is no promise). Once at its retrieval point without the message it flies on to the sender.
+  Where the sender already reaches it (the engine's link test, jammer as it is now) it stays.
 * Chain drones that wait for the message fly at sigma_p to their relay point and wait there.
 * The carrier (the drone at the stage) flies towards its target (the next drone's relay point, or
   the receiver for the last one) until it is within R_com of it. When it is there and the link
   has not succeeded (next drone late, jammer, antenna), it flies on towards the next drone's
   *actual* position (or the receiver) until the hand-over happens; at distance 0 every link
-  succeeds, so the chain cannot stall forever.
+  succeeds, so the chain cannot stall forever. A carrier that is there and whose link would
+  already succeed now (the engine's link test, to where the next drone will be after its own
+  move, antenna and jammer as they are) stays instead: the hand-over happens without moving.
 * Motion steps are sigma_p long, shortened to land exactly on a goal.
 * Directional scenarios: every chain drone that still has to transmit turns its antenna towards
   its next receiver (the next drone's relay point; for the carrier, the next drone's actual
@@ -21,7 +24,9 @@ message, -1 before the retriever holds it):
   with L a lower bound on the steps until its hand-over (its own flight plus the carrying distances
   of the drones before it, one step per hand-over at least), it turns
   clip(|delta| - (L - 1) sigma_phi, 0, sigma_phi) this step, so the last turns are full ones and
-  it is aligned when the hand-over can first happen.
+  it is aligned when the hand-over can first happen. A drone whose antenna as it is already gives
+  the link at its planned hand-over (R_com short of the next receiver along its aim; the
+  engine's link test) does not turn at all; if the hand-over then fails, it turns from there.
 * Re-planning: every plan has a deadline (1.5 times its own estimate of the steps it needs, plus
   ``REPLAN_SLACK``); a game still undelivered at its deadline is re-planned from its current state
   (holders count as retrieved), with a new deadline.
@@ -32,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from relay_gym.baseline.planner import Plan, plan_games
-from relay_gym.comms import wrap_angle
+from relay_gym.comms import directional_gain, link_succeeds, wrap_angle
 from relay_gym.engine import RelayEngine
 
 #: Steps added to 1.5 x a plan's estimated duration before it is re-planned.
@@ -135,13 +140,44 @@ class PlanExecutor:
         self.waited = at_point
         goal = np.where(to_sender[..., None], 0.0, self.point)
         dp_wait = _toward(pos, goal, 0.0, sp)
+        # a retriever that the sender already reaches where it is stays (it is served this step)
+        served = retriever & self._sender_reaches(pos)
+        dp_wait = np.where(served[..., None], 0.0, dp_wait)
+        # a carrier whose hand-over link already holds (to where its next receiver will be after
+        # its own move, with the antenna as it is now) stays: moving would only cost
+        nxt_after = np.where(has_next[..., None], nxt_pos + dp_wait[g[:, None], nxt_c], nxt_pos)
+        holds_link = carrier & arrived & self._link_holds(pos, nxt_after)
+        dp_carry = np.where(holds_link[..., None], 0.0, dp_carry)
         dp = np.where(carrier[..., None], dp_carry, np.where(waiting[..., None], dp_wait, 0.0))
-        dphi = (
-            self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt)
-            if self._dir
-            else None
-        )
+        dphi = None
+        if self._dir:
+            dphi = self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt)
         return dp, dphi
+
+    def _link_holds(self, tx_pos: np.ndarray, rx_pos: np.ndarray) -> np.ndarray:
+        """(n, K) bool: would a link from each drone (at ``tx_pos``, antenna as now) to
+        ``rx_pos`` succeed with the jammer where it is now (the engine's link test)."""
+        eng = self.engine
+        cfg = eng.config
+        delta = rx_pos - tx_pos
+        dist2 = (delta * delta).sum(axis=-1)
+        gain = directional_gain(tx_pos, eng.phi, rx_pos, cfg.n_elements) if self._dir else 1.0
+        jam_dist2 = None
+        if self._jam:
+            dj = rx_pos - eng.jam_pos[:, None, :]
+            jam_dist2 = (dj * dj).sum(axis=-1)
+        return link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
+
+    def _sender_reaches(self, rx_pos: np.ndarray) -> np.ndarray:
+        """(n, K) bool: would the (isotropic) sender reach drones at ``rx_pos`` now."""
+        eng = self.engine
+        cfg = eng.config
+        dist2 = (rx_pos * rx_pos).sum(axis=-1)
+        jam_dist2 = None
+        if self._jam:
+            dj = rx_pos - eng.jam_pos[:, None, :]
+            jam_dist2 = (dj * dj).sum(axis=-1)
+        return link_succeeds(1.0, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
 
     def _steer(
         self,
@@ -166,6 +202,11 @@ class PlanExecutor:
         delta = aim_to - aim_from
         want = np.arctan2(delta[..., 1], delta[..., 0])
         turn = wrap_angle(want - eng.phi)
+        # where the hand-over should happen: R_com short of the next receiver along the aim
+        gap = np.hypot(delta[..., 0], delta[..., 1])
+        ahead = np.where(gap > rc, (gap - rc) / np.where(gap > 0, gap, 1.0), 0.0)
+        hand_pos = aim_from + delta * ahead[..., None]
+        turn = np.where(self._link_holds(hand_pos, aim_to), 0.0, turn)  # aligned enough already
         # lower bound L on the steps until each drone's hand-over, along the chain
         carry = np.maximum(0.0, np.hypot(*np.moveaxis(nxt_point - self.point, -1, 0)) - rc)
         own = np.maximum(1.0, np.ceil(carry / sp - 1e-9))  # (n, K) by drone

@@ -120,6 +120,20 @@ def bootstrap_distribution(
     integer or a ``np.random.Generator``.
     """
     x = _as_sample(values)
+    stat = _statistic(statistic) if isinstance(statistic, str) else statistic
+    return _resampled(x, lambda block: stat(block)[:, None], 1, strata, n_resamples, seed)[:, 0]
+
+
+def _resampled(
+    x: np.ndarray,
+    statistics: Callable[[np.ndarray], np.ndarray],
+    n_statistics: int,
+    strata: object,
+    n_resamples: int,
+    seed: int | np.random.Generator,
+) -> np.ndarray:
+    """(n_resamples, n_statistics): ``statistics`` (a (b, n) -> (b, n_statistics) function) of
+    stratified bootstrap resamples of ``x``, drawn in blocks from ``default_rng(seed)``."""
     n = x.shape[0]
     if n == 0:
         raise ValueError("bootstrap: values is empty")
@@ -127,15 +141,14 @@ def bootstrap_distribution(
         raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
     if n_resamples < 1:
         raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
-    stat = _statistic(statistic) if isinstance(statistic, str) else statistic
     groups = _strata_index(strata, n)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    out = np.empty(int(n_resamples))
+    out = np.empty((int(n_resamples), n_statistics))
     block = max(1, _BLOCK_VALUES // n)
     for start in range(0, int(n_resamples), block):
         b = min(block, int(n_resamples) - start)
         parts = [x[g[rng.integers(0, g.shape[0], size=(b, g.shape[0]))]] for g in groups]
-        out[start : start + b] = stat(np.concatenate(parts, axis=1))  # (b, n) -> (b,)
+        out[start : start + b] = statistics(np.concatenate(parts, axis=1))
     return out
 
 
@@ -155,6 +168,23 @@ def bootstrap_ci(
     return float(lo), float(hi)
 
 
+def _sorted_statistics(names: Sequence[str]) -> dict[str, Statistic]:
+    """The named statistics as functions of a (B, n) array already sorted along its last axis
+    (one sort serves the median and the IQM; the mean needs none)."""
+
+    def median_of_sorted(s: np.ndarray) -> np.ndarray:
+        n = s.shape[-1]
+        return s[..., n // 2] if n % 2 else 0.5 * (s[..., n // 2 - 1] + s[..., n // 2])
+
+    def iqm_of_sorted(s: np.ndarray) -> np.ndarray:
+        return s @ iqm_weights(s.shape[-1])
+
+    table = {"mean": _mean, "median": median_of_sorted, "iqm": iqm_of_sorted}
+    for name in names:
+        _statistic(name)  # a clear error for an unknown name
+    return {name: table[name] for name in names}
+
+
 def describe(
     values: object,
     strata: object = None,
@@ -165,19 +195,32 @@ def describe(
 ) -> dict[str, float]:
     """``{stat: estimate, stat_lo: .., stat_hi: ..}`` for each statistic (NaN for no values).
 
-    Each statistic's interval uses its own generator ``default_rng(seed)``, so adding a
-    statistic does not change the others' intervals.
+    Every statistic's interval comes from the same resamples, those of ``default_rng(seed)``
+    (exactly what :func:`bootstrap_ci` with that seed draws), so adding a statistic does not
+    change the others' intervals; the resamples are drawn and sorted once for all of them.
     """
     x = _as_sample(values)
     row: dict[str, float] = {}
-    for name in statistics:
-        if x.shape[0] == 0:
+    if x.shape[0] == 0:
+        for name in statistics:
             row[name] = row[f"{name}_lo"] = row[f"{name}_hi"] = math.nan
-            continue
-        row[name] = float(_statistic(name)(x))
-        row[f"{name}_lo"], row[f"{name}_hi"] = bootstrap_ci(
-            x, name, strata, n_resamples, confidence, seed
-        )
+        return row
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    on_sorted = _sorted_statistics(statistics)
+    needs_sort = any(name != "mean" for name in statistics)
+
+    def all_statistics(block: np.ndarray) -> np.ndarray:  # (b, n) -> (b, n_statistics)
+        ordered = np.sort(block, axis=-1) if needs_sort else block
+        return np.stack([on_sorted[name](ordered) for name in statistics], axis=-1)
+
+    dists = _resampled(x, all_statistics, len(statistics), strata, n_resamples, seed)
+    ordered_x = np.sort(x)
+    q = [(1 - confidence) / 2, (1 + confidence) / 2]
+    for j, name in enumerate(statistics):
+        row[name] = float(on_sorted[name](ordered_x))
+        lo, hi = np.quantile(dists[:, j], q)
+        row[f"{name}_lo"], row[f"{name}_hi"] = float(lo), float(hi)
     return row
 
 

@@ -307,3 +307,20 @@ def agent_observations(
         return maddpg_observations(engine, index)
     state = global_state(engine, index)  # (n, G)
     return np.repeat(state[:, None, :], engine.n_agents, axis=1)
+
+
+def drone_observations(
+    engine: RelayEngine, kind: str, with_global_state: bool, index: np.ndarray | None = None
+) -> np.ndarray:
+    """(n, K, D [+ G]) float32: each drone's observation of ``kind``, followed by its game's
+    global state when ``with_global_state`` (the input of a shared per-drone policy:
+    ``[..., :observation_size]`` is the drone's own part, the rest the global state)."""
+    own = agent_observations(engine, kind, index)  # (n, K, D)
+    if not with_global_state:
+        return own
+    state = global_state(engine, index)  # (n, G)
+    n, K, D = own.shape
+    out = np.empty((n, K, D + state.shape[1]), dtype=np.float32)
+    out[..., :D] = own
+    out[..., D:] = state[:, None, :]
+    return out

@@ -59,8 +59,8 @@ from relay_gym.initial_states import (
     sample_initial_states,
 )
 from relay_gym.observations import (
-    agent_observations,
     check_observation_kind,
+    drone_observations,
     global_state,
     global_state_size,
     observation_names,
@@ -291,15 +291,7 @@ class RelaySlotVecEnv(_RelayBatchVecEnv):
         return names
 
     def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        own = agent_observations(self.engine, self.observation_kind, index)  # (n, K, D)
-        if not self.with_global_state:
-            return own
-        state = global_state(self.engine, index)  # (n, G)
-        n, K = own.shape[0], self.n_agents
-        out = np.empty((n, K, own.shape[2] + state.shape[1]), dtype=np.float32)
-        out[..., : own.shape[2]] = own
-        out[..., own.shape[2] :] = state[:, None, :]
-        return out
+        return drone_observations(self.engine, self.observation_kind, self.with_global_state, index)
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         arr = np.asarray(actions)

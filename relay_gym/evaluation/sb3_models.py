@@ -54,8 +54,8 @@ from relay_gym.actions import check_action_type
 from relay_gym.config import SCENARIOS, RelayConfig, config_field_names
 from relay_gym.engine import RelayEngine
 from relay_gym.observations import (
-    agent_observations,
     check_observation_kind,
+    drone_observations,
     global_state,
     global_state_size,
     observation_size,
@@ -273,12 +273,8 @@ class SB3Policy:
         ``g * K + k``), (m, G) in the game view; float32."""
         if self.view == "game":
             return global_state(engine, index)  # (m, G)
-        own = agent_observations(engine, self.observation, index)  # (m, K, D)
-        if self.with_global_state:
-            state = global_state(engine, index)  # (m, G)
-            rep = np.broadcast_to(state[:, None, :], own.shape[:2] + state.shape[1:])
-            own = np.concatenate([own, rep], axis=2)  # (m, K, D + G)
-        return own.reshape(-1, own.shape[2])
+        own = drone_observations(engine, self.observation, self.with_global_state, index)
+        return own.reshape(-1, own.shape[2])  # (m * K, D [+ G])
 
     def _predict(self, obs: np.ndarray) -> np.ndarray:
         if self.deterministic:

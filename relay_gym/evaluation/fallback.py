@@ -35,11 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relay_gym.actions import ActionDecoder
 from relay_gym.config import RelayConfig
 from relay_gym.engine import RelayEngine
 from relay_gym.initial_states import InitialStates
 from relay_gym.policy import BatchPolicy
+from relay_gym.rollout import play
 
 SEARCHES = ("bisect", "scan")
 #: When the baseline takes over a failing state: at the last step that still delivers (the
@@ -84,16 +84,10 @@ def play_recorded(
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Play ``policy`` from ``states``; (metrics, history) with history[field] shaped
     (steps + 1, n, ...): the engine's snapshot before each step and after the last."""
-    n = len(states)
-    engine = RelayEngine(config, n)
+    engine = RelayEngine(config, len(states))
     engine.reset(states)
-    policy.reset_batch(engine, np.arange(n))
-    decoder = ActionDecoder(config, policy.action_type, name="policy action")
-    snapshots = [engine.snapshot()]
-    while engine.active.any():
-        dp, dphi = decoder.decode(policy.act_batch(engine), n)
-        engine.step(dp, dphi)
-        snapshots.append(engine.snapshot())
+    snapshots: list[dict[str, np.ndarray]] = []
+    play(policy, engine, observe=lambda e: snapshots.append(e.snapshot()))
     history = {f: np.stack([s[f] for s in snapshots]) for f in snapshots[0]}
     return engine.episode_metrics(), history
 
@@ -111,12 +105,7 @@ def takeover(
     engine = RelayEngine(config, m)
     last = next(iter(history.values())).shape[0] - 1
     engine.restore({f: a[np.minimum(steps, last), games] for f, a in history.items()})
-    baseline = make_baseline(config)
-    baseline.reset_batch(engine, np.arange(m))
-    decoder = ActionDecoder(config, baseline.action_type, name="baseline action")
-    while engine.active.any():
-        dp, dphi = decoder.decode(baseline.act_batch(engine), m)
-        engine.step(dp, dphi)
+    play(make_baseline(config), engine)
     return engine.episode_metrics()
 
 

@@ -34,13 +34,13 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from relay_gym.actions import ActionDecoder
 from relay_gym.budget import budget_values
 from relay_gym.config import SCENARIOS, RelayConfig
 from relay_gym.engine import RelayEngine
 from relay_gym.initial_states import InitialStates
 from relay_gym.policy import BatchPolicy
 from relay_gym.render import HOLDER_COLOUR, EpisodeTrace, draw_scene
+from relay_gym.rollout import play
 
 #: Metric -> (axis label, True if higher is better).
 METRICS = {
@@ -204,17 +204,14 @@ class Recording:
 
 def record_episodes(policy: BatchPolicy, config: RelayConfig, states: InitialStates) -> Recording:
     """Play ``policy`` from ``states`` (one batched engine), recording every step."""
-    n = len(states)
-    engine = RelayEngine(config, n)
+    engine = RelayEngine(config, len(states))
     engine.reset(states)
-    policy.reset_batch(engine, np.arange(n))
-    decoder = ActionDecoder(config, policy.action_type, name="policy action")
-    frames = [(engine.pos.copy(), engine.holds.copy(), engine.phi.copy(), engine.jam_pos.copy())]
-    while engine.active.any():
-        dp, dphi = decoder.decode(policy.act_batch(engine), n)
-        engine.step(dp, dphi)
-        frames.append((engine.pos.copy(), engine.holds.copy(), engine.phi.copy(),
-                       engine.jam_pos.copy()))  # fmt: skip
+    frames: list[tuple[np.ndarray, ...]] = []
+
+    def record(e: RelayEngine) -> None:
+        frames.append((e.pos.copy(), e.holds.copy(), e.phi.copy(), e.jam_pos.copy()))
+
+    play(policy, engine, observe=record)
     pos, holds, phi, jam = (np.stack(a) for a in zip(*frames, strict=True))
     return Recording(config, engine.R.copy(), pos, holds, phi, jam, engine.t.copy(),
                      engine.w >= 1)  # fmt: skip

@@ -36,6 +36,7 @@ from pathlib import Path
 from relay_gym.budget import budget_values
 from relay_gym.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.entry_points import is_entry_point, resolve_policy
+from relay_gym.evaluation.options import add_game_options
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
@@ -182,24 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
             "not with --states"
         ),
     )
-    parser.add_argument(
-        "--policy-seed",
-        type=int,
-        default=0,
-        help="seed of stochastic policies such as random (default: 0)",
-    )
-    parser.add_argument(
-        "--horizon-factor",
-        type=float,
-        default=1.5,
-        help="C_time of T_max (default: 1.5, the evaluation horizon; 1.0 is the training one)",
-    )
-    parser.add_argument(
-        "--budget",
-        choices=["table", "derived"],
-        default="table",
-        help="budget source: the paper's table (default; K <= 20) or derived from the baseline",
-    )
+    add_game_options(parser)
     parser.add_argument(
         "--workers",
         type=int,

@@ -37,6 +37,7 @@ from matplotlib.ticker import MaxNLocator
 from relay_gym.budget import budget_values
 from relay_gym.config import SCENARIOS, RelayConfig
 from relay_gym.engine import RelayEngine
+from relay_gym.evaluation.options import add_game_options
 from relay_gym.initial_states import InitialStates
 from relay_gym.policy import BatchPolicy
 from relay_gym.render import HOLDER_COLOUR, EpisodeTrace, draw_scene
@@ -420,26 +421,12 @@ def build_plot_parser() -> argparse.ArgumentParser:
                 else f"numbers of drones K (default: {' '.join(map(str, agents_default))})"
             ),
         )
-        p.add_argument(
-            "--horizon-factor",
-            type=float,
-            default=1.5,
-            help="C_time of T_max (default: 1.5, the evaluation horizon)",
-        )
-        p.add_argument(
-            "--budget",
-            choices=["table", "derived"],
-            default="table",
-            help="budget source (default: table)",
-        )
+        add_game_options(p)
         p.add_argument(
             "--seed",
             type=int,
             default=EVAL_BASE_SEED,
             help=f"seed of the evaluation states (default: {EVAL_BASE_SEED})",
-        )
-        p.add_argument(
-            "--policy-seed", type=int, default=0, help="seed of stochastic policies (default: 0)"
         )
         p.add_argument(
             "--stochastic",

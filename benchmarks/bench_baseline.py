@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from relay_gym.baseline import BaselinePolicy
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.initial_states import sample_initial_states
-from relay_gym.rollout import rollout
-from relay_gym.states import load_states
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.core.rollout import rollout
+from relay_gym.evaluation.states import load_states
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
 

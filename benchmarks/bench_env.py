@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from relay_gym.env import RelayEnv
-from relay_gym.vector_env import RelayVectorEnv
+from relay_gym.envs.env import RelayEnv
+from relay_gym.envs.vector_env import RelayVectorEnv
 
 CASES = [(False, False), (True, True)]
 AGENTS = (1, 5, 9)

@@ -16,11 +16,11 @@ import time
 
 import numpy as np
 
-from relay_gym.actions import ActionDecoder
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import sample_initial_states
-from relay_gym.sb3_vec_env import slot_vec_env
+from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.envs.sb3_vec_env import slot_vec_env
 
 
 def time_slot_env(config: RelayConfig, n_games: int, steps: int, seed: int) -> float:

@@ -1,6 +1,6 @@
 """relay-gym: the relay game of Persson et al., a batched MARL scaling benchmark.
 
-Importing the package registers the Gymnasium IDs (see :mod:`relay_gym.registration`).
+Importing the package registers the Gymnasium IDs (see :mod:`relay_gym.envs.registration`).
 The multi-agent views load lazily, so the core needs neither PettingZoo nor SB3:
 ``relay_gym.parallel_env(...)`` (PettingZoo), ``relay_gym.slot_vec_env(...)`` and
 ``relay_gym.game_vec_env(...)`` (Stable-Baselines3).
@@ -10,22 +10,22 @@ from __future__ import annotations
 
 from typing import Any
 
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.engine import RelayEngine, StepResult
-from relay_gym.initial_states import InitialStates, dimensioning_states, sample_initial_states
-from relay_gym.registration import register_envs
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine, StepResult
+from relay_gym.core.initial_states import InitialStates, dimensioning_states, sample_initial_states
+from relay_gym.envs.registration import register_envs
 
 register_envs()
 
 _LAZY = {
-    "parallel_env": "relay_gym.pettingzoo_env",
-    "RelayParallelEnv": "relay_gym.pettingzoo_env",
-    "slot_vec_env": "relay_gym.sb3_vec_env",
-    "game_vec_env": "relay_gym.sb3_vec_env",
-    "RelaySlotVecEnv": "relay_gym.sb3_vec_env",
-    "RelayGameVecEnv": "relay_gym.sb3_vec_env",
-    "RelayEnv": "relay_gym.env",
-    "RelayVectorEnv": "relay_gym.vector_env",
+    "parallel_env": "relay_gym.envs.pettingzoo_env",
+    "RelayParallelEnv": "relay_gym.envs.pettingzoo_env",
+    "slot_vec_env": "relay_gym.envs.sb3_vec_env",
+    "game_vec_env": "relay_gym.envs.sb3_vec_env",
+    "RelaySlotVecEnv": "relay_gym.envs.sb3_vec_env",
+    "RelayGameVecEnv": "relay_gym.envs.sb3_vec_env",
+    "RelayEnv": "relay_gym.envs.env",
+    "RelayVectorEnv": "relay_gym.envs.vector_env",
     "BaselinePolicy": "relay_gym.baseline",
 }
 

@@ -14,10 +14,10 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from relay_gym.config import SCENARIOS
-from relay_gym.env import RelayEnv
-from relay_gym.policy import BatchPolicy, PassivePolicy, RandomPolicy
-from relay_gym.render import draw_scene
+from relay_gym.core.config import SCENARIOS
+from relay_gym.core.policy import BatchPolicy, PassivePolicy, RandomPolicy
+from relay_gym.envs.env import RelayEnv
+from relay_gym.envs.render import draw_scene
 
 
 def make_policy(name: str, config, seed: int) -> BatchPolicy:

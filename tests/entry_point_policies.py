@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
-from relay_gym.policy import PassivePolicy
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.policy import PassivePolicy
 
 
 class EastPolicy:

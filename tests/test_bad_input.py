@@ -6,9 +6,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from relay_gym.config import RelayConfig
-from relay_gym.env import RelayEnv
-from relay_gym.vector_env import RelayVectorEnv
+from relay_gym.core.config import RelayConfig
+from relay_gym.envs.env import RelayEnv
+from relay_gym.envs.vector_env import RelayVectorEnv
 
 
 @pytest.mark.parametrize(

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from relay_gym.baseline import BaselinePolicy
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import InitialStates, sample_initial_states
-from relay_gym.observations import global_state
-from relay_gym.rollout import rollout
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import InitialStates, sample_initial_states
+from relay_gym.core.observations import global_state
+from relay_gym.core.rollout import rollout
 
 
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
@@ -82,7 +82,7 @@ def test_takeover_after_random_play(scenario):
 
 
 def _exact_obs(eng):
-    """The global state of game 0 in float64 (same layout as relay_gym.observations)."""
+    """The global state of game 0 in float64 (same layout as relay_gym.core.observations)."""
     cfg = eng.config
     parts = [[eng.R[0]]]
     for k in range(cfg.n_agents):

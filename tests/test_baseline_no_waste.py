@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from relay_gym.baseline import BaselinePolicy
-from relay_gym.budget import BUDGET_TABLE
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import InitialStates, initial_state_from_dict
-from relay_gym.rollout import rollout
+from relay_gym.core.budget import BUDGET_TABLE
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
+from relay_gym.core.rollout import rollout
 from tests.helpers import GAMMA, table_budget_by_hand
 
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from relay_gym.comms import array_gain, link_succeeds, sinr, wrap_angle
+from relay_gym.core.comms import array_gain, link_succeeds, sinr, wrap_angle
 
 
 @pytest.mark.parametrize(

@@ -8,8 +8,8 @@ from relay_gym.baseline.derived_budget import (
     derived_budget_coefficients,
     dimensioning_samples,
 )
-from relay_gym.budget import budget_values
-from relay_gym.config import RelayConfig
+from relay_gym.core.budget import budget_values
+from relay_gym.core.config import RelayConfig
 
 G = 0.99
 

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from relay_gym.budget import BUDGET_TABLE
-from relay_gym.config import RelayConfig, horizon
-from relay_gym.engine import RelayEngine
-from relay_gym.env import RelayEnv
-from relay_gym.initial_states import initial_state_from_dict
+from relay_gym.core.budget import BUDGET_TABLE
+from relay_gym.core.config import RelayConfig, horizon
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import initial_state_from_dict
+from relay_gym.envs.env import RelayEnv
 from tests.helpers import GAMMA, discounted_sum, play, table_budget_by_hand
 
 
@@ -118,7 +118,7 @@ def test_jammer_reflects_at_area_edge():
             "jammer_vel": [-0.1, 0.0],
         },
     ]
-    from relay_gym.initial_states import InitialStates
+    from relay_gym.core.initial_states import InitialStates
 
     engine.reset(InitialStates.concatenate([initial_state_from_dict(cfg, s) for s in states]))
     seen = []
@@ -208,7 +208,7 @@ def test_horizon_exact_integer_is_not_rounded_up():
 
 
 def test_budget_check_values():
-    from relay_gym.budget import table_budget
+    from relay_gym.core.budget import table_budget
 
     assert float(table_budget(1.0, 1)) == pytest.approx(0.6979, abs=5e-5)
     assert float(table_budget(5.0, 1)) == pytest.approx(1.8606, abs=5e-5)

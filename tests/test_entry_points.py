@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from relay_gym.config import RelayConfig
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.rollout import rollout
 from relay_gym.evaluation.entry_points import is_entry_point, load_entry_point
-from relay_gym.rollout import rollout
-from relay_gym.states import sample_states
+from relay_gym.evaluation.states import sample_states
 
 HELPERS = "tests.entry_point_policies"
 
@@ -48,8 +48,8 @@ def test_bad_entry_points(spec: str, message: str) -> None:
 
 
 def test_resolve_policy_by_kind() -> None:
+    from relay_gym.core.policy import PassivePolicy
     from relay_gym.evaluation.entry_points import resolve_policy
-    from relay_gym.policy import PassivePolicy
 
     cfg = RelayConfig(n_agents=1)
     assert isinstance(resolve_policy("passive", cfg), PassivePolicy)

@@ -8,8 +8,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import relay_gym
-from relay_gym.registration import ENV_IDS
-from relay_gym.vector_env import RelayVectorEnv
+from relay_gym.envs.registration import ENV_IDS
+from relay_gym.envs.vector_env import RelayVectorEnv
 from tests.helpers import discounted_sum
 
 
@@ -66,7 +66,7 @@ def test_global_state_layout():
     obs, _ = env.reset(options={"state": state})
     expected = [3.0, 0.5, 0.0, 1.0, 0.0, 0.0, 2.0, 1.0, 0.0, 1.0, 0.0, 1.0, -1.0, 0.1, 0.0]
     assert obs == pytest.approx(np.array(expected, dtype=np.float32), abs=1e-6)
-    names = relay_gym.observations.global_state_names(env.unwrapped.config)
+    names = relay_gym.core.observations.global_state_names(env.unwrapped.config)
     assert names[5] == "drone_0.has_message" and names[-1] == "jammer.dy" and len(names) == 15
     # isotropic, no jammer: no antenna and no jammer fields: [R, x0, y0, b0, x1, y1, b1]
     env = gym.make("relay_gym/RelayIso-v0", n_agents=2)

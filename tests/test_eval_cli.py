@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from relay_gym import eval_cli
+from relay_gym.evaluation import cli as eval_cli
 from relay_gym.evaluation import runner
-from relay_gym.states import relay_gym_header
+from relay_gym.evaluation.states import relay_gym_header
 
 
 def _read_csv(path):

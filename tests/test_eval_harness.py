@@ -14,17 +14,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relay_gym import eval_cli
-from relay_gym.config import RelayConfig
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.rollout import rollout
+from relay_gym.evaluation import cli as eval_cli
 from relay_gym.evaluation import runner
-from relay_gym.rollout import rollout
-from relay_gym.states import evaluation_states
+from relay_gym.evaluation.states import evaluation_states
 
 pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO  # noqa: E402
 
+from relay_gym.envs.sb3_vec_env import slot_vec_env  # noqa: E402
 from relay_gym.evaluation.sb3_models import load_sb3_policy, save_sb3_model  # noqa: E402
-from relay_gym.sb3_vec_env import slot_vec_env  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 ENTRY = "tests.entry_point_policies:make_east"  # every drone moves +x at full speed

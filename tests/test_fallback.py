@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from relay_gym.baseline import BaselinePolicy
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import initial_state_from_dict
+from relay_gym.core.policy import PassivePolicy
+from relay_gym.core.rollout import rollout
 from relay_gym.evaluation.fallback import fallback_name, fallback_rollout
-from relay_gym.initial_states import initial_state_from_dict
-from relay_gym.policy import PassivePolicy
-from relay_gym.rollout import rollout
-from relay_gym.states import sample_states
+from relay_gym.evaluation.states import sample_states
 
 
 def _passive_then_baseline(config: RelayConfig, states, s: int) -> dict:

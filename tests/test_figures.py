@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from relay_gym.config import RelayConfig
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.policy import PassivePolicy, RandomPolicy
 from relay_gym.evaluation import figures as F
-from relay_gym.policy import PassivePolicy, RandomPolicy
-from relay_gym.states import sample_states
+from relay_gym.evaluation.states import sample_states
 
 
 def _results() -> dict[str, np.ndarray]:

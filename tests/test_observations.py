@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import InitialStates, initial_state_from_dict
-from relay_gym.observations import (
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
+from relay_gym.core.observations import (
     OBSERVATION_KINDS,
     agent_observations,
     global_state,

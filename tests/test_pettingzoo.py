@@ -11,8 +11,8 @@ pytest.importorskip("pettingzoo")
 from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
-from relay_gym.config import SCENARIOS  # noqa: E402
-from relay_gym.pettingzoo_env import RelayParallelEnv, parallel_env  # noqa: E402
+from relay_gym.core.config import SCENARIOS  # noqa: E402
+from relay_gym.envs.pettingzoo_env import RelayParallelEnv, parallel_env  # noqa: E402
 
 KINDS = ("local", "maddpg", "global")
 

@@ -17,12 +17,12 @@ from stable_baselines3.common.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv  # noqa: E402
 
-from relay_gym.actions import ActionDecoder  # noqa: E402
-from relay_gym.config import RelayConfig  # noqa: E402
-from relay_gym.engine import RelayEngine  # noqa: E402
-from relay_gym.initial_states import sample_initial_states  # noqa: E402
-from relay_gym.observations import global_state, local_observations  # noqa: E402
-from relay_gym.sb3_vec_env import game_vec_env, slot_vec_env  # noqa: E402
+from relay_gym.core.actions import ActionDecoder  # noqa: E402
+from relay_gym.core.config import RelayConfig  # noqa: E402
+from relay_gym.core.engine import RelayEngine  # noqa: E402
+from relay_gym.core.initial_states import sample_initial_states  # noqa: E402
+from relay_gym.core.observations import global_state, local_observations  # noqa: E402
+from relay_gym.envs.sb3_vec_env import game_vec_env, slot_vec_env  # noqa: E402
 
 
 def small_net() -> dict:
@@ -215,7 +215,7 @@ def test_seed_reset_infos_and_attributes() -> None:
 @pytest.mark.parametrize("action_type", ["discrete", "continuous"])
 def test_same_trajectory_in_engine_pettingzoo_and_slot_env(action_type: str) -> None:
     pytest.importorskip("pettingzoo")
-    from relay_gym.pettingzoo_env import parallel_env
+    from relay_gym.envs.pettingzoo_env import parallel_env
 
     config = RelayConfig(n_agents=3, directional=True, jammer=True, horizon_factor=1.0)
     seed = 7
@@ -260,7 +260,7 @@ def test_same_trajectory_in_engine_pettingzoo_and_slot_env(action_type: str) -> 
      "relay_gym/RelayDirJam-v0"],
 )  # fmt: skip
 def test_sb3_check_env_on_the_centralized_env(env_id: str) -> None:
-    pytest.importorskip("relay_gym.env")
+    pytest.importorskip("relay_gym.envs.env")
     env = gymnasium.make(env_id)
     check_env(env.unwrapped, warn=True)
     check_env(env, warn=True)
@@ -268,7 +268,7 @@ def test_sb3_check_env_on_the_centralized_env(env_id: str) -> None:
 
 def test_core_package_imports_without_sb3_or_pettingzoo() -> None:
     code = (
-        "import sys, relay_gym, relay_gym.observations, relay_gym.view_config\n"
+        "import sys, relay_gym, relay_gym.core.observations, relay_gym.envs.view_config\n"
         "heavy = {'stable_baselines3', 'torch', 'pettingzoo'} & set(sys.modules)\n"
         "assert not heavy, heavy\n"
     )

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import InitialStates
-from relay_gym.states import (
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.evaluation.states import (
     EVAL_BASE_SEED,
     FORMAT_REFERENCE,
     FORMAT_RELAY_GYM,
@@ -29,7 +29,8 @@ REFERENCE_FILE = REFERENCE_FILE / "states_K3_first500.csv"
 # ---------------------------------------------------------------------------- fixed sets
 def _plain_numpy_state(seed: list[int], K: int, n: int, i: int) -> dict:
     """State i of a sample of n, re-derived with plain numpy from SPEC.md's distribution and the
-    draw order documented in relay_gym.initial_states: R (n), u (n, K), angle (n, K), phi (n, K),
+    draw order documented in relay_gym.core.initial_states:
+    R (n), u (n, K), angle (n, K), phi (n, K),
     jammer region (n), jammer point (n, 2), jammer heading offset (n). R_com = 1, sigma_j = 0.1,
     jammer area half-width 1.5."""
     rng = np.random.default_rng(seed)
@@ -175,7 +176,7 @@ def test_relay_gym_format_line_by_hand(tmp_path):
 
 
 def _write_reference(path: Path, states: InitialStates, idx: np.ndarray) -> None:
-    """The reference code's layout, written independently of relay_gym.states."""
+    """The reference code's layout, written independently of relay_gym.evaluation.states."""
     K = states.n_agents
     with open(path, "w") as fh:
         fh.write(",".join(reference_header(K)) + "\n")

@@ -1,7 +1,8 @@
 """Train a tiny PPO model for the evaluation harness and save it with its metadata.
 
 The model shares one policy over the K drones of a game (the one-slot-per-drone view of
-:func:`relay_gym.sb3_vec_env.slot_vec_env`, local observations, discrete actions) and is trained
+:func:`relay_gym.envs.sb3_vec_env.slot_vec_env`,
+local observations, discrete actions) and is trained
 at the training horizon C_time = 1.0. It is saved with
 :func:`relay_gym.evaluation.sb3_models.save_sb3_model`, which writes ``NAME.zip`` and, beside it,
 ``NAME.meta.json`` (what ``relay-eval`` needs to play it). It is a demonstration of the model
@@ -21,7 +22,7 @@ import argparse
 import sys
 import time
 
-from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.core.config import SCENARIOS, RelayConfig
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,8 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from stable_baselines3 import PPO
 
+    from relay_gym.envs.sb3_vec_env import slot_vec_env
     from relay_gym.evaluation.sb3_models import save_sb3_model
-    from relay_gym.sb3_vec_env import slot_vec_env
 
     directional, jammer = SCENARIOS[args.scenario]
     config = RelayConfig(

@@ -10,8 +10,8 @@ import argparse
 import numpy as np
 
 from relay_gym.baseline.derived_budget import derived_budget, dimensioning_samples
-from relay_gym.budget import table_budget
-from relay_gym.config import RelayConfig
+from relay_gym.core.budget import table_budget
+from relay_gym.core.config import RelayConfig
 
 
 def comparison_markdown(ks: range = range(1, 21)) -> str:

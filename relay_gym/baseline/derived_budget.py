@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import dimensioning_states
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import dimensioning_states
 
 #: R samples per K in [K, K + 4] R_com.
 GRID_POINTS = 41
@@ -64,7 +64,7 @@ def dimensioning_samples(config: RelayConfig, R: np.ndarray) -> np.ndarray:
     """Unsmoothed budget samples: the executed baseline's discounted squared motion from x#,
     divided by gamma^{T#}, for every R given (R_com). Raises if x# is not delivered."""
     from relay_gym.baseline.policy import BaselinePolicy
-    from relay_gym.rollout import rollout
+    from relay_gym.core.rollout import rollout
 
     cfg = dimensioning_config(config)
     R = np.atleast_1d(np.asarray(R, dtype=np.float64))
@@ -95,7 +95,7 @@ def derived_budget_coefficients(config: RelayConfig) -> tuple[float, float, floa
 
 def derived_budget(config: RelayConfig, R: np.ndarray) -> np.ndarray:
     """budget(R; K) derived from the baseline, shape of R (the provider registered with
-    :func:`relay_gym.budget.register_derived_budget`)."""
+    :func:`relay_gym.core.budget.register_derived_budget`)."""
     a, b, c = derived_budget_coefficients(config)
     R = np.asarray(R, dtype=np.float64)
     # the fit can dip just below 0 near R = R_com (K = 1), where the true budget is about 0

@@ -37,8 +37,8 @@ from __future__ import annotations
 import numpy as np
 
 from relay_gym.baseline.planner import Plan, plan_games
-from relay_gym.comms import directional_gain, link_succeeds, wrap_angle
-from relay_gym.engine import RelayEngine
+from relay_gym.core.comms import directional_gain, link_succeeds, wrap_angle
+from relay_gym.core.engine import RelayEngine
 
 #: Steps added to 1.5 x a plan's estimated duration before it is re-planned.
 REPLAN_SLACK = 10

@@ -1,4 +1,5 @@
-"""``BaselinePolicy``: the paper's baseline controller as a :class:`relay_gym.policy.BatchPolicy`.
+"""``BaselinePolicy``: the paper's baseline controller as a
+:class:`relay_gym.core.policy.BatchPolicy`.
 
 Batched use (rollout, evaluation harness)::
 
@@ -21,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from relay_gym.baseline.executor import PlanExecutor
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.observations import global_state_size
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.observations import global_state_size
 
 
 class BaselinePolicy:

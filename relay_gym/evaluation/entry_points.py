@@ -1,8 +1,9 @@
 """Policies from Python entry points: ``--policy pkg.mod:make_policy``.
 
 An entry point names a callable as ``module:attribute`` (the attribute may be dotted, e.g.
-``pkg.mod:Factory.build``). The callable takes the game's :class:`~relay_gym.config.RelayConfig`
-and returns a :class:`~relay_gym.policy.BatchPolicy`; if it also accepts a keyword ``seed``
+``pkg.mod:Factory.build``). The callable takes the game's
+:class:`~relay_gym.core.config.RelayConfig`
+and returns a :class:`~relay_gym.core.policy.BatchPolicy`; if it also accepts a keyword ``seed``
 (or ``**kwargs``), the harness passes the policy seed too, so stochastic policies stay seeded.
 This is how policies that are not SB3 model files (the later MAPPO and MADDPG ones) plug in.
 """
@@ -15,8 +16,8 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from relay_gym.config import ACTION_TYPES, RelayConfig
-from relay_gym.policy import BatchPolicy
+from relay_gym.core.config import ACTION_TYPES, RelayConfig
+from relay_gym.core.policy import BatchPolicy
 
 _SPEC = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
 
@@ -69,7 +70,7 @@ def check_policy(policy: object, where: str) -> BatchPolicy:
     if missing:
         raise ValueError(
             f"{where}: returned a {type(policy).__name__}, which does not implement the "
-            f"BatchPolicy protocol (relay_gym.policy): missing {', '.join(missing)}"
+            f"BatchPolicy protocol (relay_gym.core.policy): missing {', '.join(missing)}"
         )
     action_type = policy.action_type  # type: ignore[attr-defined]
     if action_type not in ACTION_TYPES:

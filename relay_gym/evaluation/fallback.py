@@ -35,11 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import InitialStates
-from relay_gym.policy import BatchPolicy
-from relay_gym.rollout import play
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.core.policy import BatchPolicy
+from relay_gym.core.rollout import play
 
 SEARCHES = ("bisect", "scan")
 #: When the baseline takes over a failing state: at the last step that still delivers (the

@@ -8,7 +8,8 @@
   lower D_tot; ties not counted) and the mean difference are printed in each panel. Failed
   episodes sit at T_del = T_max.
 * :func:`plot_trajectories`: rollouts of chosen states (columns) by chosen policies (rows), drawn
-  with :func:`relay_gym.render.draw_scene` (bases and ranges, jammer area and path, drone paths,
+  with :func:`relay_gym.envs.render.draw_scene` (bases and ranges,
+  jammer area and path, drone paths,
   stars where a drone picked the message up, i.e. where hand-overs happened).
 * :func:`plot_value_histograms`: the distribution of V for several K (the paper: baseline,
   K = 2, 10, 20), as densities of V and of the standardised V (V - mean) / std, so that the
@@ -34,14 +35,14 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from relay_gym.budget import budget_values
-from relay_gym.config import SCENARIOS, RelayConfig
-from relay_gym.engine import RelayEngine
+from relay_gym.core.budget import budget_values
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.core.policy import BatchPolicy
+from relay_gym.core.rollout import play
+from relay_gym.envs.render import HOLDER_COLOUR, EpisodeTrace, draw_scene
 from relay_gym.evaluation.options import add_game_options
-from relay_gym.initial_states import InitialStates
-from relay_gym.policy import BatchPolicy
-from relay_gym.render import HOLDER_COLOUR, EpisodeTrace, draw_scene
-from relay_gym.rollout import play
 
 #: Metric -> (axis label, True if higher is better).
 METRICS = {
@@ -397,7 +398,7 @@ def animate_episode(
 def build_plot_parser() -> argparse.ArgumentParser:
     """The parser of ``relay-eval plot`` (sub-commands paired, trajectories, histograms, budget,
     gif)."""
-    from relay_gym.states import EVAL_BASE_SEED
+    from relay_gym.evaluation.states import EVAL_BASE_SEED
 
     parser = argparse.ArgumentParser(
         prog="relay-eval plot",
@@ -539,7 +540,7 @@ def _game(args: argparse.Namespace, K: int) -> RelayConfig:
 
 
 def _states(args: argparse.Namespace, config: RelayConfig, idx: Sequence[int]) -> InitialStates:
-    from relay_gym.states import evaluation_states
+    from relay_gym.evaluation.states import evaluation_states
 
     if min(idx) < 0:
         raise ValueError(f"states: got {list(idx)}; indices must be >= 0")
@@ -596,7 +597,7 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         labels = [f"state {i}" for i in args.states]
         return plot_trajectories(config, states, policies, args.out, labels)
     if args.figure == "histograms":
-        from relay_gym.rollout import rollout
+        from relay_gym.core.rollout import rollout
 
         if args.n_states < 1:
             raise ValueError(f"--n-states: got {args.n_states}; must be >= 1")

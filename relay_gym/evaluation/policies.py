@@ -1,7 +1,7 @@
 """Policies by name: the registry the evaluation harness builds its policies from.
 
 A factory takes the game's config and an integer seed (used by stochastic policies only) and
-returns a :class:`~relay_gym.policy.BatchPolicy`. Factories are looked up by name inside the
+returns a :class:`~relay_gym.core.policy.BatchPolicy`. Factories are looked up by name inside the
 worker processes, so a run only ever passes names and seeds between processes. New kinds of
 policy (model files, ``module:callable`` entry points) plug in by registering a factory or by
 extending :func:`make_policy`'s name resolution.
@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from relay_gym.config import RelayConfig
-from relay_gym.policy import BatchPolicy, PassivePolicy, RandomPolicy
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.policy import BatchPolicy, PassivePolicy, RandomPolicy
 
 #: (config, seed) -> policy.
 PolicyFactory = Callable[[RelayConfig, int], BatchPolicy]

@@ -4,7 +4,8 @@ A run is a list of :class:`Job` (one scenario, K and policy on one state set). E
 are cut into fixed chunks of :data:`CHUNK_SIZE` consecutive states (fixed by position in the set,
 not by what is already done, so a resumed run plays exactly the chunks an uninterrupted run would
 and a stochastic policy draws the same actions). A chunk is played with
-:func:`relay_gym.rollout.rollout` (one batched engine for the whole chunk); its rows are appended
+:func:`relay_gym.core.rollout.rollout` (one batched engine for the whole chunk); its rows are
+appended
 to the results file as soon as it finishes, so an interrupted run loses at most the chunks in
 flight. Chunks whose states are all in the file are skipped. With more than one worker the chunks
 run in a process pool.
@@ -29,12 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.core.rollout import rollout
 from relay_gym.evaluation.entry_points import resolve_policy
 from relay_gym.evaluation.fallback import fallback_name, fallback_rows
 from relay_gym.evaluation.results import Key, ResultsFile, format_rows
-from relay_gym.initial_states import InitialStates
-from relay_gym.rollout import rollout
 
 #: States per chunk (one batched rollout).
 CHUNK_SIZE = 500

@@ -13,10 +13,10 @@ Files
        "action_type": "continuous" | "discrete", "horizon_factor": 1.0,
        "obs_dim": 19, "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {}}
 
-``view`` "slot" is :func:`relay_gym.sb3_vec_env.slot_vec_env` (one slot per drone, one policy
+``view`` "slot" is :func:`relay_gym.envs.sb3_vec_env.slot_vec_env` (one slot per drone, one policy
 shared by all drones; the slot's observation is the drone's ``observation``, followed by the
 game's global state when ``with_global_state``); "game" is
-:func:`relay_gym.sb3_vec_env.game_vec_env` (one slot per game: global state in, joint action
+:func:`relay_gym.envs.sb3_vec_env.game_vec_env` (one slot per game: global state in, joint action
 out; ``observation`` is then "global").
 
 Playing
@@ -24,7 +24,7 @@ Playing
 :func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
 SAC, TD3, DDPG, DQN) and returns an :class:`SB3Policy`. Each step it builds, for every game
 still active, exactly the observation the model was trained on, from the engine's state with
-:mod:`relay_gym.observations`, and calls ``model.predict`` once for the whole batch.
+:mod:`relay_gym.core.observations`, and calls ``model.predict`` once for the whole batch.
 
 K and scenario
 --------------
@@ -50,10 +50,10 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.actions import check_action_type
-from relay_gym.config import SCENARIOS, RelayConfig, config_field_names
-from relay_gym.engine import RelayEngine
-from relay_gym.observations import (
+from relay_gym.core.actions import check_action_type
+from relay_gym.core.config import SCENARIOS, RelayConfig, config_field_names
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.observations import (
     check_observation_kind,
     drone_observations,
     global_state,
@@ -234,7 +234,7 @@ def check_compatible(meta: dict[str, Any], config: RelayConfig, name: str = "mod
 
 
 class SB3Policy:
-    """A loaded SB3 model playing batches of games (a :class:`relay_gym.policy.BatchPolicy`).
+    """A loaded SB3 model playing batches of games (a :class:`relay_gym.core.policy.BatchPolicy`).
 
     Attributes: ``model`` (the SB3 model), ``meta`` (its metadata), ``config``, ``action_type``,
     ``deterministic``.

@@ -6,11 +6,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from relay_gym.actions import ActionDecoder
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import InitialStates
-from relay_gym.policy import BatchPolicy
+from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.core.policy import BatchPolicy
 
 
 def play(

@@ -17,8 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyBboxPatch, Wedge
 
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import JAMMER_AREA_RADIUS
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import JAMMER_AREA_RADIUS
 
 HOLDER_COLOUR = "tab:orange"
 DRONE_COLOUR = "tab:blue"

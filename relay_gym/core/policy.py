@@ -5,7 +5,7 @@ returns one joint action per game. The batched form is what the rollout function
 evaluation harness call; the single-game form (``reset()`` / ``act(obs)``) serves a user stepping
 the Gymnasium env by hand, where ``obs`` is the env's global state.
 
-Joint actions are in the env's action format (``relay_gym.actions``): continuous (n, K, 2 or 3)
+Joint actions are in the env's action format (``relay_gym.core.actions``): continuous (n, K, 2 or 3)
 in [-1, 1], or discrete (n, K) integers, as ``action_type`` says.
 """
 
@@ -15,7 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from relay_gym.engine import RelayEngine
+from relay_gym.core.engine import RelayEngine
 
 
 @runtime_checkable

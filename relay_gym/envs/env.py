@@ -8,12 +8,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from relay_gym.actions import ActionDecoder, check_action_type, joint_action_space
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import initial_state_from_dict, sample_initial_states
-from relay_gym.observations import global_state, global_state_size
-from relay_gym.render import EpisodeTrace, SceneRenderer
-from relay_gym.view_config import config_from_kwargs, metrics_as_python
+from relay_gym.core.actions import ActionDecoder, check_action_type, joint_action_space
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import initial_state_from_dict, sample_initial_states
+from relay_gym.core.observations import global_state, global_state_size
+from relay_gym.envs.render import EpisodeTrace, SceneRenderer
+from relay_gym.envs.view_config import config_from_kwargs, metrics_as_python
 
 RESET_OPTION_KEYS = ("state",)
 
@@ -70,7 +70,7 @@ class RelayEnv(gym.Env):
     | last 4 (jammer scenarios)   | jammer x, y, dx, dy                             |
 
     cos/sin phi are present only in directional scenarios, the jammer block only with the jammer;
-    b_k is 1.0 while drone k holds the message. ``relay_gym.observations.global_state_names``
+    b_k is 1.0 while drone k holds the message. ``relay_gym.core.observations.global_state_names``
     names every index.
 
     ## Rewards
@@ -100,7 +100,7 @@ class RelayEnv(gym.Env):
 
     ``n_agents`` (K, default 3), ``directional`` (False), ``jammer`` (False), ``action_type``
     ("continuous"), ``horizon_factor`` (1.5), ``render_mode`` (None, "rgb_array" or "human"), and
-    every other field of :class:`relay_gym.config.RelayConfig` as a keyword (``sigma_p``,
+    every other field of :class:`relay_gym.core.config.RelayConfig` as a keyword (``sigma_p``,
     ``gamma``, ``budget``, ``noise_pos``, ...). A bad value raises ``ValueError``.
 
     ```python
@@ -118,7 +118,7 @@ class RelayEnv(gym.Env):
     * ``relay_gym/RelayDirJam-v0``: directional, with jammer.
 
     ``gymnasium.make_vec(ID, num_envs=N)`` gives the native batched
-    :class:`relay_gym.vector_env.RelayVectorEnv` over the same engine.
+    :class:`relay_gym.envs.vector_env.RelayVectorEnv` over the same engine.
 
     ## Version History
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from relay_gym.config import ACTION_TYPES, RelayConfig
+from relay_gym.core.config import ACTION_TYPES, RelayConfig
 
 
 def check_action_type(action_type: object) -> str:

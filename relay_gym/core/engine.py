@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.budget import budget_values
-from relay_gym.comms import array_gain, link_succeeds, wrap_angle
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import JAMMER_AREA_RADIUS, InitialStates
+from relay_gym.core.budget import budget_values
+from relay_gym.core.comms import array_gain, link_succeeds, wrap_angle
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import JAMMER_AREA_RADIUS, InitialStates
 
 _STATE_FIELDS = (
     "R", "budget", "pos", "phi", "holds", "w", "jam_pos", "jam_vel", "t",

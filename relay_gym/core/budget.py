@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
+from relay_gym.core.config import RelayConfig
 
 #: SPEC.md's table: K -> (a, b, c).
 BUDGET_TABLE: dict[int, tuple[float, float, float]] = {

@@ -98,6 +98,26 @@ class RelayConfig:
         if not ok:
             _fail(name, value, f"a finite number {rel} {lower:g}")
 
+    @classmethod
+    def for_scenario(cls, scenario: str, n_agents: int = 3, **overrides: object) -> RelayConfig:
+        """The config of a named scenario ("iso", "iso-jam", "dir", "dir-jam") with K drones.
+
+        ``overrides`` are any other fields; ``directional`` or ``jammer`` among them must agree
+        with the scenario (a ``ValueError`` names the conflict).
+        """
+        if scenario not in SCENARIOS:
+            allowed = ", ".join(repr(s) for s in SCENARIOS)
+            raise ValueError(f"scenario: got {scenario!r}; allowed: {allowed}")
+        directional, jammer = SCENARIOS[scenario]
+        for name, value in (("directional", directional), ("jammer", jammer)):
+            if name in overrides and overrides[name] != value:
+                raise ValueError(
+                    f"{name}={overrides[name]!r} conflicts with scenario {scenario!r} "
+                    f"({name}={value}); drop it or pick another scenario"
+                )
+        overrides.update(directional=directional, jammer=jammer)
+        return cls(n_agents=n_agents, **overrides)  # type: ignore[arg-type]
+
     @property
     def c_jam(self) -> float:
         """C_jam of the SINR: ``jammer_strength`` with the jammer on, else 0."""

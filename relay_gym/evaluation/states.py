@@ -4,7 +4,7 @@ Samples
 -------
 :func:`sample_states` draws n initial states for a config from an integer seed (or a sequence
 of integers) with ``sample_initial_states(config, n, np.random.default_rng(seed))``; the draw
-order is documented in :mod:`relay_gym.initial_states`.
+order is documented in :mod:`relay_gym.core.initial_states`.
 
 The fixed evaluation sets
 -------------------------
@@ -70,8 +70,8 @@ from pathlib import Path
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
-from relay_gym.initial_states import InitialStates, sample_initial_states
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import InitialStates, sample_initial_states
 
 #: Base seed of the fixed evaluation sets (block b of K comes from default_rng([seed, K, b])).
 EVAL_BASE_SEED = 20250101

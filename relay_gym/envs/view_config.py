@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from relay_gym.config import RelayConfig, config_field_names
+from relay_gym.core.config import RelayConfig, config_field_names
 
 
 def config_from_kwargs(

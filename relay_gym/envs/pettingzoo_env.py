@@ -2,7 +2,7 @@
 
 ## Description
 K drones relay a message from the sender base at (0, 0) to the receiver base at (R, 0)
-(SPEC.md). This view is a batch-of-one adapter over :class:`relay_gym.engine.RelayEngine`:
+(SPEC.md). This view is a batch-of-one adapter over :class:`relay_gym.core.engine.RelayEngine`:
 the game logic lives there only.
 
 ## Agents
@@ -16,7 +16,7 @@ is empty.
 
 ## Observation Space (per agent)
 ``Box(-inf, inf, (D,), float32)`` with the layout of ``observation`` ("local", "maddpg" or
-"global", see :mod:`relay_gym.observations`); ``observation_names(agent)`` names every entry.
+"global", see :mod:`relay_gym.core.observations`); ``observation_names(agent)`` names every entry.
 ``state()`` is the global state, in ``state_space``.
 
 ## Rewards
@@ -26,7 +26,7 @@ whose discounted sum is the episode value V.
 ## Starting State
 ``reset(seed=...)`` draws from SPEC.md's distribution with the env's own generator;
 ``reset(options={"state": {...}})`` starts from an explicit state
-(:func:`relay_gym.initial_states.initial_state_from_dict`). Other option keys are ignored.
+(:func:`relay_gym.core.initial_states.initial_state_from_dict`). Other option keys are ignored.
 
 ## Episode End
 Termination of every drone on delivery; truncation of every drone at t = T_max without it.
@@ -45,11 +45,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from relay_gym.actions import ActionDecoder, check_action_type, drone_action_space
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import initial_state_from_dict, sample_initial_states
-from relay_gym.observations import (
+from relay_gym.core.actions import ActionDecoder, check_action_type, drone_action_space
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import initial_state_from_dict, sample_initial_states
+from relay_gym.core.observations import (
     agent_observations,
     check_observation_kind,
     global_state,
@@ -57,7 +57,7 @@ from relay_gym.observations import (
     observation_names,
     observation_size,
 )
-from relay_gym.view_config import agent_names, config_from_kwargs, metrics_as_python
+from relay_gym.envs.view_config import agent_names, config_from_kwargs, metrics_as_python
 
 
 class RelayParallelEnv(ParallelEnv):

@@ -1,7 +1,7 @@
 """Stable-Baselines3 VecEnvs over the batched engine (needs the ``sb3`` extra).
 
 Two views, both subclasses of ``stable_baselines3.common.vec_env.VecEnv`` and both thin adapters
-over one :class:`relay_gym.engine.RelayEngine` of ``n_games`` games:
+over one :class:`relay_gym.core.engine.RelayEngine` of ``n_games`` games:
 
 * :func:`slot_vec_env` / :class:`RelaySlotVecEnv`: one slot per drone, for one policy shared by
   all drones. ``num_envs = n_games * K``; slot ``g * K + k`` is drone k of game g. A slot
@@ -45,20 +45,20 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from relay_gym.actions import (
+from relay_gym.core.actions import (
     ActionDecoder,
     check_action_type,
     drone_action_space,
     joint_action_space,
 )
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
-from relay_gym.initial_states import (
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import (
     InitialStates,
     initial_state_from_dict,
     sample_initial_states,
 )
-from relay_gym.observations import (
+from relay_gym.core.observations import (
     check_observation_kind,
     drone_observations,
     global_state,
@@ -66,7 +66,7 @@ from relay_gym.observations import (
     observation_names,
     observation_size,
 )
-from relay_gym.view_config import config_from_kwargs, metrics_as_python
+from relay_gym.envs.view_config import config_from_kwargs, metrics_as_python
 
 _PER_SLOT_ATTRS = ("game_index", "agent_index")
 

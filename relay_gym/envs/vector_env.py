@@ -16,22 +16,22 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from relay_gym.actions import ActionDecoder, check_action_type, joint_action_space
-from relay_gym.engine import RelayEngine
-from relay_gym.env import check_reset_options
-from relay_gym.initial_states import (
+from relay_gym.core.actions import ActionDecoder, check_action_type, joint_action_space
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import (
     InitialStates,
     initial_state_from_dict,
     sample_initial_states,
 )
-from relay_gym.observations import global_state, global_state_size
-from relay_gym.view_config import config_from_kwargs
+from relay_gym.core.observations import global_state, global_state_size
+from relay_gym.envs.env import check_reset_options
+from relay_gym.envs.view_config import config_from_kwargs
 
 AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
 
 class RelayVectorEnv(VectorEnv):
-    """``num_envs`` copies of :class:`relay_gym.env.RelayEnv` stepped as one batch.
+    """``num_envs`` copies of :class:`relay_gym.envs.env.RelayEnv` stepped as one batch.
 
     Args:
         num_envs: number of games (>= 1).

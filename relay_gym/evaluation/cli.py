@@ -33,14 +33,20 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from relay_gym.budget import budget_values
-from relay_gym.config import SCENARIOS, RelayConfig
+from relay_gym.core.budget import budget_values
+from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.entry_points import is_entry_point, resolve_policy
 from relay_gym.evaluation.options import add_game_options
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
 from relay_gym.evaluation.sb3_models import is_model_path, meta_path, model_path
+from relay_gym.evaluation.states import (
+    EVAL_BASE_SEED,
+    EVAL_SET_SIZE,
+    evaluation_states,
+    load_states,
+)
 from relay_gym.evaluation.stats import (
     BOOTSTRAP_SEED,
     N_RESAMPLES,
@@ -53,7 +59,6 @@ from relay_gym.evaluation.summary import (
     format_paired_table,
     write_paired_summary,
 )
-from relay_gym.states import EVAL_BASE_SEED, EVAL_SET_SIZE, evaluation_states, load_states
 
 #: Where runs go when --out is not given (relative to the working directory).
 DEFAULT_OUT_ROOT = Path("eval") / "out"
@@ -81,7 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
             "in all four scenarios, into eval/out/."
         ),
         epilog=(
-            "States: by default the fixed evaluation sets of relay_gym.states (10,000 per K "
+            "States: by default the fixed evaluation sets of relay_gym.evaluation.states "
+            "(10,000 per K "
             f"from seed {EVAL_BASE_SEED}; --n-states n takes the first n of them). Outputs in "
             "--out: results.csv (idx,K,scenario,policy,R,success,T_del,D_tot,V,budget; appended "
             f"in chunks of {CHUNK_SIZE} states, so an interrupted run loses at most the chunks "

@@ -29,8 +29,8 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point="relay_gym.env:RelayEnv",
-            vector_entry_point="relay_gym.vector_env:RelayVectorEnv",
+            entry_point="relay_gym.envs.env:RelayEnv",
+            vector_entry_point="relay_gym.envs.vector_env:RelayVectorEnv",
             kwargs=dict(kwargs),
             disable_env_checker=False,
         )

@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
-from relay_gym.engine import RelayEngine
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
 
 
 def global_state_size(config: RelayConfig) -> int:

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.config import RelayConfig
+from relay_gym.core.config import RelayConfig
 
 #: Half-width of the jammer area C around the segment [p_s, p_r], in R_com.
 JAMMER_AREA_RADIUS = 1.5

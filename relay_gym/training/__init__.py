@@ -1,0 +1,19 @@
+"""Training of learned policies for the relay game (issue 10: SB3; issue 11: TorchRL/BenchMARL).
+
+Modules:
+
+* :mod:`relay_gym.training.aids`: the training aids of SPEC.md ("Training aids"), framework-free
+  layers over the batched engine: the exchange bonus (reward iteration) and the curriculum, both
+  driven by a training-progress value in [0, 1]; :class:`~relay_gym.training.aids.AidedEngine`
+  applies both to an engine. They never change V or the per-episode metrics.
+* :mod:`relay_gym.training.envs`: the SB3 training VecEnvs (slot and game view) over an
+  ``AidedEngine``, with ``info["is_success"]`` and the true game's metrics in the episode records.
+* :mod:`relay_gym.training.run`: run folders (``config.yaml``, checkpoints, resume, refusal to
+  overwrite a finished run, SIGINT/SIGTERM checkpoint), reusable by every framework.
+* :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3).
+* :mod:`relay_gym.training.cli`: the ``relay-train`` console script; the algorithm picks the
+  framework through the ``TRAINERS`` dispatch table (algorithm name -> training function).
+
+Steps are counted in *game steps* (one step of one game, all K drones; BenchMARL's frames)
+whatever the view, so runs of different views and frameworks compare.
+"""

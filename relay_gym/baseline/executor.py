@@ -27,12 +27,22 @@ message, -1 before the retriever holds it):
   it is aligned when the hand-over can first happen. A drone whose antenna as it is already gives
   the link at its planned hand-over (R_com short of the next receiver along its aim; the
   engine's link test) does not turn at all; if the hand-over then fails, it turns from there.
+* Variants (:class:`ExecutorParams`, per game; the defaults are the paper's rules above, used by
+  the baseline): ``speed`` (step length of the retriever and the carrier, below sigma_p where a
+  small budget makes slower flight worth it), ``just_in_time`` (a chain drone that waits for the
+  message flies to its relay point at the speed that gets it there when, by the lower bound L of
+  its predecessor's hand-over, the message can first arrive, instead of at sigma_p),
+  ``spread_turns`` (an antenna turn is spread evenly over the L steps left, |delta| / L a step,
+  instead of deferred: the steering cost is quadratic) and ``hop_range`` (the hop range the
+  plan assumes: relay points, and the carrier's "within range" distance; R_com in the paper).
 * Re-planning: every plan has a deadline (1.5 times its own estimate of the steps it needs, plus
   ``REPLAN_SLACK``); a game still undelivered at its deadline is re-planned from its current state
   (holders count as retrieved), with a new deadline.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -55,8 +65,28 @@ def _toward(frm: np.ndarray, to: np.ndarray, stop: np.ndarray | float, step: flo
     return delta * scale[..., None]
 
 
+@dataclass(frozen=True)
+class ExecutorParams:
+    """One variant of the executor's rules (module docstring, "Variants"); defaults: the paper's.
+
+    Attributes:
+        speed: step length in R_com of the retriever and the carrier (None: sigma_p).
+        just_in_time: waiting chain drones time their flight to the message's earliest arrival.
+        spread_turns: antenna turns spread evenly over the steps left instead of deferred.
+        hop_range: hop range in R_com assumed by the plan (None: R_com).
+    """
+
+    speed: float | None = None
+    just_in_time: bool = False
+    spread_turns: bool = False
+    hop_range: float | None = None
+
+
 class PlanExecutor:
-    """Holds the plans of the n games of one engine and computes their actions."""
+    """Holds the plans of the n games of one engine and computes their actions.
+
+    Every game has its own :class:`ExecutorParams` (all the paper's rules until
+    :meth:`set_params`)."""
 
     def __init__(self, engine: RelayEngine) -> None:
         self.engine = engine
@@ -71,6 +101,24 @@ class PlanExecutor:
         self.waited = np.zeros((n, K), dtype=bool)  # at its point last step, still no message
         self._jam = cfg.jammer
         self._dir = cfg.directional
+        self.speed = np.full(n, cfg.sigma_p)  # (n,) per-game parameters
+        self.just_in_time = np.zeros(n, dtype=bool)
+        self.spread_turns = np.zeros(n, dtype=bool)
+        self.hop_range = np.full(n, cfg.r_com)
+
+    def set_params(self, index: np.ndarray, params: ExecutorParams) -> None:
+        """Use ``params`` for games ``index`` from now on (call before :meth:`plan`)."""
+        cfg = self.engine.config
+        speed = cfg.sigma_p if params.speed is None else params.speed
+        if not 0 < speed <= cfg.sigma_p:
+            raise ValueError(f"ExecutorParams.speed: got {speed}; allowed: (0, sigma_p]")
+        hop = cfg.r_com if params.hop_range is None else params.hop_range
+        if not hop > 0:
+            raise ValueError(f"ExecutorParams.hop_range: got {hop}; allowed: > 0")
+        self.speed[index] = speed
+        self.just_in_time[index] = params.just_in_time
+        self.spread_turns[index] = params.spread_turns
+        self.hop_range[index] = hop
 
     # ------------------------------------------------------------------ planning
     def plan(self, index: np.ndarray) -> None:
@@ -80,12 +128,14 @@ class PlanExecutor:
             return
         eng = self.engine
         cfg = eng.config
-        p = plan_games(eng.pos[idx], eng.R[idx], eng.holds[idx], cfg.r_com)
-        self._store(idx, p)
+        hops = self.hop_range[idx]
+        for hop in np.unique(hops):  # one planner call per hop range in use
+            sub = idx[hops == hop]
+            h = None if hop == cfg.r_com else float(hop)
+            self._store(sub, plan_games(eng.pos[sub], eng.R[sub], eng.holds[sub], cfg.r_com, h))
 
     def _store(self, idx: np.ndarray, p: Plan) -> None:
         eng = self.engine
-        cfg = eng.config
         self.chain[idx] = p.chain
         self.rank[idx] = p.rank
         self.point[idx] = p.point
@@ -94,14 +144,13 @@ class PlanExecutor:
         # estimate: every drone's flight to its point, then the carrying distance, 1 step / hop
         fly = np.hypot(*np.moveaxis(p.point - eng.pos[idx], -1, 0))  # (m, K)
         fly = np.where(p.rank >= 0, fly, 0.0).max(axis=1)
-        est = np.ceil((fly + p.distance) / cfg.sigma_p) + p.length + 1
+        est = np.ceil((fly + p.distance) / self.speed[idx]) + p.length + 1
         self.deadline[idx] = eng.t[idx] + np.ceil(1.5 * est).astype(np.int64) + REPLAN_SLACK
 
     # ------------------------------------------------------------------ acting
     def actions(self) -> tuple[np.ndarray, np.ndarray | None]:
         """(dp (n, K, 2), dphi (n, K) or None) for the current engine state."""
         eng = self.engine
-        cfg = eng.config
         n, K = eng.n_envs, eng.n_agents
         late = eng.active & (eng.t >= self.deadline)
         if late.any():
@@ -110,7 +159,8 @@ class PlanExecutor:
             self.plan(idx)
         g = np.arange(n)
         pos, rank, chain = eng.pos, self.rank, self.chain
-        sp, rc = cfg.sigma_p, cfg.r_com
+        sp = self.speed[:, None]  # (n, 1) the critical path's step length
+        rc = self.hop_range[:, None]  # (n, 1)
         in_chain = rank >= 0
         stage = np.where(eng.holds & in_chain, rank, -1).max(axis=1)  # (n,)
         pr = np.zeros((n, 2))
@@ -139,7 +189,14 @@ class PlanExecutor:
         to_sender = retriever & ((at_point & self.waited) | self._jam)
         self.waited = at_point
         goal = np.where(to_sender[..., None], 0.0, self.point)
-        dp_wait = _toward(pos, goal, 0.0, sp)
+        bound = None
+        if self._dir or self.just_in_time.any():
+            bound = self._handover_bounds(stage, carrier, nxt_point, d_tgt, d_pt)
+        step = np.broadcast_to(sp, (n, K))
+        if self.just_in_time.any():
+            jit = self.just_in_time[:, None] & ~retriever
+            step = np.where(jit, self._jit_step(bound, d_pt), step)
+        dp_wait = _toward(pos, goal, 0.0, step)
         # a retriever that the sender already reaches where it is stays (it is served this step)
         served = retriever & self._sender_reaches(pos)
         dp_wait = np.where(served[..., None], 0.0, dp_wait)
@@ -151,8 +208,20 @@ class PlanExecutor:
         dp = np.where(carrier[..., None], dp_carry, np.where(waiting[..., None], dp_wait, 0.0))
         dphi = None
         if self._dir:
-            dphi = self._steer(stage, carrier, waiting, nxt_point, nxt_pos, d_tgt, d_pt)
+            dphi = self._steer(carrier, waiting, nxt_point, nxt_pos, bound)
         return dp, dphi
+
+    def _jit_step(self, bound: np.ndarray, d_pt: np.ndarray) -> np.ndarray:
+        """(n, K) step lengths of waiting drones that arrive at their relay point just when
+        their predecessor's hand-over can first happen (``bound`` of the predecessor)."""
+        eng = self.engine
+        K = eng.n_agents
+        g = np.arange(eng.n_envs)[:, None]
+        # by drone: the predecessor of drone j is chain[rank[j] - 1] (itself where rank < 1)
+        pred = np.take_along_axis(self.chain, np.clip(self.rank - 1, 0, K - 1), axis=1)
+        pred = np.where(self.rank >= 1, np.maximum(pred, 0), 0)
+        arrive = np.maximum(bound[g, pred], 1.0)
+        return np.minimum(d_pt / arrive, eng.config.sigma_p)
 
     def _link_holds(self, tx_pos: np.ndarray, rx_pos: np.ndarray) -> np.ndarray:
         """(n, K) bool: would a link from each drone (at ``tx_pos``, antenna as now) to
@@ -179,37 +248,23 @@ class PlanExecutor:
             jam_dist2 = (dj * dj).sum(axis=-1)
         return link_succeeds(1.0, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
 
-    def _steer(
+    def _handover_bounds(
         self,
         stage: np.ndarray,
         carrier: np.ndarray,
-        waiting: np.ndarray,
         nxt_point: np.ndarray,
-        nxt_pos: np.ndarray,
         d_tgt: np.ndarray,
         d_pt: np.ndarray,
     ) -> np.ndarray:
-        """Deferred antenna turns (n, K) of the chain drones that still have to transmit."""
+        """(n, K) lower bound L on the steps until each chain drone's hand-over, along the chain
+        (the retriever's flight, then per drone its carrying distance, one step per hand-over at
+        least; the carrier's own flight to within range of its target)."""
         eng = self.engine
-        cfg = eng.config
         n, K = eng.n_envs, eng.n_agents
-        sp, rc, sphi = cfg.sigma_p, cfg.r_com, cfg.sigma_phi
-        pos = eng.pos
+        sp, rc = self.speed, self.hop_range[:, None]
         g = np.arange(n)
-        # aim: carrier at the actual next receiver; waiting drones from their relay point
-        aim_from = np.where(carrier[..., None], pos, self.point)
-        aim_to = np.where(carrier[..., None], nxt_pos, nxt_point)
-        delta = aim_to - aim_from
-        want = np.arctan2(delta[..., 1], delta[..., 0])
-        turn = wrap_angle(want - eng.phi)
-        # where the hand-over should happen: R_com short of the next receiver along the aim
-        gap = np.hypot(delta[..., 0], delta[..., 1])
-        ahead = np.where(gap > rc, (gap - rc) / np.where(gap > 0, gap, 1.0), 0.0)
-        hand_pos = aim_from + delta * ahead[..., None]
-        turn = np.where(self._link_holds(hand_pos, aim_to), 0.0, turn)  # aligned enough already
-        # lower bound L on the steps until each drone's hand-over, along the chain
         carry = np.maximum(0.0, np.hypot(*np.moveaxis(nxt_point - self.point, -1, 0)) - rc)
-        own = np.maximum(1.0, np.ceil(carry / sp - 1e-9))  # (n, K) by drone
+        own = np.maximum(1.0, np.ceil(carry / sp[:, None] - 1e-9))  # (n, K) by drone
         bound = np.zeros((n, K))
         acc = np.zeros(n)
         for r in range(K):
@@ -224,12 +279,42 @@ class PlanExecutor:
             is_carrier = carrier[g, jc]
             here = np.where(
                 is_carrier,
-                np.maximum(1.0, np.ceil(np.maximum(0.0, d_tgt[g, jc] - rc) / sp - 1e-9)),
+                np.maximum(1.0, np.ceil(np.maximum(0.0, d_tgt[g, jc] - rc[:, 0]) / sp - 1e-9)),
                 acc + own[g, jc],
             )
             acc = np.where(on & (r >= np.maximum(stage, 0)), here, acc)
             bound[g[on], jc[on]] = acc[on]
+        return bound
+
+    def _steer(
+        self,
+        carrier: np.ndarray,
+        waiting: np.ndarray,
+        nxt_point: np.ndarray,
+        nxt_pos: np.ndarray,
+        bound: np.ndarray,
+    ) -> np.ndarray:
+        """Antenna turns (n, K) of the chain drones that still have to transmit: deferred, or
+        spread evenly over the ``bound`` steps left (``spread_turns``)."""
+        eng = self.engine
+        cfg = eng.config
+        rc, sphi = self.hop_range[:, None], cfg.sigma_phi
+        pos = eng.pos
+        # aim: carrier at the actual next receiver; waiting drones from their relay point
+        aim_from = np.where(carrier[..., None], pos, self.point)
+        aim_to = np.where(carrier[..., None], nxt_pos, nxt_point)
+        delta = aim_to - aim_from
+        want = np.arctan2(delta[..., 1], delta[..., 0])
+        turn = wrap_angle(want - eng.phi)
+        # where the hand-over should happen: R_com short of the next receiver along the aim
+        gap = np.hypot(delta[..., 0], delta[..., 1])
+        ahead = np.where(gap > rc, (gap - rc) / np.where(gap > 0, gap, 1.0), 0.0)
+        hand_pos = aim_from + delta * ahead[..., None]
+        turn = np.where(self._link_holds(hand_pos, aim_to), 0.0, turn)  # aligned enough already
         amount = np.clip(np.abs(turn) - (bound - 1.0) * sphi, 0.0, sphi)
+        if self.spread_turns.any():
+            even = np.abs(turn) / np.maximum(bound, 1.0)
+            amount = np.where(self.spread_turns[:, None], np.minimum(even, sphi), amount)
         amount = np.minimum(amount, np.abs(turn))
         active = carrier | waiting
         return np.where(active, np.sign(turn) * amount, 0.0)

@@ -332,20 +332,32 @@ def _feasible_push(
     return s0 + f * push
 
 
-def plan_games(pos: np.ndarray, R: np.ndarray, holds: np.ndarray, r_com: float) -> Plan:
+def plan_games(
+    pos: np.ndarray,
+    R: np.ndarray,
+    holds: np.ndarray,
+    r_com: float,
+    hop_range: float | None = None,
+) -> Plan:
     """Relay plans for n games from their current state.
 
     Args:
         pos: (n, K, 2) drone positions; R: (n,) base distances;
         holds: (n, K) bool, drones that already hold the message.
-        r_com: communication range.
+        r_com: communication range (the sender's range: retrieval points).
+        hop_range: the range assumed for drone-to-drone and drone-to-receiver hops (relay
+            condition, edge weights, repulsion spacing); None: ``r_com`` (the paper's planner).
+            A directional drone aimed at its receiver reaches sqrt(2) R_com, so a planner for
+            directional scenarios may assume more than R_com.
     """
+    r_send = r_com
+    r_com = r_com if hop_range is None else float(hop_range)
     pos = np.asarray(pos, dtype=np.float64)
     R = np.asarray(R, dtype=np.float64)
     holds = np.asarray(holds, dtype=bool)
     n, K, _ = pos.shape
     g = np.arange(n)
-    hat, c = retrieval_points(pos, R, holds, r_com)
+    hat, c = retrieval_points(pos, R, holds, r_send)
     everyone = np.ones((n, K), dtype=bool)
     best = _run(pos, R, holds, hat, c, everyone, r_com)
     # second run without the passive drones

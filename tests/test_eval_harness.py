@@ -55,18 +55,7 @@ def _train_tiny(path: Path, seed: int) -> Path:
         device="cpu",
     )
     model.learn(total_timesteps=256)
-    return save_sb3_model(
-        model,
-        path,
-        scenario="iso",
-        n_agents=2,
-        view="slot",
-        observation="local",
-        with_global_state=False,
-        action_type="discrete",
-        horizon_factor=1.0,
-        extra={"total_timesteps": 256},
-    )
+    return save_sb3_model(model, path, venv, extra={"total_timesteps": 256})
 
 
 @pytest.fixture(scope="module")

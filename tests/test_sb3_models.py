@@ -14,8 +14,10 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import VecMonitor  # noqa: E402
 
 from relay_gym.core.config import RelayConfig  # noqa: E402
+from relay_gym.core.observation_spec import ObservationSpec  # noqa: E402
 from relay_gym.core.policy import BatchPolicy  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.envs.sb3_vec_env import game_vec_env, slot_vec_env  # noqa: E402
@@ -66,14 +68,15 @@ def test_slot_model_round_trip(tmp_path, observation, with_global_state, action_
     venv = slot_vec_env(4, config=cfg, action_type=action_type, observation=observation,
                         with_global_state=with_global_state, seed=0)  # fmt: skip
     model = _train(venv)
-    path = save_sb3_model(model, tmp_path / "m", scenario="iso-jam", n_agents=2, view="slot",
-                          observation=observation, with_global_state=with_global_state,
-                          action_type=action_type, horizon_factor=1.0,
-                          extra={"steps": 256})  # fmt: skip
+    path = save_sb3_model(model, tmp_path / "m", venv, extra={"steps": 256})
     assert path == tmp_path / "m.zip" and path.exists()
     meta = json.loads(meta_path(path).read_text())
     assert meta_path(path) == tmp_path / "m.meta.json"
     assert (meta["algorithm"], meta["view"], meta["n_agents"]) == ("PPO", "slot", 2)
+    # read from the env: the scenario named by its (directional, jammer), the training horizon
+    assert (meta["scenario"], meta["horizon_factor"]) == ("iso-jam", 1.0)
+    assert (meta["observation"], meta["with_global_state"]) == (observation, with_global_state)
+    assert meta["action_type"] == action_type
     assert meta["extra"] == {"steps": 256}
 
     policy = load_sb3_policy(path, cfg)
@@ -89,9 +92,9 @@ def test_game_model_round_trip_and_horizon(tmp_path) -> None:
     cfg = RelayConfig(n_agents=2, directional=True, horizon_factor=1.0)
     venv = game_vec_env(4, config=cfg, action_type="continuous", seed=1)
     model = _train(venv)
-    path = save_sb3_model(model, tmp_path / "g.zip", scenario="dir", n_agents=2, view="game",
-                          observation="global", with_global_state=False,
-                          action_type="continuous", horizon_factor=1.0)  # fmt: skip
+    path = save_sb3_model(model, tmp_path / "g.zip", VecMonitor(venv))  # through a wrapper
+    meta = json.loads(meta_path(path).read_text())
+    assert (meta["view"], meta["observation"], meta["scenario"]) == ("game", "global", "dir")
     policy = load_sb3_policy(path, cfg)
     states = sample_states(cfg, 4, 12)
     _same_metrics(rollout(policy, cfg, states), _first_episodes(venv, model, states, spg=1))
@@ -106,9 +109,7 @@ def test_game_model_round_trip_and_horizon(tmp_path) -> None:
 def test_stochastic_actions_are_seeded(tmp_path) -> None:
     cfg = RelayConfig(n_agents=2, horizon_factor=1.0)
     venv = slot_vec_env(2, config=cfg, action_type="continuous", seed=0)
-    path = save_sb3_model(_train(venv, 64), tmp_path / "s", scenario="iso", n_agents=2,
-                          view="slot", observation="local", with_global_state=False,
-                          action_type="continuous", horizon_factor=1.0)  # fmt: skip
+    path = save_sb3_model(_train(venv, 64), tmp_path / "s", venv)
     states = sample_states(cfg, 3, 5)
 
     def play(seed):
@@ -124,18 +125,19 @@ def test_stochastic_actions_are_seeded(tmp_path) -> None:
 def test_refuses_other_k_and_scenario(tmp_path) -> None:
     cfg = RelayConfig(n_agents=2, horizon_factor=1.0)
     venv = slot_vec_env(2, config=cfg, action_type="discrete", seed=0)
-    path = save_sb3_model(_train(venv, 32), tmp_path / "k2", scenario="iso", n_agents=2,
-                          view="slot", observation="local", with_global_state=False,
-                          action_type="discrete", horizon_factor=1.0)  # fmt: skip
+    path = save_sb3_model(_train(venv, 32), tmp_path / "k2", venv)
     with pytest.raises(ValueError, match=r"trained for K=2, requested K=3"):
         load_sb3_policy(path, RelayConfig(n_agents=3))
     with pytest.raises(ValueError, match=r"trained on scenario 'iso', requested 'dir'"):
         load_sb3_policy(path, RelayConfig(n_agents=2, directional=True))
-    # metadata that does not describe the model's observation is refused at save time
-    with pytest.raises(ValueError, match="observes shape"):
-        save_sb3_model(_train(venv, 32), tmp_path / "x", scenario="iso", n_agents=2,
-                       view="slot", observation="maddpg", with_global_state=True,
-                       action_type="discrete", horizon_factor=1.0)  # fmt: skip
+    # a spec that does not describe the model's observation is refused at save time: for K = 2
+    # (iso) the local view has 2 + 2 + 1 + 3 = 8 entries, MADDPG plus the global state
+    # 2 * (K + 1) + K + (1 + 3 K) = 15
+    wrong = ObservationSpec("slot", "maddpg", True, "discrete")
+    with pytest.raises(ValueError, match=r"observes shape \(8,\).*has \(15,\)"):
+        save_sb3_model(_train(venv, 32), tmp_path / "x", spec=wrong, config=cfg)
+    with pytest.raises(ValueError, match="not a relay VecEnv"):
+        save_sb3_model(_train(venv, 32), tmp_path / "y", object())
     with pytest.raises(ValueError, match="no metadata"):
         meta_path(path).unlink()
         load_sb3_policy(path, cfg)

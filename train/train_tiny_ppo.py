@@ -68,10 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     from relay_gym.envs.sb3_vec_env import slot_vec_env
     from relay_gym.evaluation.sb3_models import save_sb3_model
 
-    directional, jammer = SCENARIOS[args.scenario]
-    config = RelayConfig(
-        n_agents=args.agents, directional=directional, jammer=jammer, horizon_factor=1.0
-    )
+    config = RelayConfig.for_scenario(args.scenario, n_agents=args.agents, horizon_factor=1.0)
     venv = slot_vec_env(
         args.games, config=config, action_type="discrete", observation="local", seed=args.seed
     )
@@ -93,14 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     path = save_sb3_model(
         model,
         args.out,
-        scenario=args.scenario,
-        n_agents=args.agents,
-        view="slot",
-        observation="local",
-        with_global_state=False,
-        action_type="discrete",
-        horizon_factor=1.0,
-        config=config,
+        venv,
         extra={"total_timesteps": args.steps, "seed": args.seed, "games": args.games,
                "net_arch": list(args.net), "script": "train/train_tiny_ppo.py"},
     )  # fmt: skip

@@ -34,6 +34,13 @@ from relay_gym.core.comms import array_gain, link_succeeds, wrap_angle
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.initial_states import JAMMER_AREA_RADIUS, InitialStates
 
+#: The per-episode metrics of SPEC.md, in the order every table and CSV of the project uses.
+METRIC_NAMES: tuple[str, ...] = ("success", "T_del", "D_tot", "V", "budget")
+#: Python type of each metric when a single episode's value is reported (infos, records).
+METRIC_TYPES: dict[str, type] = {
+    "success": bool, "T_del": int, "D_tot": float, "V": float, "budget": float,
+}  # fmt: skip
+
 _STATE_FIELDS = (
     "R", "budget", "pos", "phi", "holds", "w", "jam_pos", "jam_vel", "t",
     "disc_cost", "discount", "path_length", "t_del",
@@ -283,8 +290,8 @@ class RelayEngine:
         return np.where(delivered, self.discount * self.budget, 0.0) - self.disc_cost
 
     def episode_metrics(self, index: Any = None) -> dict[str, np.ndarray]:
-        """Per-episode metrics of the games at ``index``: success, T_del (T_max when not
-        delivered), D_tot, V and budget, each an array over the selected games."""
+        """Per-episode metrics of the games at ``index``, keyed by :data:`METRIC_NAMES`: success,
+        T_del (T_max when not delivered), D_tot, V and budget, each an array over the games."""
         idx = self._indices(index)
         success = self.w[idx] >= 1
         return {

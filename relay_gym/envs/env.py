@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from relay_gym.core.actions import ActionDecoder, check_action_type, joint_action_space
+from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import initial_state_from_dict, sample_initial_states
 from relay_gym.core.observations import global_state, global_state_size
@@ -98,10 +99,11 @@ class RelayEnv(gym.Env):
 
     ## Arguments
 
-    ``n_agents`` (K, default 3), ``directional`` (False), ``jammer`` (False), ``action_type``
-    ("continuous"), ``horizon_factor`` (1.5), ``render_mode`` (None, "rgb_array" or "human"), and
-    every other field of :class:`relay_gym.core.config.RelayConfig` as a keyword (``sigma_p``,
-    ``gamma``, ``budget``, ``noise_pos``, ...). A bad value raises ``ValueError``.
+    ``action_type`` ("continuous" or "discrete"), ``render_mode`` (None, "rgb_array" or "human"),
+    and the game: either ``config=RelayConfig(...)`` or its fields as keywords (``n_agents`` = K,
+    default 3; ``directional``, ``jammer``, ``horizon_factor`` (1.5), ``sigma_p``, ``gamma``,
+    ``budget``, ``noise_pos``, ...), not both: the convention of every view
+    (:mod:`relay_gym.envs.view_config`). A bad value raises ``ValueError``.
 
     ```python
     import gymnasium as gym
@@ -129,17 +131,12 @@ class RelayEnv(gym.Env):
 
     def __init__(
         self,
-        n_agents: int = 3,
-        directional: bool = False,
-        jammer: bool = False,
+        config: RelayConfig | None = None,
         action_type: str = "continuous",
-        horizon_factor: float = 1.5,
         render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
-        game = dict(n_agents=n_agents, directional=directional, jammer=jammer)
-        game.update(horizon_factor=horizon_factor, **game_params)
-        self.config = config_from_kwargs(None, game, "RelayEnv")
+        self.config = config_from_kwargs(config, game_params, "RelayEnv")
         self.action_type = check_action_type(action_type)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(

@@ -45,18 +45,13 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from relay_gym.core.actions import ActionDecoder, check_action_type, drone_action_space
+from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import initial_state_from_dict, sample_initial_states
-from relay_gym.core.observations import (
-    agent_observations,
-    check_observation_kind,
-    global_state,
-    global_state_size,
-    observation_names,
-    observation_size,
-)
+from relay_gym.core.observation_spec import ObservationSpec
+from relay_gym.core.observations import global_state, global_state_size
+from relay_gym.envs.seeding import check_seed
 from relay_gym.envs.view_config import agent_names, config_from_kwargs, metrics_as_python
 
 
@@ -74,8 +69,10 @@ class RelayParallelEnv(ParallelEnv):
         **game_params: Any,
     ) -> None:
         self.config = config_from_kwargs(config, game_params, "parallel_env")
-        self.action_type = check_action_type(action_type)
-        self.observation_kind = check_observation_kind(observation)
+        #: Every agent's observation layout and action format.
+        self.observation_spec = ObservationSpec("agent", observation, False, action_type)
+        self.action_type = self.observation_spec.action_type
+        self.observation_kind = self.observation_spec.observation
         self.render_mode = None
         self.possible_agents = agent_names(self.config.n_agents)
         self.agents: list[str] = []
@@ -83,9 +80,8 @@ class RelayParallelEnv(ParallelEnv):
         self._decoder = ActionDecoder(self.config, self.action_type, name="actions")
         self._engine = RelayEngine(self.config, 1)
         self._rng = np.random.default_rng()
-        obs_dim = observation_size(self.config, self.observation_kind)
-        self._obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), dtype=np.float32)
-        self._act_space = drone_action_space(self.config, self.action_type)
+        self._obs_space = self.observation_spec.observation_space(self.config)
+        self._act_space = self.observation_spec.action_space(self.config)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
         self.state_space = spaces.Box(
@@ -108,12 +104,13 @@ class RelayParallelEnv(ParallelEnv):
     def observation_names(self, agent: str | int = 0) -> list[str]:
         """Name of every entry of ``agent``'s observation (an agent ID or a drone index)."""
         k = self._index[agent] if isinstance(agent, str) else agent
-        return observation_names(self.config, self.observation_kind, k)
+        return self.observation_spec.names(self.config, k)
 
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Start an episode: drawn with the env's generator, or ``options["state"]``."""
+        seed = check_seed(seed, "reset seed")
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if options and "state" in options:
@@ -154,7 +151,7 @@ class RelayParallelEnv(ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def _observations(self) -> dict[str, np.ndarray]:
-        obs = agent_observations(self._engine, self.observation_kind)[0]  # (K, D)
+        obs = self.observation_spec.observe(self._engine)[0]  # (K, D)
         return {a: obs[k] for k, a in enumerate(self.possible_agents)}
 
     def state(self) -> np.ndarray:

@@ -24,10 +24,10 @@ slot's last observation), ``TimeLimit.truncated`` (True for a T_max end without 
 bootstraps it) and ``episode_metrics`` (success, T_del, D_tot, V, budget); the game restarts
 from a new initial state, whose observation the step returns.
 
-Seeding: every game is drawn from one ``np.random.Generator`` of the VecEnv. ``seed(s)`` (or the
-``seed`` argument) restarts it from ``s`` at the next ``reset()``. ``set_options({"state": ...})``
-makes the next ``reset()`` start the games from that explicit state (per game: the option of
-slot ``g * K``); autoresets always draw.
+Seeding: the rule of :mod:`relay_gym.envs.seeding`, game g seeded ``s + g``: ``seed(s)`` (or the
+``seed`` argument) restarts the games' generators from there at the next ``reset()``.
+``set_options({"state": ...})`` makes the next ``reset()`` start the games from that explicit
+state (per game: the option of slot ``g * K``); autoresets always draw.
 
 All slots share one engine, so ``get_attr`` / ``set_attr`` / ``env_method`` act on this object
 (``get_attr("game_index")`` and ``get_attr("agent_index")`` give the per-slot values) and
@@ -42,30 +42,15 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from relay_gym.core.actions import (
-    ActionDecoder,
-    check_action_type,
-    drone_action_space,
-    joint_action_space,
-)
+from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
-from relay_gym.core.initial_states import (
-    InitialStates,
-    initial_state_from_dict,
-    sample_initial_states,
-)
-from relay_gym.core.observations import (
-    check_observation_kind,
-    drone_observations,
-    global_state,
-    global_state_size,
-    observation_names,
-    observation_size,
-)
+from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
+from relay_gym.core.observation_spec import ObservationSpec
+from relay_gym.core.observations import global_state_size
+from relay_gym.envs.seeding import GameGenerators
 from relay_gym.envs.view_config import config_from_kwargs, metrics_as_python
 
 _PER_SLOT_ATTRS = ("game_index", "agent_index")
@@ -81,20 +66,16 @@ class _RelayBatchVecEnv(VecEnv):
     """What both views share: the engine, the generator, autoreset and the infos."""
 
     def __init__(
-        self,
-        n_games: int,
-        slots_per_game: int,
-        config: RelayConfig,
-        action_type: str,
-        observation_space: spaces.Space,
-        action_space: spaces.Space,
-        seed: int | None,
+        self, n_games: int, config: RelayConfig, spec: ObservationSpec, seed: int | None
     ) -> None:
         self.config = config
+        #: The observation layout and action format of every slot.
+        self.observation_spec = spec
         self.n_games = _check_n_games(n_games)
         self.n_agents = config.n_agents
-        self.action_type = check_action_type(action_type)
+        self.action_type = spec.action_type
         self.render_mode = None
+        slots_per_game = 1 if spec.view == "game" else config.n_agents
         self._spg = slots_per_game
         n_slots = self.n_games * slots_per_game
         slots = np.arange(n_slots)
@@ -102,17 +83,23 @@ class _RelayBatchVecEnv(VecEnv):
         self.agent_index = slots % slots_per_game  # (num_envs,) drone of each slot (0 if joint)
         self.engine = RelayEngine(config, self.n_games)
         self._decoder = ActionDecoder(config, self.action_type, name="actions")
-        self._rng = np.random.default_rng(seed)
+        self._games = GameGenerators(self.n_games, seed)
         self._ep_return = np.zeros(self.n_games)  # undiscounted team return so far
         self._actions: np.ndarray | None = None
         self._t_start = time.time()
         self._blank_infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
-        super().__init__(n_slots, observation_space, action_space)
+        super().__init__(n_slots, spec.observation_space(config), spec.action_space(config))
 
     # ------------------------------------------------------------------ observations
+    def observation_names(self, agent: int = 0) -> list[str]:
+        """Name of every entry of drone ``agent``'s slot observation (the global state's in the
+        game view; in the slot view its global part, if any, prefixed ``global.``)."""
+        return self.observation_spec.names(self.config, agent)
+
     def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
         """(games, slots_per_game, obs_dim) float32 for the games at ``index`` (all if None)."""
-        raise NotImplementedError
+        obs = self.observation_spec.observe(self.engine, index)
+        return obs[:, None, :] if obs.ndim == 2 else obs
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         """The engine-batch form (n_games, K, ...) of SB3's per-slot actions."""
@@ -122,7 +109,7 @@ class _RelayBatchVecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         """Start every game; returns (num_envs, obs_dim) observations."""
         if self._seeds[0] is not None:
-            self._rng = np.random.default_rng(self._seeds[0])
+            self._games.seed(self._seeds[0])
         states = self._reset_states()
         self._reset_seeds()
         self._reset_options()
@@ -135,9 +122,9 @@ class _RelayBatchVecEnv(VecEnv):
         """One initial state per game: the ``"state"`` option of its first slot, else drawn."""
         options = [self._options[g * self._spg] for g in range(self.n_games)]
         explicit = [o.get("state") if o else None for o in options]
+        drawn = self._games.draw(self.config)
         if all(s is None for s in explicit):
-            return sample_initial_states(self.config, self.n_games, self._rng)
-        drawn = sample_initial_states(self.config, self.n_games, self._rng)
+            return drawn
         parts = [
             drawn.subset(g) if s is None else initial_state_from_dict(self.config, s)
             for g, s in enumerate(explicit)
@@ -152,7 +139,7 @@ class _RelayBatchVecEnv(VecEnv):
             raise ValueError("step_wait: no actions; call step_async(actions) first")
         dp, dphi = self._decoder.decode(self._joint_actions(self._actions), self.n_games)
         self._actions = None
-        result = self.engine.step(dp, dphi, self._rng)
+        result = self.engine.step(dp, dphi, self._games.rngs[0])
         self._ep_return += result.reward
         obs = self._observe()  # (n_games, spg, obs_dim)
         ended = result.terminated | result.truncated  # (n_games,)
@@ -176,7 +163,7 @@ class _RelayBatchVecEnv(VecEnv):
         returns = self._ep_return[games].copy()
         lengths = self.engine.t[games].copy()
         elapsed = round(time.time() - self._t_start, 6)
-        self.engine.reset(sample_initial_states(self.config, games.shape[0], self._rng), games)
+        self.engine.reset(self._games.draw(self.config, games), games)
         self._ep_return[games] = 0.0
         obs[games] = self._observe(games)
         for j, g in enumerate(games.tolist()):
@@ -191,9 +178,9 @@ class _RelayBatchVecEnv(VecEnv):
             infos[g * spg]["episode"] = {"r": float(returns[j]), "l": int(lengths[j]), "t": elapsed}
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
-        """Restart the games' generator from ``seed`` at the next ``reset()``.
+        """Restart the games' generators at the next ``reset()``: game g from ``seed + g``.
 
-        All slots share that one generator, so every slot reports the same seed.
+        Every slot reports the batch's ``seed`` (the slots of a game share its generator).
         """
         if seed is None:
             seed = int(np.random.default_rng().integers(0, 2**32 - 1))
@@ -267,31 +254,14 @@ class RelaySlotVecEnv(_RelayBatchVecEnv):
         **game_params: Any,
     ) -> None:
         config = config_from_kwargs(config, game_params, "slot_vec_env")
-        self.observation_kind = check_observation_kind(observation)
-        if not isinstance(with_global_state, bool):
-            raise ValueError(
-                f"with_global_state: got {with_global_state!r}; allowed: True or False"
-            )
-        self.with_global_state = with_global_state
+        spec = ObservationSpec("slot", observation, with_global_state, action_type)
+        self.observation_kind = spec.observation
+        self.with_global_state = spec.with_global_state
         #: Length of the drone's own observation: obs[:, :agent_obs_size].
-        self.agent_obs_size = observation_size(config, self.observation_kind)
+        self.agent_obs_size = spec.agent_size(config)
         #: Length of the global state part: obs[:, agent_obs_size:] (0 without it).
         self.global_state_size = global_state_size(config) if with_global_state else 0
-        dim = self.agent_obs_size + self.global_state_size
-        obs_space = spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float32)
-        act_space = drone_action_space(config, action_type)
-        super().__init__(n_games, config.n_agents, config, action_type, obs_space, act_space, seed)
-
-    def observation_names(self, agent: int = 0) -> list[str]:
-        """Name of every entry of drone ``agent``'s slot observation (global part prefixed
-        ``global.``)."""
-        names = observation_names(self.config, self.observation_kind, agent)
-        if self.with_global_state:
-            names = names + [f"global.{s}" for s in observation_names(self.config, "global")]
-        return names
-
-    def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        return drone_observations(self.engine, self.observation_kind, self.with_global_state, index)
+        super().__init__(n_games, config, spec, seed)
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         arr = np.asarray(actions)
@@ -320,17 +290,7 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
         **game_params: Any,
     ) -> None:
         config = config_from_kwargs(config, game_params, "game_vec_env")
-        dim = global_state_size(config)
-        obs_space = spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float32)
-        act_space = joint_action_space(config, action_type)
-        super().__init__(n_games, 1, config, action_type, obs_space, act_space, seed)
-
-    def observation_names(self) -> list[str]:
-        """Name of every entry of a slot's observation (the global state)."""
-        return observation_names(self.config, "global")
-
-    def _observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        return global_state(self.engine, index)[:, None, :]  # (n, 1, G)
+        super().__init__(n_games, config, ObservationSpec.game(action_type), seed)
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         return np.asarray(actions)  # (n_games, K, d) or (n_games, K): the decoder checks it

@@ -1,8 +1,7 @@
 """A native Gymnasium vector env: ``num_envs`` centralized relay games in one batched engine.
 
-Each game has its own random generator, seeded ``seed + i`` by ``reset(seed=seed)`` (as
-Gymnasium's SyncVectorEnv seeds its copies), so game i of the vector env plays exactly the
-episodes of ``RelayEnv`` reset with ``seed + i``, whatever the other games do.
+Each game has its own random generator, seeded ``seed + i`` by ``reset(seed=seed)``: the rule of
+every batched view (:mod:`relay_gym.envs.seeding`), as Gymnasium's SyncVectorEnv seeds its copies.
 """
 
 from __future__ import annotations
@@ -17,14 +16,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from relay_gym.core.actions import ActionDecoder, check_action_type, joint_action_space
+from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
-from relay_gym.core.initial_states import (
-    InitialStates,
-    initial_state_from_dict,
-    sample_initial_states,
-)
+from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
 from relay_gym.core.observations import global_state, global_state_size
 from relay_gym.envs.env import check_reset_options
+from relay_gym.envs.seeding import GameGenerators
 from relay_gym.envs.view_config import config_from_kwargs
 
 AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
@@ -53,20 +50,15 @@ class RelayVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        n_agents: int = 3,
-        directional: bool = False,
-        jammer: bool = False,
+        config: RelayConfig | None = None,
         action_type: str = "continuous",
-        horizon_factor: float = 1.5,
         autoreset_mode: str | AutoresetMode = "next_step",
         render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
         if render_mode is not None:
             raise ValueError(f"RelayVectorEnv.render_mode: got {render_mode!r}; allowed: None")
-        game = dict(n_agents=n_agents, directional=directional, jammer=jammer)
-        game.update(horizon_factor=horizon_factor, **game_params)
-        self.config = config_from_kwargs(None, game, "RelayVectorEnv")
+        self.config = config_from_kwargs(config, game_params, "RelayVectorEnv")
         self.action_type = check_action_type(action_type)
         if isinstance(autoreset_mode, AutoresetMode):
             mode = autoreset_mode
@@ -92,32 +84,21 @@ class RelayVectorEnv(VectorEnv):
         self.single_action_space = joint_action_space(self.config, self.action_type)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._rngs: list[np.random.Generator] = [
-            seeding.np_random()[0] for _ in range(self.num_envs)
-        ]
+        self._games = GameGenerators(self.num_envs)
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._started = False
 
     # ------------------------------------------------------------------ seeding and reset
     def _seed(self, seed: int | Sequence[int | None] | None) -> None:
-        n = self.num_envs
         if seed is None:
             return
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            seeds: list[int | None] = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"reset seed: got {len(seeds)} seeds; expected {n} (one per game)")
-        for i, s in enumerate(seeds):
-            if s is not None:
-                self._rngs[i] = seeding.np_random(int(s))[0]
-        self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+        self._games.seed(seed)
+        first = seed if isinstance(seed, (int, np.integer)) else list(seed)[0]
+        self._np_random, self._np_random_seed = seeding.np_random(first)
 
     def _sample(self, index: np.ndarray) -> InitialStates:
         """One fresh initial state for each game in ``index``, from that game's own generator."""
-        parts = [sample_initial_states(self.config, 1, self._rngs[i]) for i in index]
-        return InitialStates.concatenate(parts)
+        return self._games.draw(self.config, index)
 
     def _explicit(self, state: Any, index: np.ndarray) -> InitialStates:
         if isinstance(state, dict):

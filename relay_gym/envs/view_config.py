@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from relay_gym.core.config import RelayConfig, config_field_names
+from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
 
 
 def config_from_kwargs(
@@ -39,10 +40,4 @@ def agent_names(n_agents: int) -> list[str]:
 
 def metrics_as_python(metrics: dict[str, Any], j: int) -> dict[str, float | int | bool]:
     """Entry ``j`` of the engine's batched episode metrics as plain Python scalars."""
-    return {
-        "success": bool(metrics["success"][j]),
-        "T_del": int(metrics["T_del"][j]),
-        "D_tot": float(metrics["D_tot"][j]),
-        "V": float(metrics["V"][j]),
-        "budget": float(metrics["budget"][j]),
-    }
+    return {name: METRIC_TYPES[name](metrics[name][j]) for name in METRIC_NAMES}

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.engine import RelayEngine
+from relay_gym.core.engine import METRIC_NAMES, RelayEngine
 from relay_gym.core.initial_states import InitialStates
 from relay_gym.core.policy import BatchPolicy
 from relay_gym.core.rollout import play
@@ -47,7 +47,6 @@ SEARCHES = ("bisect", "scan")
 TAKEOVERS = ("last", "start")
 #: Label of a policy with the baseline fallback in results tables: "<policy>+fallback".
 FALLBACK_SUFFIX = "+fallback"
-_METRICS = ("success", "T_del", "D_tot", "V", "budget")
 
 
 def fallback_name(policy_name: str) -> str:
@@ -146,7 +145,7 @@ def fallback_rollout(
     replays = 0
 
     def record(games: np.ndarray, steps: np.ndarray, got: dict[str, np.ndarray]) -> None:
-        for k in _METRICS:
+        for k in METRIC_NAMES:
             metrics[k][games] = got[k]
         step[games] = steps
 

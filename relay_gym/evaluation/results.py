@@ -28,7 +28,10 @@ from typing import Any
 
 import numpy as np
 
-RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R", "success", "T_del", "D_tot", "V", "budget")
+from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
+
+#: The per-state columns: the state's key and R, then the engine's episode metrics.
+RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R") + METRIC_NAMES
 RESULTS_NAME = "results.csv"
 RUN_NAME = "run.json"
 
@@ -47,22 +50,19 @@ def format_rows(
             raise ValueError(f"results: {name} label {label!r} must not contain commas, quotes "
                              "or line breaks")  # fmt: skip
     lines = []
-    cols = zip(
-        idx.tolist(),
-        R.tolist(),
-        metrics["success"].tolist(),
-        metrics["T_del"].tolist(),
-        metrics["D_tot"].tolist(),
-        metrics["V"].tolist(),
-        metrics["budget"].tolist(),
-        strict=True,
-    )
-    for i, r, ok, t_del, d_tot, v, budget in cols:
-        line = (
-            f"{i},{K},{scenario},{policy},{r!r},{int(ok)},{int(t_del)},{d_tot!r},{v!r},{budget!r}"
-        )
+    columns = [np.asarray(metrics[name]).tolist() for name in METRIC_NAMES]
+    for i, r, *values in zip(idx.tolist(), R.tolist(), *columns, strict=True):
+        fields = [_format_metric(name, v) for name, v in zip(METRIC_NAMES, values, strict=True)]
+        line = f"{i},{K},{scenario},{policy},{r!r}," + ",".join(fields)
         lines.append(((scenario, K, policy, i), line))
     return lines
+
+
+def _format_metric(name: str, value: Any) -> str:
+    """One metric as written in results.csv: integers for success (0/1) and T_del, else repr."""
+    if METRIC_TYPES[name] in (bool, int):
+        return str(int(value))
+    return repr(float(value))
 
 
 class ResultsFile:
@@ -120,12 +120,16 @@ def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
         "scenario": np.array(raw["scenario"], dtype=str),
         "policy": np.array(raw["policy"], dtype=str),
         "R": np.array(raw["R"], dtype=np.float64),
-        "success": np.array(raw["success"], dtype=np.int64).astype(bool),
-        "T_del": np.array(raw["T_del"], dtype=np.int64),
-        "D_tot": np.array(raw["D_tot"], dtype=np.float64),
-        "V": np.array(raw["V"], dtype=np.float64),
-        "budget": np.array(raw["budget"], dtype=np.float64),
+        **{name: _metric_column(name, raw[name]) for name in METRIC_NAMES},
     }
+
+
+def _metric_column(name: str, values: tuple[str, ...]) -> np.ndarray:
+    """A metric's column of results.csv as the array type the engine reports it in."""
+    kind = METRIC_TYPES[name]
+    if kind is bool:
+        return np.array(values, dtype=np.int64).astype(bool)
+    return np.array(values, dtype=np.int64 if kind is int else np.float64)
 
 
 def open_run_folder(

@@ -2,7 +2,8 @@
 
 Files
 -----
-``save_sb3_model(model, "dir/name.zip", ...)`` writes two files side by side:
+``save_sb3_model(model, "dir/name.zip", env)`` writes two files side by side, reading the game and
+the observation layout (:class:`~relay_gym.core.observation_spec.ObservationSpec`) from ``env``:
 
 * ``dir/name.zip``: the model, as ``model.save`` writes it;
 * ``dir/name.meta.json``: what the harness needs to play it (:func:`meta_path`)::
@@ -50,16 +51,9 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.core.actions import check_action_type
 from relay_gym.core.config import SCENARIOS, RelayConfig, config_field_names
 from relay_gym.core.engine import RelayEngine
-from relay_gym.core.observations import (
-    check_observation_kind,
-    drone_observations,
-    global_state,
-    global_state_size,
-    observation_size,
-)
+from relay_gym.core.observation_spec import ObservationSpec
 
 META_FORMAT = "relay-gym-sb3"
 META_VERSION = 1
@@ -80,79 +74,57 @@ def meta_path(path: str | os.PathLike) -> Path:
     return p.with_name(p.name[: -len(".zip")] + ".meta.json")
 
 
-def obs_dim(config: RelayConfig, view: str, observation: str, with_global_state: bool) -> int:
-    """Length of one slot's observation in ``view`` for ``config``'s game."""
-    if view == "game":
-        return global_state_size(config)
-    size = observation_size(config, observation)
-    return size + (global_state_size(config) if with_global_state else 0)
-
-
-def _check_view(view: object, observation: object, with_global_state: object) -> None:
-    if view not in VIEWS:
-        raise ValueError(f"view: got {view!r}; allowed: 'slot' or 'game'")
-    check_observation_kind(observation)
-    if not isinstance(with_global_state, bool):
-        raise ValueError(f"with_global_state: got {with_global_state!r}; allowed: True or False")
-    if view == "game" and (observation != "global" or with_global_state):
-        raise ValueError(
-            f"view 'game' observes the global state: observation must be 'global' and "
-            f"with_global_state False (got {observation!r}, {with_global_state!r})"
-        )
+def env_description(env: Any) -> tuple[RelayConfig, ObservationSpec]:
+    """The game config and observation spec of a relay SB3 VecEnv, looked up through wrappers
+    (``VecNormalize``, ``VecMonitor``, ...: their ``venv`` chain); ``ValueError`` if none."""
+    seen = env
+    while seen is not None:
+        spec = getattr(seen, "observation_spec", None)
+        config = getattr(seen, "config", None)
+        if isinstance(spec, ObservationSpec) and isinstance(config, RelayConfig):
+            return config, spec
+        seen = getattr(seen, "venv", None)
+    raise ValueError(
+        f"save_sb3_model: {type(env).__name__} is not a relay VecEnv (slot_vec_env or "
+        "game_vec_env, possibly wrapped); pass spec= and config= instead"
+    )
 
 
 def save_sb3_model(
     model: Any,
     path: str | os.PathLike,
+    env: Any = None,
     *,
-    scenario: str,
-    n_agents: int,
-    view: str,
-    observation: str,
-    with_global_state: bool,
-    action_type: str,
-    horizon_factor: float,
+    spec: ObservationSpec | None = None,
     config: RelayConfig | None = None,
     extra: dict[str, Any] | None = None,
 ) -> Path:
     """Save an SB3 ``model`` to ``path`` (``.zip`` added if missing) and its metadata beside it.
 
-    ``scenario`` ("iso", "iso-jam", "dir", "dir-jam"), ``n_agents`` (K), ``view``, ``observation``,
-    ``with_global_state``, ``action_type`` and ``horizon_factor`` describe the env the model was
-    trained on; ``config``, when given, records every other game parameter too (it must agree with
-    the named fields). ``extra`` is stored as is (JSON-serialisable: e.g. training steps, seed).
+    The game and observation layout come from ``env``, the relay VecEnv the model was trained on
+    (``slot_vec_env`` / ``game_vec_env``, wrappers allowed), or from ``spec`` and ``config`` when
+    no env is at hand. ``extra`` is stored as is (JSON-serialisable: e.g. training steps, seed).
     Returns the path of the ``.zip``.
     """
-    if scenario not in SCENARIOS:
-        raise ValueError(f"scenario: got {scenario!r}; allowed: {', '.join(SCENARIOS)}")
-    _check_view(view, observation, with_global_state)
-    check_action_type(action_type)
-    directional, jammer = SCENARIOS[scenario]
-    if config is None:
-        config = RelayConfig(
-            n_agents=n_agents,
-            directional=directional,
-            jammer=jammer,
-            horizon_factor=horizon_factor,
-        )
-    wanted = {"n_agents": n_agents, "scenario": scenario, "horizon_factor": horizon_factor}
-    for name, value in wanted.items():
-        if getattr(config, name) != value:
-            raise ValueError(
-                f"save_sb3_model: config.{name} is {getattr(config, name)!r} but {name}={value!r}"
-            )
+    if env is not None:
+        if spec is not None or config is not None:
+            raise ValueError("save_sb3_model: give env, or spec and config, not both")
+        config, spec = env_description(env)
+    elif spec is None or config is None:
+        raise ValueError("save_sb3_model: give the training env, or both spec= and config=")
+    if spec.view == "agent":
+        raise ValueError("save_sb3_model: SB3 models use the 'slot' or 'game' view, not 'agent'")
     algorithm = type(model).__name__
     if algorithm not in ALGORITHMS:
         raise ValueError(
             f"save_sb3_model: model is a {algorithm}; allowed: {', '.join(ALGORITHMS)}"
         )
-    dim = obs_dim(config, view, observation, with_global_state)
+    dim = spec.size(config)
     shape = tuple(model.observation_space.shape)
     if shape != (dim,):
         raise ValueError(
-            f"save_sb3_model: the model observes shape {shape}, but the {view} view with "
-            f"observation {observation!r} (with_global_state={with_global_state}) of K={n_agents}, "
-            f"{scenario} has ({dim},)"
+            f"save_sb3_model: the model observes shape {shape}, but {spec} of "
+            f"K={config.n_agents}, {config.scenario} has ({dim},)"
         )
     import stable_baselines3
 
@@ -163,13 +135,10 @@ def save_sb3_model(
         "format": META_FORMAT,
         "version": META_VERSION,
         "algorithm": algorithm,
-        "view": view,
-        "scenario": scenario,
-        "n_agents": int(n_agents),
-        "observation": observation,
-        "with_global_state": with_global_state,
-        "action_type": action_type,
-        "horizon_factor": float(horizon_factor),
+        **spec.as_dict(),
+        "scenario": config.scenario,
+        "n_agents": config.n_agents,
+        "horizon_factor": float(config.horizon_factor),
         "obs_dim": dim,
         "game": dataclasses.asdict(config),
         "sb3_version": stable_baselines3.__version__,
@@ -204,7 +173,12 @@ def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
         raise ValueError(
             f"{str(mp)!r}: algorithm {meta['algorithm']!r}; allowed: {', '.join(ALGORITHMS)}"
         )
-    _check_view(meta["view"], meta["observation"], meta["with_global_state"])
+    try:
+        spec = ObservationSpec.from_dict(meta)
+    except ValueError as exc:
+        raise ValueError(f"{str(mp)!r}: {exc}") from None
+    if spec.view == "agent":
+        raise ValueError(f"{str(mp)!r}: view 'agent'; allowed: 'slot' or 'game'")
     return meta
 
 
@@ -247,18 +221,19 @@ class SB3Policy:
         config: RelayConfig,
         deterministic: bool = True,
         seed: int | None = 0,
+        name: str = "model",
     ) -> None:
-        check_compatible(meta, config)
+        check_compatible(meta, config, name)
         self.model = model
         self.meta = meta
         self.config = config
-        self.view = meta["view"]
-        self.observation = meta["observation"]
-        self.with_global_state = bool(meta["with_global_state"])
-        self.action_type = check_action_type(meta["action_type"])
+        #: The observation layout and action format the model was trained on.
+        self.spec = ObservationSpec.from_dict(meta)
+        self.view = self.spec.view
+        self.action_type = self.spec.action_type
         self.deterministic = bool(deterministic)
         self._rng = np.random.default_rng(seed)
-        dim = obs_dim(config, self.view, self.observation, self.with_global_state)
+        dim = self.spec.size(config)
         if tuple(model.observation_space.shape) != (dim,):
             raise ValueError(
                 f"model: observes shape {tuple(model.observation_space.shape)}, but its metadata "
@@ -271,10 +246,8 @@ class SB3Policy:
     def observations(self, engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
         """The model's input for the games at ``index``: (m * K, D) in the slot view (rows
         ``g * K + k``), (m, G) in the game view; float32."""
-        if self.view == "game":
-            return global_state(engine, index)  # (m, G)
-        own = drone_observations(engine, self.observation, self.with_global_state, index)
-        return own.reshape(-1, own.shape[2])  # (m * K, D [+ G])
+        obs = self.spec.observe(engine, index)  # (m, G) or (m, K, D [+ G])
+        return obs.reshape(-1, obs.shape[-1])
 
     def _predict(self, obs: np.ndarray) -> np.ndarray:
         if self.deterministic:
@@ -328,9 +301,9 @@ def load_sb3_policy(
     meta = read_metadata(zip_path)
     if config is None:
         config = trained_config(meta)
-    check_compatible(meta, config, f"model {str(zip_path)!r}")
+    name = f"model {str(zip_path)!r}"
     model = _algorithm_class(meta["algorithm"]).load(str(zip_path), device=device)
-    return SB3Policy(model, meta, config, deterministic=deterministic, seed=seed)
+    return SB3Policy(model, meta, config, deterministic=deterministic, seed=seed, name=name)
 
 
 def is_model_path(name: str) -> bool:

@@ -6,20 +6,25 @@
 no rule of the game lives here. One agent group, ``"agents"``, holds the K drones.
 
 ## Specs (batch size ``[n_games]``; ``n`` = n_games, K drones)
-| key | shape | dtype | meaning |
-|---|---|---|---|
-| ``("agents", "observation")`` | (n, K, D) | float32 | drone k's ``observation`` ("local" or "maddpg", :mod:`relay_gym.core.observations`) |
-| ``"state"`` | (n, G) | float32 | the global state (centralized critics) |
-| ``("agents", "action")`` | (n, K) int64 or (n, K, 2 or 3) float32 | | discrete index in 0..8 (0..26 directional), or continuous a in [-1, 1] |
-| ``("agents", "reward")`` | (n, K, 1) | float32 | the team reward of the step, the same for every drone |
-| ``"done"``, ``"terminated"``, ``"truncated"`` | (n, 1) | bool | delivered (terminated) or T_max reached (truncated) |
-| ``("episode", name)`` | (n,) | float32 | success, V, T_del, D_tot, budget of the game's current episode |
+Keys, shapes and dtypes::
+
+    ("agents", "observation")   (n, K, D) float32   drone k's ``observation``: "local" or "maddpg"
+                                                    (relay_gym.core.observations)
+    "state"                     (n, G) float32      the global state (centralized critics)
+    ("agents", "action")        (n, K) int64        discrete: index 0..8 (0..26 directional)
+                                (n, K, 2 or 3)      continuous: a in [-1, 1], float32
+    ("agents", "reward")        (n, K, 1) float32   the team reward, the same for every drone
+    "done", "terminated",       (n, 1) bool         delivered (terminated) or T_max reached
+    "truncated"                                     without delivery (truncated)
+    ("episode", name)           (n,) float32        success, V, T_del, D_tot, budget of the
+                                                    game's current episode
 
 ## Rewards
 r_t = -cost_t + gamma budget(R; K) [delivered at this step] (SPEC.md), the team reward, given to
-every drone. With training aids (:class:`relay_gym.training.aids.TrainingAids`) the exchange bonus
-of all drones is added to the team reward while ``progress`` is below its share; the episode
-fields always hold the true game's values.
+every drone. With training aids (:class:`relay_gym.training.aids.TrainingAids`) the engine is the
+SB3 path's :class:`relay_gym.training.aids.AidedEngine`: the exchange bonus of all drones is added
+to the team reward while ``progress`` is below its share, and the curriculum moves new states'
+drones into its band; the episode fields always hold the true game's values.
 
 ## Episode metrics
 ``("episode", name)`` is the engine's ``episode_metrics()`` at every step: at a step whose
@@ -30,9 +35,9 @@ ends they are the running values of the episode in progress.
 ## Starting State and resets
 TorchRL resets the games whose ``done`` is set (``"_reset"`` mask), as its collectors do. New
 states come from each game's own generator (game i seeded ``seed + i``, as every batched view of
-the project, :mod:`relay_gym.envs.seeding`), through the curriculum when the aids have one.
-``initial_states_fn`` (a callable ``index -> InitialStates``) replaces the draw, e.g. to replay
-fixed states.
+the project, :mod:`relay_gym.envs.seeding`; ``set_seed`` restarts every game), then through the
+curriculum when the aids have one. ``initial_states_fn`` (a callable ``index -> InitialStates``)
+replaces the draw, e.g. to replay fixed states.
 
 ## Episode End
 Termination on delivery; truncation at t = T_max without delivery. A game that has ended stays
@@ -107,9 +112,9 @@ class RelayTorchEnv(EnvBase):
         self.agent_names = agent_names(self.n_agents)
         self.group_map = {GROUP: list(self.agent_names)}
         super().__init__(device=device, batch_size=torch.Size([self.n_games]))
-        self.engine = RelayEngine(self.config, self.n_games)
-        self.aids = aids
-        self.progress = 0.0
+        self.aids = aids if aids is not None and aids.any else None
+        self._progress = 0.0
+        self.engine = self._make_engine(seed)
         self.initial_states_fn: Callable[[np.ndarray], InitialStates] | None = None
         self._decoder = ActionDecoder(self.config, self.action_type, name="actions")
         self._games = GameGenerators(self.n_games)
@@ -164,30 +169,50 @@ class RelayTorchEnv(EnvBase):
         )
         flag = Categorical(2, (n, 1), dtype=torch.bool, device=dev)
         self.done_spec = Composite(
-            done=flag.clone(), terminated=flag.clone(), truncated=flag.clone(), shape=(n,), device=dev
+            done=flag.clone(),
+            terminated=flag.clone(),
+            truncated=flag.clone(),
+            shape=(n,),
+            device=dev,
         )
 
-    # ------------------------------------------------------------------ seeding
+    # ------------------------------------------------------------------ seeding, aids
+    def _make_engine(self, seed: int | None) -> RelayEngine:
+        if self.aids is None:
+            return RelayEngine(self.config, self.n_games)
+        from relay_gym.training.aids import AidedEngine
+
+        engine = AidedEngine(self.config, self.n_games, self.aids, seed=seed)
+        engine.progress = self._progress
+        return engine
+
+    @property
+    def progress(self) -> float:
+        """Training progress in [0, 1] (set by the trainer); drives the aids' schedules."""
+        return self._progress
+
+    @progress.setter
+    def progress(self, value: float) -> None:
+        if self.aids is not None:
+            self.engine.progress = value  # validated there
+        self._progress = float(value)
+
     def _set_seed(self, seed: int | None) -> None:
         """Game i draws its states from ``np.random.default_rng(seed + i)``; the transition
-        noise (when on) from ``np.random.default_rng(seed)``."""
+        noise (when on) and the aids' draws from generators seeded ``seed``. The games are
+        restarted (reset the env afterwards)."""
         if seed is None:
             return
         self._games.seed(int(seed))
         self._noise_rng = np.random.default_rng(int(seed))
+        if self.aids is not None:
+            self.engine = self._make_engine(int(seed))
 
     # ------------------------------------------------------------------ reset and step
     def _draw(self, index: np.ndarray) -> InitialStates:
         """One new initial state for each game in ``index``."""
         if self.initial_states_fn is not None:
             return self.initial_states_fn(index)
-        curriculum = getattr(self.aids, "curriculum", None)
-        if curriculum is not None and curriculum.active(self.progress):
-            parts = [
-                curriculum.sample(self.config, 1, self._games.rngs[g], self.progress)
-                for g in index.tolist()
-            ]
-            return InitialStates.concatenate(parts)
         return self._games.draw(self.config, index)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
@@ -211,16 +236,9 @@ class RelayTorchEnv(EnvBase):
         action = tensordict.get((GROUP, "action")).detach().cpu().numpy()
         dp, dphi = self._decoder.decode(action, self.n_games)
         engine = self.engine
-        bonus = getattr(self.aids, "bonus", None)
-        paying = bonus is not None and bonus.active(self.progress)
-        holds_before = engine.holds.copy() if paying else None
-        result = engine.step(dp, dphi, rng=self._noise_rng)
-        reward = result.reward
-        if paying:
-            extra = bonus.drone_bonus(engine, holds_before, result.terminated, self.progress)
-            reward = reward + extra.sum(axis=1)
+        result = engine.step(dp, dphi, rng=self._noise_rng)  # team reward (+ bonus if aided)
         K = self.n_agents
-        rewards = np.repeat(reward.astype(np.float32)[:, None, None], K, axis=1)  # (n, K, 1)
+        rewards = np.repeat(result.reward.astype(np.float32)[:, None, None], K, axis=1)
         out = self._observe()
         out[GROUP]["reward"] = torch.from_numpy(rewards)
         terminated = torch.from_numpy(result.terminated[:, None].copy())

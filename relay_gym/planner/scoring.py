@@ -1,0 +1,80 @@
+"""Scoring candidate controllers exactly: play each one from the current state in a scratch
+engine and read the executed V (SPEC.md, "Reward and value").
+
+All candidates and all games are played in one batched :class:`RelayEngine` of m x C games
+(candidate-major: game ``c * m + i`` is candidate c from state i), copied from the real engine's
+snapshot, so a game taken over mid-episode (holders set, costs already paid, t > 0) is scored
+from exactly where it is, within the same T_max. Actions go through the same encoding and
+:class:`~relay_gym.core.actions.ActionDecoder` as the live game, so the live episode of the
+chosen candidate repeats its scored one step for step (the game is deterministic).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from relay_gym.baseline.executor import PlanExecutor
+from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.planner.candidates import Candidate
+
+
+def encode_actions(config: RelayConfig, dp: np.ndarray, dphi: np.ndarray | None) -> np.ndarray:
+    """(n, K, action_dim) continuous actions in [-1, 1] for displacements ``dp`` (n, K, 2) in
+    R_com and antenna turns ``dphi`` (n, K) in radians (the baseline policy's encoding)."""
+    out = np.empty(dp.shape[:2] + (config.action_dim,))
+    out[..., :2] = dp / config.sigma_p
+    if config.directional:
+        out[..., 2] = (0.0 if dphi is None else dphi) / config.sigma_phi
+    return np.clip(out, -1.0, 1.0)
+
+
+def configure(
+    executor: PlanExecutor, index: np.ndarray, candidate: Candidate, budget: np.ndarray
+) -> None:
+    """Give games ``index`` of ``executor`` the rules of ``candidate`` and plan them."""
+    if index.shape[0] == 0:
+        return
+    executor.set_params(index, candidate.params)
+    speeds = candidate.speeds(executor.engine.config, budget)
+    if speeds is not None:
+        executor.speed[index] = speeds
+    executor.plan(index)
+
+
+def score_candidates(
+    engine: RelayEngine, index: np.ndarray, cands: list[Candidate]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Executed V and success of every candidate from the current state of games ``index``.
+
+    Returns:
+        V (C, m) and success (C, m) bool; V is -inf where a candidate does not apply to a game
+        (:meth:`Candidate.applies`).
+    """
+    cfg = engine.config
+    m, C = index.shape[0], len(cands)
+    snap = engine.snapshot()
+    budget = engine.budget[index]
+    plays = np.stack([c.applies(cfg, budget) for c in cands])  # (C, m)
+    rows = np.flatnonzero(plays.reshape(-1))  # candidate-major game numbers that are played
+    games = index[rows % m]
+    scratch = RelayEngine(cfg, rows.shape[0])
+    scratch.restore({name: value[games] for name, value in snap.items()})
+    executor = PlanExecutor(scratch)
+    which = rows // m
+    for c, cand in enumerate(cands):
+        sub = np.flatnonzero(which == c)
+        configure(executor, sub, cand, scratch.budget[sub])
+    decoder = ActionDecoder(cfg, "continuous", name="planner action")
+    n = scratch.n_envs
+    while scratch.active.any():
+        dp, dphi = executor.actions()
+        dp, dphi = decoder.decode(encode_actions(cfg, dp, dphi), n)
+        scratch.step(dp, dphi)
+    metrics = scratch.episode_metrics()
+    V = np.full(C * m, -np.inf)
+    success = np.zeros(C * m, dtype=bool)
+    V[rows] = metrics["V"]
+    success[rows] = metrics["success"]
+    return V.reshape(C, m), success.reshape(C, m)

@@ -31,8 +31,7 @@ REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference"
 
 def _job(args: tuple[str, int, int, int, int]) -> dict:
     scenario, K, seed, start, stop = args
-    directional, jammer = SCENARIOS[scenario]
-    cfg = RelayConfig(n_agents=K, directional=directional, jammer=jammer)
+    cfg = RelayConfig.for_scenario(scenario, n_agents=K)
     states = sample_initial_states(cfg, stop, np.random.default_rng(seed + K)).subset(
         slice(start, stop)
     )

@@ -69,10 +69,9 @@ def main() -> None:
     print("| scenario | n_games | K | slot VecEnv agent-steps/s | engine only agent-steps/s |")
     print("|---|---|---|---|---|")
     for name in args.scenarios:
-        directional, jammer = SCENARIOS[name]
         for n_games in args.n_games:
             for K in args.n_agents:
-                config = RelayConfig(n_agents=K, directional=directional, jammer=jammer)
+                config = RelayConfig.for_scenario(name, n_agents=K)
                 agent_steps = n_games * K * args.steps
                 venv_rate = agent_steps / time_slot_env(config, n_games, args.steps, args.seed)
                 engine_rate = agent_steps / time_engine(config, n_games, args.steps, args.seed)

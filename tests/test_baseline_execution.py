@@ -17,9 +17,8 @@ from relay_gym.core.rollout import rollout
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_delivers_every_state_within_t_max(scenario):
     # 300 random states for each K = 1..10: 3000 per scenario, each episode played by the engine
-    directional, jammer = SCENARIOS[scenario]
     for K in range(1, 11):
-        cfg = RelayConfig(n_agents=K, directional=directional, jammer=jammer)
+        cfg = RelayConfig.for_scenario(scenario, n_agents=K)
         states = sample_initial_states(cfg, 300, np.random.default_rng(100 + K))
         m = rollout(BaselinePolicy(cfg), cfg, states)
         assert m["success"].all(), (scenario, K, np.flatnonzero(~m["success"]))
@@ -64,20 +63,19 @@ def test_takeover_from_a_holder():
 @pytest.mark.parametrize("scenario", ["iso", "dir-jam"])
 def test_takeover_after_random_play(scenario):
     # 20 random steps first, then a fresh BaselinePolicy takes over; it must still deliver
-    directional, jammer = SCENARIOS[scenario]
-    cfg = RelayConfig(n_agents=5, directional=directional, jammer=jammer)
+    cfg = RelayConfig.for_scenario(scenario, n_agents=5)
     n = 200
     eng = RelayEngine(cfg, n)
     eng.reset(sample_initial_states(cfg, n, np.random.default_rng(7)))
     rng = np.random.default_rng(8)
     for _ in range(20):
         a = rng.uniform(-1, 1, (n, 5, cfg.action_dim))
-        eng.step(a[..., :2] * cfg.sigma_p, a[..., 2] * cfg.sigma_phi if directional else None)
+        eng.step(a[..., :2] * cfg.sigma_p, a[..., 2] * cfg.sigma_phi if cfg.directional else None)
     pol = BaselinePolicy(cfg)
     pol.reset_batch(eng, np.arange(n))
     while eng.active.any():
         a = pol.act_batch(eng)
-        eng.step(a[..., :2] * cfg.sigma_p, a[..., 2] * cfg.sigma_phi if directional else None)
+        eng.step(a[..., :2] * cfg.sigma_p, a[..., 2] * cfg.sigma_phi if cfg.directional else None)
     assert (eng.w >= 1).all()
 
 
@@ -99,8 +97,7 @@ def _exact_obs(eng):
 
 @pytest.mark.parametrize("scenario", ["iso", "dir-jam"])
 def test_single_game_form_matches_the_batch(scenario):
-    directional, jammer = SCENARIOS[scenario]
-    cfg = RelayConfig(n_agents=3, directional=directional, jammer=jammer)
+    cfg = RelayConfig.for_scenario(scenario, n_agents=3)
     states = sample_initial_states(cfg, 4, np.random.default_rng(11))
     batch = rollout(BaselinePolicy(cfg), cfg, states)
     pol = BaselinePolicy(cfg)
@@ -111,9 +108,8 @@ def test_single_game_form_matches_the_batch(scenario):
         while eng.active.any():
             a = pol.act(_exact_obs(eng))
             assert a.shape == (3, cfg.action_dim) and np.abs(a).max() <= 1.0
-            eng.step(
-                a[None, :, :2] * cfg.sigma_p, a[None, :, 2] * cfg.sigma_phi if directional else None
-            )
+            dphi = a[None, :, 2] * cfg.sigma_phi if cfg.directional else None
+            eng.step(a[None, :, :2] * cfg.sigma_p, dphi)
         m = eng.episode_metrics()
         assert m["T_del"][0] == batch["T_del"][i]
         assert m["V"][0] == pytest.approx(batch["V"][i], abs=1e-9)

@@ -7,9 +7,13 @@ from relay_gym.baseline.derived_budget import (
     derived_budget,
     derived_budget_coefficients,
     dimensioning_samples,
+    resolve_budget,
 )
 from relay_gym.core.budget import budget_values
 from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.envs.env import RelayEnv
 
 G = 0.99
 
@@ -39,16 +43,35 @@ def test_close_to_the_table_where_the_plans_agree(monkeypatch):
     assert derived_budget(RelayConfig(n_agents=9), np.array(9.0)) == pytest.approx(13.7359, rel=0.1)
 
 
-def test_budget_config_choice_uses_the_derived_provider(monkeypatch):
+def test_budget_config_choice_uses_the_resolved_coefficients(monkeypatch):
     monkeypatch.setenv("RELAY_GYM_NO_DISK_CACHE", "1")
-    cfg = RelayConfig(n_agents=3, budget="derived")
-    a, b, c = derived_budget_coefficients(cfg)
+    unresolved = RelayConfig(n_agents=3, budget="derived")
+    # the engine's budget needs numbers: an unresolved derived budget is refused, saying how
+    with pytest.raises(ValueError, match="resolve_budget"):
+        budget_values(unresolved, 3.0)
+    with pytest.raises(ValueError, match="resolve_budget"):
+        one = sample_initial_states(unresolved, 1, np.random.default_rng(0))
+        RelayEngine(unresolved, 1).reset(one)
+    cfg = resolve_budget(unresolved)
+    a, b, c = derived_budget_coefficients(unresolved)
+    assert cfg.budget_coefficients == (a, b, c)
     R = np.array([3.0, 5.0, 7.0])
     assert np.allclose(budget_values(cfg, R), a * R * R + b * R + c)
     # the budget grows with R over [K, K + 4] (more flying), and it works beyond the table
     assert np.all(np.diff(budget_values(cfg, R)) > 0)
-    big = RelayConfig(n_agents=22, budget="derived")
+    big = resolve_budget(RelayConfig(n_agents=22, budget="derived"))
     assert budget_values(big, np.array(24.0)) > budget_values(RelayConfig(n_agents=20), 24.0)
+    # coefficients belong to budget="derived" only, and must be three finite numbers
+    with pytest.raises(ValueError, match="budget_coefficients"):
+        RelayConfig(budget_coefficients=(1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="budget_coefficients"):
+        RelayConfig(budget="derived", budget_coefficients=(1.0, float("nan"), 3.0))
+
+
+def test_views_resolve_the_derived_budget_when_built(monkeypatch):
+    monkeypatch.setenv("RELAY_GYM_NO_DISK_CACHE", "1")
+    env = RelayEnv(n_agents=2, budget="derived")
+    assert env.config.budget_coefficients == derived_budget_coefficients(env.config)
 
 
 def test_depends_on_sigma_p(monkeypatch):

@@ -184,9 +184,9 @@ def test_single_drone_local_has_no_others() -> None:
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 @pytest.mark.parametrize("kind", OBSERVATION_KINDS)
 def test_fields_present_exactly_in_their_scenarios(scenario: str, kind: str) -> None:
-    directional, jammer = SCENARIOS[scenario]
     K = 4
-    config = RelayConfig(n_agents=K, directional=directional, jammer=jammer)
+    config = RelayConfig.for_scenario(scenario, n_agents=K)
+    directional, jammer = config.directional, config.jammer
     for agent in range(K):
         names = observation_names(config, kind, agent)
         assert len(names) == len(set(names)) == observation_size(config, kind)

@@ -11,7 +11,7 @@ pytest.importorskip("pettingzoo")
 from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
-from relay_gym.core.config import SCENARIOS  # noqa: E402
+from relay_gym.core.config import SCENARIOS, RelayConfig  # noqa: E402
 from relay_gym.envs.pettingzoo_env import RelayParallelEnv, parallel_env  # noqa: E402
 
 KINDS = ("local", "maddpg", "global")
@@ -21,12 +21,9 @@ KINDS = ("local", "maddpg", "global")
 @pytest.mark.parametrize("n_agents", [1, 3, 5])
 @pytest.mark.parametrize("action_type", ["continuous", "discrete"])
 def test_pettingzoo_checkers(scenario: str, n_agents: int, action_type: str) -> None:
-    directional, jammer = SCENARIOS[scenario]
     kind = KINDS[(n_agents + len(scenario)) % 3]  # every kind meets several scenarios
     kwargs = dict(
-        n_agents=n_agents,
-        directional=directional,
-        jammer=jammer,
+        config=RelayConfig.for_scenario(scenario, n_agents),
         action_type=action_type,
         observation=kind,
     )

@@ -18,11 +18,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import os
+import time
 from pathlib import Path
 
 import numpy as np
 
+from relay_gym.core.budget import budget_values
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.initial_states import dimensioning_states
 
@@ -30,6 +33,7 @@ from relay_gym.core.initial_states import dimensioning_states
 GRID_POINTS = 41
 _CACHE_VERSION = 2  # bump whenever the baseline's motion changes (it defines the samples)
 _memory: dict[tuple, tuple[float, float, float]] = {}
+_log = logging.getLogger("relay_gym")
 
 
 def dimensioning_config(config: RelayConfig) -> RelayConfig:
@@ -40,6 +44,7 @@ def dimensioning_config(config: RelayConfig) -> RelayConfig:
         directional=False,
         jammer=False,
         budget="none",
+        budget_coefficients=None,
         horizon_factor=1.5,
         noise_pos=0.0,
         noise_phi=0.0,
@@ -93,13 +98,27 @@ def derived_budget_coefficients(config: RelayConfig) -> tuple[float, float, floa
     return coef
 
 
+def resolve_budget(config: RelayConfig) -> RelayConfig:
+    """``config`` with ``budget="derived"`` resolved into its coefficients (the same config when
+    it needs none or has them). Computing a fit plays the baseline from x# (well under a second;
+    cached) and says so on the ``relay_gym`` logger."""
+    if config.budget != "derived" or config.budget_coefficients is not None:
+        return config
+    cached = _key(config) in _memory
+    t0 = time.perf_counter()
+    coef = derived_budget_coefficients(config)
+    if not cached:
+        _log.info(
+            "budget='derived' for K=%d resolved in %.2f s: a, b, c = %.6g, %.6g, %.6g",
+            config.n_agents, time.perf_counter() - t0, *coef,
+        )  # fmt: skip
+    return dataclasses.replace(config, budget_coefficients=coef)
+
+
 def derived_budget(config: RelayConfig, R: np.ndarray) -> np.ndarray:
-    """budget(R; K) derived from the baseline, shape of R (the provider registered with
-    :func:`relay_gym.core.budget.register_derived_budget`)."""
-    a, b, c = derived_budget_coefficients(config)
-    R = np.asarray(R, dtype=np.float64)
-    # the fit can dip just below 0 near R = R_com (K = 1), where the true budget is about 0
-    return np.maximum(a * R * R + b * R + c, 0.0)
+    """budget(R; K) derived from the baseline, shape of R (the fit clipped at 0: it can dip just
+    below 0 near R = R_com for K = 1, where the true budget is about 0)."""
+    return budget_values(resolve_budget(dataclasses.replace(config, budget="derived")), R)
 
 
 def _cache_file() -> Path | None:

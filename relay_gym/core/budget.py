@@ -1,13 +1,12 @@
 """budget(R; K): the terminal reward on delivery (SPEC.md, "Budget").
 
 The table is the paper's quadratic fit budget = a R^2 + b R + c for K = 1..20 (R in R_com).
-The derived budget (from the project's own baseline, any K) plugs in through
-:func:`register_derived_budget`, so the engine never depends on the baseline package.
+The derived budget (from the project's own baseline, any K) is a fit of the same form whose
+coefficients the config carries (``RelayConfig.budget_coefficients``, filled in by
+:func:`relay_gym.baseline.resolve_budget`), so this module and the engine depend on numbers only.
 """
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import numpy as np
 
@@ -37,11 +36,6 @@ BUDGET_TABLE: dict[int, tuple[float, float, float]] = {
     20: (0.029555152585173813, 0.5107002094854514, 65.83446197481952),
 }
 
-#: Signature of a derived-budget provider: (config, R array) -> budget array.
-BudgetProvider = Callable[[RelayConfig, np.ndarray], np.ndarray]
-_derived_provider: BudgetProvider | None = None
-
-
 def table_budget(R: np.ndarray | float, n_agents: int) -> np.ndarray:
     """budget(R; K) from SPEC.md's table; R in R_com, K in 1..20."""
     if n_agents not in BUDGET_TABLE:
@@ -53,22 +47,21 @@ def table_budget(R: np.ndarray | float, n_agents: int) -> np.ndarray:
     return a * R * R + b * R + c
 
 
-def register_derived_budget(provider: BudgetProvider) -> None:
-    """Install the function that computes budget='derived' (done by relay_gym.baseline)."""
-    global _derived_provider
-    _derived_provider = provider
-
-
 def budget_values(config: RelayConfig, R: np.ndarray | float) -> np.ndarray:
-    """budget(R; K) for the config's K and budget source, shape of R."""
+    """budget(R; K) for the config's K and budget source, shape of R.
+
+    ``budget="derived"`` needs the config's ``budget_coefficients`` (a ``ValueError`` says how to
+    get them); the fit is clipped at 0 (it dips just below 0 near R = R_com for K = 1).
+    """
     if config.budget == "table":
         return table_budget(R, config.n_agents)
+    R = np.asarray(R, dtype=np.float64)
     if config.budget == "none":
-        return np.zeros_like(np.asarray(R, dtype=np.float64))
-    if _derived_provider is None:
-        # The baseline package registers the provider on import.
-        import relay_gym.baseline  # noqa: F401
-
-    if _derived_provider is None:
-        raise ValueError("budget='derived' needs relay_gym.baseline, which registered no provider")
-    return np.asarray(_derived_provider(config, np.asarray(R, dtype=np.float64)), dtype=np.float64)
+        return np.zeros_like(R)
+    if config.budget_coefficients is None:
+        raise ValueError(
+            "budget='derived' is not resolved into its coefficients: build the config with "
+            "relay_gym.baseline.resolve_budget(config) (every env does this when it is built)"
+        )
+    a, b, c = config.budget_coefficients
+    return np.maximum(a * R * R + b * R + c, 0.0)

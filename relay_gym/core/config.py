@@ -56,6 +56,10 @@ class RelayConfig:
     """C_time of T_max: 1.5 for evaluation (the default), 1.0 for training; > 0."""
     budget: str = "table"
     """Where budget(R; K) comes from: "table" (SPEC.md, K <= 20), "derived" or "none" (0)."""
+    budget_coefficients: tuple[float, float, float] | None = None
+    """budget="derived" only: its fit (a, b, c), budget = max(a R^2 + b R + c, 0). Filled in by
+    :func:`relay_gym.baseline.resolve_budget` (which every view calls when it is built) before
+    any engine is made, so the engine depends on numbers only; None until then."""
     noise_pos: float = 0.0
     """Std of Gaussian noise added to each position coordinate after a move (0 = deterministic)."""
     noise_phi: float = 0.0
@@ -80,12 +84,28 @@ class RelayConfig:
             _fail("n_elements", n, "an integer >= 1")
         if self.budget not in BUDGET_SOURCES:
             _fail("budget", self.budget, " or ".join(repr(s) for s in BUDGET_SOURCES))
+        self._check_budget_coefficients()
         if self.budget == "table" and k > 20:
             _fail(
                 "budget",
                 self.budget,
                 f"'table' covers n_agents <= 20 only (n_agents={k}); use budget='derived'",
             )
+
+    def _check_budget_coefficients(self) -> None:
+        coef = self.budget_coefficients
+        if coef is None:
+            return
+        if self.budget != "derived":
+            _fail("budget_coefficients", coef, "None unless budget='derived'")
+        ok = isinstance(coef, (tuple, list)) and len(coef) == 3
+        ok = ok and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c)
+            for c in coef
+        )
+        if not ok:
+            _fail("budget_coefficients", coef, "None or three finite numbers (a, b, c)")
+        object.__setattr__(self, "budget_coefficients", tuple(float(c) for c in coef))
 
     def _check_real(self, name: str, lower: float, strict: bool) -> None:
         value = getattr(self, name)

@@ -13,15 +13,6 @@ ENV_IDS: dict[str, dict[str, bool]] = {
     "relay_gym/RelayDirJam-v0": {"directional": True, "jammer": True},
 }
 
-#: Scenario name -> its registered ID.
-SCENARIO_IDS = {
-    "iso": "relay_gym/RelayIso-v0",
-    "iso-jam": "relay_gym/RelayIsoJam-v0",
-    "dir": "relay_gym/RelayDir-v0",
-    "dir-jam": "relay_gym/RelayDirJam-v0",
-}
-
-
 def register_envs() -> None:
     """Register every ID of :data:`ENV_IDS` that is not registered yet."""
     for env_id, kwargs in ENV_IDS.items():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import RelayConfig, config_field_names
 from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
 
@@ -15,7 +16,11 @@ def config_from_kwargs(
 
     ``game_kwargs`` may hold only RelayConfig fields (``n_agents``, ``directional``, ...), and not
     together with ``config``; anything else is a ``ValueError`` naming ``where`` and the keys.
+    This is the convention of every view (``RelayEnv``, ``RelayVectorEnv``, ``parallel_env``,
+    ``slot_vec_env``, ``game_vec_env``, the TorchRL env). ``budget="derived"`` is resolved into its
+    coefficients here, when the view is built (:func:`relay_gym.baseline.resolve_budget`).
     """
+
     allowed = config_field_names()
     unknown = sorted(set(game_kwargs) - set(allowed))
     if unknown:
@@ -29,8 +34,8 @@ def config_from_kwargs(
             raise ValueError(
                 f"{where}: got config and game parameters {sorted(game_kwargs)}; give one of them"
             )
-        return config
-    return RelayConfig(**game_kwargs)
+        return resolve_budget(config)
+    return resolve_budget(RelayConfig(**game_kwargs))
 
 
 def agent_names(n_agents: int) -> list[str]:

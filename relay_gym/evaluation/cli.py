@@ -6,6 +6,7 @@ Examples::
     relay-eval --policy baseline --scenario iso dir-jam --agents 1 3 5 --n-states 10000 --out DIR
     relay-eval --policy baseline --scenario iso --states shared/reference/states_K3_first500.csv
     relay-eval --policy passive random models/m.zip pkg.mod:make_policy --fallback baseline
+    relay-eval --policy planner --agents 1 3 5 7 9 --n-states 10000 --no-baseline
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
 Policies are registered names (baseline, passive, random), SB3 model files (``.zip`` with the
@@ -33,7 +34,7 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from relay_gym.core.budget import budget_values
+from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.entry_points import is_entry_point, resolve_policy
 from relay_gym.evaluation.options import add_game_options
@@ -71,6 +72,8 @@ PAIRED_NAME = "results_paired.csv"
 SUMMARY_NAME = "summary.csv"
 #: The policy every other one is paired with.
 BASELINE = "baseline"
+#: Policies that can take over as --fallback (they deliver from any mid-game state).
+FALLBACK_POLICIES = ("baseline", "planner")
 #: The plot sub-commands (relay_gym.evaluation.figures).
 PLOT_FIGURES = ("paired", "trajectories", "histograms", "budget", "gif")
 
@@ -124,11 +127,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--fallback",
-        choices=["baseline"],
+        choices=list(FALLBACK_POLICIES),
         help=(
-            "also report each policy with the baseline taking over, in the states where the "
-            "policy alone fails, from the last step at which it can still deliver within "
-            "T_max; written under the label <policy>+fallback beside the policy's own rows"
+            "also report each policy with this policy (the baseline, or the planner) taking "
+            "over, in the states where the policy alone fails, from the last step at which it "
+            "can still deliver within T_max; written under the label <policy>+fallback beside "
+            "the policy's own rows"
         ),
     )
     parser.add_argument(
@@ -328,14 +332,14 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     for K in agents:
         idx, states = sets[K]
         for scenario in scenarios:
-            directional, jammer = SCENARIOS[scenario]
-            config = RelayConfig(
-                n_agents=K,
-                directional=directional,
-                jammer=jammer,
-                horizon_factor=args.horizon_factor,
-                budget=args.budget,
-                **extra,
+            config = resolve_budget(  # a derived budget: made here, once, before any worker
+                RelayConfig.for_scenario(
+                    scenario,
+                    n_agents=K,
+                    horizon_factor=args.horizon_factor,
+                    budget=args.budget,
+                    **extra,
+                )
             )
             jobs += [
                 Job(
@@ -344,7 +348,7 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
                     idx,
                     states,
                     deterministic=not args.stochastic,
-                    fallback=bool(args.fallback) and policy != BASELINE,
+                    fallback=args.fallback if args.fallback and policy != BASELINE else "",
                     source=specs[policy][1],
                 )  # fmt: skip
                 for policy in policies
@@ -391,18 +395,17 @@ def main(argv: list[str] | None = None) -> int:
             f"{_states_tag(args)}_h{args.horizon_factor:g}_{args.budget}"
         )  # fmt: skip
         for job in jobs:  # fail early, before any folder is written
-            budget_values(job.config, float(job.config.n_agents))  # a derived budget: made here
             resolve_policy(job.source or job.policy, job.config, args.policy_seed,
                            deterministic=job.deterministic)  # fmt: skip
             if job.fallback:
-                _check_fallback(job.config)
+                _check_fallback(job.config, args.fallback)
         results = open_run_folder(out, identity, request, request["policy_specs"])
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
     chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
     n_states = sum(len(job.idx) for job in jobs)
     n_rows = sum(len(job.idx) * len(job.labels()) for job in jobs)
-    fallback = f", {n_rows - n_states} with the baseline fallback" if args.fallback else ""
+    fallback = f", {n_rows - n_states} with the {args.fallback} fallback" if args.fallback else ""
     print(
         f"relay-eval: {len(jobs)} (scenario, K, policy) jobs, {n_rows} episodes{fallback} -> {out}",
         flush=True,
@@ -438,14 +441,14 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _check_fallback(config: RelayConfig) -> None:
-    """``ValueError`` unless the baseline fallback can be played in ``config``'s game."""
+def _check_fallback(config: RelayConfig, name: str = BASELINE) -> None:
+    """``ValueError`` unless the fallback policy ``name`` can be played in ``config``'s game."""
     if config.noise_pos > 0 or config.noise_phi > 0:
         raise ValueError(
             f"--fallback: the game has transition noise (noise_pos={config.noise_pos}, "
             f"noise_phi={config.noise_phi}); the fallback replays a deterministic game"
         )
-    make_policy(BASELINE, config)
+    make_policy(name, config)
 
 
 def _write_paired(path: Path, table: dict) -> None:

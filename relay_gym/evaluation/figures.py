@@ -35,6 +35,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
+from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.budget import budget_values
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.engine import RelayEngine
@@ -336,8 +337,10 @@ def plot_budget(
             if source not in styles:
                 raise ValueError(f"sources: got {source!r}; allowed: 'table' or 'derived'")
             try:
-                cfg = dataclasses.replace(base, n_agents=K, budget=source)
-                b = budget_values(cfg, R)
+                cfg = dataclasses.replace(
+                    base, n_agents=K, budget=source, budget_coefficients=None
+                )
+                b = budget_values(resolve_budget(cfg), R)
             except (ValueError, RuntimeError):
                 skipped.append(f"{source} K={K}")
                 continue
@@ -529,13 +532,10 @@ def build_plot_parser() -> argparse.ArgumentParser:
 
 
 def _game(args: argparse.Namespace, K: int) -> RelayConfig:
-    directional, jammer = SCENARIOS[args.scenario]
-    return RelayConfig(
-        n_agents=K,
-        directional=directional,
-        jammer=jammer,
-        horizon_factor=args.horizon_factor,
-        budget=args.budget,
+    return resolve_budget(
+        RelayConfig.for_scenario(
+            args.scenario, n_agents=K, horizon_factor=args.horizon_factor, budget=args.budget
+        )
     )
 
 

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.core.config import SCENARIOS, RelayConfig, config_field_names
+from relay_gym.core.config import RelayConfig, config_field_names
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observation_spec import ObservationSpec
 
@@ -186,9 +186,9 @@ def trained_config(meta: dict[str, Any]) -> RelayConfig:
     """The RelayConfig the model was trained on, from its metadata."""
     game = {k: v for k, v in meta.get("game", {}).items() if k in config_field_names()}
     if not game:
-        directional, jammer = SCENARIOS[meta["scenario"]]
-        game = {"n_agents": meta["n_agents"], "directional": directional, "jammer": jammer,
-                "horizon_factor": meta.get("horizon_factor", 1.5)}  # fmt: skip
+        return RelayConfig.for_scenario(
+            meta["scenario"], meta["n_agents"], horizon_factor=meta.get("horizon_factor", 1.5)
+        )
     return RelayConfig(**game)
 
 

@@ -9,10 +9,10 @@ Examples::
     relay-eval --policy planner --agents 1 3 5 7 9 --n-states 10000 --no-baseline
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
-Policies are registered names (baseline, passive, random), SB3 model files (``.zip`` with the
-metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them) or Python entry
-points ``module:callable``. The baseline is always played too (unless ``--no-baseline``), so that
-every policy is paired with it state by state.
+Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``
+with the metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them) or
+Python entry points ``module:callable``. The baseline is always played too (unless
+``--no-baseline``), so that every policy is paired with it state by state.
 
 A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended
 chunk by chunk), ``results_paired.csv`` (the same lines with the baseline's figures for the same

@@ -26,6 +26,11 @@ exactly, at about T_max / log2(T_max) times the cost. A state where even s = 0 f
 baseline's guarantee broken) keeps the policy's own episode and takeover step -1.
 
 The game must be deterministic (no transition noise), else the replay is not the game.
+
+The fallback policy is the baseline by default; ``make_baseline`` (and ``fallback_rows``'
+``fallback`` name, ``relay-eval --fallback NAME``) takes any policy that plans from a mid-game
+state, e.g. the planner (:mod:`relay_gym.planner`): it scores its candidates, the baseline
+among them, from the snapshot, so it delivers from every snapshot the baseline delivers from.
 """
 
 from __future__ import annotations
@@ -188,14 +193,22 @@ def fallback_rollout(
 
 
 def fallback_rows(
-    label: str, policy: BatchPolicy, config: RelayConfig, idx: np.ndarray, states: InitialStates
+    label: str,
+    policy: BatchPolicy,
+    config: RelayConfig,
+    idx: np.ndarray,
+    states: InitialStates,
+    fallback: str = "baseline",
 ) -> list[tuple[tuple[str, int, str, int], str]]:
     """Results-file rows of a chunk played with the fallback: the policy's own episodes under
     ``label`` and the fallback episodes under ``fallback_name(label)`` (same format as
-    ``relay_gym.evaluation.results.format_rows``, which writes them)."""
+    ``relay_gym.evaluation.results.format_rows``, which writes them). ``fallback`` names the
+    registered policy that takes over (``relay_gym.evaluation.policies``; it must deliver from
+    any mid-game state, as the baseline and the planner do)."""
+    from relay_gym.evaluation.policies import make_policy
     from relay_gym.evaluation.results import format_rows
 
-    r = fallback_rollout(policy, config, states)
+    r = fallback_rollout(policy, config, states, make_baseline=lambda c: make_policy(fallback, c))
     K, scenario = config.n_agents, config.scenario
     return format_rows(scenario, K, label, idx, states.R, r.own_metrics) + format_rows(
         scenario, K, fallback_name(label), idx, states.R, r.metrics

@@ -66,7 +66,18 @@ def _baseline(config: RelayConfig, seed: int) -> BatchPolicy:
     return BaselinePolicy(config)
 
 
+def _planner(config: RelayConfig, seed: int) -> BatchPolicy:
+    from relay_gym.planner import PlannerPolicy
+
+    return PlannerPolicy(config)
+
+
 register_policy("baseline", _baseline, "the paper's planner + executor (relay_gym.baseline)")
+register_policy(
+    "planner",
+    _planner,
+    "the best of scored baseline variants per state, never below the baseline (relay_gym.planner)",
+)
 register_policy("passive", lambda config, seed: PassivePolicy(), "no drone moves or turns")
 register_policy(
     "random", lambda config, seed: RandomPolicy(seed), "uniform continuous actions in [-1, 1]"

@@ -49,14 +49,15 @@ class Job:
 
     ``policy`` is the label written to the results; ``source`` the name the policy is made from
     (default: the label; e.g. a model file's absolute path). ``deterministic`` applies to SB3
-    models; ``fallback`` adds the ``<label>+fallback`` rows (baseline takeover)."""
+    models; ``fallback`` (the name of a registered fallback policy, e.g. ``"baseline"`` or
+    ``"planner"``; True means the baseline, ""/False none) adds the ``<label>+fallback`` rows."""
 
     config: RelayConfig
     policy: str
     idx: np.ndarray  # (n,) state indices, unique
     states: InitialStates  # n states, in the order of idx
     deterministic: bool = True
-    fallback: bool = False
+    fallback: bool | str = False
     source: str | None = None
 
     def labels(self) -> list[str]:
@@ -78,7 +79,7 @@ class Chunk:
     idx: np.ndarray  # (m,)
     states: InitialStates  # m states
     deterministic: bool = True
-    fallback: bool = False
+    fallback: bool | str = False
     source: str | None = None
 
     def keys(self) -> list[Key]:
@@ -128,7 +129,8 @@ def play_chunk(chunk: Chunk) -> list[tuple[Key, str]]:
     if _IN_WORKER and "torch" in sys.modules:  # one thread per worker: the pool fills the cores
         sys.modules["torch"].set_num_threads(1)
     if chunk.fallback:
-        return fallback_rows(chunk.policy, policy, chunk.config, chunk.idx, chunk.states)
+        name = chunk.fallback if isinstance(chunk.fallback, str) else "baseline"
+        return fallback_rows(chunk.policy, policy, chunk.config, chunk.idx, chunk.states, name)
     metrics = rollout(policy, chunk.config, chunk.states)
     return format_rows(
         chunk.config.scenario,

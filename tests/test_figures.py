@@ -8,6 +8,7 @@ import pytest
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.policy import PassivePolicy, RandomPolicy
 from relay_gym.evaluation import figures as F
+from relay_gym.evaluation.plot_cli import plot_main
 from relay_gym.evaluation.states import sample_states
 
 
@@ -99,12 +100,12 @@ def test_plot_command(tmp_path, capsys) -> None:
         row[RESULT_COLUMNS.index("success")] = int(row[RESULT_COLUMNS.index("success")])
         lines.append(",".join(str(v) for v in row))
     csv.write_text("\n".join(lines) + "\n")
-    assert F.plot_main(["paired", "--results", str(csv), "--policy", "p"]) == 0
+    assert plot_main(["paired", "--results", str(csv), "--policy", "p"]) == 0
     _non_empty([tmp_path / "paired_p_V.png", tmp_path / "paired_p_D_tot.pdf"])
     out = tmp_path / "b"
-    assert F.plot_main(["budget", "--agents", "2", "--sources", "table", "--out", str(out)]) == 0
+    assert plot_main(["budget", "--agents", "2", "--sources", "table", "--out", str(out)]) == 0
     _non_empty([tmp_path / "b.png"])
     with pytest.raises(SystemExit) as exc:
-        F.plot_main(["gif", "--policy", "no_such_module_xyz:make"])
+        plot_main(["gif", "--policy", "no_such_module_xyz:make"])
     assert exc.value.code == 2
     assert "cannot import module" in capsys.readouterr().err

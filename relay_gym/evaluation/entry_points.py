@@ -14,12 +14,33 @@ import importlib
 import inspect
 import re
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from relay_gym.core.config import ACTION_TYPES, RelayConfig
 from relay_gym.core.policy import BatchPolicy
 
 _SPEC = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
+
+
+#: What a ``--policy`` name can denote (see :func:`policy_kind`).
+POLICY_KINDS = ("sb3 model", "entry point", "registered")
+
+
+def policy_kind(name: str) -> str:
+    """Which kind of policy a ``--policy`` name denotes, by its form alone: ``"sb3 model"`` (a
+    name ending in ``.zip``), ``"entry point"`` (containing ``:``) or ``"registered"`` (a name of
+    the harness's registry). The one place that tells them apart."""
+    if name.endswith(".zip"):
+        return "sb3 model"
+    if ":" in name:
+        return "entry point"
+    return "registered"
+
+
+def policy_label(name: str) -> str:
+    """A short label for a policy name in figures: a model file's stem, else the name."""
+    return Path(name).stem if policy_kind(name) == "sb3 model" else name
 
 
 def is_entry_point(name: str) -> bool:
@@ -105,11 +126,12 @@ def resolve_policy(
 
     Every failure is a ``ValueError`` naming the policy.
     """
-    from relay_gym.evaluation.sb3_models import is_model_path, load_sb3_policy
+    kind = policy_kind(name)
+    if kind == "sb3 model":
+        from relay_gym.evaluation.sb3_models import load_sb3_policy
 
-    if is_model_path(name):
         return load_sb3_policy(name, config, deterministic=deterministic, seed=seed)
-    if ":" in name:
+    if kind == "entry point":
         return load_entry_point(name, config, seed=seed)
     from relay_gym.evaluation.policies import make_policy
 

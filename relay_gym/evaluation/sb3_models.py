@@ -304,8 +304,3 @@ def load_sb3_policy(
     name = f"model {str(zip_path)!r}"
     model = _algorithm_class(meta["algorithm"]).load(str(zip_path), device=device)
     return SB3Policy(model, meta, config, deterministic=deterministic, seed=seed, name=name)
-
-
-def is_model_path(name: str) -> bool:
-    """Whether a ``--policy`` name denotes a model file (ends in ``.zip``)."""
-    return name.endswith(".zip")

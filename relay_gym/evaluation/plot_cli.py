@@ -1,0 +1,239 @@
+"""``relay-eval plot FIGURE ...``: the command line of the figures in
+:mod:`relay_gym.evaluation.figures` (sub-commands paired, trajectories, histograms, budget, gif).
+
+Games are built with :meth:`RelayConfig.for_scenario` and the fixed evaluation states of
+:mod:`relay_gym.evaluation.states`; policies are resolved by the harness's own resolver
+(:func:`relay_gym.evaluation.entry_points.resolve_policy`), as in ``relay-eval``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from relay_gym.baseline.derived_budget import resolve_budget
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.initial_states import InitialStates
+from relay_gym.core.policy import BatchPolicy
+from relay_gym.evaluation.entry_points import policy_label, resolve_policy
+from relay_gym.evaluation.figures import (
+    animate_episode,
+    plot_budget,
+    plot_paired,
+    plot_trajectories,
+    plot_value_histograms,
+)
+from relay_gym.evaluation.options import add_game_options
+
+
+def build_plot_parser() -> argparse.ArgumentParser:
+    """The parser of ``relay-eval plot`` (sub-commands paired, trajectories, histograms, budget,
+    gif)."""
+    from relay_gym.evaluation.states import EVAL_BASE_SEED
+
+    parser = argparse.ArgumentParser(
+        prog="relay-eval plot",
+        description="Figures of the relay game (PNG and PDF; the animation as GIF).",
+    )
+    sub = parser.add_subparsers(dest="figure", required=True, metavar="FIGURE")
+
+    def game_args(p: argparse.ArgumentParser, agents_default: list[int], one_k: bool) -> None:
+        p.add_argument(
+            "--scenario", default="iso", choices=list(SCENARIOS), help="scenario (default: iso)"
+        )
+        p.add_argument(
+            "--agents",
+            nargs=1 if one_k else "+",
+            type=int,
+            default=agents_default,
+            metavar="K",
+            help=(
+                "number of drones K of the game (default: 3)"
+                if one_k
+                else f"numbers of drones K (default: {' '.join(map(str, agents_default))})"
+            ),
+        )
+        add_game_options(p)
+        p.add_argument(
+            "--seed",
+            type=int,
+            default=EVAL_BASE_SEED,
+            help=f"seed of the evaluation states (default: {EVAL_BASE_SEED})",
+        )
+        p.add_argument(
+            "--stochastic",
+            action="store_true",
+            help="sample the actions of SB3 models instead of taking the mode",
+        )
+
+    p = sub.add_parser("paired", help="policy versus baseline per state, one figure per metric")
+    p.add_argument("--results", required=True, metavar="CSV", help="a relay-eval results.csv")
+    p.add_argument("--policy", required=True, help="the policy label in the results")
+    p.add_argument("--baseline", default="baseline", help="the reference label (default: baseline)")
+    p.add_argument("--scenario", nargs="+", metavar="NAME", help="scenarios (default: all found)")
+    p.add_argument("--agents", nargs="+", type=int, metavar="K", help="K (default: all found)")
+    p.add_argument(
+        "--out",
+        metavar="STEM",
+        help="output stem (default: paired_<policy> beside the CSV); writes "
+        "STEM_V, STEM_T_del, STEM_D_tot .png and .pdf",
+    )
+
+    p = sub.add_parser("trajectories", help="rollouts of chosen states, policies side by side")
+    p.add_argument(
+        "--policy",
+        nargs="+",
+        default=["baseline"],
+        metavar="NAME",
+        help="policies (rows): names, model .zip files or module:callable",
+    )
+    p.add_argument(
+        "--states",
+        nargs="+",
+        type=int,
+        default=[0, 1],
+        metavar="IDX",
+        help="indices of evaluation states (columns; default: 0 1)",
+    )
+    p.add_argument(
+        "--out",
+        default="trajectories",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: trajectories)",
+    )
+    game_args(p, [3], one_k=True)
+
+    p = sub.add_parser("histograms", help="value histograms of one policy for several K")
+    p.add_argument(
+        "--policy", default="baseline", metavar="NAME", help="policy (default: baseline)"
+    )
+    p.add_argument(
+        "--n-states",
+        type=int,
+        default=1000,
+        metavar="N",
+        help="first N evaluation states per K (default: 1000)",
+    )
+    p.add_argument(
+        "--out",
+        default="value_histograms",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: value_histograms)",
+    )
+    game_args(p, [2, 10, 20], one_k=False)
+
+    p = sub.add_parser("budget", help="budget(R; K) against R for several K")
+    p.add_argument(
+        "--agents",
+        nargs="+",
+        type=int,
+        default=[1, 3, 5, 10, 20],
+        metavar="K",
+        help="numbers of drones K (default: 1 3 5 10 20)",
+    )
+    p.add_argument(
+        "--sources",
+        nargs="+",
+        choices=["table", "derived"],
+        default=["table", "derived"],
+        help="budget sources (default: both)",
+    )
+    p.add_argument("--linear", action="store_true", help="linear instead of log y axis")
+    p.add_argument(
+        "--out",
+        default="budget",
+        metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: budget)",
+    )
+
+    p = sub.add_parser("gif", help="an animated GIF of one episode")
+    p.add_argument(
+        "--policy", default="baseline", metavar="NAME", help="policy (default: baseline)"
+    )
+    p.add_argument("--state", type=int, default=0, metavar="IDX", help="evaluation state index")
+    p.add_argument("--fps", type=int, default=8, help="frames per second (default: 8)")
+    p.add_argument(
+        "--out", default="episode.gif", metavar="PATH", help="output GIF (default: episode.gif)"
+    )
+    game_args(p, [3], one_k=True)
+    return parser
+
+
+def _game(args: argparse.Namespace, K: int) -> RelayConfig:
+    return resolve_budget(
+        RelayConfig.for_scenario(
+            args.scenario, n_agents=K, horizon_factor=args.horizon_factor, budget=args.budget
+        )
+    )
+
+
+def _states(args: argparse.Namespace, config: RelayConfig, idx: Sequence[int]) -> InitialStates:
+    from relay_gym.evaluation.states import evaluation_states
+
+    if min(idx) < 0:
+        raise ValueError(f"states: got {list(idx)}; indices must be >= 0")
+    _, states = evaluation_states(config, max(idx) + 1, args.seed)
+    return states.subset(np.asarray(idx))
+
+
+def _policy(args: argparse.Namespace, name: str, config: RelayConfig) -> BatchPolicy:
+    return resolve_policy(name, config, args.policy_seed, deterministic=not args.stochastic)
+
+
+def plot_main(argv: Sequence[str] | None = None) -> int:
+    """``relay-eval plot FIGURE ...``: make one figure; returns the exit status."""
+    parser = build_plot_parser()
+    args = parser.parse_args(argv)
+    try:
+        paths = _run_plot(args)
+    except ValueError as exc:
+        parser.exit(2, f"relay-eval plot: error: {exc}\n")
+    for path in paths:
+        print(f"relay-eval plot: wrote {path}")
+    return 0
+
+
+def _run_plot(args: argparse.Namespace) -> list[Path]:
+    if args.figure == "paired":
+        from relay_gym.evaluation.results import read_results
+
+        csv = Path(args.results)
+        if not csv.exists():
+            raise ValueError(f"--results: {str(csv)!r} does not exist")
+        out = args.out or csv.parent / f"paired_{Path(args.policy).name.replace(':', '_')}"
+        return plot_paired(
+            read_results(csv),
+            out,
+            args.policy,
+            args.baseline,
+            scenarios=args.scenario,
+            agents=args.agents,
+        )
+    if args.figure == "budget":
+        return plot_budget(args.agents, args.out, args.sources, log_y=not args.linear)
+    if args.figure == "trajectories":
+        config = _game(args, args.agents[0])
+        states = _states(args, config, args.states)
+        policies = {policy_label(name): _policy(args, name, config) for name in args.policy}
+        labels = [f"state {i}" for i in args.states]
+        return plot_trajectories(config, states, policies, args.out, labels)
+    if args.figure == "histograms":
+        from relay_gym.core.rollout import rollout
+
+        if args.n_states < 1:
+            raise ValueError(f"--n-states: got {args.n_states}; must be >= 1")
+        values = {}
+        for K in args.agents:
+            config = _game(args, K)
+            states = _states(args, config, list(range(args.n_states)))
+            values[K] = rollout(_policy(args, args.policy, config), config, states)["V"]
+        title = f"{policy_label(args.policy)}, {args.scenario}"
+        return plot_value_histograms(values, args.out, title)
+    config = _game(args, args.agents[0])
+    states = _states(args, config, [args.state])
+    policy = _policy(args, args.policy, config)
+    title = f"{policy_label(args.policy)}, {args.scenario}, K={config.n_agents}, state {args.state}"
+    return [animate_episode(config, states, policy, args.out, fps=args.fps, title=title)]

@@ -1,104 +1,11 @@
-"""Summaries of per-state results: one row per (scenario, K, policy)."""
+"""The summary of a run: the rows of :func:`relay_gym.evaluation.stats.summarize_paired` (one per
+(scenario, K, policy)) written as CSV and printed as a text or Markdown table."""
 
 from __future__ import annotations
 
 import csv
 import math
 import os
-
-import numpy as np
-
-SUMMARY_COLUMNS = (
-    "scenario", "K", "policy", "n", "success_rate",
-    "V_mean", "V_median", "T_del_mean_success", "D_tot_mean",
-)  # fmt: skip
-
-
-def summarize(
-    results: dict[str, np.ndarray], groups: list[tuple[str, int, str, np.ndarray]]
-) -> list[dict]:
-    """One summary row per group (scenario, K, policy, idx of the states asked for).
-
-    Only the results of the listed states count. ``success_rate`` is a fraction in [0, 1],
-    ``T_del_mean_success`` the mean delivery time of the delivered states (NaN when none),
-    ``V_*`` and ``D_tot_mean`` over all n states of the group.
-    """
-    rows = []
-    for scenario, K, policy, idx in groups:
-        mask = (results["scenario"] == scenario) & (results["K"] == K)
-        mask &= (results["policy"] == policy) & np.isin(results["idx"], idx)
-        n = int(mask.sum())
-        ok = results["success"][mask]
-        V = results["V"][mask]
-        t_ok = results["T_del"][mask][ok]
-        rows.append(
-            {
-                "scenario": scenario,
-                "K": int(K),
-                "policy": policy,
-                "n": n,
-                "success_rate": float(ok.mean()) if n else math.nan,
-                "V_mean": float(V.mean()) if n else math.nan,
-                "V_median": float(np.median(V)) if n else math.nan,
-                "T_del_mean_success": float(t_ok.mean()) if t_ok.size else math.nan,
-                "D_tot_mean": float(results["D_tot"][mask].mean()) if n else math.nan,
-            }
-        )
-    return rows
-
-
-def write_summary(path: str | os.PathLike, rows: list[dict]) -> None:
-    """Write summary rows to ``path`` (CSV with the header :data:`SUMMARY_COLUMNS`)."""
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
-
-
-def format_table(rows: list[dict]) -> str:
-    """The summary as an aligned text table (success in %, means to 4 / 2 decimals)."""
-    head = ["scenario", "K", "policy", "n", "success %", "mean V", "median V",
-            "mean T_del (succ.)", "mean D_tot"]  # fmt: skip
-
-    def num(x: float, digits: int) -> str:
-        return "-" if math.isnan(x) else f"{x:.{digits}f}"
-
-    body = [
-        [
-            r["scenario"],
-            str(r["K"]),
-            r["policy"],
-            str(r["n"]),
-            num(100 * r["success_rate"], 2),
-            num(r["V_mean"], 4),
-            num(r["V_median"], 4),
-            num(r["T_del_mean_success"], 2),
-            num(r["D_tot_mean"], 2),
-        ]  # fmt: skip
-        for r in rows
-    ]
-    widths = [max(len(c) for c in col) for col in zip(head, *body, strict=True)]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in
-             [head, ["-" * w for w in widths], *body]]  # fmt: skip
-    return "\n".join(lines)
-
-
-def format_markdown(rows: list[dict]) -> str:
-    """The summary as a Markdown table (for READMEs)."""
-    head = (
-        "| scenario | K | policy | n | success % | mean V | median V | mean T_del (succ.) "
-        "| mean D_tot |"
-    )
-    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        t = r["T_del_mean_success"]
-        lines.append(
-            f"| {r['scenario']} | {r['K']} | {r['policy']} | {r['n']} | "
-            f"{100 * r['success_rate']:.2f} | {r['V_mean']:.4f} | {r['V_median']:.4f} | "
-            f"{'-' if math.isnan(t) else f'{t:.2f}'} | {r['D_tot_mean']:.2f} |"
-        )
-    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------- paired summaries

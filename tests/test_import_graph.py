@@ -61,3 +61,17 @@ def test_core_reaches_only_the_core() -> None:
             outside = sorted(m for m in _reach(graph, module) if not m.startswith("relay_gym.core"))
             assert outside == [], f"{module} reaches {outside}"
     assert "relay_gym.core.engine" in graph  # the graph did find the package
+
+
+def test_public_names_stay_where_users_find_them() -> None:
+    import pydoc
+
+    import relay_gym
+    from relay_gym.baseline import BaselinePolicy
+
+    names = ["RelayEnv", "RelayVectorEnv", "RelayConfig", "RelayEngine", "parallel_env",
+             "slot_vec_env", "game_vec_env", "BaselinePolicy"]  # fmt: skip
+    for name in names:
+        obj = getattr(relay_gym, name)
+        assert obj.__doc__ and name in pydoc.render_doc(obj)
+    assert relay_gym.BaselinePolicy is BaselinePolicy

@@ -52,6 +52,11 @@ from relay_gym.core.engine import RelayEngine
 
 #: Steps added to 1.5 x a plan's estimated duration before it is re-planned.
 REPLAN_SLACK = 10
+#: The executor's per-game arrays (leading axis: the engine's games).
+_GAME_FIELDS = (
+    "chain", "rank", "point", "length", "deadline", "n_replans", "waited",
+    "speed", "just_in_time", "spread_turns", "hop_range",
+)  # fmt: skip
 _AT = 1e-9
 
 
@@ -105,6 +110,15 @@ class PlanExecutor:
         self.just_in_time = np.zeros(n, dtype=bool)
         self.spread_turns = np.zeros(n, dtype=bool)
         self.hop_range = np.full(n, cfg.r_com)
+
+    def take(self, engine: RelayEngine, index: np.ndarray) -> PlanExecutor:
+        """A new executor for ``engine`` holding the plans and parameters of this one's games
+        ``index``, in order (for an engine made of those games, e.g. after dropping the games
+        that have ended)."""
+        out = PlanExecutor(engine)
+        for name in _GAME_FIELDS:
+            setattr(out, name, getattr(self, name)[index].copy())
+        return out
 
     def set_params(self, index: np.ndarray, params: ExecutorParams) -> None:
         """Use ``params`` for games ``index`` from now on (call before :meth:`plan`)."""

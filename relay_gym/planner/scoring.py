@@ -6,7 +6,10 @@ All candidates and all games are played in one batched :class:`RelayEngine` of m
 snapshot, so a game taken over mid-episode (holders set, costs already paid, t > 0) is scored
 from exactly where it is, within the same T_max. Actions go through the same encoding and
 :class:`~relay_gym.core.actions.ActionDecoder` as the live game, so the live episode of the
-chosen candidate repeats its scored one step for step (the game is deterministic).
+chosen candidate repeats its scored one step for step (the game is deterministic). Games that
+have ended are dropped from the scratch engine as they accumulate (the rest play on in a smaller
+engine, with their executor state), so a batch costs about its mean episode length, not its
+longest.
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.planner.candidates import Candidate
+
+#: The scratch engine drops its ended games once at least this share of them has ended.
+COMPACT_AT = 0.4
 
 
 def encode_actions(config: RelayConfig, dp: np.ndarray, dphi: np.ndarray | None) -> np.ndarray:
@@ -67,14 +73,23 @@ def score_candidates(
         sub = np.flatnonzero(which == c)
         configure(executor, sub, cand, scratch.budget[sub])
     decoder = ActionDecoder(cfg, "continuous", name="planner action")
-    n = scratch.n_envs
-    while scratch.active.any():
-        dp, dphi = executor.actions()
-        dp, dphi = decoder.decode(encode_actions(cfg, dp, dphi), n)
-        scratch.step(dp, dphi)
-    metrics = scratch.episode_metrics()
     V = np.full(C * m, -np.inf)
     success = np.zeros(C * m, dtype=bool)
-    V[rows] = metrics["V"]
-    success[rows] = metrics["success"]
+    while True:
+        done = scratch.done
+        if done.all() or done.mean() >= COMPACT_AT:
+            got = scratch.episode_metrics(done)
+            V[rows[done]] = got["V"]
+            success[rows[done]] = got["success"]
+            if done.all():
+                break
+            keep = np.flatnonzero(~done)  # drop the ended games: a smaller engine plays on
+            rows = rows[keep]
+            snap = scratch.snapshot()
+            scratch = RelayEngine(cfg, keep.shape[0])
+            scratch.restore({name: value[keep] for name, value in snap.items()})
+            executor = executor.take(scratch, keep)
+        dp, dphi = executor.actions()
+        dp, dphi = decoder.decode(encode_actions(cfg, dp, dphi), scratch.n_envs)
+        scratch.step(dp, dphi)
     return V.reshape(C, m), success.reshape(C, m)

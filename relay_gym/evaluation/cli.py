@@ -29,18 +29,20 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import signal
 import sys
+import threading
 import time
 from dataclasses import asdict
 from pathlib import Path
 
 from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
-from relay_gym.evaluation.entry_points import is_entry_point, resolve_policy
+from relay_gym.evaluation.entry_points import is_entry_point
 from relay_gym.evaluation.options import add_game_options
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
-from relay_gym.evaluation.results import RESULTS_NAME, open_run_folder, read_results
-from relay_gym.evaluation.runner import CHUNK_SIZE, Job, make_chunks, run_chunks
+from relay_gym.evaluation.results import RESULTS_NAME, ResultsFile, open_run_folder, read_results
+from relay_gym.evaluation.runner import CHUNK_SIZE, Job, check_job_policy, make_chunks, run_chunks
 from relay_gym.evaluation.sb3_models import is_model_path, meta_path, model_path
 from relay_gym.evaluation.states import (
     EVAL_BASE_SEED,
@@ -394,14 +396,38 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / (
             f"{_states_tag(args)}_h{args.horizon_factor:g}_{args.budget}"
         )  # fmt: skip
-        for job in jobs:  # fail early, before any folder is written
-            resolve_policy(job.source or job.policy, job.config, args.policy_seed,
-                           deterministic=job.deterministic)  # fmt: skip
+        for job in jobs:  # fail early, before any folder is written: build, reset, one action
+            check_job_policy(job, args.policy_seed)
             if job.fallback:
                 _check_fallback(job.config, args.fallback)
         results = open_run_folder(out, identity, request, request["policy_specs"])
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
+    for note in results.notes:
+        print(f"relay-eval: {note}", file=sys.stderr)
+    try:
+        return _run(args, parser, jobs, out, results)
+    finally:
+        results.close()
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that the run stops as on Ctrl-C."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated()
+
+
+def _run(
+    args: argparse.Namespace,
+    parser: argparse.ArgumentParser,
+    jobs: list[Job],
+    out: Path,
+    results: ResultsFile,
+) -> int:
+    """Play the chunks not yet in ``out`` (SIGTERM handled like Ctrl-C: finished chunks kept,
+    exit status 128 + the signal), sort results.csv, write the paired results and the summary."""
     chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
     n_states = sum(len(job.idx) for job in jobs)
     n_rows = sum(len(job.idx) * len(job.labels()) for job in jobs)
@@ -411,18 +437,25 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
     t0 = time.perf_counter()
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         written = run_chunks(chunks, results, workers=args.workers, progress=not args.no_progress)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        name = "SIGTERM" if isinstance(exc, _Terminated) else "interrupted"
         print(
-            f"\nrelay-eval: interrupted; finished chunks are in {out / RESULTS_NAME}. "
+            f"\nrelay-eval: interrupted ({name}); finished chunks are in {out / RESULTS_NAME}. "
             "Run the same command again to continue.",
             file=sys.stderr,
         )
-        return 130
+        return 128 + (signal.SIGTERM if isinstance(exc, _Terminated) else signal.SIGINT)
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
     elapsed = time.perf_counter() - t0
+    results.write_sorted()  # the same bytes whatever order the chunks finished in
     table = read_results(out / RESULTS_NAME)
     _write_paired(out / PAIRED_NAME, table)
     groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]

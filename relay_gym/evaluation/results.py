@@ -8,7 +8,15 @@
 when not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact). Lines are appended
 chunk by chunk and flushed, so a run that is cut off keeps every finished chunk; a line cut in
 half by the interruption is dropped when the file is opened again. A line is identified by its
-key (scenario, K, policy, idx); a rerun skips the keys already in the file.
+key (scenario, K, policy, idx); a rerun skips the keys already in the file. When a run is done the
+file is rewritten sorted by key (:meth:`ResultsFile.write_sorted`), so the same rows give the same
+bytes whatever order the chunks finished in.
+
+Opening a file checks every line (:func:`parse_row`: field count, integer and finite columns,
+known scenario, 0/1 success), and a key written twice is repaired (identical lines: the copies are
+removed and :attr:`ResultsFile.notes` says so) or refused (different figures for one key). A run
+holds the folder's lock (:mod:`relay_gym.evaluation.run_lock`) from :func:`open_run_folder` to
+:meth:`ResultsFile.close`, so a second writer is refused instead of duplicating rows.
 
 ``run.json`` describes the run folder: ``identity`` (what every result in the folder shares: the
 state source, the horizon factor, the budget source, the policy seed, the chunk size and the game
@@ -28,7 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from relay_gym.core.config import SCENARIOS
 from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
+from relay_gym.evaluation.run_lock import FolderLock
 
 #: The per-state columns: the state's key and R, then the engine's episode metrics.
 RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R") + METRIC_NAMES
@@ -65,12 +75,57 @@ def _format_metric(name: str, value: Any) -> str:
     return repr(float(value))
 
 
+def _check_number(where: str, name: str, text: str, kind: type, low: float | None) -> float:
+    """``text`` read as a number of ``kind`` (int or float), finite and >= ``low``."""
+    try:
+        value = int(text) if kind is int else float(text)
+    except ValueError:
+        value = None
+    if value is None or not np.isfinite(value) or (low is not None and value < low):
+        what = "an integer" if kind is int else "a finite number"
+        bound = "" if low is None else f" >= {low:g}"
+        raise ValueError(f"{where}: column {name!r} is {text!r}; expected {what}{bound}")
+    return value
+
+
+def parse_row(line: str, where: str) -> Key:
+    """The key of one results line, after checking every field; ``ValueError`` naming ``where``
+    and the column otherwise (R > 0, success 0 or 1, T_del and D_tot >= 0, V and budget finite)."""
+    f = line.split(",")
+    if len(f) != len(RESULT_COLUMNS):
+        raise ValueError(f"{where}: {len(f)} fields; expected {len(RESULT_COLUMNS)}")
+    row = dict(zip(RESULT_COLUMNS, f, strict=True))
+    if row["scenario"] not in SCENARIOS:
+        raise ValueError(f"{where}: column 'scenario' is {row['scenario']!r}; allowed: "
+                         f"{', '.join(SCENARIOS)}")  # fmt: skip
+    if not row["policy"]:
+        raise ValueError(f"{where}: column 'policy' is empty")
+    idx = _check_number(where, "idx", row["idx"], int, 0)
+    K = _check_number(where, "K", row["K"], int, 1)
+    if row["success"] not in ("0", "1"):
+        raise ValueError(f"{where}: column 'success' is {row['success']!r}; expected 0 or 1")
+    _check_number(where, "R", row["R"], float, None)
+    if not float(row["R"]) > 0:
+        raise ValueError(f"{where}: column 'R' is {row['R']!r}; expected a number > 0")
+    _check_number(where, "T_del", row["T_del"], int, 0)
+    _check_number(where, "D_tot", row["D_tot"], float, 0)
+    _check_number(where, "V", row["V"], float, None)
+    _check_number(where, "budget", row["budget"], float, None)
+    return (row["scenario"], int(K), row["policy"], int(idx))
+
+
 class ResultsFile:
-    """``DIR/results.csv``: opened for appending, with the keys already written in ``done``."""
+    """``DIR/results.csv``: opened for appending, with the keys already written in ``done``.
+
+    ``notes`` lists the repairs made when the file was opened (for the user to see); ``lock``
+    is the run folder's lock when :func:`open_run_folder` opened it (released by :meth:`close`).
+    """
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         self.done: set[Key] = set()
+        self.notes: list[str] = []
+        self.lock: FolderLock | None = None
         if self.path.exists() and self.path.stat().st_size > 0:
             self._repair_and_scan()
         else:
@@ -88,13 +143,49 @@ class ResultsFile:
                 f"{self.path}: not a relay-eval results file (header "
                 f"{lines[0] if lines else ''!r}; expected {','.join(RESULT_COLUMNS)!r})"
             )
+        kept: dict[Key, tuple[int, str]] = {}  # key -> (line number, line) of its first line
+        removed = 0
         for line_no, line in enumerate(lines[1:], start=2):
-            f = line.split(",")
-            if len(f) != len(RESULT_COLUMNS):
-                raise ValueError(
-                    f"{self.path}, line {line_no}: {len(f)} fields; expected {len(RESULT_COLUMNS)}"
-                )
-            self.done.add((f[2], int(f[1]), f[3], int(f[0])))
+            key = parse_row(line, f"{self.path}, line {line_no}")
+            if key in kept:
+                first_no, first = kept[key]
+                if first != line:
+                    raise ValueError(
+                        f"{self.path}: lines {first_no} and {line_no} hold different results for "
+                        f"(scenario, K, policy, idx) = {key}; remove the wrong line or use "
+                        "another --out"
+                    )
+                removed += 1
+                continue
+            kept[key] = (line_no, line)
+        self.done = set(kept)
+        if removed:
+            self._replace([line for _, line in kept.values()])
+            self.notes.append(
+                f"{self.path}: removed {removed} duplicated lines (the same (scenario, K, policy, "
+                "idx) with the same figures, written twice); each state is now counted once"
+            )
+
+    def _replace(self, lines: list[str]) -> None:
+        """Replace the file by the header and ``lines``, atomically (a temporary file, fsynced)."""
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w") as fh:
+            fh.write(",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines))
+            fh.flush()
+            os.fsync(fh.fileno())
+        tmp.replace(self.path)
+
+    def write_sorted(self) -> None:
+        """Rewrite the file with its lines sorted by key (scenario, K, policy, idx)."""
+        lines = self.path.read_text().splitlines()[1:]
+        keyed = [(parse_row(line, str(self.path)), line) for line in lines]
+        self._replace([line for _, line in sorted(keyed)])
+
+    def close(self) -> None:
+        """Release the run folder's lock (if this file holds it)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
 
     def append(self, rows: list[tuple[Key, str]]) -> int:
         """Append the rows whose key is not written yet; flush to disk; return how many."""
@@ -144,11 +235,29 @@ def open_run_folder(
     merged into the folder's ``policies``: new labels are added, and a label already in the
     folder must stand for the same thing.
 
-    Raises ``ValueError`` when the folder holds results of another identity, a label of
-    ``policies`` the folder knows as something else, or results without a ``run.json``.
+    Raises ``ValueError`` when another process holds the folder's lock (it is taken first, and
+    kept by the returned file until its ``close()``), when the folder holds results of another
+    identity, a label of ``policies`` the folder knows as something else, results without a
+    ``run.json``, or a results file with bad or conflicting lines.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    lock = FolderLock(out).acquire()
+    try:
+        results = _open_locked(out, identity, request, policies)
+    except BaseException:
+        lock.release()
+        raise
+    results.lock = lock
+    return results
+
+
+def _open_locked(
+    out: Path,
+    identity: dict[str, Any],
+    request: dict[str, Any],
+    policies: dict[str, dict[str, Any]] | None,
+) -> ResultsFile:
     run_path, results_path = out / RUN_NAME, out / RESULTS_NAME
     identity = json.loads(json.dumps(identity))  # normalised (tuples -> lists) for comparison
     if run_path.exists():
@@ -180,8 +289,9 @@ def open_run_folder(
                     "or remove the folder"
                 )
             known[label] = spec
+    results = ResultsFile(results_path)  # checked (and repaired) before the request is recorded
     run["requests"].append(request)
     tmp = run_path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(run, indent=2) + "\n")
     tmp.replace(run_path)
-    return ResultsFile(results_path)
+    return results

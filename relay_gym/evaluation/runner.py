@@ -16,6 +16,15 @@ A chunk's policy is made in the process that plays it, from its name
 :func:`relay_gym.evaluation.fallback.fallback_rows` and writes two rows per state: the policy's
 own episode under its label and the episode with the baseline taking over under
 ``<label>+fallback``.
+
+Before any chunk is played, :func:`check_job_policy` builds each job's policy and validates one
+batch of its actions (shape, dtype, finiteness) on the job's first states, so a broken policy is
+refused before a single row is written. Any failure of a policy, when it is built, reset or
+played, becomes a ``ValueError`` naming the policy, the game and the phase
+(:func:`policy_error`), never a traceback.
+
+Workers ignore SIGINT and SIGTERM (the main process handles both and stops the pool) and end by
+themselves within :data:`PARENT_POLL_S` seconds of their parent's death, also a SIGKILL.
 """
 
 from __future__ import annotations
@@ -24,13 +33,17 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
 import numpy as np
 from tqdm import tqdm
 
+from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import InitialStates
 from relay_gym.core.rollout import rollout
 from relay_gym.evaluation.entry_points import resolve_policy
@@ -41,6 +54,10 @@ from relay_gym.evaluation.results import Key, ResultsFile, format_rows
 CHUNK_SIZE = 500
 #: Below this many states to play, ``workers=0`` (auto) plays in this process.
 POOL_THRESHOLD = 4 * CHUNK_SIZE
+#: States on which a policy's first batch of actions is checked before the run.
+CHECK_STATES = 4
+#: How often (seconds) a worker checks that its parent is still alive.
+PARENT_POLL_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -118,23 +135,71 @@ def make_chunks(job: Job, policy_seed: int, chunk_size: int = CHUNK_SIZE) -> lis
     return chunks
 
 
-def play_chunk(chunk: Chunk) -> list[tuple[Key, str]]:
-    """Play the chunk's policy from each of its states; (key, CSV line) per state and label."""
-    policy = resolve_policy(
-        chunk.source or chunk.policy,
-        chunk.config,
-        chunk.policy_seed,
-        deterministic=chunk.deterministic,
+def policy_error(label: str, config: RelayConfig, phase: str, exc: BaseException) -> ValueError:
+    """One line naming the policy, its game and the phase that failed, with the cause (the
+    first line of its message)."""
+    lines = [line for line in str(exc).splitlines() if line.strip()] or [""]
+    cause = lines[0] + (" ..." if len(lines) > 1 else "")
+    if not isinstance(exc, ValueError):
+        cause = f"{type(exc).__name__}: {cause}"
+    return ValueError(
+        f"policy {label!r} ({config.scenario}, K={config.n_agents}): {phase} failed: {cause}"
     )
+
+
+def _build(label: str, source: str, config: RelayConfig, seed: int, deterministic: bool):
+    try:
+        return resolve_policy(source, config, seed, deterministic=deterministic)
+    except Exception as exc:
+        raise policy_error(label, config, "building it", exc) from None
+
+
+def check_job_policy(job: Job, policy_seed: int) -> None:
+    """Build the job's policy and play one step's decision on its first states.
+
+    ``ValueError`` (:func:`policy_error`) when the policy cannot be built, its ``reset_batch``
+    or ``act_batch`` raises, or its actions have the wrong shape or dtype or are not finite."""
+    label, config = job.policy, job.config
+    policy = _build(label, job.source or label, config, policy_seed, job.deterministic)
+    m = min(CHECK_STATES, len(job.states))
+    engine = RelayEngine(config, m)
+    engine.reset(job.states.subset(slice(0, m)))
+    try:
+        policy.reset_batch(engine, np.arange(m))
+    except Exception as exc:
+        raise policy_error(label, config, "reset_batch", exc) from None
+    try:
+        actions = policy.act_batch(engine)
+    except Exception as exc:
+        raise policy_error(label, config, "act_batch", exc) from None
+    try:
+        ActionDecoder(config, policy.action_type, name="its first actions").decode(actions, m)
+    except ValueError as exc:
+        phase = f"checking its {policy.action_type} actions"
+        raise policy_error(label, config, phase, exc) from None
+
+
+def play_chunk(chunk: Chunk) -> list[tuple[Key, str]]:
+    """Play the chunk's policy from each of its states; (key, CSV line) per state and label.
+
+    A failure of the policy is a ``ValueError`` naming it and the states (:func:`policy_error`).
+    """
+    config = chunk.config
+    policy = _build(chunk.policy, chunk.source or chunk.policy, config, chunk.policy_seed,
+                    chunk.deterministic)  # fmt: skip
     if _IN_WORKER and "torch" in sys.modules:  # one thread per worker: the pool fills the cores
         sys.modules["torch"].set_num_threads(1)
-    if chunk.fallback:
-        name = chunk.fallback if isinstance(chunk.fallback, str) else "baseline"
-        return fallback_rows(chunk.policy, policy, chunk.config, chunk.idx, chunk.states, name)
-    metrics = rollout(policy, chunk.config, chunk.states)
+    try:
+        if chunk.fallback:
+            name = chunk.fallback if isinstance(chunk.fallback, str) else "baseline"
+            return fallback_rows(chunk.policy, policy, config, chunk.idx, chunk.states, name)
+        metrics = rollout(policy, config, chunk.states)
+    except Exception as exc:
+        phase = f"while playing states {int(chunk.idx[0])}..{int(chunk.idx[-1])}"
+        raise policy_error(chunk.policy, config, phase, exc) from None
     return format_rows(
-        chunk.config.scenario,
-        chunk.config.n_agents,
+        config.scenario,
+        config.n_agents,
         chunk.policy,
         chunk.idx,
         chunk.states.R,
@@ -183,7 +248,12 @@ def run_chunks(
 def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) -> int:
     written = 0
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=_init_worker,
+        initargs=(os.getpid(),),
+    )
     try:
         pending = {pool.submit(play_chunk, c): c for c in todo}
         while pending:
@@ -201,8 +271,19 @@ def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) 
 _IN_WORKER = False
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the run cleanly."""
+def _init_worker(parent_pid: int) -> None:
+    """Workers leave Ctrl-C and SIGTERM to the main process, which stops the run cleanly, and
+    end by themselves when the main process is gone (:func:`_exit_with_parent`)."""
     global _IN_WORKER
     _IN_WORKER = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True).start()
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    """Poll the parent; when this process has been re-parented (the parent died, even by
+    SIGKILL, and can no longer collect results), exit at once without cleanup."""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)

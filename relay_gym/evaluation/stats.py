@@ -347,14 +347,17 @@ def summarize_paired(
     of V and D_tot over the states the baseline was played on, and of T_del over the states
     both delivered; the win and tie shares of V. Strata: :func:`r_bins` of R (``n_bins`` per K).
     Intervals are seeded per group and column with ``seed``, so a row does not depend on which
-    other groups are summarised.
+    other groups are summarised, and a group's states are taken in the order of their idx, so
+    it does not depend on the order of the rows in ``results`` either.
     """
     paired = pair_with_baseline(results, baseline)
     rows = []
     for scenario, K, policy, idx in groups:
         mask = (paired["scenario"] == scenario) & (paired["K"] == K)
         mask &= (paired["policy"] == policy) & np.isin(paired["idx"], idx)
-        g = {c: v[mask] for c, v in paired.items()}
+        rows_of = np.flatnonzero(mask)
+        rows_of = rows_of[np.argsort(paired["idx"][rows_of], kind="stable")]  # by idx: the
+        g = {c: v[rows_of] for c, v in paired.items()}  # resamples do not depend on row order
         strata = r_bins(g["R"], K, n_bins, r_com)
         ok = g["success"]
         row: dict = {"scenario": scenario, "K": int(K), "policy": policy, "n": int(mask.sum())}

@@ -296,40 +296,18 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
         return np.asarray(actions)  # (n_games, K, d) or (n_games, K): the decoder checks it
 
 
-def slot_vec_env(
-    n_games: int,
-    *,
-    config: RelayConfig | None = None,
-    action_type: str = "continuous",
-    observation: str = "local",
-    with_global_state: bool = False,
-    seed: int | None = None,
-    **game_params: Any,
-) -> RelaySlotVecEnv:
-    """An SB3 VecEnv of ``n_games`` games with one slot per drone (``num_envs = n_games * K``).
+def slot_vec_env(n_games: int, **kwargs: Any) -> RelaySlotVecEnv:
+    """An SB3 VecEnv of ``n_games`` games with one slot per drone (``num_envs = n_games * K``);
+    the keyword arguments are those of :class:`RelaySlotVecEnv` (``config`` or game fields,
+    ``action_type``, ``observation``, ``with_global_state``, ``seed``).
 
     Example: ``slot_vec_env(256, n_agents=9, directional=True, action_type="discrete")``.
     """
-    return RelaySlotVecEnv(
-        n_games,
-        config=config,
-        action_type=action_type,
-        observation=observation,
-        with_global_state=with_global_state,
-        seed=seed,
-        **game_params,
-    )
+    return RelaySlotVecEnv(n_games, **kwargs)
 
 
-def game_vec_env(
-    n_games: int,
-    *,
-    config: RelayConfig | None = None,
-    action_type: str = "continuous",
-    seed: int | None = None,
-    **game_params: Any,
-) -> RelayGameVecEnv:
-    """An SB3 VecEnv of ``n_games`` centralized games (global state in, joint action out)."""
-    return RelayGameVecEnv(
-        n_games, config=config, action_type=action_type, seed=seed, **game_params
-    )
+def game_vec_env(n_games: int, **kwargs: Any) -> RelayGameVecEnv:
+    """An SB3 VecEnv of ``n_games`` centralized games (global state in, joint action out); the
+    keyword arguments are those of :class:`RelayGameVecEnv` (``config`` or game fields,
+    ``action_type``, ``seed``)."""
+    return RelayGameVecEnv(n_games, **kwargs)

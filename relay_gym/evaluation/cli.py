@@ -279,6 +279,17 @@ def policy_spec(name: str) -> tuple[dict, str]:
     if any(c in name for c in ',"\n\r'):
         raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
                          "or line breaks (it is the label in the results)")  # fmt: skip
+    from relay_gym.evaluation.torch_models import is_torch_model_path
+
+    if is_torch_model_path(name):
+        from relay_gym.evaluation.torch_models import meta_path as torch_meta
+        from relay_gym.evaluation.torch_models import resolve_model_file
+
+        pt_path = resolve_model_file(name).resolve()
+        meta = torch_meta(pt_path)
+        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
+                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+        return spec, str(pt_path)
     if is_model_path(name):
         zip_path = model_path(name).resolve()
         if not zip_path.exists():

@@ -24,13 +24,18 @@ _SPEC = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)
 
 
 #: What a ``--policy`` name can denote (see :func:`policy_kind`).
-POLICY_KINDS = ("sb3 model", "entry point", "registered")
+POLICY_KINDS = ("sb3 model", "torch model", "entry point", "registered")
 
 
 def policy_kind(name: str) -> str:
     """Which kind of policy a ``--policy`` name denotes, by its form alone: ``"sb3 model"`` (a
     name ending in ``.zip``), ``"entry point"`` (containing ``:``) or ``"registered"`` (a name of
-    the harness's registry). The one place that tells them apart."""
+    the harness's registry), or ``"torch model"`` (a TorchRL actor: a ``.pt`` file, or a
+    relay-train run folder holding ``final_model.pt``). The one place that tells them apart."""
+    from relay_gym.evaluation.torch_models import is_torch_model_path
+
+    if is_torch_model_path(name):
+        return "torch model"
     if name.endswith(".zip"):
         return "sb3 model"
     if ":" in name:
@@ -40,7 +45,10 @@ def policy_kind(name: str) -> str:
 
 def policy_label(name: str) -> str:
     """A short label for a policy name in figures: a model file's stem, else the name."""
-    return Path(name).stem if policy_kind(name) == "sb3 model" else name
+    kind = policy_kind(name)
+    if kind == "torch model" and Path(name).is_dir():
+        return Path(name).name
+    return Path(name).stem if kind in ("sb3 model", "torch model") else name
 
 
 def is_entry_point(name: str) -> bool:
@@ -121,6 +129,8 @@ def resolve_policy(
     * a name ending in ``.zip``: an SB3 model file with its metadata
       (:func:`relay_gym.evaluation.sb3_models.load_sb3_policy`; ``deterministic`` and ``seed``
       apply to its actions);
+    * a ``.pt`` file or a run folder with ``final_model.pt``: a TorchRL / BenchMARL actor
+      (:func:`relay_gym.evaluation.torch_models.load_torch_policy`, likewise);
     * ``module:callable``: an entry point (:func:`load_entry_point`, with ``seed``);
     * anything else: a registered policy (``relay_gym.evaluation.policies.make_policy``).
 
@@ -131,6 +141,10 @@ def resolve_policy(
         from relay_gym.evaluation.sb3_models import load_sb3_policy
 
         return load_sb3_policy(name, config, deterministic=deterministic, seed=seed)
+    if kind == "torch model":
+        from relay_gym.evaluation.torch_models import load_torch_policy
+
+        return load_torch_policy(name, config, deterministic=deterministic, seed=seed)
     if kind == "entry point":
         return load_entry_point(name, config, seed=seed)
     from relay_gym.evaluation.policies import make_policy

@@ -90,12 +90,12 @@ def test_directional_drone_must_turn_before_delivering():
 
 
 def test_jammer_blocks_pickup_near_receiver():
-    # K = 1 jammed, R = 3, drone still at (0.7, 0). Jammer still (velocity 0):
-    # at (0.7, 2.0): d_j = 2, SINR = 1 / (0.49 (1 + 3/4)) = 1.166 -> picks up at step 0;
+    # K = 1 jammed, R = 3, drone still at (0.7, 0). Jammer still (velocity 0), inside its area C:
+    # at (2.7, 0.0): d_j = 2, SINR = 1 / (0.49 (1 + 3/4)) = 1.166 -> picks up at step 0;
     # at (0.7, 1.0): d_j = 1, SINR = 1 / (0.49 * 4) = 0.510 -> never picks up.
-    for jam_y, expected in ((2.0, True), (1.0, False)):
+    for jam, expected in (([2.7, 0.0], True), ([0.7, 1.0], False)):
         env = RelayEnv(n_agents=1, jammer=True)
-        state = {"R": 3.0, "agent_pos": [[0.7, 0.0]], "jammer_pos": [0.7, jam_y],
+        state = {"R": 3.0, "agent_pos": [[0.7, 0.0]], "jammer_pos": jam,
                  "jammer_vel": [0.0, 0.0]}  # fmt: skip
         env.reset(options={"state": state})
         _, _, _, _, info = env.step(np.zeros((1, 2), dtype=np.float32))

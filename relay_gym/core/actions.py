@@ -53,6 +53,19 @@ def _motion_table(sigma_p: float) -> np.ndarray:
     return moves
 
 
+def _scaled_motion(sigma_p: float, a: np.ndarray) -> np.ndarray:
+    """dp = sigma_p * a (..., 2); where that product overflows (a finite but huge), dp is the
+    length-sigma_p vector in a's direction, which is what the engine's clip onto the ball of
+    radius sigma_p makes of it."""
+    with np.errstate(over="ignore"):
+        dp = sigma_p * a
+    over = ~np.isfinite(dp).all(axis=-1)
+    if over.any():
+        unit = a[over] / np.abs(a[over]).max(axis=-1, keepdims=True)
+        dp[over] = unit * (sigma_p / np.sqrt((unit * unit).sum(axis=-1)))[:, None]
+    return dp
+
+
 class ActionDecoder:
     """Turns a batch of env actions into the engine's (dp, dphi), checking them first.
 
@@ -87,8 +100,11 @@ class ActionDecoder:
             arr = arr.astype(np.float64, copy=False)
             if not np.isfinite(arr).all():
                 raise ValueError(f"{self.name}: contains NaN or infinite values; must be finite")
-            dp = self.config.sigma_p * arr[..., :2]
-            dphi = self.config.sigma_phi * arr[..., 2] if self.config.directional else None
+            dp = _scaled_motion(self.config.sigma_p, arr[..., :2])
+            # |a[2]| > 1 turns by sigma_phi, as the engine's clip would: clipping a first is the
+            # same number and cannot overflow
+            turn = np.clip(arr[..., 2], -1.0, 1.0) if self.config.directional else None
+            dphi = self.config.sigma_phi * turn if turn is not None else None
             return dp, dphi
         shape = batch + (K,)
         if arr.shape != shape:

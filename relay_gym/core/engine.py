@@ -185,14 +185,20 @@ class RelayEngine:
         all_active = bool(active.all())
         delivered_before = self.w == 1
         # 1. clip onto the ball of radius sigma_p (inactive games do not move)
-        norm2 = (dp * dp).sum(axis=2)  # (n, K)
+        with np.errstate(over="ignore"):
+            norm2 = (dp * dp).sum(axis=2)  # (n, K); inf where |dp| > ~1e154
         s2 = cfg.sigma_p * cfg.sigma_p
         if norm2.max() > s2:
             too_long = norm2 > s2
+            requested = dp
             dp = (
                 dp
                 * np.where(too_long, cfg.sigma_p / np.sqrt(np.maximum(norm2, s2)), 1.0)[..., None]
             )
+            huge = np.isinf(norm2)  # |dp|^2 overflowed: scale by the largest component first
+            if huge.any():
+                unit = requested[huge] / np.abs(requested[huge]).max(axis=-1, keepdims=True)
+                dp[huge] = unit * (cfg.sigma_p / np.sqrt((unit * unit).sum(axis=-1)))[:, None]
             norm2 = np.minimum(norm2, s2)
         if not all_active:
             dp = dp * active[:, None, None]

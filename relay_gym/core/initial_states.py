@@ -12,7 +12,7 @@ jammer point (n, 2 uniforms), jammer heading offset (n).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -133,6 +133,71 @@ def dimensioning_states(config: RelayConfig, R: np.ndarray | float) -> InitialSt
     return InitialStates(R, agent_pos, np.zeros((n, K)), far, np.zeros((n, 2)))
 
 
+#: Relative slack of the checks of explicit states (a point exactly on the edge of C, a jammer
+#: speed exactly sigma_j, computed in floating point, are accepted).
+_EDGE_TOLERANCE = 1e-9
+
+
+def check_initial_states(
+    config: RelayConfig,
+    states: InitialStates,
+    where: str = "state",
+    rows: Sequence[str] | None = None,
+) -> None:
+    """``ValueError`` naming the field and the row unless every state is one SPEC.md allows.
+
+    Checked: K drones, finite numbers, R > 0 and, when ``config.jammer`` is on, a jammer in its
+    area C (within 1.5 R_com of the segment [p_s, p_r], SPEC.md "Scene") moving at most sigma_j
+    per step (SPEC.md draws exactly sigma_j; a still jammer is allowed for hand-made states).
+    Without the jammer its fields play no part and are not checked. ``rows`` names the states
+    in messages (e.g. "idx 17"); by default "row i", or nothing for a single state.
+    """
+    n = len(states)
+
+    def name(j: int) -> str:
+        if rows is not None:
+            return f"{where}, {rows[j]}"
+        return where if n == 1 else f"{where}, row {j}"
+
+    K = config.n_agents
+    if states.n_agents != K:
+        raise ValueError(
+            f"{where}: agent_pos holds {states.n_agents} drones per state; the game has K={K}"
+        )
+    fields = [("R", states.R), ("agent_pos", states.agent_pos), ("agent_phi", states.agent_phi)]
+    if config.jammer:
+        fields += [("jammer_pos", states.jammer_pos), ("jammer_vel", states.jammer_vel)]
+    for field, values in fields:
+        finite = np.isfinite(values).reshape(n, -1).all(axis=1)
+        if not finite.all():
+            j = int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"{name(j)}: {field} {np.asarray(values[j]).tolist()} is not finite")
+    bad_r = np.flatnonzero(~(states.R > 0))
+    if bad_r.shape[0]:
+        j = int(bad_r[0])
+        raise ValueError(f"{name(j)}: R {float(states.R[j])!r} must be > 0")
+    if not config.jammer:
+        return
+    half_width = JAMMER_AREA_RADIUS * config.r_com
+    gap = distance_to_segment(states.jammer_pos[:, None, :], states.R)[:, 0]  # (n,)
+    outside = np.flatnonzero(gap > half_width * (1 + _EDGE_TOLERANCE))
+    if outside.shape[0]:
+        j = int(outside[0])
+        raise ValueError(
+            f"{name(j)}: jammer_pos {states.jammer_pos[j].tolist()} is {gap[j]:.4g} R_com from "
+            f"the segment between the bases (R = {float(states.R[j]):g}); the jammer must start "
+            f"in its area C, within {half_width:g} R_com of it (SPEC.md, Scene)"
+        )
+    speed = np.hypot(states.jammer_vel[:, 0], states.jammer_vel[:, 1])  # (n,)
+    fast = np.flatnonzero(speed > config.sigma_j * (1 + _EDGE_TOLERANCE))
+    if fast.shape[0]:
+        j = int(fast[0])
+        raise ValueError(
+            f"{name(j)}: jammer_vel {states.jammer_vel[j].tolist()} has length {speed[j]:.4g}; "
+            f"the jammer moves at most sigma_j = {config.sigma_j:g} per step (SPEC.md)"
+        )
+
+
 def _as_float_array(state: Mapping[str, Any], key: str, shape: tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.asarray(state[key], dtype=np.float64)
@@ -149,8 +214,10 @@ def initial_state_from_dict(config: RelayConfig, state: Mapping[str, Any]) -> In
     """One explicit initial state as a batch of one, validated against ``config``.
 
     Keys: ``R`` (> 0), ``agent_pos`` (K, 2), ``agent_phi`` (K,; optional when not directional,
-    default 0), and ``jammer_pos`` (2,), ``jammer_vel`` (2,) when the jammer is on. Raises
-    ``ValueError`` naming the key for a missing key, a wrong shape or a non-finite value.
+    default 0), and ``jammer_pos`` (2,), ``jammer_vel`` (2,) when the jammer is on (optional,
+    and then both or neither, without it). Raises ``ValueError`` naming the key for a missing
+    key, a wrong shape, a non-finite value or a state outside SPEC.md
+    (:func:`check_initial_states`: a jammer outside its area C or faster than sigma_j).
     """
     if not isinstance(state, Mapping):
         raise ValueError(f"state: got {type(state).__name__}; expected a dict of arrays")
@@ -172,15 +239,20 @@ def initial_state_from_dict(config: RelayConfig, state: Mapping[str, Any]) -> In
         raise ValueError(f"state['R']: got {float(R)}; must be > 0")
     pos = _as_float_array(state, "agent_pos", (K, 2))
     phi = _as_float_array(state, "agent_phi", (K,)) if "agent_phi" in state else np.zeros(K)
-    if "jammer_pos" in state or config.jammer:
+    if ("jammer_pos" in state) != ("jammer_vel" in state):
+        given, other = ("jammer_pos", "jammer_vel")[:: 1 if "jammer_pos" in state else -1]
+        raise ValueError(f"state: {given!r} given without {other!r}; give both or neither")
+    if "jammer_pos" in state:
         jam_pos = _as_float_array(state, "jammer_pos", (2,))
         jam_vel = _as_float_array(state, "jammer_vel", (2,))
     else:
         jam_pos, jam_vel = np.array([0.5 * float(R), 1e6]), np.zeros(2)
-    return InitialStates(
+    states = InitialStates(
         R=R.reshape(1),
         agent_pos=pos[None],
         agent_phi=np.mod(phi, 2 * np.pi)[None],
         jammer_pos=jam_pos[None],
         jammer_vel=jam_vel[None],
     )
+    check_initial_states(config, states)
+    return states

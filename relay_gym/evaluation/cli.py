@@ -47,6 +47,7 @@ from relay_gym.evaluation.sb3_models import is_model_path, meta_path, model_path
 from relay_gym.evaluation.states import (
     EVAL_BASE_SEED,
     EVAL_SET_SIZE,
+    check_state_file,
     evaluation_states,
     load_states,
 )
@@ -354,6 +355,8 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
                     **extra,
                 )
             )
+            if args.states:  # the file's states against SPEC.md in this scenario (jammer in C)
+                check_state_file(state_file, config, f"state file {str(path)!r}")
             jobs += [
                 Job(
                     config,

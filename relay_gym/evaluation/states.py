@@ -57,7 +57,9 @@ the number of drones. ``Rcom``, ``sigma`` and ``beta`` are returned as game para
 
 A file whose header is neither layout, whose lines have the wrong number of fields, whose ``K``
 column disagrees with its agent columns, or whose values are not finite numbers is refused with a
-``ValueError`` naming the file and the problem.
+``ValueError`` naming the file and the problem. What depends on the game (a jammer in its area C
+and no faster than sigma_j, in the jammed scenarios only) is checked per game by
+:func:`check_state_file`, naming the state's idx.
 """
 
 from __future__ import annotations
@@ -71,7 +73,11 @@ from pathlib import Path
 import numpy as np
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.initial_states import InitialStates, sample_initial_states
+from relay_gym.core.initial_states import (
+    InitialStates,
+    check_initial_states,
+    sample_initial_states,
+)
 
 #: Base seed of the fixed evaluation sets (block b of K comes from default_rng([seed, K, b])).
 EVAL_BASE_SEED = 20250101
@@ -201,6 +207,14 @@ def load_states(path: str | os.PathLike) -> StateFile:
     if kind == FORMAT_REFERENCE:
         params = _reference_params(path, data, col, R)
     return StateFile(states=states, idx=idx, n_agents=n_agents, format=kind, params=params)
+
+
+def check_state_file(state_file: StateFile, config: RelayConfig, where: str = "state file") -> None:
+    """``ValueError`` naming the field and the state's idx unless every state of the file is
+    one SPEC.md allows in ``config``'s game
+    (:func:`relay_gym.core.initial_states.check_initial_states`)."""
+    rows = [f"idx {i}" for i in state_file.idx.tolist()]
+    check_initial_states(config, state_file.states, where, rows)
 
 
 def _detect_format(path: Path, header: list[str]) -> str:

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from relay_gym.core.config import ACTION_TYPES, SCENARIOS
+from relay_gym.training import marl as _marl  # noqa: F401  (registers the MARL defaults)
 from relay_gym.training.run import RunFolder, check_resume_settings
 from relay_gym.training.settings import DEFAULTS, TrainArgs, resolve_settings
 
@@ -29,6 +30,11 @@ TRAINERS: dict[str, str] = {
     "a2c": "relay_gym.training.sb3_train:train",
     "sac": "relay_gym.training.sb3_train:train",
     "td3": "relay_gym.training.sb3_train:train",
+    # TorchRL / BenchMARL (issue 11): defaults registered by importing relay_gym.training.marl
+    "mappo": "relay_gym.training.marl:train",
+    "maddpg": "relay_gym.training.marl:train",
+    "ippo": "relay_gym.training.marl:train",
+    "masac": "relay_gym.training.marl:train",
 }
 
 

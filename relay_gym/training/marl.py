@@ -45,11 +45,16 @@ a checkpoint is written, and the run exits with status "interrupted".
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
+import functools
 import re
+import sys
 import time
+import warnings
 from collections import deque
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +67,8 @@ MARL_ALGOS = ("mappo", "maddpg", "ippo", "masac")
 #: Folder of the shipped per-algorithm defaults.
 MARL_CONF = Path(__file__).parent / "conf" / "marl"
 _CKPT = re.compile(r"^checkpoint_(\d+)\.pt$")
+#: Exit status of an interrupted run (as SB3's trainer).
+INTERRUPTED = 130
 
 
 def _load_defaults() -> dict[str, dict[str, Any]]:
@@ -245,34 +252,32 @@ def _group_actor(experiment: Any) -> Any:
     return experiment.group_policies[GROUP]
 
 
-def train_marl(args: TrainArgs) -> Path:
-    """Train ``args.algo`` (mappo, maddpg, ippo, masac) with BenchMARL; returns RUN_DIR."""
+def train(args: TrainArgs, settings: dict[str, Any], run: Any) -> int:
+    """relay-train's trainer for mappo, maddpg, ippo, masac (BenchMARL): train (or resume with
+    ``args.resume``) the run of ``settings`` in ``run`` (a prepared
+    :class:`relay_gym.training.run.RunFolder`); returns the exit status (130 if interrupted)."""
+    import torch
+
     from relay_gym.evaluation.torch_models import save_torch_actor
     from relay_gym.training.heldout import HeldoutEvaluation
-    from relay_gym.training.run import GracefulStop, RunFolder, check_resume_settings
-    from relay_gym.training.settings import resolve_settings
+    from relay_gym.training.run import GracefulStop
 
     if args.algo not in MARL_ALGOS:
-        raise ValueError(f"train_marl: --algo {args.algo!r}; allowed: {', '.join(MARL_ALGOS)}")
-    settings = resolve_settings(args)
+        raise ValueError(f"train: --algo {args.algo!r}; allowed: {', '.join(MARL_ALGOS)}")
     check_marl_settings(settings)
-    run = RunFolder(args.out)
+    torch.set_num_threads(1)  # small networks: threads only contend on a shared machine
     restore = None
     if args.resume:
-        run.prepare(resume=True)
-        saved = run.read_config()["settings"]
-        check_resume_settings(saved, settings)
-        settings = {**saved, "steps": int(args.steps)}
         found = latest_experiment_checkpoint(run.path)
-        if found is not None:
-            restore = found[0]
-            if found[1] >= settings["steps"]:
-                raise ValueError(
-                    f"--resume: the run already has {found[1]} frames; ask for more --steps"
-                )
-    else:
-        run.prepare(resume=False)
-    run.write_config(settings, list(args.argv))
+        if found is None:
+            raise ValueError(f"--resume: {str(run.checkpoints)!r} holds no BenchMARL checkpoint")
+        restore = found[0]
+        if found[1] >= int(settings["steps"]):
+            raise ValueError(
+                f"--resume: the run already has {found[1]} frames; ask for more --steps"
+            )
+        print(f"relay-train: resuming {run.path} from {restore.name} ({found[1]} frames)",
+              file=sys.stderr)  # fmt: skip
 
     task = make_task(settings)
     from benchmarl.experiment import Experiment  # noqa: F401  (import error before any work)
@@ -317,23 +322,27 @@ def train_marl(args: TrainArgs) -> Path:
     callback.start(experiment, enabled_bar=args.progress_bar)
     run.set_status("running", experiment.total_frames)
     interrupted = False
-    with stop:
+    with stop, _quiet_benchmarl_bar(), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="SyncDataCollector has been deprecated")
+        warnings.filterwarnings("ignore", message="No episode terminated this iteration")
         try:
             experiment.run()
         except StopRequested:
             interrupted = True
-    if interrupted:
-        experiment.n_iters_performed += 1  # the interrupted iteration trained in full
-        experiment._save_experiment()
+    if interrupted:  # the callback wrote the checkpoint before BenchMARL closed its collector
         callback.close()
         run.set_status("interrupted", experiment.total_frames)
-        raise KeyboardInterrupt
-    export(experiment, run.path / "final_model.pt")
+        print(f"relay-train: interrupted at {experiment.total_frames} frames; continue with "
+              "--resume", file=sys.stderr)  # fmt: skip
+        return INTERRUPTED
+    final = export(experiment, run.path / "final_model.pt")
     if callback.best_V is None:  # no evaluation ran: the final actor is the best one known
         export(experiment, run.path / "best_model.pt")
     callback.close()
     run.set_status("finished", experiment.total_frames)
-    return run.path
+    print(f"relay-train: finished {experiment.total_frames} frames; final actor {final}",
+          file=sys.stderr)  # fmt: skip
+    return 0
 
 
 class _RelayCallback:
@@ -361,7 +370,9 @@ class _RelayCallback:
                 from torch.utils.tensorboard import SummaryWriter
 
                 frames = int(experiment.total_frames)
-                self.writer = SummaryWriter(str(self.run.tb), purge_step=frames or None)
+                # events logged after the checkpoint (by a run cut off later) are dropped
+                purge = frames + 1 if frames else None
+                self.writer = SummaryWriter(str(self.run.tb), purge_step=purge)
                 self.bar = StepBarLazy(self.steps, frames, enabled_bar)
                 self._frames_at_t = frames
                 self._set_progress(experiment, frames)
@@ -432,6 +443,10 @@ class _RelayCallback:
                     self.evaluate(exp, frames)
                 self.bar.update_to(frames)
                 if self.stop.requested:
+                    # this iteration has trained in full: checkpoint it as BenchMARL would at
+                    # its end (its iteration counter is bumped only after this hook)
+                    exp.n_iters_performed += 1
+                    exp._save_experiment()
                     raise StopRequested
 
             def evaluate(self, exp: Any, frames: int) -> None:
@@ -453,6 +468,19 @@ class _RelayCallback:
                                 eval_success_rate=result["success_rate"])  # fmt: skip
 
         return RelayCallback(*args, **kwargs)
+
+
+@contextlib.contextmanager
+def _quiet_benchmarl_bar() -> Iterator[None]:
+    """BenchMARL's own tqdm bar (in iterations) off: relay-train shows its bar in frames."""
+    import benchmarl.experiment.experiment as module
+
+    old = module.tqdm
+    module.tqdm = functools.partial(old, disable=True)
+    try:
+        yield
+    finally:
+        module.tqdm = old
 
 
 def StepBarLazy(total: int, initial: int, enabled: bool) -> Any:  # noqa: N802

@@ -4,7 +4,8 @@ Layout of ``RUN_DIR``::
 
     config.yaml               everything needed to run it again (settings, command, versions)
     tb/                       TensorBoard event files (one run, continued by --resume)
-    checkpoints/step_<N>.zip  checkpoints every ``checkpoint_every`` game steps (+ .meta.json)
+    checkpoints/step_<N>.zip  checkpoints every ``checkpoint_every`` game steps (+ .meta.json;
+                              ``.pt`` actors for TorchRL algorithms)
     best_model.zip            the best model by evaluation V on the held-out states (+ .meta.json)
     final_model.zip           the model at the end of training (+ .meta.json)
     status.json               {"state": "running" | "interrupted" | "finished", "game_steps": N}
@@ -31,7 +32,7 @@ from typing import Any
 import yaml
 from tqdm import tqdm
 
-_CKPT = re.compile(r"^step_(\d+)\.zip$")
+_CKPT = re.compile(r"^step_(\d+)\.(?:zip|pt)$")  # SB3 models, TorchRL actors
 
 
 #: Packages whose versions config.yaml records (missing ones are left out).

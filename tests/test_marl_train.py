@@ -1,0 +1,193 @@
+"""relay-train with BenchMARL (issue 11): two-iteration MAPPO and MADDPG runs whose exported
+actors play through relay-eval, the run folder and its TensorBoard scalars, stop and resume, the
+BenchMARL task and its logged metrics, and the Hydra route's config."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("benchmarl")
+torch = pytest.importorskip("torch")
+
+from relay_gym.core.budget import BUDGET_TABLE  # noqa: E402
+from relay_gym.core.config import RelayConfig  # noqa: E402
+from relay_gym.core.initial_states import InitialStates  # noqa: E402
+from relay_gym.evaluation import cli as eval_cli  # noqa: E402
+from relay_gym.evaluation.entry_points import policy_kind, resolve_policy  # noqa: E402
+from relay_gym.training import cli as train_cli  # noqa: E402
+from relay_gym.training import run as run_module  # noqa: E402
+from relay_gym.training.benchmarl_task import RelayTask, RelayTaskClass  # noqa: E402
+
+from .helpers import table_budget_by_hand  # noqa: E402
+
+# two iterations of 400 frames (10 games x 40 steps: games truncate at T_max = 52 in the
+# second one), a tiny learner, 10 held-out states
+TINY = ["hyperparams.frames_per_batch=400", "n_games=10", "eval.n_states=10", "eval.every=400",
+        "checkpoint_every=400", "hyperparams.model.num_cells=[16,16]"]  # fmt: skip
+OFF_POLICY = ["hyperparams.experiment.off_policy_n_optimizer_steps=3",
+              "hyperparams.experiment.off_policy_train_batch_size=64"]  # fmt: skip
+
+
+def _train(tmp_path, name, *args):
+    out = tmp_path / name
+    argv = ["--scenario", "iso", "--agents", "3", "--seed", "1", "--out", str(out),
+            "--no-progress", *args]  # fmt: skip
+    return out, train_cli.main(argv)
+
+
+def _scalars(tb_dir):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(tb_dir))
+    acc.Reload()
+    return {tag: [(e.step, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
+
+
+def _eval(tmp_path, policy, *extra):
+    out = tmp_path / ("eval_" + str(abs(hash((policy, extra)))))
+    argv = ["--policy", policy, "--scenario", "iso", "--agents", "3", "--n-states", "12",
+            "--out", str(out), "--workers", "1", *extra]  # fmt: skip
+    assert eval_cli.main(argv) == 0
+    with open(out / "results.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY)
+    assert status == 0
+    for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
+                 "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
+        assert (out / name).exists(), name
+    assert json.loads((out / "status.json").read_text()) == {"state": "finished",
+                                                             "game_steps": 800}  # fmt: skip
+    meta = json.loads((out / "final_model.meta.json").read_text())
+    # local view of K = 3, isotropic, jammer-free: 4 + 1 + 2 * 3 = 11 entries
+    assert (meta["algorithm"], meta["observation"], meta["action_type"]) == (
+        "mappo", "local", "discrete")  # fmt: skip
+    assert meta["obs_dim"] == 11 and meta["extra"]["frames"] == 800
+    scalars = _scalars(out / "tb")
+    for tag in ("rollout/success_rate", "rollout/V_mean", "rollout/T_del_mean",
+                "rollout/D_tot_mean", "eval/success_rate", "eval/V_mean",
+                "eval/V_over_baseline", "train/shaping_on", "time/fps"):  # fmt: skip
+        assert tag in scalars, tag
+    assert [s for s, _ in scalars["eval/V_mean"]] == [400, 800]  # every 400 frames
+    # success rate is a rate, T_del at most T_max of the training horizon (C_time = 1)
+    t_max = RelayConfig(n_agents=3, horizon_factor=1.0).max_steps
+    assert all(0.0 <= v <= 1.0 for _, v in scalars["rollout/success_rate"])
+    assert all(0 < v <= t_max for _, v in scalars["rollout/T_del_mean"])
+    # relay-eval plays the run folder, paired with the baseline on the same 12 states
+    assert policy_kind(str(out)) == "torch model"
+    rows = _eval(tmp_path, str(out))
+    labels = {r["policy"] for r in rows}
+    assert len(rows) == 24 and "baseline" in labels and len(labels) == 2
+
+
+def test_maddpg_two_iterations_paper_observation_and_stochastic_eval(tmp_path):
+    out, status = _train(tmp_path, "maddpg", "--algo", "maddpg", "--steps", "800",
+                         "--set", *TINY, *OFF_POLICY)  # fmt: skip
+    assert status == 0
+    meta = json.loads((out / "final_model.meta.json").read_text())
+    # the paper's MADDPG view of K = 3: 2 (K + 1) offsets + K flags = 11; continuous actions
+    assert (meta["observation"], meta["action_type"], meta["obs_dim"]) == ("maddpg",
+                                                                          "continuous", 11)
+    model = str(out / "final_model.pt")
+    config = RelayConfig(n_agents=3)
+    det = resolve_policy(model, config)
+    from relay_gym.core.engine import RelayEngine
+    from relay_gym.core.initial_states import sample_initial_states
+
+    engine = RelayEngine(config, 5)
+    engine.reset(sample_initial_states(config, 5, np.random.default_rng(0)))
+    a1, a2 = det.act_batch(engine), det.act_batch(engine)
+    assert a1.shape == (5, 3, 2) and np.all(np.abs(a1) <= 1.0)
+    np.testing.assert_array_equal(a1, a2)  # deterministic by default
+    s1 = resolve_policy(model, config, seed=3, deterministic=False).act_batch(engine)
+    s2 = resolve_policy(model, config, seed=3, deterministic=False).act_batch(engine)
+    np.testing.assert_array_equal(s1, s2)  # seeded sampling
+    assert not np.allclose(s1, a1)  # exploration noise on
+    rows = _eval(tmp_path, model, "--stochastic", "--no-baseline")
+    assert len(rows) == 12
+    with pytest.raises(ValueError, match="K=3"):
+        resolve_policy(model, RelayConfig(n_agents=4))
+
+
+def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
+    # a stop request (what SIGINT / SIGTERM set) ends the run after its first iteration
+    monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
+    out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY)
+    assert status == 130
+    assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
+    assert (out / "checkpoints" / "checkpoint_400.pt").exists()
+    assert not (out / "final_model.pt").exists()
+    monkeypatch.undo()
+    with pytest.raises(SystemExit):  # a started run is not overwritten without --resume
+        _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY)
+    _, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--resume")
+    assert status == 0
+    assert json.loads((out / "status.json").read_text()) == {"state": "finished",
+                                                             "game_steps": 800}  # fmt: skip
+    steps = [s for s, _ in _scalars(out / "tb")["eval/V_mean"]]
+    assert steps == [400, 800]  # one TensorBoard run, continued
+    state = torch.load(out / "checkpoints" / "checkpoint_800.pt", weights_only=False)
+    assert state["state"]["total_frames"] == 800 and state["state"]["n_iters_performed"] == 2
+
+
+def test_task_configs_log_info_and_bad_values():
+    for task in RelayTask:
+        t = task.get_from_yaml()
+        assert isinstance(t, RelayTaskClass) and t.config["n_agents"] == 3
+    t = RelayTask.DIR_JAM.get_task(config={"n_agents": 5, "observation": "maddpg"})
+    env = t.get_env_fun(num_envs=4, continuous_actions=True, seed=0, device="cpu")()
+    assert t.group_map(env) == {"agents": [f"drone_{k}" for k in range(5)]}
+    # MADDPG view, dir-jam, K = 5: 2 * 6 + 5 + 4 + 2 * 5 = 31
+    assert t.observation_spec(env)["agents", "observation"].shape == (5, 31)
+    assert t.state_spec(env)["state"].shape == (1 + 5 * 5 + 4,)
+    assert t.max_steps(env) == RelayConfig.for_scenario("dir-jam", n_agents=5,
+                                                        horizon_factor=1.0).max_steps
+    # the hand-worked K = 1 game (tests/test_torchrl_env.py): standing still delivers at t = 2,
+    # so every episode has success 1, T_del 2, D_tot 0 and V = gamma^2 budget(1.8; 1)
+    one = RelayTask.ISO.get_task(config={"n_agents": 1})
+    env = one.get_env_fun(num_envs=2, continuous_actions=False, seed=0, device="cpu")()
+    states = InitialStates(np.array([1.8]), np.array([[[0.9, 0.0]]]), np.zeros((1, 1)),
+                           np.array([[0.9, 1e6]]), np.zeros((1, 2)))  # fmt: skip
+    env.initial_states_fn = lambda index: InitialStates.concatenate([states] * len(index))
+
+    def stay(td):
+        td["agents", "action"] = torch.zeros(2, 1, dtype=torch.int64)
+        return td
+
+    logged = RelayTaskClass.log_info(env.rollout(6, policy=stay, break_when_any_done=False))
+    budget = table_budget_by_hand(1.8, *BUDGET_TABLE[1])
+    assert logged["collection/relay/success_rate"] == 1.0
+    assert logged["collection/relay/T_del_mean"] == 2.0
+    assert logged["collection/relay/D_tot_mean"] == 0.0
+    assert logged["collection/relay/V_mean"] == pytest.approx(0.99**2 * budget, rel=1e-6)
+    with pytest.raises(ValueError, match="unknown keys"):
+        RelayTask.ISO.get_task(config={"n_drones": 3}).get_env_fun(2, True, 0, "cpu")
+    with pytest.raises(ValueError, match="scenario"):
+        RelayTask.ISO.get_task(config={"scenario": "dir"}).get_env_fun(2, True, 0, "cpu")
+
+
+def test_bad_marl_arguments(tmp_path):
+    with pytest.raises(SystemExit):
+        _train(tmp_path, "a", "--algo", "maddpg", "--action-type", "discrete", "--steps", "400")
+    with pytest.raises(SystemExit):
+        _train(tmp_path, "b", "--algo", "mappo", "--steps", "400", "--set", "observation=global")
+
+
+def test_hydra_route_composes_the_shipped_config():
+    from hydra import compose, initialize_config_module
+
+    with initialize_config_module(config_module="relay_gym.training.conf", version_base=None):
+        cfg = compose(config_name="config", overrides=["algorithm=mappo", "task=relay/iso_jam",
+                                                       "task.n_agents=4"])  # fmt: skip
+    assert cfg.task.scenario == "iso-jam" and cfg.task.n_agents == 4
+    assert cfg.algorithm.clip_epsilon == 0.2  # BenchMARL's own MAPPO config, from its package
+    from benchmarl.hydra_config import load_task_config_from_hydra
+
+    task = load_task_config_from_hydra(cfg.task, "relay/iso_jam")
+    assert isinstance(task, RelayTaskClass) and task.config["n_agents"] == 4

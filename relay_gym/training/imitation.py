@@ -1,0 +1,151 @@
+"""A warm start for learned policies: imitate the baseline, then let RL improve on it.
+
+From scratch, PPO at K >= 3 learns to stand still long before it finds a delivery (moving costs
+at once, the budget comes only at the end). The baseline delivers in every state, so its
+episodes are demonstrations of the whole task. :func:`baseline_demonstrations` plays the
+baseline in the engine from states of a given seed and records, for every drone and step of every
+active game, the learner's observation (any :class:`~relay_gym.core.observation_spec.
+ObservationSpec` of the slot view), the baseline's action in the learner's action format and the
+team's discounted return from that step on. :func:`pretrain_actor_critic` fits an SB3
+actor-critic policy (PPO, A2C, and the global-critic policy of
+:mod:`relay_gym.training.policies`) to them: maximum likelihood of the baseline's actions for the
+actor, the returns for the critic, so that the first RL updates start from a policy that already
+delivers and a value function that already knows what delivering is worth.
+
+Actions in the learner's format (SPEC.md, "Actions"): continuous actions are the baseline's own
+(in [-1, 1]); discrete ones are the nearest of the 9 motions (stay when the baseline moves less
+than half of sigma_p, else the direction closest to its motion) and, when directional, the
+antenna index of the sign of its turn (|turn| below a third of sigma_phi is "keep").
+
+The demonstrations are training data from the training distribution (C_time and seed of the
+training run): never the fixed evaluation states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from relay_gym.baseline.policy import BaselinePolicy
+from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.engine import RelayEngine
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.core.observation_spec import ObservationSpec
+
+
+@dataclass(frozen=True)
+class Demonstrations:
+    """Rows of (drone, step): ``obs`` (N, D) float32, ``actions`` (N, d) float32 (continuous) or
+    (N,) int64 (discrete), ``returns`` (N,) the team's discounted return from that step on."""
+
+    obs: np.ndarray
+    actions: np.ndarray
+    returns: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.obs.shape[0])
+
+
+def discrete_actions(config: RelayConfig, actions: np.ndarray) -> np.ndarray:
+    """(n, K) discrete action indices nearest to continuous actions (n, K, 2 or 3) in [-1, 1]
+    (module docstring): motion m (0 = stay, m >= 1 at angle 2 pi (m - 1) / 8), times 3 plus the
+    antenna index when directional."""
+    a = np.asarray(actions, dtype=np.float64)
+    norm = np.hypot(a[..., 0], a[..., 1])
+    sector = np.round(np.arctan2(a[..., 1], a[..., 0]) / (np.pi / 4)).astype(np.int64) % 8
+    motion = np.where(norm < 0.5, 0, sector + 1)
+    if not config.directional:
+        return motion
+    antenna = np.where(a[..., 2] > 1 / 3, 2, np.where(a[..., 2] < -1 / 3, 0, 1))
+    return 3 * motion + antenna
+
+
+def baseline_demonstrations(
+    config: RelayConfig, spec: ObservationSpec, n_states: int, seed: int
+) -> Demonstrations:
+    """Play the baseline from ``n_states`` states drawn with ``seed`` and record every drone's
+    (observation, action, team return to go) at every step of every active game."""
+    if spec.view != "slot":
+        raise ValueError(f"baseline_demonstrations: view {spec.view!r}; allowed: 'slot'")
+    if n_states < 1:
+        raise ValueError(f"baseline_demonstrations: n_states {n_states}; allowed: >= 1")
+    engine = RelayEngine(config, n_states)
+    engine.reset(sample_initial_states(config, n_states, np.random.default_rng(seed)))
+    policy = BaselinePolicy(config)
+    policy.reset_batch(engine, np.arange(n_states))
+    obs, acts, rewards, games = [], [], [], []
+    K = config.n_agents
+    decoder = ActionDecoder(config, "continuous", name="baseline actions")
+    while engine.active.any():
+        active = np.flatnonzero(engine.active)
+        raw = np.asarray(policy.act_batch(engine), dtype=np.float64)  # (n, K, d) in [-1, 1]
+        obs.append(spec.observe(engine, active))  # (m, K, D)
+        acts.append(raw[active])
+        rewards.append(engine.step(*decoder.decode(raw, n_states)).reward[active])
+        games.append(active)
+    # team return to go per (game, step): G_t = r_t + gamma G_{t+1}, backwards over each game
+    steps = len(rewards)
+    reward_table = np.zeros((steps, n_states))
+    for t in range(steps):
+        reward_table[t, games[t]] = rewards[t]
+    to_go = np.zeros((steps + 1, n_states))
+    for t in range(steps - 1, -1, -1):
+        to_go[t] = reward_table[t] + config.gamma * to_go[t + 1]
+    returns = np.concatenate([np.repeat(to_go[t, games[t]], K) for t in range(steps)])
+    all_obs = np.concatenate([o.reshape(-1, o.shape[-1]) for o in obs]).astype(np.float32)
+    cont = np.concatenate([a.reshape(-1, a.shape[-1]) for a in acts])
+    if spec.action_type == "discrete":
+        actions = discrete_actions(config, cont[:, None, :])[:, 0].astype(np.int64)
+    else:
+        actions = np.clip(cont, -1.0, 1.0).astype(np.float32)
+    return Demonstrations(all_obs, actions, returns.astype(np.float32))
+
+
+def pretrain_actor_critic(
+    policy: Any,
+    demos: Demonstrations,
+    epochs: int = 10,
+    batch_size: int = 4096,
+    learning_rate: float = 1e-3,
+    value_weight: float = 0.5,
+    seed: int = 0,
+    log_std: float | None = -1.0,
+) -> dict[str, float]:
+    """Fit an SB3 ``ActorCriticPolicy`` to ``demos``: minimise ``-log pi(a | o) + value_weight *
+    (V(o) - G)^2`` over ``epochs`` passes in shuffled minibatches (Adam). For a Gaussian actor
+    ``log_std`` (if not None) resets the log standard deviation afterwards, so that RL still
+    explores. Returns the last epoch's mean losses (``actor``, ``critic``)."""
+    import torch as th
+
+    gen = th.Generator().manual_seed(seed)
+    device = policy.device
+    obs = th.as_tensor(demos.obs, device=device)
+    acts = th.as_tensor(demos.actions, device=device)
+    rets = th.as_tensor(demos.returns, device=device)
+    optimiser = th.optim.Adam(policy.parameters(), lr=learning_rate)
+    policy.set_training_mode(True)
+    n = len(demos)
+    losses = {"actor": float("nan"), "critic": float("nan")}
+    for _ in range(epochs):
+        order = th.randperm(n, generator=gen)
+        sums, batches = np.zeros(2), 0
+        for start in range(0, n, batch_size):
+            idx = order[start : start + batch_size]
+            values, log_prob, _ = policy.evaluate_actions(obs[idx], acts[idx])
+            actor = -log_prob.mean()
+            critic = th.nn.functional.mse_loss(values.flatten(), rets[idx])
+            loss = actor + value_weight * critic
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            sums += (float(actor.detach()), float(critic.detach()))
+            batches += 1
+        losses = {"actor": sums[0] / batches, "critic": sums[1] / batches}
+    if log_std is not None and hasattr(policy, "log_std"):
+        with th.no_grad():
+            policy.log_std.fill_(log_std)
+    policy.set_training_mode(False)
+    return losses

@@ -1,0 +1,68 @@
+"""The baseline warm start (relay_gym.training.imitation): demonstrations and pretraining."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from relay_gym.baseline import BaselinePolicy
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.core.observation_spec import ObservationSpec
+from relay_gym.core.rollout import rollout
+from relay_gym.training.imitation import (
+    baseline_demonstrations,
+    discrete_actions,
+    pretrain_actor_critic,
+)
+
+
+def test_discrete_actions_by_hand() -> None:
+    iso = RelayConfig(n_agents=1)
+    # SPEC.md: m = 0 stays, m >= 1 moves at angle 2 pi (m - 1) / 8
+    a = np.array([[[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.3, 0.0], [0.7, -0.7], [-0.6, -0.61]]])
+    assert discrete_actions(iso, a).tolist() == [[1, 3, 5, 0, 8, 6]]
+    dirc = RelayConfig(n_agents=1, directional=True)
+    # 3 m + n, antenna n = 0, 1, 2 for -sigma_phi, 0, +sigma_phi
+    b = np.array([[[1.0, 0.0, 0.9], [0.0, 0.0, -0.5], [0.0, -1.0, 0.1]]])
+    assert discrete_actions(dirc, b).tolist() == [[3 * 1 + 2, 0 * 3 + 0, 3 * 7 + 1]]
+
+
+@pytest.mark.parametrize("action_type", ["continuous", "discrete"])
+def test_demonstrations_are_the_baseline_episodes(action_type: str) -> None:
+    cfg = RelayConfig(n_agents=2, jammer=True, horizon_factor=1.0)
+    spec = ObservationSpec("slot", "local", True, action_type)
+    demos = baseline_demonstrations(cfg, spec, 6, seed=5)
+    states = sample_initial_states(cfg, 6, np.random.default_rng(5))  # what seed=5 draws
+    played = rollout(BaselinePolicy(cfg), cfg, states)
+    # one row per drone and step of every game until its end: K * sum of the episode lengths
+    assert len(demos) == 2 * int(played["T_del"].sum())
+    assert demos.obs.shape == (len(demos), spec.size(cfg))
+    # the first rows (step 0, both drones of each game) carry the return of the whole episode,
+    # which SPEC.md makes equal to V
+    first = demos.returns[: 2 * 6].reshape(6, 2)
+    np.testing.assert_allclose(first[:, 0], played["V"], rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(first[:, 0], first[:, 1])
+    if action_type == "continuous":
+        assert demos.actions.shape == (len(demos), 2) and np.abs(demos.actions).max() <= 1.0
+    else:
+        assert demos.actions.dtype == np.int64 and set(demos.actions.tolist()) <= set(range(9))
+
+
+def test_pretraining_moves_the_policy_to_the_demonstrations() -> None:
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    from relay_gym.envs.sb3_vec_env import slot_vec_env
+
+    cfg = RelayConfig(n_agents=1, horizon_factor=1.0)
+    venv = slot_vec_env(4, config=cfg, action_type="discrete", seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=8, batch_size=32, device="cpu", seed=0,
+                policy_kwargs={"net_arch": [32]})  # fmt: skip
+    demos = baseline_demonstrations(cfg, venv.observation_spec, 30, seed=1)
+    before = (model.predict(demos.obs, deterministic=True)[0] == demos.actions).mean()
+    losses = pretrain_actor_critic(model.policy, demos, epochs=150, batch_size=256)
+    after = (model.predict(demos.obs, deterministic=True)[0] == demos.actions).mean()
+    # 9 actions: an untrained policy agrees about 1/9 of the time; imitation makes it most
+    assert after > 0.7 > before
+    assert losses["actor"] < np.log(9)

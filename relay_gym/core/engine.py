@@ -24,6 +24,7 @@ nothing and gives reward 0 (the absorbing end; a delivered game's w still goes 1
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,7 +150,10 @@ class RelayEngine:
         return ~self.active
 
     def step(
-        self, dp: np.ndarray, dphi: np.ndarray | None = None, rng: np.random.Generator | None = None
+        self,
+        dp: np.ndarray,
+        dphi: np.ndarray | None = None,
+        rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
     ) -> StepResult:
         """Advance every game by one step.
 
@@ -158,7 +162,10 @@ class RelayEngine:
                 sigma_p when longer.
             dphi: (n, K) requested antenna turns in radians, clipped to [-sigma_phi, sigma_phi];
                 ignored (taken as 0) in isotropic scenarios. None means no turn.
-            rng: generator for the optional transition noise (needed only when it is on).
+            rng: generator for the optional transition noise (needed only when it is on): one
+                for the whole batch, or a sequence of ``n`` (game g draws its position noise
+                (K, 2), then its antenna noise (K,), from ``rng[g]``, and only while active: the
+                draws of a batch of one, so game g plays as a single env with that generator).
 
         Raises:
             ValueError: for a wrong shape or a non-finite value; the state is then unchanged.
@@ -277,10 +284,27 @@ class RelayEngine:
         sending[:, 1:, 0] = holders
         return (ok & sending).any(axis=1)
 
-    def _add_noise(self, active: np.ndarray, rng: np.random.Generator | None) -> None:
+    def _add_noise(
+        self,
+        active: np.ndarray,
+        rng: np.random.Generator | Sequence[np.random.Generator] | None,
+    ) -> None:
         if rng is None:
             raise ValueError("RelayEngine.step: transition noise is on, so an rng is required")
         cfg = self.config
+        if not isinstance(rng, np.random.Generator):
+            if len(rng) != self.n_envs:
+                raise ValueError(
+                    f"RelayEngine.step: got {len(rng)} generators for {self.n_envs} games"
+                )
+            K = self.n_agents
+            for g in np.flatnonzero(active).tolist():
+                if cfg.noise_pos > 0:
+                    self.pos[g] += rng[g].normal(0.0, cfg.noise_pos, (K, 2))
+                if cfg.noise_phi > 0 and cfg.directional:
+                    noise = rng[g].normal(0.0, cfg.noise_phi, K)
+                    self.phi[g] = np.mod(self.phi[g] + noise, 2 * np.pi)
+            return
         if cfg.noise_pos > 0:
             self.pos += rng.normal(0.0, cfg.noise_pos, self.pos.shape) * active[:, None, None]
         if cfg.noise_phi > 0 and cfg.directional:

@@ -11,17 +11,16 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from relay_gym.core.actions import ActionDecoder, check_action_type, joint_action_space
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.engine import RelayEngine
+from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES, RelayEngine
 from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
 from relay_gym.core.observations import global_state, global_state_size
 from relay_gym.envs.env import check_reset_options
-from relay_gym.envs.seeding import GameGenerators
+from relay_gym.envs.seeding import GameGenerators, check_seed
 from relay_gym.envs.view_config import config_from_kwargs
 
 AUTORESET_MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
@@ -38,11 +37,19 @@ class RelayVectorEnv(VectorEnv):
             ``info["final_obs"]`` and ``info["final_info"]``).
         The other arguments are those of :class:`RelayEnv` (render_mode is not supported).
 
-    Infos follow Gymnasium's vector convention: ``info["holders"]`` (num_envs, K),
-    ``info["delivered"]`` (num_envs,), and at the steps where games end
-    ``info["episode_metrics"]`` (a dict of arrays) with the mask ``info["_episode_metrics"]``.
-    ``reset(options=...)`` takes ``"state"`` (one explicit state for every reset game, or a list of
-    one per game) and ``"reset_mask"`` (reset only these games).
+    Step for step this is ``gymnasium.vector.SyncVectorEnv`` over ``num_envs`` RelayEnv (the
+    test ``tests/test_vector_env_sync.py`` runs both side by side): the same observations,
+    rewards, terminated, truncated and infos, batched as SyncVectorEnv batches them
+    (``info["holders"]`` (num_envs, K), ``info["delivered"]`` (num_envs,), each with its mask
+    ``_holders`` / ``_delivered``; at the steps where games end ``episode_metrics``, a dict of
+    arrays zero outside the mask ``_episode_metrics``). On a next-step autoreset step a game
+    reports its reset (reward 0, its new episode's holders); in same-step mode the ended games'
+    last observation and info are in ``info["final_obs"]`` (an object array, None elsewhere) and
+    ``info["final_info"]`` (with their ``episode_metrics``), and the top-level info is the reset's.
+    Game i has its own generator, for its initial states and its transition noise, seeded
+    seed + i. ``reset(options=...)`` takes ``"state"`` (one explicit state for every reset game,
+    or a list of one per game) and ``"reset_mask"`` (reset only these games; a seed then reseeds
+    only them). Every argument of ``reset`` is checked before any game changes.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -89,12 +96,42 @@ class RelayVectorEnv(VectorEnv):
         self._started = False
 
     # ------------------------------------------------------------------ seeding and reset
-    def _seed(self, seed: int | Sequence[int | None] | None) -> None:
+    def _seeds(self, seed: object) -> list[int | None] | None:
+        """Every game's seed (None: keep its generator), checked before anything changes: an
+        integer s gives game i the seed s + i, a sequence gives one per game."""
+        n = self.num_envs
         if seed is None:
-            return
-        self._games.seed(seed)
-        first = seed if isinstance(seed, (int, np.integer)) else list(seed)[0]
-        self._np_random, self._np_random_seed = seeding.np_random(first)
+            return None
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            base = check_seed(seed, "RelayVectorEnv.reset seed")
+            return [base + i for i in range(n)]  # type: ignore[operator]
+        if not isinstance(seed, (list, tuple, np.ndarray)):
+            raise ValueError(
+                f"RelayVectorEnv.reset seed: got {seed!r}; allowed: None, an integer >= 0 (game i "
+                f"is seeded seed + i) or a list of {n} integers >= 0 or None (one per game)"
+            )
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(
+                f"RelayVectorEnv.reset seed: got a list of {len(seeds)} seeds; expected {n} "
+                "(one per game)"
+            )
+        return [check_seed(s, f"RelayVectorEnv.reset seed[{i}]") for i, s in enumerate(seeds)]
+
+    def _reset_index(self, mask: object) -> np.ndarray:
+        if mask is None:
+            return np.arange(self.num_envs)
+        mask = np.asarray(mask)
+        if mask.dtype != bool or mask.shape != (self.num_envs,):
+            raise ValueError(
+                f"reset options['reset_mask']: got {mask.dtype} {mask.shape}; "
+                f"expected a bool array of shape ({self.num_envs},)"
+            )
+        if not mask.any():
+            raise ValueError(
+                "reset options['reset_mask']: all False; it must select at least one game"
+            )
+        return np.flatnonzero(mask)
 
     def _sample(self, index: np.ndarray) -> InitialStates:
         """One fresh initial state for each game in ``index``, from that game's own generator."""
@@ -109,7 +146,13 @@ class RelayVectorEnv(VectorEnv):
                 f"reset options['state']: got {type(state).__name__}; expected a dict or a list of "
                 f"{len(index)} dicts (one per reset game)"
             )
-        return InitialStates.concatenate([initial_state_from_dict(self.config, s) for s in state])
+        parts = []
+        for j, s in enumerate(state):
+            try:
+                parts.append(initial_state_from_dict(self.config, s))
+            except ValueError as exc:
+                raise ValueError(f"reset options['state'][{j}]: {exc}") from None
+        return InitialStates.concatenate(parts)
 
     def reset(
         self,
@@ -117,28 +160,25 @@ class RelayVectorEnv(VectorEnv):
         seed: int | Sequence[int | None] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every game, or those of ``options["reset_mask"]``; as SyncVectorEnv over RelayEnv,
+        a seed reseeds only the games that are reset (game i: seed + i, or seed[i]). Every
+        argument is checked before any game changes."""
         options = check_reset_options(options)
-        mask = options.get("reset_mask")
-        if mask is None:
-            index = np.arange(self.num_envs)
-        else:
-            mask = np.asarray(mask)
-            if mask.dtype != bool or mask.shape != (self.num_envs,):
-                raise ValueError(
-                    f"reset options['reset_mask']: got {mask.dtype} {mask.shape}; "
-                    f"expected a bool array of shape ({self.num_envs},)"
-                )
-            index = np.flatnonzero(mask)
+        index = self._reset_index(options.get("reset_mask"))
+        seeds = self._seeds(seed)
+        states = None
         if options.get("state") is not None:
-            states = self._explicit(options["state"], index)  # validated before any change
-            self._seed(seed)
-        else:
-            self._seed(seed)
+            states = self._explicit(options["state"], index)
+        if seeds is not None:
+            self._games.seed([seeds[g] for g in index.tolist()], index)
+        if states is None:
             states = self._sample(index)
         self.engine.reset(states, index)
         self._needs_reset[index] = False
         self._started = True
-        return global_state(self.engine), self._step_info()
+        mask = np.zeros(self.num_envs, dtype=bool)
+        mask[index] = True
+        return global_state(self.engine), self._info(mask)
 
     # ------------------------------------------------------------------ step
     def step(
@@ -153,49 +193,59 @@ class RelayVectorEnv(VectorEnv):
 
     def _step_next_step(self, dp: np.ndarray, dphi: np.ndarray | None):
         restart = np.flatnonzero(self._needs_reset)
-        result = self.engine.step(dp, dphi, rng=self._np_random)  # restarting games are inactive
+        # restarting games are inactive in the engine: they neither move nor draw noise
+        result = self.engine.step(dp, dphi, rng=self._games.rngs)
         ended = result.terminated | result.truncated
-        info = self._step_info()
-        if ended.any():
-            self._add_metrics(info, ended)
+        metrics = self._metrics(ended) if ended.any() else None
         if restart.size:
             self.engine.reset(self._sample(restart), restart)
+        info = self._info(np.ones(self.num_envs, dtype=bool))  # a restarted game: its reset info
+        if metrics is not None:
+            info["episode_metrics"], info["_episode_metrics"] = metrics, ended.copy()
         self._needs_reset = ended
         reward = result.reward.copy()
         reward[restart] = 0.0
         return global_state(self.engine), reward, result.terminated, result.truncated, info
 
     def _step_same_step(self, dp: np.ndarray, dphi: np.ndarray | None):
-        result = self.engine.step(dp, dphi, rng=self._np_random)
+        result = self.engine.step(dp, dphi, rng=self._games.rngs)
         ended = result.terminated | result.truncated
-        info = self._step_info()
-        obs = global_state(self.engine)
+        final = None
         if ended.any():
-            final_info = self._step_info()
-            self._add_metrics(final_info, ended)
-            self._add_metrics(info, ended)
-            info["final_obs"] = np.where(ended[:, None], obs, np.nan).astype(np.float32)
-            info["_final_obs"] = ended.copy()
-            info["final_info"] = final_info
-            info["_final_info"] = ended.copy()
+            last = global_state(self.engine)  # (n, D): the ended games' final observations
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for g in np.flatnonzero(ended).tolist():
+                final_obs[g] = last[g].copy()
+            final_info = self._info(ended)
+            final_info["episode_metrics"] = self._metrics(ended)
+            final_info["_episode_metrics"] = ended.copy()
+            final = (final_obs, final_info)
             restart = np.flatnonzero(ended)
             self.engine.reset(self._sample(restart), restart)
-            obs = global_state(self.engine)
-        return obs, result.reward, result.terminated, result.truncated, info
+        info = self._info(np.ones(self.num_envs, dtype=bool))  # an ended game: its reset info
+        if final is not None:
+            info["final_obs"], info["_final_obs"] = final[0], ended.copy()
+            info["final_info"], info["_final_info"] = final[1], ended.copy()
+        return global_state(self.engine), result.reward, result.terminated, result.truncated, info
 
     # ------------------------------------------------------------------ infos
-    def _step_info(self) -> dict[str, Any]:
-        n = self.num_envs
-        every = np.ones(n, dtype=bool)
-        return {
-            "holders": self.engine.holds.copy(),
-            "_holders": every,
-            "delivered": self.engine.w >= 1,
-            "_delivered": every.copy(),
-        }
+    def _info(self, mask: np.ndarray) -> dict[str, Any]:
+        """RelayEnv's info of the games in ``mask``, batched as SyncVectorEnv batches infos:
+        ``holders`` (num_envs, K) and ``delivered`` (num_envs,), False outside the mask, each
+        with its mask under ``_holders`` / ``_delivered``."""
+        holders = np.zeros((self.num_envs, self.engine.n_agents), dtype=bool)
+        holders[mask] = self.engine.holds[mask]
+        delivered = np.zeros(self.num_envs, dtype=bool)
+        delivered[mask] = self.engine.w[mask] >= 1
+        return {"holders": holders, "_holders": mask.copy(), "delivered": delivered,
+                "_delivered": mask.copy()}  # fmt: skip
 
-    def _add_metrics(self, info: dict[str, Any], ended: np.ndarray) -> None:
+    def _metrics(self, ended: np.ndarray) -> dict[str, np.ndarray]:
+        """The episode metrics of the ended games (zero elsewhere), each with its mask."""
         metrics = self.engine.episode_metrics()
-        info["episode_metrics"] = {key: value for key, value in metrics.items()}
-        info["episode_metrics"].update({f"_{key}": ended.copy() for key in metrics})
-        info["_episode_metrics"] = ended.copy()
+        out: dict[str, np.ndarray] = {}
+        for name in METRIC_NAMES:
+            column = np.zeros(self.num_envs, dtype=METRIC_TYPES[name])
+            column[ended] = metrics[name][ended]
+            out[name], out[f"_{name}"] = column, ended.copy()
+        return out

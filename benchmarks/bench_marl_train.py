@@ -1,0 +1,159 @@
+"""Training throughput of BenchMARL on the relay game, learner included (issue 11).
+
+    .venv/bin/python benchmarks/bench_marl_train.py [--algos mappo maddpg] [--agents 3 5 9]
+        [--iters 3] [--pettingzoo] [--threads 1]
+
+For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
+(``relay_gym/training/conf/marl/<algo>.yaml``: 6,000 frames per iteration from 60 games, the
+algorithm's updates), on the native batched TorchRL env (:class:`RelayTorchEnv`), scenario iso.
+A BenchMARL callback stamps the end of every iteration (collection + training); the first
+iteration (warm-up) is dropped and the table gives frames/s (game steps/s: one step of one game,
+all K drones) and agent-steps/s (frames x K) over the others, with both medians per iteration
+and the mean over all timed iterations, and frames per CPU-second of this process over the same
+iterations (what one idle core would give; the wall-clock figures depend on what else runs).
+
+``--pettingzoo`` adds the PettingZoo route for comparison: the same experiment on TorchRL's
+``PettingZooWrapper`` around ``relay_gym.parallel_env`` (one game per env, BenchMARL's
+``SerialEnv`` of 60 of them), MAPPO only and K = 3 by default (it is slow).
+Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from benchmarl.experiment import Experiment
+from benchmarl.experiment.callback import Callback
+from torchrl.data import Composite
+
+from relay_gym.training import marl
+from relay_gym.training.benchmarl_task import RelayTaskClass, task_game
+from relay_gym.training.settings import COMMON_DEFAULTS, deep_merge
+
+
+class Stamps(Callback):
+    """Time of the end of every iteration (after training)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.t: list[float] = []
+        self.cpu: list[float] = []
+
+    def on_train_end(self, training_td, group):  # noqa: ANN001
+        self.t.append(time.perf_counter())
+        self.cpu.append(time.process_time())
+
+
+class PettingZooRouteTask(RelayTaskClass):
+    """The same relay task through TorchRL's PettingZooWrapper (one game per env)."""
+
+    def get_env_fun(self, num_envs, continuous_actions, seed, device):  # noqa: ANN001
+        from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+
+        from relay_gym.envs.pettingzoo_env import RelayParallelEnv
+
+        game, observation, _ = task_game(self.name, dict(self.config))
+        action_type = "continuous" if continuous_actions else "discrete"
+        names = [f"drone_{k}" for k in range(game.n_agents)]
+
+        def make():
+            env = RelayParallelEnv(config=game, action_type=action_type, observation=observation)
+            return PettingZooWrapper(env, categorical_actions=True, return_state=True,
+                                     group_map={"agents": names}, seed=seed, device=device)
+
+        return make
+
+    def max_steps(self, env):  # noqa: ANN001
+        game, _, _ = task_game(self.name, dict(self.config))
+        return game.max_steps
+
+    def group_map(self, env):  # noqa: ANN001
+        return env.group_map
+
+    def observation_spec(self, env):  # noqa: ANN001
+        spec = env.observation_spec.clone()
+        for key in list(spec["agents"].keys()):
+            if key != "observation":
+                del spec["agents", key]
+        for key in list(spec.keys()):
+            if key != "agents":
+                del spec[key]
+        return spec
+
+    def state_spec(self, env):  # noqa: ANN001
+        return Composite({"state": env.observation_spec["state"].clone()})
+
+    def action_spec(self, env):  # noqa: ANN001
+        return env.full_action_spec
+
+    @staticmethod
+    def log_info(batch):  # noqa: ANN001
+        return {}
+
+
+def measure(algo: str, K: int, iters: int, pettingzoo: bool) -> dict[str, float]:
+    """Frames/s of ``iters`` timed iterations (after one warm-up) of ``algo`` at K drones."""
+    settings = deep_merge(COMMON_DEFAULTS, copy.deepcopy(marl.MARL_DEFAULTS[algo]))
+    batch = int(settings["hyperparams"]["frames_per_batch"])
+    settings.update(algo=algo, scenario="iso", agents=K, steps=batch * (iters + 1), seed=0)
+    settings["checkpoint_every"] = 10**12
+    task = marl.make_task(settings)
+    if pettingzoo:
+        task = PettingZooRouteTask(task.name, task.config)
+    algo_cfg = marl._algorithm_config(algo, dict(settings["hyperparams"].get("algorithm", {})))
+    with tempfile.TemporaryDirectory() as tmp:
+        exp_cfg = marl.experiment_config(settings, Path(tmp), algo_cfg.on_policy())
+        exp_cfg.checkpoint_at_end = False
+        exp_cfg.save_folder = tmp
+        model_cfg = marl._model_config(dict(settings["hyperparams"].get("model", {})))
+        stamps = Stamps()
+        exp = Experiment(task=task, algorithm_config=algo_cfg, model_config=model_cfg,
+                         critic_model_config=copy.deepcopy(model_cfg), seed=0, config=exp_cfg,
+                         callbacks=[stamps])  # fmt: skip
+        with marl._quiet_benchmarl_bar():
+            exp.run()
+    dt = np.diff(np.asarray(stamps.t))  # seconds of iterations 2 .. iters + 1
+    cpu = np.diff(np.asarray(stamps.cpu))  # CPU seconds of this process, same iterations
+    return {
+        "median_fps": batch / float(np.median(dt)),
+        "mean_fps": batch * len(dt) / float(dt.sum()),
+        "cpu_fps": batch * len(cpu) / float(cpu.sum()),
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--algos", nargs="+", default=["mappo", "maddpg"], choices=marl.MARL_ALGOS)
+    p.add_argument("--agents", nargs="+", type=int, default=[3, 5, 9])
+    p.add_argument("--iters", type=int, default=3, help="timed iterations (after one warm-up)")
+    p.add_argument("--pettingzoo", action="store_true", help="add the PettingZoo route rows")
+    p.add_argument("--pettingzoo-agents", nargs="+", type=int, default=[3])
+    p.add_argument("--threads", type=int, default=1, help="torch threads (relay-train uses 1)")
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    rows = []
+    for algo in args.algos:
+        for K in args.agents:
+            rows.append(("native", algo, K, measure(algo, K, args.iters, pettingzoo=False)))
+    if args.pettingzoo:
+        for K in args.pettingzoo_agents:
+            rows.append(("pettingzoo", "mappo", K, measure("mappo", K, 1, pettingzoo=True)))
+    print(f"torch threads: {args.threads}; frames per iteration: 6,000 from 60 games; "
+          f"timed iterations: {args.iters} (PettingZoo: 1) after one warm-up")  # fmt: skip
+    print()
+    print("| route | algorithm | K | frames/s (median it.) | frames/s (mean) | agent-steps/s "
+          "| frames per CPU-second |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for route, algo, K, m in rows:
+        print(f"| {route} | {algo} | {K} | {m['median_fps']:,.0f} | {m['mean_fps']:,.0f} | "
+              f"{m['mean_fps'] * K:,.0f} | {m['cpu_fps']:,.0f} |")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -10,7 +10,8 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip
 	# torch first and pinned: that CPU wheel is on this machine's disk (any other pulls CUDA).
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e ".[dev,sb3,marl,benchmarl]"
+	$(PY) -m pip install -q -e ".[dev,sb3,marl,benchmarl,zoo]"
+	$(PY) -m pip install -q --no-deps rl_zoo3==2.9.2
 	# BenchMARL without its declared deps (torchvision, av): the rest are in the benchmarl extra.
 	$(PY) -m pip install -q --no-deps benchmarl==1.5.2
 	touch $(STAMP)

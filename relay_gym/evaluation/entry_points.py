@@ -31,12 +31,14 @@ def policy_kind(name: str) -> str:
     """Which kind of policy a ``--policy`` name denotes, by its form alone: ``"sb3 model"`` (a
     name ending in ``.zip``), ``"entry point"`` (containing ``:``) or ``"registered"`` (a name of
     the harness's registry), or ``"torch model"`` (a TorchRL actor: a ``.pt`` file, or a
-    relay-train run folder holding ``final_model.pt``). The one place that tells them apart."""
+    relay-train run folder holding ``final_model.pt``; a run folder holding ``final_model.zip`` is
+an ``"sb3 model"``). The one place that tells them apart."""
+    from relay_gym.evaluation.sb3_models import is_sb3_run_folder
     from relay_gym.evaluation.torch_models import is_torch_model_path
 
     if is_torch_model_path(name):
         return "torch model"
-    if name.endswith(".zip"):
+    if name.endswith(".zip") or is_sb3_run_folder(name):
         return "sb3 model"
     if ":" in name:
         return "entry point"

@@ -23,9 +23,12 @@ out; ``observation`` is then "global").
 Playing
 -------
 :func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
-SAC, TD3, DDPG, DQN) and returns an :class:`SB3Policy`. Each step it builds, for every game
-still active, exactly the observation the model was trained on, from the engine's state with
-:mod:`relay_gym.core.observations`, and calls ``model.predict`` once for the whole batch.
+SAC, TD3, DDPG, DQN, or the sb3-contrib ones of :data:`CONTRIB_ALGORITHMS` when sb3-contrib is
+installed) and returns an :class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO).
+A path may be a relay-train run folder: its ``final_model.zip`` is played. Each step it builds,
+for every game still active, exactly the observation the model was trained on, from the
+engine's state with :mod:`relay_gym.core.observations`, and calls ``model.predict`` once for
+the whole batch.
 
 K and scenario
 --------------
@@ -60,12 +63,26 @@ META_VERSION = 1
 VIEWS = ("slot", "game")
 #: SB3 algorithm classes by the name saved in the metadata.
 ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG", "DQN")
+#: sb3-contrib classes the harness plays when sb3-contrib is installed (RecurrentPPO carries its
+#: LSTM state through each episode: :class:`RecurrentSB3Policy`).
+CONTRIB_ALGORITHMS = ("TQC", "RecurrentPPO", "TRPO", "QRDQN", "ARS", "CrossQ")
+#: The model of a ``relay-train`` run folder that ``--policy RUN_DIR`` plays.
+RUN_MODEL = "final_model.zip"
 
 
 def model_path(path: str | os.PathLike) -> Path:
-    """The ``.zip`` path of a model path given with or without the suffix."""
+    """The ``.zip`` path of a model path given with or without the suffix, or of a relay-train
+    run folder (its ``final_model.zip``)."""
     p = Path(path)
+    if is_sb3_run_folder(p):
+        return p / RUN_MODEL
     return p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
+
+
+def is_sb3_run_folder(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a relay-train run folder with an SB3 ``final_model.zip``."""
+    p = Path(path)
+    return p.is_dir() and (p / RUN_MODEL).is_file()
 
 
 def meta_path(path: str | os.PathLike) -> Path:
@@ -115,9 +132,10 @@ def save_sb3_model(
     if spec.view == "agent":
         raise ValueError("save_sb3_model: SB3 models use the 'slot' or 'game' view, not 'agent'")
     algorithm = type(model).__name__
-    if algorithm not in ALGORITHMS:
+    if algorithm not in ALGORITHMS + CONTRIB_ALGORITHMS:
         raise ValueError(
-            f"save_sb3_model: model is a {algorithm}; allowed: {', '.join(ALGORITHMS)}"
+            f"save_sb3_model: model is a {algorithm}; allowed: "
+            f"{', '.join(ALGORITHMS + CONTRIB_ALGORITHMS)}"
         )
     dim = spec.size(config)
     shape = tuple(model.observation_space.shape)
@@ -169,9 +187,10 @@ def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
                            "with_global_state", "action_type") if k not in meta]  # fmt: skip
     if missing:
         raise ValueError(f"{str(mp)!r}: missing fields {missing}")
-    if meta["algorithm"] not in ALGORITHMS:
+    if meta["algorithm"] not in ALGORITHMS + CONTRIB_ALGORITHMS:
         raise ValueError(
-            f"{str(mp)!r}: algorithm {meta['algorithm']!r}; allowed: {', '.join(ALGORITHMS)}"
+            f"{str(mp)!r}: algorithm {meta['algorithm']!r}; allowed: "
+            f"{', '.join(ALGORITHMS + CONTRIB_ALGORITHMS)}"
         )
     try:
         spec = ObservationSpec.from_dict(meta)
@@ -276,10 +295,80 @@ class SB3Policy:
         return out
 
 
+class RecurrentSB3Policy(SB3Policy):
+    """An sb3-contrib ``RecurrentPPO`` model: its LSTM state is carried from step to step of
+    each episode, one state per slot (drone of a game in the slot view, game in the game
+    view), and restarted at each game's reset."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._state: tuple[np.ndarray, np.ndarray] | None = None
+        self._start = np.zeros(0, dtype=bool)
+        self._spg = self.config.n_agents if self.view == "slot" else 1
+
+    def _rows(self, games: np.ndarray) -> np.ndarray:
+        return (np.asarray(games)[:, None] * self._spg + np.arange(self._spg)).reshape(-1)
+
+    def reset_batch(self, engine: RelayEngine, index: np.ndarray) -> None:
+        """Zero the LSTM state of the games at ``index`` and mark their next step a start."""
+        rows = engine.n_envs * self._spg
+        if self._state is None or self._state[0].shape[1] != rows:
+            shape = self.model.policy.lstm_hidden_state_shape  # (layers, 1, hidden)
+            zeros = np.zeros((shape[0], rows, shape[2]), dtype=np.float32)
+            self._state = (zeros, zeros.copy())
+            self._start = np.ones(rows, dtype=bool)
+        r = self._rows(np.arange(engine.n_envs)[index])
+        self._state[0][:, r] = 0.0
+        self._state[1][:, r] = 0.0
+        self._start[r] = True
+
+    def _predict_rows(self, obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        assert self._state is not None
+        state = (self._state[0][:, rows], self._state[1][:, rows])
+        kwargs = {"state": state, "episode_start": self._start[rows]}
+        if self.deterministic:
+            actions, new = self.model.predict(obs, deterministic=True, **kwargs)
+        else:
+            import torch
+
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(int(self._rng.integers(0, 2**63 - 1)))
+                actions, new = self.model.predict(obs, deterministic=False, **kwargs)
+        self._state[0][:, rows], self._state[1][:, rows] = new[0], new[1]
+        self._start[rows] = False
+        return actions
+
+    def act_batch(self, engine: RelayEngine) -> np.ndarray:
+        """Joint actions as :meth:`SB3Policy.act_batch`, with the LSTM state carried."""
+        n, K = engine.n_envs, engine.n_agents
+        if self._state is None:
+            self.reset_batch(engine, np.arange(n))
+        active = np.flatnonzero(engine.active)
+        if self.action_type == "continuous":
+            out = np.zeros((n, K, self.config.action_dim))
+        else:
+            out = np.zeros((n, K), dtype=np.int64)
+        if active.shape[0] == 0:
+            return out
+        obs = self.observations(engine, active)
+        actions = np.asarray(self._predict_rows(obs, self._rows(active)))
+        out[active] = actions.reshape((active.shape[0],) + out.shape[1:])
+        return out
+
+
 def _algorithm_class(name: str) -> Any:
     import stable_baselines3
 
-    return getattr(stable_baselines3, name)
+    if hasattr(stable_baselines3, name):
+        return getattr(stable_baselines3, name)
+    try:
+        import sb3_contrib
+    except ImportError:
+        raise ValueError(
+            f"SB3 model: algorithm {name!r} is from sb3-contrib, which is not installed "
+            "(pip install sb3-contrib)"
+        ) from None
+    return getattr(sb3_contrib, name)
 
 
 def load_sb3_policy(
@@ -303,4 +392,5 @@ def load_sb3_policy(
         config = trained_config(meta)
     name = f"model {str(zip_path)!r}"
     model = _algorithm_class(meta["algorithm"]).load(str(zip_path), device=device)
-    return SB3Policy(model, meta, config, deterministic=deterministic, seed=seed, name=name)
+    cls = RecurrentSB3Policy if meta["algorithm"] == "RecurrentPPO" else SB3Policy
+    return cls(model, meta, config, deterministic=deterministic, seed=seed, name=name)

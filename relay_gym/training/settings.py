@@ -210,3 +210,6 @@ def check_settings(s: Mapping[str, Any]) -> None:
         raise ValueError(f"eval.n_states: got {ev.get('n_states')!r}; allowed: an integer >= 0")
     if not isinstance(s["hyperparams"], Mapping):
         raise ValueError(f"hyperparams: got {s['hyperparams']!r}; expected a mapping")
+    from relay_gym.training.aids import TrainingAids
+
+    TrainingAids.from_dict(s["aids"])  # ValueError for bad aid values

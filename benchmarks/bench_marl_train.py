@@ -64,8 +64,14 @@ class PettingZooRouteTask(RelayTaskClass):
 
         def make():
             env = RelayParallelEnv(config=game, action_type=action_type, observation=observation)
-            return PettingZooWrapper(env, categorical_actions=True, return_state=True,
-                                     group_map={"agents": names}, seed=seed, device=device)
+            return PettingZooWrapper(
+                env,
+                categorical_actions=True,
+                return_state=True,
+                group_map={"agents": names},
+                seed=seed,
+                device=device,
+            )
 
         return make
 

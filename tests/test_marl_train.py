@@ -92,8 +92,11 @@ def test_maddpg_two_iterations_paper_observation_and_stochastic_eval(tmp_path):
     assert status == 0
     meta = json.loads((out / "final_model.meta.json").read_text())
     # the paper's MADDPG view of K = 3: 2 (K + 1) offsets + K flags = 11; continuous actions
-    assert (meta["observation"], meta["action_type"], meta["obs_dim"]) == ("maddpg",
-                                                                          "continuous", 11)
+    assert (meta["observation"], meta["action_type"], meta["obs_dim"]) == (
+        "maddpg",
+        "continuous",
+        11,
+    )
     model = str(out / "final_model.pt")
     config = RelayConfig(n_agents=3)
     det = resolve_policy(model, config)
@@ -146,8 +149,10 @@ def test_task_configs_log_info_and_bad_values():
     # MADDPG view, dir-jam, K = 5: 2 * 6 + 5 + 4 + 2 * 5 = 31
     assert t.observation_spec(env)["agents", "observation"].shape == (5, 31)
     assert t.state_spec(env)["state"].shape == (1 + 5 * 5 + 4,)
-    assert t.max_steps(env) == RelayConfig.for_scenario("dir-jam", n_agents=5,
-                                                        horizon_factor=1.0).max_steps
+    assert (
+        t.max_steps(env)
+        == RelayConfig.for_scenario("dir-jam", n_agents=5, horizon_factor=1.0).max_steps
+    )
     # the hand-worked K = 1 game (tests/test_torchrl_env.py): standing still delivers at t = 2,
     # so every episode has success 1, T_del 2, D_tot 0 and V = gamma^2 budget(1.8; 1)
     one = RelayTask.ISO.get_task(config={"n_agents": 1})

@@ -132,6 +132,15 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
         assert value == float(step / 2 < 300)
     for step, value in s["train/curriculum_progress"]:
         assert value == pytest.approx(min(step / 2 / 300, 1.0))
+    # the learning-curve figure reads the same logs (game steps = SB3 steps / K)
+    from relay_gym.evaluation.plot_cli import plot_main
+    from relay_gym.training.curves import read_curves
+
+    curves = read_curves(run)
+    assert curves["eval/success_rate"].steps.tolist() == [st / 2 for st, _ in
+                                                         s["eval/success_rate"]]  # fmt: skip
+    assert plot_main(["learning-curve", str(run), "--out", str(tmp_path / "lc")]) == 0
+    assert (tmp_path / "lc.png").stat().st_size > 0 and (tmp_path / "lc.pdf").exists()
 
 
 @pytest.mark.slow

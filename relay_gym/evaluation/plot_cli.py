@@ -1,5 +1,6 @@
 """``relay-eval plot FIGURE ...``: the command line of the figures in
-:mod:`relay_gym.evaluation.figures` (sub-commands paired, trajectories, histograms, budget, gif).
+:mod:`relay_gym.evaluation.figures` (sub-commands paired, trajectories, histograms, budget, gif,
+learning-curve).
 
 Games are built with :meth:`RelayConfig.for_scenario` and the fixed evaluation states of
 :mod:`relay_gym.evaluation.states`; policies are resolved by the harness's own resolver
@@ -31,7 +32,7 @@ from relay_gym.evaluation.options import add_game_options
 
 def build_plot_parser() -> argparse.ArgumentParser:
     """The parser of ``relay-eval plot`` (sub-commands paired, trajectories, histograms, budget,
-    gif)."""
+    gif, learning-curve)."""
     from relay_gym.evaluation.states import EVAL_BASE_SEED
 
     parser = argparse.ArgumentParser(
@@ -159,6 +160,18 @@ def build_plot_parser() -> argparse.ArgumentParser:
         "--out", default="episode.gif", metavar="PATH", help="output GIF (default: episode.gif)"
     )
     game_args(p, [3], one_k=True)
+
+    p = sub.add_parser(
+        "learning-curve",
+        help="evaluation V over the baseline's and success against steps and minutes, from "
+        "relay-train run folders' TensorBoard logs",
+    )
+    p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="relay-train run folders")
+    p.add_argument("--labels", nargs="+", default=None, help="legend labels (default: names)")
+    p.add_argument(
+        "--out", default="learning_curve", metavar="STEM",
+        help="output stem: writes STEM.png and STEM.pdf (default: learning_curve)",
+    )  # fmt: skip
     return parser
 
 
@@ -214,6 +227,10 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         )
     if args.figure == "budget":
         return plot_budget(args.agents, args.out, args.sources, log_y=not args.linear)
+    if args.figure == "learning-curve":
+        from relay_gym.training.curves import plot_learning_curves
+
+        return plot_learning_curves(args.runs, args.out, args.labels)
     if args.figure == "trajectories":
         config = _game(args, args.agents[0])
         states = _states(args, config, args.states)

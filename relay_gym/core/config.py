@@ -6,11 +6,15 @@ All lengths are in units of R_com, angles in radians, one step is one unit of ti
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 
 #: Budget sources: SPEC.md's quadratic table (the paper's numbers), the project's own baseline, or
 #: "none" (budget 0: the dimensioning runs that derive the budget, and cost-only studies).
 BUDGET_SOURCES = ("table", "derived", "none")
+#: Largest K for budget="derived": its fit plays the baseline from x#, whose planner holds K x K
+#: arrays for every R of the fit, so a far larger K exhausts the memory instead of failing clearly.
+MAX_DERIVED_AGENTS = 200
 ACTION_TYPES = ("continuous", "discrete")
 
 
@@ -66,6 +70,10 @@ class RelayConfig:
     """Std of Gaussian noise added to each antenna orientation after a turn (0 = deterministic)."""
 
     def __post_init__(self) -> None:
+        for name in ("n_agents", "n_elements"):  # numpy integers are integers
+            value = getattr(self, name)
+            if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+                object.__setattr__(self, name, int(value))
         k = self.n_agents
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
             _fail("n_agents", k, "an integer >= 1")
@@ -90,6 +98,14 @@ class RelayConfig:
                 "budget",
                 self.budget,
                 f"'table' covers n_agents <= 20 only (n_agents={k}); use budget='derived'",
+            )
+        if self.budget == "derived" and k > MAX_DERIVED_AGENTS:
+            _fail(
+                "budget",
+                self.budget,
+                f"'derived' is supported for n_agents <= {MAX_DERIVED_AGENTS} (n_agents={k}): "
+                "it plays the baseline, whose planner holds K x K arrays; use budget='none' or "
+                "fewer agents",
             )
 
     def _check_budget_coefficients(self) -> None:

@@ -95,7 +95,9 @@ class RelayEnv(gym.Env):
     = ceil(C_time ((1.1 (K + 4) + 2) / sigma_p + K)) steps without delivery; C_time is
     ``horizon_factor`` (1.5 for evaluation, 1.0 for training). At the end, ``info`` holds
     ``episode_metrics`` = {success, T_del, D_tot, V, budget}. Every step's ``info`` holds
-    ``holders`` (bool, (K,)) and ``delivered`` (bool).
+    ``holders`` (bool, (K,)) and ``delivered`` (bool). A step after the end changes nothing and
+    reports the end again (the same terminated / truncated, reward 0), with a warning the first
+    time, as Gymnasium's own envs do.
 
     ## Arguments
 
@@ -118,6 +120,9 @@ class RelayEnv(gym.Env):
     * ``relay_gym/RelayIsoJam-v0``: isotropic, with jammer.
     * ``relay_gym/RelayDir-v0``: directional, no jammer.
     * ``relay_gym/RelayDirJam-v0``: directional, with jammer.
+
+    A scenario ID fixes its scenario: ``directional`` or ``jammer`` (or a ``config``) that
+    disagrees with it is refused with a ``ValueError``; ``Relay-v0`` takes any.
 
     ``gymnasium.make_vec(ID, num_envs=N)`` gives the native batched
     :class:`relay_gym.envs.vector_env.RelayVectorEnv` over the same engine.
@@ -154,6 +159,9 @@ class RelayEnv(gym.Env):
         self._jammer_trail: list[np.ndarray] = []
         self._holder_trail: list[np.ndarray] = []
         self._started = False
+        #: (terminated, truncated) of the step that ended the episode; None while it runs.
+        self._ended: tuple[bool, bool] | None = None
+        self._warned_after_end = False
 
     # ------------------------------------------------------------------ gym API
     def reset(
@@ -167,6 +175,8 @@ class RelayEnv(gym.Env):
             states = sample_initial_states(self.config, 1, self.np_random)
         self.engine.reset(states)
         self._started = True
+        self._ended = None
+        self._warned_after_end = False
         self._trail = [self.engine.pos[0].copy()]
         self._jammer_trail = [self.engine.jam_pos[0].copy()]
         self._holder_trail = [self.engine.holds[0].copy()]
@@ -178,12 +188,15 @@ class RelayEnv(gym.Env):
         if not self._started:
             raise RuntimeError("RelayEnv.step: call reset() before step()")
         dp, dphi = self._decoder.decode(action, None)
+        if self._ended is not None:
+            return self._step_after_end()
         result = self.engine.step(dp, dphi, rng=self.np_random)
         terminated = bool(result.terminated[0])
         truncated = bool(result.truncated[0])
         info = self._info()
         if terminated or truncated:
             info["episode_metrics"] = metrics_as_python(self.engine.episode_metrics(), 0)
+            self._ended = (terminated, truncated)
         if self.render_mode is not None:
             self._trail.append(self.engine.pos[0].copy())
             self._jammer_trail.append(self.engine.jam_pos[0].copy())
@@ -191,6 +204,18 @@ class RelayEnv(gym.Env):
             if self.render_mode == "human":
                 self.render()
         return self._obs(), float(result.reward[0]), terminated, truncated, info
+
+    def _step_after_end(self) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """A step after the episode ended, as Gymnasium's own envs do: warn once, change
+        nothing (the end is absorbing: no move, no noise, reward 0) and report the end again."""
+        if not self._warned_after_end:
+            gym.logger.warn(
+                "RelayEnv.step: the episode has already ended (terminated or truncated); the end "
+                "is reported again with reward 0. Call reset() to start a new episode."
+            )
+            self._warned_after_end = True
+        terminated, truncated = self._ended  # type: ignore[misc]
+        return self._obs(), 0.0, terminated, truncated, self._info()
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

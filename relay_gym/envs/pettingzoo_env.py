@@ -132,8 +132,7 @@ class RelayParallelEnv(ParallelEnv):
                 f"actions: missing agents {missing}, unknown agents {extra}; "
                 f"expected exactly {self.agents}"
             )
-        joint = np.stack([np.asarray(actions[a]) for a in self.possible_agents])[None]
-        dp, dphi = self._decoder.decode(joint, 1)
+        dp, dphi = self._decode(actions)
         result = self._engine.step(dp, dphi, self._rng)
         obs = self._observations()
         reward = float(result.reward[0])
@@ -149,6 +148,28 @@ class RelayParallelEnv(ParallelEnv):
         else:
             infos = {a: {} for a in agents}
         return obs, rewards, terminations, truncations, infos
+
+    def _decode(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray | None]:
+        """The engine's (dp, dphi) of the agents' actions; ``ValueError`` naming the first agent
+        whose action has the wrong shape or type, is not finite or is out of range."""
+        shape = self._act_space.shape
+        per_agent = []
+        for a in self.possible_agents:
+            arr = np.asarray(actions[a])
+            if arr.shape != shape:
+                raise ValueError(f"actions[{a!r}]: got shape {arr.shape}; expected {shape}")
+            per_agent.append(arr)
+        try:
+            return self._decoder.decode(np.stack(per_agent)[None], 1)
+        except ValueError:
+            for k, a in enumerate(self.possible_agents):  # find the agent: its action alone
+                alone = np.zeros((1, len(per_agent)) + shape, dtype=per_agent[k].dtype)
+                alone[0, k] = per_agent[k]
+                try:
+                    self._decoder.decode(alone, 1)
+                except ValueError as exc:
+                    raise ValueError(f"actions[{a!r}]: {exc}") from None
+            raise
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = self.observation_spec.observe(self._engine)[0]  # (K, D)

@@ -50,7 +50,7 @@ from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
 from relay_gym.core.observation_spec import ObservationSpec
 from relay_gym.core.observations import global_state_size
-from relay_gym.envs.seeding import GameGenerators
+from relay_gym.envs.seeding import GameGenerators, check_seed
 from relay_gym.envs.view_config import config_from_kwargs, metrics_as_python
 
 _PER_SLOT_ATTRS = ("game_index", "agent_index")
@@ -182,10 +182,44 @@ class _RelayBatchVecEnv(VecEnv):
 
         Every slot reports the batch's ``seed`` (the slots of a game share its generator).
         """
+        seed = check_seed(seed, "seed")  # refused now, not at every later reset()
         if seed is None:
             seed = int(np.random.default_rng().integers(0, 2**32 - 1))
         self._seeds = [int(seed)] * self.num_envs
         return self._seeds
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Options for the next ``reset()`` (SB3's contract), checked now: a dict for every slot
+        or a list of ``num_envs`` dicts (or None); a ``"state"`` (read from the first slot of
+        each game) must be a valid explicit state. A refused call leaves the options as they
+        were, so ``reset()`` keeps working."""
+        n = self.num_envs
+        if options is None or isinstance(options, dict):
+            per_slot = [options or {}] * n
+        elif isinstance(options, (list, tuple)):
+            if len(options) != n:
+                raise ValueError(
+                    f"set_options: got a list of {len(options)} options; expected {n} (one per "
+                    "slot) or one dict for all"
+                )
+            per_slot = list(options)
+        else:
+            raise ValueError(
+                f"set_options: got {type(options).__name__}; expected a dict, a list of {n} "
+                "dicts, or None"
+            )
+        for i, o in enumerate(per_slot):
+            if o is not None and not isinstance(o, dict):
+                raise ValueError(f"set_options: options[{i}] is a {type(o).__name__}; expected "
+                                 "a dict or None")  # fmt: skip
+        for g in range(self.n_games):
+            first = per_slot[g * self._spg]
+            if first and first.get("state") is not None:
+                try:
+                    initial_state_from_dict(self.config, first["state"])
+                except ValueError as exc:
+                    raise ValueError(f"set_options: game {g}: {exc}") from None
+        super().set_options([{} if o is None else o for o in per_slot])
 
     def close(self) -> None:
         pass

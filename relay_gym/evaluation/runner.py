@@ -29,6 +29,7 @@ themselves within :data:`PARENT_POLL_S` seconds of their parent's death, also a 
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -87,23 +88,23 @@ class Job:
 
 
 @dataclass(frozen=True)
-class Chunk:
-    """A slice of a job's states, played in one rollout (picklable for the process pool)."""
+class Chunk(Job):
+    """A slice of a job: the job's fields with its ``idx`` and ``states`` cut to the slice, and
+    the seed of the slice's stochastic policy (picklable for the process pool)."""
 
-    config: RelayConfig
-    policy: str
-    policy_seed: int
-    idx: np.ndarray  # (m,)
-    states: InitialStates  # m states
-    deterministic: bool = True
-    fallback: bool | str = False
-    source: str | None = None
+    policy_seed: int = 0
+
+    @classmethod
+    def of(cls, job: Job, part: slice, policy_seed: int) -> Chunk:
+        """The chunk of ``job``'s states at positions ``part``."""
+        values = {f.name: getattr(job, f.name) for f in dataclasses.fields(Job)}
+        values.update(idx=job.idx[part], states=job.states.subset(part))
+        return cls(**values, policy_seed=policy_seed)
 
     def keys(self) -> list[Key]:
         """The result keys the chunk writes (with ``fallback``: also the fallback label's)."""
         K, s = self.config.n_agents, self.config.scenario
-        labels = [self.policy, fallback_name(self.policy)] if self.fallback else [self.policy]
-        return [(s, K, p, int(i)) for p in labels for i in self.idx]
+        return [(s, K, p, int(i)) for p in self.labels() for i in self.idx]
 
 
 def chunk_seed(policy_seed: int, scenario: str, K: int, first_idx: int) -> int:
@@ -117,21 +118,8 @@ def make_chunks(job: Job, policy_seed: int, chunk_size: int = CHUNK_SIZE) -> lis
     """The job's fixed chunks (consecutive positions of its state set)."""
     chunks = []
     for start in range(0, len(job.idx), chunk_size):
-        sl = slice(start, start + chunk_size)
-        idx = job.idx[sl]
-        seed = chunk_seed(policy_seed, job.scenario, job.config.n_agents, int(idx[0]))
-        chunks.append(
-            Chunk(
-                job.config,
-                job.policy,
-                seed,
-                idx,
-                job.states.subset(sl),
-                job.deterministic,
-                job.fallback,
-                job.source,
-            )  # fmt: skip
-        )
+        seed = chunk_seed(policy_seed, job.scenario, job.config.n_agents, int(job.idx[start]))
+        chunks.append(Chunk.of(job, slice(start, start + chunk_size), seed))
     return chunks
 
 

@@ -156,6 +156,17 @@ def test_results_and_summary_do_not_depend_on_the_order_chunks_finish(tmp_path, 
         assert (straight / name).read_bytes() == (reverse / name).read_bytes(), name
 
 
+def test_two_workers_write_the_bytes_of_one(tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert _run(ORDER_RUN + ["--out", one]) == 0
+    pool = [a if a != "1" or ORDER_RUN[i - 1] != "--workers" else "2"
+            for i, a in enumerate(ORDER_RUN)]  # fmt: skip
+    assert "2" in pool
+    assert _run(pool + ["--out", two]) == 0
+    for name in ("results.csv", "summary.csv", "results_paired.csv"):
+        assert (one / name).read_bytes() == (two / name).read_bytes(), name
+
+
 def test_a_resumed_run_writes_the_bytes_of_a_clean_one(tmp_path, monkeypatch, capsys):
     clean, cut = tmp_path / "clean", tmp_path / "cut"
     assert _run(ORDER_RUN + ["--out", clean]) == 0
@@ -330,3 +341,28 @@ def test_a_truncated_model_file_is_one_clear_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.count("\n") == 1
     assert str(zip_path) in err and "building it" in err
+
+
+def test_a_model_whose_metadata_has_the_wrong_action_type_is_refused_before_any_row(
+    tmp_path, capsys
+):
+    from stable_baselines3 import PPO
+
+    from relay_gym.envs.sb3_vec_env import slot_vec_env
+    from relay_gym.evaluation.sb3_models import meta_path, save_sb3_model
+
+    venv = slot_vec_env(2, n_agents=2, action_type="continuous")  # Box actions (2,) per drone
+    model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, policy_kwargs={"net_arch": [4]},
+                device="cpu", seed=0)  # fmt: skip
+    path = save_sb3_model(model, tmp_path / "m.zip", venv)  # untrained: enough to play
+    meta = json.loads(meta_path(path).read_text())
+    meta["action_type"] = "discrete"  # wrong: the model outputs two floats per drone
+    meta_path(path).write_text(json.dumps(meta))
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exc:
+        _run(["--policy", path, *SMALL, "--n-states", "3", "--out", out])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert str(path) in err and "act_batch" in err
+    assert not (out / "results.csv").exists()  # the baseline's rows are not written either

@@ -196,6 +196,7 @@ class RelayEnv(gym.Env):
         info = self._info()
         if terminated or truncated:
             info["episode_metrics"] = metrics_as_python(self.engine.episode_metrics(), 0)
+            info["is_success"] = info["episode_metrics"]["success"]  # SB3 / rl-zoo3 success rate
             self._ended = (terminated, truncated)
         if self.render_mode is not None:
             self._trail.append(self.engine.pos[0].copy())

@@ -25,8 +25,9 @@ Playing
 :func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
 SAC, TD3, DDPG, DQN, or the sb3-contrib ones of :data:`CONTRIB_ALGORITHMS` when sb3-contrib is
 installed) and returns an :class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO).
-A path may be a relay-train run folder: its ``final_model.zip`` is played. Each step it builds,
-for every game still active, exactly the observation the model was trained on, from the
+A path may be a relay-train run folder (its ``final_model.zip`` is played) or an rl-zoo3 run
+folder (:mod:`relay_gym.evaluation.zoo_models`, with its VecNormalize statistics). Each step it
+builds, for every game still active, exactly the observation the model was trained on, from the
 engine's state with :mod:`relay_gym.core.observations`, and calls ``model.predict`` once for
 the whole batch.
 
@@ -73,16 +74,23 @@ RUN_MODEL = "final_model.zip"
 def model_path(path: str | os.PathLike) -> Path:
     """The ``.zip`` path of a model path given with or without the suffix, or of a relay-train
     run folder (its ``final_model.zip``)."""
+    from relay_gym.evaluation.zoo_models import is_zoo_run_folder, zoo_model_file
+
     p = Path(path)
-    if is_sb3_run_folder(p):
+    if p.is_dir() and (p / RUN_MODEL).is_file():
         return p / RUN_MODEL
+    if is_zoo_run_folder(p):
+        return zoo_model_file(p)
     return p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
 
 
 def is_sb3_run_folder(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a relay-train run folder with an SB3 ``final_model.zip``."""
+    """Whether ``path`` is a relay-train run folder with an SB3 ``final_model.zip``, or an
+    rl-zoo3 run folder (:mod:`relay_gym.evaluation.zoo_models`)."""
+    from relay_gym.evaluation.zoo_models import is_zoo_run_folder
+
     p = Path(path)
-    return p.is_dir() and (p / RUN_MODEL).is_file()
+    return (p.is_dir() and (p / RUN_MODEL).is_file()) or is_zoo_run_folder(p)
 
 
 def meta_path(path: str | os.PathLike) -> Path:
@@ -384,7 +392,14 @@ def load_sb3_policy(
     another K or scenario is refused (``ValueError`` naming both). ``seed`` drives the sampling
     of stochastic actions (``deterministic=False``) only.
     """
+    from relay_gym.evaluation.zoo_models import is_zoo_run_folder, load_zoo_policy
+
     zip_path = model_path(path)
+    if not meta_path(zip_path).exists() and is_zoo_run_folder(zip_path.parent):
+        # an rl-zoo3 run folder, or its model file (relay-eval passes the resolved file)
+        folder = zip_path.parent
+        return load_zoo_policy(folder, config, deterministic=deterministic, seed=seed,
+                               device=device)  # fmt: skip
     if not zip_path.exists():
         raise ValueError(f"SB3 model: file {str(zip_path)!r} does not exist")
     meta = read_metadata(zip_path)

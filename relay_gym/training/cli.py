@@ -91,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     run = RunFolder(args.out)
     try:
+        # import the trainer first: a framework's module may register its DEFAULTS on import
+        trainer = load_trainer(args.algo)
         if args.algo not in DEFAULTS:
             raise ValueError(f"--algo {args.algo}: no defaults registered in settings.DEFAULTS")
         settings = resolve_settings(args)
@@ -110,7 +112,6 @@ def main(argv: list[str] | None = None) -> int:
                     f"--steps {args.steps}; give --steps >= {latest[1]}"
                 )
         run.write_config(settings, argv)
-        trainer = load_trainer(args.algo)
         return int(trainer(args, settings, run))
     except ValueError as exc:
         parser.exit(2, f"relay-train: error: {exc}\n")

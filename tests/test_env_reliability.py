@@ -137,3 +137,27 @@ def test_numpy_integers_are_integers():
 def test_a_derived_budget_for_a_huge_k_is_a_clear_limit():
     with pytest.raises(ValueError, match="n_agents"):
         RelayConfig(n_agents=10000, budget="derived")
+
+
+@pytest.mark.parametrize("make", [slot_vec_env, game_vec_env])
+def test_sb3_vec_env_game_g_with_noise_is_relay_env_seeded_seed_plus_g(make):
+    # the seeding rule of every batched view (relay_gym.envs.seeding), noise included: game g
+    # draws its initial states and its transition noise from its own generator, seeded 7 + g
+    n, K = 3, 2
+    venv = make(n, n_agents=K, noise_pos=0.05, seed=7)
+    venv.reset()
+    envs = [RelayEnv(n_agents=K, noise_pos=0.05) for _ in range(n)]
+    for g, env in enumerate(envs):
+        env.reset(seed=7 + g)
+    rng = np.random.default_rng(0)
+    live = np.ones(n, dtype=bool)
+    for _ in range(30):
+        joint = rng.uniform(-1, 1, size=(n, K, 2))
+        venv.step(joint.reshape(venv.num_envs, -1) if make is slot_vec_env else joint)
+        for g, env in enumerate(envs):
+            if live[g]:
+                _, _, term, trunc, _ = env.step(joint[g])
+                if term or trunc:
+                    live[g] = False  # the VecEnv has already started game g's next episode
+                else:
+                    np.testing.assert_array_equal(venv.engine.pos[g], env.engine.pos[0])

@@ -46,8 +46,14 @@ def _pair(n: int, mode: str, game: dict) -> tuple[RelayVectorEnv, SyncVectorEnv]
 GAMES = {
     "iso": {"n_agents": 2, "horizon_factor": 0.4},
     "iso-noise": {"n_agents": 2, "horizon_factor": 0.4, "noise_pos": 0.05},
-    "dir-jam-noise": {"n_agents": 2, "directional": True, "jammer": True, "horizon_factor": 0.4,
-                      "noise_pos": 0.05, "noise_phi": 0.1},  # fmt: skip
+    "dir-jam-noise": {
+        "n_agents": 2,
+        "directional": True,
+        "jammer": True,
+        "horizon_factor": 0.4,
+        "noise_pos": 0.05,
+        "noise_phi": 0.1,
+    },  # fmt: skip
 }
 
 

@@ -139,7 +139,7 @@ class _RelayBatchVecEnv(VecEnv):
             raise ValueError("step_wait: no actions; call step_async(actions) first")
         dp, dphi = self._decoder.decode(self._joint_actions(self._actions), self.n_games)
         self._actions = None
-        result = self.engine.step(dp, dphi, self._games.rngs[0])
+        result = self.engine.step(dp, dphi, self._games.rngs)  # game g's noise: its generator
         self._ep_return += result.reward
         obs = self._observe()  # (n_games, spg, obs_dim)
         ended = result.terminated | result.truncated  # (n_games,)

@@ -42,10 +42,11 @@ class RelayVectorEnv(VectorEnv):
     rewards, terminated, truncated and infos, batched as SyncVectorEnv batches them
     (``info["holders"]`` (num_envs, K), ``info["delivered"]`` (num_envs,), each with its mask
     ``_holders`` / ``_delivered``; at the steps where games end ``episode_metrics``, a dict of
-    arrays zero outside the mask ``_episode_metrics``). On a next-step autoreset step a game
-    reports its reset (reward 0, its new episode's holders); in same-step mode the ended games'
-    last observation and info are in ``info["final_obs"]`` (an object array, None elsewhere) and
-    ``info["final_info"]`` (with their ``episode_metrics``), and the top-level info is the reset's.
+    arrays zero outside the mask ``_episode_metrics``, and ``is_success``). On a next-step
+    autoreset step a game reports its reset (reward 0, its new episode's holders); in same-step
+    mode the ended games' last observation and info are in ``info["final_obs"]`` (an object
+    array, None elsewhere) and ``info["final_info"]`` (with their ``episode_metrics``), and the
+    top-level info is the reset's.
     Game i has its own generator, for its initial states and its transition noise, seeded
     seed + i. ``reset(options=...)`` takes ``"state"`` (one explicit state for every reset game,
     or a list of one per game) and ``"reset_mask"`` (reset only these games; a seed then reseeds
@@ -202,6 +203,7 @@ class RelayVectorEnv(VectorEnv):
         info = self._info(np.ones(self.num_envs, dtype=bool))  # a restarted game: its reset info
         if metrics is not None:
             info["episode_metrics"], info["_episode_metrics"] = metrics, ended.copy()
+            info["is_success"], info["_is_success"] = metrics["success"].copy(), ended.copy()
         self._needs_reset = ended
         reward = result.reward.copy()
         reward[restart] = 0.0
@@ -219,6 +221,8 @@ class RelayVectorEnv(VectorEnv):
             final_info = self._info(ended)
             final_info["episode_metrics"] = self._metrics(ended)
             final_info["_episode_metrics"] = ended.copy()
+            final_info["is_success"] = final_info["episode_metrics"]["success"].copy()
+            final_info["_is_success"] = ended.copy()
             final = (final_obs, final_info)
             restart = np.flatnonzero(ended)
             self.engine.reset(self._sample(restart), restart)

@@ -87,7 +87,9 @@ class RelayEnv(gym.Env):
     uniform in [0, 2 pi), nobody holds the message; jammer uniform on its capsule, moving at
     sigma_j roughly towards the midpoint. ``reset(options={"state": {...}})`` starts from an
     explicit state instead: keys ``R``, ``agent_pos`` (K, 2), ``agent_phi`` (K,; optional when
-    isotropic), and ``jammer_pos`` (2,), ``jammer_vel`` (2,) when the jammer is on.
+    isotropic), and ``jammer_pos`` (2,), ``jammer_vel`` (2,) when the jammer is on. A state
+    outside SPEC.md (a jammer outside its area C or faster than sigma_j, R <= 0, a wrong number
+    of drones, a non-finite number) is refused with a ``ValueError`` naming the field.
 
     ## Episode End
 

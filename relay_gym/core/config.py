@@ -13,8 +13,9 @@ from dataclasses import dataclass, fields
 #: "none" (budget 0: the dimensioning runs that derive the budget, and cost-only studies).
 BUDGET_SOURCES = ("table", "derived", "none")
 #: Largest K for budget="derived": its fit plays the baseline from x#, whose planner holds K x K
-#: arrays for every R of the fit, so a far larger K exhausts the memory instead of failing clearly.
-MAX_DERIVED_AGENTS = 200
+#: arrays for every R of the fit, so a far larger K exhausts the memory instead of failing clearly
+#: (measured on the shared 2-core machine: K = 20 in 1.0 s, K = 40 in 7.4 s, growing about as K^3).
+MAX_DERIVED_AGENTS = 100
 ACTION_TYPES = ("continuous", "discrete")
 
 

@@ -159,3 +159,28 @@ def test_aided_engine_curriculum_keeps_r_and_bad_values_are_refused():
         "bonus": {"receive": 0.25, "passed": 0.25, "deliver": 1.0, "share": 1 / 3},
         "curriculum": {"share": 0.2, "start": 0.5, "end": 2.0},
     }
+
+
+def test_training_vec_env_pays_bonus_in_reward_but_records_the_true_game():
+    # The chain game of _chain_engine in the slot view: team rewards 0.25, 0.5, 0.5 and
+    # 1 + gamma budget (SPEC.md's bonus summed over the drones), every slot the same; the episode
+    # record keeps the game's V = gamma^4 budget(3; 3) and success, given once, in slot 0.
+    from relay_gym.training.envs import training_vec_env
+
+    budget = table_budget_by_hand(3.0, *BUDGET_TABLE[3])
+    env = training_vec_env("slot", 1, CONFIG, action_type="discrete",
+                           aids=TrainingAids(bonus=ExchangeBonus()), seed=0)  # fmt: skip
+    env.set_progress(0.0)
+    env.set_options({"state": {"R": 3.0, "agent_pos": [[0.5, 0.0], [1.4, 0.0], [2.3, 0.0]]}})
+    env.reset()
+    rewards = []
+    for _ in range(4):
+        _, r, dones, infos = env.step(np.zeros(3, dtype=np.int64))  # action 0: stay
+        rewards.append(r.tolist())
+    expected = [0.25, 0.5, 0.5, 1.0 + GAMMA * budget]
+    np.testing.assert_allclose(rewards, [[x] * 3 for x in expected], rtol=1e-6)
+    assert dones.tolist() == [True] * 3
+    assert infos[0]["is_success"] is True and "is_success" not in infos[1]
+    assert infos[0]["episode_metrics"]["V"] == pytest.approx(GAMMA**4 * budget)
+    assert infos[0]["episode"]["V"] == pytest.approx(GAMMA**4 * budget)
+    assert infos[0]["episode"]["r"] == pytest.approx(sum(expected), rel=1e-6)

@@ -221,6 +221,34 @@ def build_model(settings: dict[str, Any], env: Any, run: RunFolder) -> Any:
         raise ValueError(f"hyperparams for {cls.__name__}: {exc}") from None
 
 
+#: Offset of the warm start's demonstration states from the run's seed (they are training
+#: states: neither the fixed evaluation sets nor the held-out evaluation states).
+WARM_START_SEED_OFFSET = 1_000_003
+
+
+def warm_start(model: Any, env: Any, config: RelayConfig, settings: dict[str, Any]) -> None:
+    """Pretrain a new on-policy slot-view model on the baseline's demonstrations
+    (:mod:`relay_gym.training.imitation`), as ``settings["warm_start"]`` says: ``n_states``
+    (demonstration episodes), ``epochs``, ``batch_size``, ``learning_rate``, ``log_std``."""
+    from relay_gym.training.imitation import baseline_demonstrations, pretrain_actor_critic
+
+    if settings["algo"] not in ON_POLICY or settings["view"] != "slot":
+        raise ValueError("warm_start: only for ppo and a2c on the slot view")
+    ws = {"n_states": 4000, "epochs": 10, "batch_size": 4096, "learning_rate": 1e-3,
+          "log_std": -1.0, **settings["warm_start"]}  # fmt: skip
+    t0 = time.perf_counter()
+    seed = int(settings["seed"]) + WARM_START_SEED_OFFSET
+    demos = baseline_demonstrations(config, env.observation_spec, int(ws["n_states"]), seed)
+    losses = pretrain_actor_critic(
+        model.policy, demos, epochs=int(ws["epochs"]), batch_size=int(ws["batch_size"]),
+        learning_rate=float(ws["learning_rate"]), seed=int(settings["seed"]),
+        log_std=ws["log_std"],
+    )  # fmt: skip
+    print(f"relay-train: warm start on {len(demos)} baseline (drone, step) rows in "
+          f"{time.perf_counter() - t0:.0f} s; actor loss {losses['actor']:.3f}, critic loss "
+          f"{losses['critic']:.4f}", file=sys.stderr)  # fmt: skip
+
+
 def train(args: TrainArgs, settings: dict[str, Any], run: RunFolder) -> int:
     """Train (or resume) the SB3 run of ``settings`` in ``run``; returns the exit status."""
     import stable_baselines3 as sb3
@@ -247,6 +275,8 @@ def train(args: TrainArgs, settings: dict[str, Any], run: RunFolder) -> int:
               f"({latest[1]} game steps)", file=sys.stderr)  # fmt: skip
     else:
         model = build_model(settings, env, run)
+        if settings.get("warm_start"):
+            warm_start(model, env, config, settings)
     total = int(settings["steps"]) * spg
     remaining = total - int(model.num_timesteps)
     evaluation = None

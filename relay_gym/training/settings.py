@@ -9,6 +9,8 @@ A run's settings are one plain mapping (what ``RUN_DIR/config.yaml`` records)::
     aids             {"bonus": {...} | null, "curriculum": {...} | null}  (training/aids.py)
     eval             {"every": game steps, "n_states": N, "seed": S}: periodic evaluation
     checkpoint_every game steps between checkpoints
+    warm_start       null, or {"n_states", "epochs", ...}: SB3 PPO/A2C on the slot view start from
+                     the baseline imitated (relay_gym.training.imitation; sb3_train.warm_start)
 
 They are built from the algorithm's defaults (:data:`DEFAULTS`, any framework may add its own),
 then the hyperparameter file (``--hyperparams FILE``, YAML with any of the keys above but the
@@ -33,7 +35,7 @@ from relay_gym.core.config import ACTION_TYPES, SCENARIOS
 HELDOUT_SEED = 31_415
 #: Keys a hyperparameter file may set.
 FILE_KEYS = ("n_games", "observation", "hyperparams", "aids", "eval", "checkpoint_every",
-             "action_type", "view", "critic")  # fmt: skip
+             "action_type", "view", "critic", "warm_start")  # fmt: skip
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "n_games": 64,
@@ -42,6 +44,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "aids": {"bonus": None, "curriculum": None},
     "eval": {"every": 50_000, "n_states": 200, "seed": HELDOUT_SEED},
     "checkpoint_every": 100_000,
+    "warm_start": None,
 }
 
 #: Per-algorithm defaults merged over COMMON_DEFAULTS (frameworks register theirs here too).

@@ -1,0 +1,45 @@
+"""relay-train's warm start: a new PPO model imitates the baseline before RL
+(relay_gym.training.sb3_train.warm_start)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from relay_gym.baseline import BaselinePolicy  # noqa: E402
+from relay_gym.core.config import RelayConfig  # noqa: E402
+from relay_gym.core.initial_states import sample_initial_states  # noqa: E402
+from relay_gym.core.rollout import rollout  # noqa: E402
+from relay_gym.training.cli import main as train_main  # noqa: E402
+from relay_gym.training.sb3_train import WARM_START_SEED_OFFSET  # noqa: E402
+
+
+def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys) -> None:
+    run = tmp_path / "run"
+    args = ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
+            "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
+            "eval.n_states=0", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
+            "warm_start={n_states: 5, epochs: 2}"]  # fmt: skip
+    assert train_main(args) == 0
+    settings = yaml.safe_load((run / "config.yaml").read_text())["settings"]
+    assert settings["warm_start"] == {"n_states": 5, "epochs": 2}
+    # the demonstrations are the baseline's 5 training episodes (C_time = 1) of seed 3 + offset:
+    # one row per drone and step, K * sum of T_del
+    cfg = RelayConfig(n_agents=2, horizon_factor=1.0)
+    rng = np.random.default_rng(3 + WARM_START_SEED_OFFSET)
+    played = rollout(BaselinePolicy(cfg), cfg, sample_initial_states(cfg, 5, rng))
+    rows = 2 * int(played["T_del"].sum())
+    assert f"warm start on {rows} baseline (drone, step) rows" in capsys.readouterr().err
+
+
+def test_warm_start_is_refused_where_it_does_not_apply(tmp_path, capsys) -> None:
+    args = ["--algo", "sac", "--scenario", "iso", "--agents", "2", "--steps", "64",
+            "--seed", "0", "--out", str(tmp_path / "r"), "--no-progress", "--set",
+            "warm_start={n_states: 5}", "eval.n_states=0"]  # fmt: skip
+    with pytest.raises(SystemExit) as exc:
+        train_main(args)
+    assert exc.value.code == 2
+    assert "warm_start: only for ppo and a2c on the slot view" in capsys.readouterr().err

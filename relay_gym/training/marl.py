@@ -93,8 +93,9 @@ def register_defaults() -> None:
 register_defaults()
 
 
-class StopRequested(Exception):
-    """Raised inside the BenchMARL loop when SIGINT / SIGTERM asked the run to stop."""
+class StopRequested(KeyboardInterrupt):
+    """Raised inside the BenchMARL loop when SIGINT / SIGTERM asked the run to stop (a
+    KeyboardInterrupt, so BenchMARL closes as it does on Ctrl-C)."""
 
 
 # ---------------------------------------------------------------------------- configs

@@ -61,3 +61,18 @@ def wrong_shape(config: RelayConfig) -> PassivePolicy:
 
 def nan_actions(config: RelayConfig) -> PassivePolicy:
     return _Failing(fail_at=10**9, actions=lambda e: np.full((e.n_envs, e.n_agents, 2), np.nan))
+
+
+class _DiesInAWorker(PassivePolicy):
+    def act_batch(self, engine) -> np.ndarray:
+        from relay_gym.evaluation import runner
+
+        if runner._IN_WORKER:  # only in the pool: the check in the main process passes
+            import os
+
+            os._exit(3)  # as an out-of-memory kill would end it
+        return super().act_batch(engine)
+
+
+def dies_in_a_worker(config: RelayConfig) -> PassivePolicy:
+    return _DiesInAWorker()

@@ -366,3 +366,14 @@ def test_a_model_whose_metadata_has_the_wrong_action_type_is_refused_before_any_
     assert "Traceback" not in err and err.count("\n") == 1
     assert str(path) in err and "act_batch" in err
     assert not (out / "results.csv").exists()  # the baseline's rows are not written either
+
+
+def test_a_worker_that_dies_is_one_clear_line(tmp_path, capsys):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exc:
+        _run(["--policy", _entry("dies_in_a_worker"), "--no-baseline", *SMALL, "--n-states",
+              "1000", "--workers", "2", "--out", out])  # fmt: skip
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert "worker" in err and "Run the same command again" in err

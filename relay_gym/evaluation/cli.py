@@ -33,6 +33,7 @@ import signal
 import sys
 import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict
 from pathlib import Path
 
@@ -465,6 +466,10 @@ def _run(
         return 128 + (signal.SIGTERM if isinstance(exc, _Terminated) else signal.SIGINT)
     except ValueError as exc:
         parser.exit(2, f"relay-eval: error: {exc}\n")
+    except BrokenProcessPool as exc:  # a worker killed (out of memory, a policy calling exit)
+        parser.exit(2, f"relay-eval: error: a worker process ended unexpectedly ({exc}); "
+                    f"finished chunks are in {out / RESULTS_NAME}. Run the same command again "
+                    "to continue.\n")  # fmt: skip
     finally:
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)

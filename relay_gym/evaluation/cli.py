@@ -22,7 +22,11 @@ label stands for, and the commands that wrote the folder). A run that is cut off
 with the same command skips the states already in ``results.csv``; more scenarios, K, policies or
 states can be added to a folder later, but a run with another state source, horizon factor,
 budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a policy label that now
-stands for another model file, is refused (use another ``--out``).
+stands for another model file, is refused (use another ``--out``). So is a second run on a
+folder another run is writing to, at once (a lock on ``DIR/relay-eval.lock``). When a run ends,
+``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command gives the
+same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy is
+built and one batch of its actions checked before any row is written.
 """
 
 from __future__ import annotations

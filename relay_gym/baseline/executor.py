@@ -148,6 +148,12 @@ class PlanExecutor:
             h = None if hop == cfg.r_com else float(hop)
             self._store(sub, plan_games(eng.pos[sub], eng.R[sub], eng.holds[sub], cfg.r_com, h))
 
+    def assign(self, index: np.ndarray, plan: Plan) -> None:
+        """Use ``plan`` (one game of it per game of ``index``, in order) for games ``index``, as
+        :meth:`plan` would after planning them (e.g. one plan shared by several variants of the
+        same state: it depends on the positions, R, holders and hop range only)."""
+        self._store(np.asarray(index, dtype=np.int64), plan)
+
     def _store(self, idx: np.ndarray, p: Plan) -> None:
         eng = self.engine
         self.chain[idx] = p.chain

@@ -23,7 +23,13 @@ from relay_gym.baseline.executor import PlanExecutor
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.planner.candidates import Candidate, candidates
-from relay_gym.planner.scoring import configure, encode_actions, score_candidates
+from relay_gym.planner.scoring import (
+    configure,
+    encode_actions,
+    plans_by_hop,
+    score_candidates,
+    subset_plan,
+)
 
 
 class PlannerPolicy:
@@ -69,18 +75,21 @@ class PlannerPolicy:
             self.scored_V = np.full(engine.n_envs, np.nan)
         if idx.shape[0] == 0:
             return
+        plans = None
         if self.noisy or len(self.cands) == 1:
             pick = np.zeros(idx.shape[0], dtype=np.int64)
             self.scored_V[idx] = np.nan
         else:
-            V, success = score_candidates(engine, idx, self.cands)
+            plans = plans_by_hop(engine, idx, self.cands)  # shared by scoring and live play
+            V, success = score_candidates(engine, idx, self.cands, plans)
             V = np.where(success, V, -np.inf)
             pick = np.argmax(V, axis=0)  # first of the best: the baseline on ties
             self.scored_V[idx] = V[pick, np.arange(idx.shape[0])]
         self.choice[idx] = pick
         for c, cand in enumerate(self.cands):
-            sub = idx[pick == c]
-            configure(self._executor, sub, cand, engine.budget[sub])
+            sel = np.flatnonzero(pick == c)
+            plan = None if plans is None else subset_plan(plans[cand.params.hop_range], sel)
+            configure(self._executor, idx[sel], cand, engine.budget[idx[sel]], plan)
 
     def act_batch(self, engine: RelayEngine) -> np.ndarray:
         """(n, K, action_dim) actions in [-1, 1] for the current state of every game."""

@@ -14,9 +14,12 @@ longest.
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 
 from relay_gym.baseline.executor import PlanExecutor
+from relay_gym.baseline.planner import Plan, plan_games
 from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
@@ -36,23 +39,52 @@ def encode_actions(config: RelayConfig, dp: np.ndarray, dphi: np.ndarray | None)
     return np.clip(out, -1.0, 1.0)
 
 
+def subset_plan(plan: Plan, index: np.ndarray) -> Plan:
+    """The games ``index`` of ``plan``, in order."""
+    return Plan(**{f.name: getattr(plan, f.name)[index] for f in fields(Plan)})
+
+
+def plans_by_hop(engine: RelayEngine, index: np.ndarray, cands: list[Candidate]) -> dict:
+    """hop range -> the baseline planner's :class:`Plan` of games ``index`` for that hop range
+    (one planner call per hop range the candidates use: a plan does not depend on the rest)."""
+    cfg = engine.config
+    out: dict = {}
+    for cand in cands:
+        hop = cand.params.hop_range
+        if hop not in out:
+            out[hop] = plan_games(
+                engine.pos[index], engine.R[index], engine.holds[index], cfg.r_com, hop
+            )
+    return out
+
+
 def configure(
-    executor: PlanExecutor, index: np.ndarray, candidate: Candidate, budget: np.ndarray
+    executor: PlanExecutor,
+    index: np.ndarray,
+    candidate: Candidate,
+    budget: np.ndarray,
+    plan: Plan | None = None,
 ) -> None:
-    """Give games ``index`` of ``executor`` the rules of ``candidate`` and plan them."""
+    """Give games ``index`` of ``executor`` the rules of ``candidate`` and their plan: ``plan``
+    (one per game of ``index``, made for the candidate's hop range) or a fresh one."""
     if index.shape[0] == 0:
         return
     executor.set_params(index, candidate.params)
     speeds = candidate.speeds(executor.engine.config, budget)
     if speeds is not None:
         executor.speed[index] = speeds
-    executor.plan(index)
+    if plan is None:
+        executor.plan(index)
+    else:
+        executor.assign(index, plan)
 
 
 def score_candidates(
-    engine: RelayEngine, index: np.ndarray, cands: list[Candidate]
+    engine: RelayEngine, index: np.ndarray, cands: list[Candidate], plans: dict | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Executed V and success of every candidate from the current state of games ``index``.
+
+    ``plans``: the :func:`plans_by_hop` of these games (made here when None).
 
     Returns:
         V (C, m) and success (C, m) bool; V is -inf where a candidate does not apply to a game
@@ -68,10 +100,13 @@ def score_candidates(
     scratch = RelayEngine(cfg, rows.shape[0])
     scratch.restore({name: value[games] for name, value in snap.items()})
     executor = PlanExecutor(scratch)
+    if plans is None:
+        plans = plans_by_hop(engine, index, cands)
     which = rows // m
     for c, cand in enumerate(cands):
         sub = np.flatnonzero(which == c)
-        configure(executor, sub, cand, scratch.budget[sub])
+        plan = subset_plan(plans[cand.params.hop_range], rows[sub] % m)
+        configure(executor, sub, cand, scratch.budget[sub], plan)
     decoder = ActionDecoder(cfg, "continuous", name="planner action")
     V = np.full(C * m, -np.inf)
     success = np.zeros(C * m, dtype=bool)

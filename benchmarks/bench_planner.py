@@ -9,8 +9,8 @@ seed); the baseline and the planner played on them (one batched rollout each); p
 planner's states/s and ms per state (wall clock, and CPU time of this process: on a shared
 machine the CPU figure is the one that does not depend on the load), both success rates, both
 mean V, the paired gain of the planner in % of the baseline's mean V with a 95% normal interval
-of the mean paired difference, the share of states where the planner is better, and the smallest paired
-difference (never negative: the baseline is among the planner's candidates).
+of the mean paired difference, the share of states where the planner is better, and the smallest
+paired difference (never negative: the baseline is among the planner's candidates).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Importing the package registers the Gymnasium IDs (see :mod:`relay_gym.envs.registration`).
 The multi-agent views load lazily, so the core needs neither PettingZoo nor SB3:
 ``relay_gym.parallel_env(...)`` (PettingZoo), ``relay_gym.slot_vec_env(...)`` and
-``relay_gym.game_vec_env(...)`` (Stable-Baselines3).
+``relay_gym.game_vec_env(...)`` (Stable-Baselines3), ``relay_gym.RelayTorchEnv(...)`` (TorchRL).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ _LAZY = {
     "RelayGameVecEnv": "relay_gym.envs.sb3_vec_env",
     "RelayEnv": "relay_gym.envs.env",
     "RelayVectorEnv": "relay_gym.envs.vector_env",
+    "RelayTorchEnv": "relay_gym.envs.torchrl_env",
     "BaselinePolicy": "relay_gym.baseline",
 }
 
@@ -49,6 +50,7 @@ __all__ = [
     "RelayGameVecEnv",
     "RelayParallelEnv",
     "RelaySlotVecEnv",
+    "RelayTorchEnv",
     "RelayVectorEnv",
     "StepResult",
     "dimensioning_states",

@@ -17,6 +17,7 @@ from relay_gym.core.initial_states import InitialStates, sample_initial_states  
 from relay_gym.envs.torchrl_env import GROUP, RelayTorchEnv, episode_metrics_of  # noqa: E402
 from relay_gym.envs.vector_env import RelayVectorEnv  # noqa: E402
 from relay_gym.training.aids import TrainingAids  # noqa: E402
+from relay_gym.training.benchmarl_task import aided_engine_factory  # noqa: E402
 
 from .helpers import table_budget_by_hand  # noqa: E402
 
@@ -159,7 +160,8 @@ def test_aids_pay_the_bonus_before_its_share_only():
     aids = TrainingAids.from_dict({"bonus": {"share": 0.5}})
     budget = table_budget_by_hand(1.8, *BUDGET_K1)
     for progress, bonus in ((0.1, (0.25, 1.0)), (0.6, (0.0, 0.0))):
-        env = RelayTorchEnv(1, config=cfg, action_type="discrete", aids=aids)
+        env = RelayTorchEnv(1, config=cfg, action_type="discrete",
+                            engine_factory=aided_engine_factory(aids))  # fmt: skip
         env.initial_states_fn = _fixed(states)
         env.progress = progress
         td = env.reset()

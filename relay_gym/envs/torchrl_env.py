@@ -21,10 +21,11 @@ Keys, shapes and dtypes::
 
 ## Rewards
 r_t = -cost_t + gamma budget(R; K) [delivered at this step] (SPEC.md), the team reward, given to
-every drone. With training aids (:class:`relay_gym.training.aids.TrainingAids`) the engine is the
-SB3 path's :class:`relay_gym.training.aids.AidedEngine`: the exchange bonus of all drones is added
-to the team reward while ``progress`` is below its share, and the curriculum moves new states'
-drones into its band; the episode fields always hold the true game's values.
+every drone. ``engine_factory`` builds another engine of the same interface: the training code
+passes the SB3 path's :class:`relay_gym.training.aids.AidedEngine` (the training aids: the
+exchange bonus of all drones added to the team reward while ``progress`` is below its share, the
+curriculum moving new states' drones into its band); the episode fields always hold the true
+game's values.
 
 ## Episode metrics
 ``("episode", name)`` is the engine's ``episode_metrics()`` at every step: at a step whose
@@ -36,8 +37,8 @@ ends they are the running values of the episode in progress.
 TorchRL resets the games whose ``done`` is set (``"_reset"`` mask), as its collectors do. New
 states come from each game's own generator (game i seeded ``seed + i``, as every batched view of
 the project, :mod:`relay_gym.envs.seeding`; ``set_seed`` restarts every game), then through the
-curriculum when the aids have one. ``initial_states_fn`` (a callable ``index -> InitialStates``)
-replaces the draw, e.g. to replay fixed states.
+engine's own reset (the curriculum of an aided engine). ``initial_states_fn`` (a callable
+``index -> InitialStates``) replaces the draw, e.g. to replay fixed states.
 
 ## Episode End
 Termination on delivery; truncation at t = T_max without delivery. A game that has ended stays
@@ -45,9 +46,10 @@ at its end (reward 0) until it is reset.
 
 ## Arguments
 ``RelayTorchEnv(n_games, *, config=None, observation="local", action_type="continuous",
-seed=None, aids=None, device="cpu", **game_params)``, ``game_params`` being RelayConfig fields
-(``n_agents``, ``directional``, ``jammer``, ``horizon_factor``, ...). ``progress`` (in [0, 1]) is
-set by the trainer and drives the aids.
+seed=None, engine_factory=None, device="cpu", **game_params)``, ``game_params`` being
+RelayConfig fields (``n_agents``, ``directional``, ``jammer``, ``horizon_factor``, ...).
+``engine_factory(config, n_games, seed)`` returns the engine (default: ``RelayEngine``).
+``progress`` (in [0, 1]) is set by the trainer and passed on to an engine that has one.
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ class RelayTorchEnv(EnvBase):
         observation: str = "local",
         action_type: str = "continuous",
         seed: int | None = None,
-        aids: Any = None,
+        engine_factory: Callable[[RelayConfig, int, int | None], RelayEngine] | None = None,
         device: str | torch.device = "cpu",
         **game_params: Any,
     ) -> None:
@@ -112,7 +114,7 @@ class RelayTorchEnv(EnvBase):
         self.agent_names = agent_names(self.n_agents)
         self.group_map = {GROUP: list(self.agent_names)}
         super().__init__(device=device, batch_size=torch.Size([self.n_games]))
-        self.aids = aids if aids is not None and aids.any else None
+        self._engine_factory = engine_factory
         self._progress = 0.0
         self.engine = self._make_engine(seed)
         self.initial_states_fn: Callable[[np.ndarray], InitialStates] | None = None
@@ -176,36 +178,40 @@ class RelayTorchEnv(EnvBase):
             device=dev,
         )
 
-    # ------------------------------------------------------------------ seeding, aids
+    # ------------------------------------------------------------------ engine, seeding
     def _make_engine(self, seed: int | None) -> RelayEngine:
-        if self.aids is None:
+        if self._engine_factory is None:
             return RelayEngine(self.config, self.n_games)
-        from relay_gym.training.aids import AidedEngine
-
-        engine = AidedEngine(self.config, self.n_games, self.aids, seed=seed)
-        engine.progress = self._progress
+        engine = self._engine_factory(self.config, self.n_games, seed)
+        if hasattr(engine, "progress"):
+            engine.progress = self._progress
         return engine
 
     @property
+    def aids(self) -> Any:
+        """The training aids of the engine (``engine.aids``), or None for the plain game."""
+        return getattr(self.engine, "aids", None)
+
+    @property
     def progress(self) -> float:
-        """Training progress in [0, 1] (set by the trainer); drives the aids' schedules."""
+        """Training progress in [0, 1] (set by the trainer); drives an aided engine's schedules."""
         return self._progress
 
     @progress.setter
     def progress(self, value: float) -> None:
-        if self.aids is not None:
+        if hasattr(self.engine, "progress"):
             self.engine.progress = value  # validated there
         self._progress = float(value)
 
     def _set_seed(self, seed: int | None) -> None:
         """Game i draws its states from ``np.random.default_rng(seed + i)``; the transition
-        noise (when on) and the aids' draws from generators seeded ``seed``. The games are
-        restarted (reset the env afterwards)."""
+        noise (when on) and an engine factory's own draws from generators seeded ``seed``. The
+        games are restarted (reset the env afterwards)."""
         if seed is None:
             return
         self._games.seed(int(seed))
         self._noise_rng = np.random.default_rng(int(seed))
-        if self.aids is not None:
+        if self._engine_factory is not None:
             self.engine = self._make_engine(int(seed))
 
     # ------------------------------------------------------------------ reset and step

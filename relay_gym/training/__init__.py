@@ -11,6 +11,13 @@ Modules:
 * :mod:`relay_gym.training.run`: run folders (``config.yaml``, checkpoints, resume, refusal to
   overwrite a finished run, SIGINT/SIGTERM checkpoint), reusable by every framework.
 * :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3).
+* :mod:`relay_gym.training.benchmarl_task`: the relay game as a BenchMARL task (four scenarios,
+  any K, YAML configs in ``conf/task/relay``) over
+  :class:`relay_gym.envs.torchrl_env.RelayTorchEnv`;
+  :mod:`relay_gym.training.benchmarl_hydra`: its Hydra route.
+* :mod:`relay_gym.training.marl`: training with BenchMARL (MAPPO, MADDPG, IPPO, MASAC) for
+  ``relay-train``, defaults in ``conf/marl``; actors exported for the harness
+  (:mod:`relay_gym.evaluation.torch_models`).
 * :mod:`relay_gym.training.cli`: the ``relay-train`` console script; the algorithm picks the
   framework through the ``TRAINERS`` dispatch table (algorithm name -> training function).
 

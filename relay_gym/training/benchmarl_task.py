@@ -51,7 +51,7 @@ from torchrl.envs import EnvBase
 
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.envs.torchrl_env import GROUP, RelayTorchEnv, episode_metrics_of
-from relay_gym.training.aids import TrainingAids
+from relay_gym.training.aids import AidedEngine, TrainingAids
 
 #: BenchMARL's environment name of the relay tasks.
 ENV_NAME = "relay"
@@ -97,6 +97,18 @@ def task_game(task_name: str, config: dict[str, Any]) -> tuple[RelayConfig, str,
     return game, str(full["observation"]), aids
 
 
+def aided_engine_factory(aids: TrainingAids) -> Any:
+    """The ``engine_factory`` of a RelayTorchEnv with ``aids`` (None when no aid is on): the SB3
+    path's :class:`relay_gym.training.aids.AidedEngine`."""
+    if not aids.any:
+        return None
+
+    def factory(config: RelayConfig, n_games: int, seed: int | None) -> AidedEngine:
+        return AidedEngine(config, n_games, aids, seed=seed)
+
+    return factory
+
+
 class RelayTaskClass(TaskClass):
     """A relay task with its config (module docstring)."""
 
@@ -117,7 +129,7 @@ class RelayTaskClass(TaskClass):
                 observation=observation,
                 action_type=action_type,
                 seed=seed,
-                aids=aids,
+                engine_factory=aided_engine_factory(aids),
                 device=device,
             )
             self._made().add(env)

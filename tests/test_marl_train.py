@@ -121,7 +121,9 @@ def test_maddpg_two_iterations_paper_observation_and_stochastic_eval(tmp_path):
 def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # a stop request (what SIGINT / SIGTERM set) ends the run after its first iteration
     monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
-    out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY)
+    aids = ["aids.bonus={share: 0.5}", "aids.curriculum={share: 1.0}"]
+    out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY,
+                         *aids)  # fmt: skip
     assert status == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
     assert (out / "checkpoints" / "checkpoint_400.pt").exists()
@@ -133,8 +135,12 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     assert status == 0
     assert json.loads((out / "status.json").read_text()) == {"state": "finished",
                                                              "game_steps": 800}  # fmt: skip
-    steps = [s for s, _ in _scalars(out / "tb")["eval/V_mean"]]
-    assert steps == [400, 800]  # one TensorBoard run, continued
+    scalars = _scalars(out / "tb")
+    assert [s for s, _ in scalars["eval/V_mean"]] == [400, 800]  # one TensorBoard run, continued
+    # the schedules continue: batch 1 collected at progress 0, batch 2 (after the resume) at
+    # 400 / 800 = 0.5, where the bonus (share 0.5) is off and the curriculum (share 1) half-way
+    assert scalars["train/shaping_on"] == [(400, 1.0), (800, 0.0)]
+    assert scalars["train/curriculum_progress"] == [(400, 0.0), (800, 0.5)]
     state = torch.load(out / "checkpoints" / "checkpoint_800.pt", weights_only=False)
     assert state["state"]["total_frames"] == 800 and state["state"]["n_iters_performed"] == 2
 

@@ -353,12 +353,15 @@ class _RelayCallback:
     def __new__(cls, *args: Any, **kwargs: Any) -> Any:
         from benchmarl.experiment.callback import Callback
 
+        from relay_gym.training.aids import TrainingAids
+
         class RelayCallback(Callback):
             def __init__(self, run, settings, heldout, export, stop, game):  # noqa: ANN001
                 super().__init__()
                 self.run, self.settings, self.heldout = run, settings, heldout
                 self.export, self.stop, self.game = export, stop, game
                 self.steps = int(settings["steps"])
+                self.aids = TrainingAids.from_dict(settings["aids"])
                 self.eval_every = int(settings["eval"]["every"])
                 self.best_V: float | None = None
                 self.writer = None
@@ -413,16 +416,12 @@ class _RelayCallback:
                         done = batch.get(("next", "done")).squeeze(-1)
                         ret = batch.get(key)[done].mean().item()
                         w.add_scalar("rollout/ep_rew_mean", ret, frames)
-                aids = self.settings["aids"] or {}
-                bonus, cur = aids.get("bonus"), aids.get("curriculum")
-                shaping = any(env.aids is not None and env.aids.bonus is not None
-                              and env.aids.bonus.active(self.progress)
-                              for env in exp.task.envs())  # fmt: skip
-                w.add_scalar("train/shaping_on", float(bool(bonus) and shaping), frames)
-                if cur:
-                    share = cur.get("share", 0.5) if isinstance(cur, dict) else 0.5
-                    p = 1.0 if share <= 0 else min(1.0, self.progress / share)
-                    w.add_scalar("train/curriculum_progress", p, frames)
+                # the aids' state while this batch was collected (as the SB3 trainer logs it)
+                bonus, cur, p = self.aids.bonus, self.aids.curriculum, self.progress
+                w.add_scalar("train/shaping_on", float(bonus is not None and bonus.active(p)),
+                             frames)  # fmt: skip
+                cur_p = 1.0 if cur is None or cur.share == 0 else min(p / cur.share, 1.0)
+                w.add_scalar("train/curriculum_progress", cur_p, frames)
                 # the next batch is collected at the new progress
                 self._set_progress(exp, frames)
 

@@ -201,6 +201,27 @@ def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
+#: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
+#: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
+SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def linear_schedule_of(name: str, value: Any) -> Any:
+    """``value``, or SB3's ``LinearSchedule(start, 0, 1)`` for ``"lin_<start>"`` in a scheduled
+    hyperparameter; ``ValueError`` for a malformed one."""
+    if not (isinstance(value, str) and value.startswith("lin_")):
+        return value
+    if name not in SCHEDULED:
+        raise ValueError(f"hyperparams.{name}: {value!r}; lin_ schedules only for {SCHEDULED}")
+    try:
+        start = float(value[4:])
+    except ValueError:
+        raise ValueError(f"hyperparams.{name}: got {value!r}; expected lin_<number>") from None
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(start, 0.0, 1.0)
+
+
 def build_model(settings: dict[str, Any], env: Any, run: RunFolder) -> Any:
     """A new SB3 model for ``settings`` on ``env`` (TensorBoard under ``run.tb``)."""
     import stable_baselines3 as sb3
@@ -208,7 +229,7 @@ def build_model(settings: dict[str, Any], env: Any, run: RunFolder) -> Any:
     from relay_gym.training.policies import GlobalCriticPolicy
 
     cls = getattr(sb3, SB3_ALGOS[settings["algo"]])
-    hp = dict(settings["hyperparams"])
+    hp = {k: linear_schedule_of(k, v) for k, v in settings["hyperparams"].items()}
     policy_kwargs = dict(hp.pop("policy_kwargs", None) or {})
     policy: Any = "MlpPolicy"
     if settings["critic"] == "global":

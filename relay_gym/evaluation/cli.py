@@ -43,12 +43,12 @@ from pathlib import Path
 
 from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
-from relay_gym.evaluation.entry_points import is_entry_point
+from relay_gym.evaluation.entry_points import is_entry_point, policy_kind
 from relay_gym.evaluation.options import add_game_options
 from relay_gym.evaluation.policies import make_policy, policy_descriptions, policy_names
 from relay_gym.evaluation.results import RESULTS_NAME, ResultsFile, open_run_folder, read_results
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job, check_job_policy, make_chunks, run_chunks
-from relay_gym.evaluation.sb3_models import is_model_path, meta_path, model_path
+from relay_gym.evaluation.sb3_models import meta_path, model_path
 from relay_gym.evaluation.states import (
     EVAL_BASE_SEED,
     EVAL_SET_SIZE,
@@ -285,18 +285,8 @@ def policy_spec(name: str) -> tuple[dict, str]:
     if any(c in name for c in ',"\n\r'):
         raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
                          "or line breaks (it is the label in the results)")  # fmt: skip
-    from relay_gym.evaluation.torch_models import is_torch_model_path
-
-    if is_torch_model_path(name):
-        from relay_gym.evaluation.torch_models import meta_path as torch_meta
-        from relay_gym.evaluation.torch_models import resolve_model_file
-
-        pt_path = resolve_model_file(name).resolve()
-        meta = torch_meta(pt_path)
-        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
-                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
-        return spec, str(pt_path)
-    if is_model_path(name):
+    kind = policy_kind(name)
+    if kind == "sb3 model":
         zip_path = model_path(name).resolve()
         if not zip_path.exists():
             raise ValueError(f"--policy: model file {name!r} does not exist")
@@ -308,7 +298,16 @@ def policy_spec(name: str) -> tuple[dict, str]:
             "meta_sha256": _file_digest(meta) if meta.exists() else None,
         }
         return spec, str(zip_path)
-    if ":" in name:
+    if kind == "torch model":
+        from relay_gym.evaluation.torch_models import meta_path as torch_meta
+        from relay_gym.evaluation.torch_models import resolve_model_file
+
+        pt_path = resolve_model_file(name).resolve()
+        meta = torch_meta(pt_path)
+        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
+                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+        return spec, str(pt_path)
+    if kind == "entry point":
         if not is_entry_point(name):
             raise ValueError(f"--policy: got {name!r}; an entry point has the form "
                              "module:callable, e.g. my_pkg.policies:make_policy")  # fmt: skip
@@ -399,11 +398,11 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``relay-eval`` console script; returns the exit status.
 
-    ``relay-eval plot FIGURE ...`` makes a figure (:func:`relay_gym.evaluation.figures.plot_main`);
+    ``relay-eval plot FIGURE ...`` makes a figure (:func:`relay_gym.evaluation.plot_cli.plot_main`);
     anything else is an evaluation run."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "plot":
-        from relay_gym.evaluation.figures import plot_main
+        from relay_gym.evaluation.plot_cli import plot_main
 
         return plot_main(argv[1:])
     parser = build_parser()

@@ -120,7 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
         help=(
             "policies to evaluate, each on the same states (default: baseline): registered "
             f"names ({policies}); an SB3 model file ending in .zip with its .meta.json beside "
-            "it (relay_gym.evaluation.sb3_models.save_sb3_model); or a Python entry point "
+            "it (relay_gym.evaluation.sb3_models.save_sb3_model); a TorchRL / BenchMARL actor "
+            "file ending in .pt with its .meta.json, or a relay-train run folder (its final "
+            "model); or a Python entry point "
             "module:callable returning a BatchPolicy for a RelayConfig. The label in the "
             "results is the name as given"
         ),
@@ -315,7 +317,8 @@ def policy_spec(name: str) -> tuple[dict, str]:
     if name not in policy_names():
         raise ValueError(
             f"--policy: got {name!r}; allowed: {', '.join(policy_names())}, an SB3 model file "
-            "ending in .zip, or an entry point module:callable"
+            "ending in .zip, a torch actor ending in .pt, a relay-train run folder, or an entry "
+            "point module:callable"
         )
     return {"kind": "registered", "name": name}, name
 

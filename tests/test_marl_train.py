@@ -202,3 +202,17 @@ def test_hydra_route_composes_the_shipped_config():
 
     task = load_task_config_from_hydra(cfg.task, "relay/iso_jam")
     assert isinstance(task, RelayTaskClass) and task.config["n_agents"] == 4
+
+
+def test_masac_discrete_one_iteration_plays_through_the_resolver(tmp_path):
+    out, status = _train(tmp_path, "masac", "--algo", "masac", "--action-type", "discrete",
+                         "--steps", "400", "--set", *TINY, *OFF_POLICY)  # fmt: skip
+    assert status == 0
+    policy = resolve_policy(str(out), RelayConfig(n_agents=3))
+    from relay_gym.core.initial_states import sample_initial_states
+    from relay_gym.core.rollout import rollout
+
+    config = RelayConfig(n_agents=3)
+    m = rollout(policy, config, sample_initial_states(config, 4, np.random.default_rng(1)))
+    assert policy.action_type == "discrete" and m["V"].shape == (4,)
+    assert np.all(m["T_del"] <= config.max_steps)

@@ -21,7 +21,8 @@ The set, per scenario (``sigma_p`` the largest step, ``v*`` the speed below):
   in the paper's games); elsewhere they are never better and are skipped.
 * Hop ranges: the plan's relay points and the carrier's "within range" distance assume
   1.2 R_com and 1.35 R_com as well in directional scenarios (an aimed L = 2 array reaches
-  sqrt(2) R_com), and 0.8 R_com as well with the jammer (it shrinks the range).
+  sqrt(2) R_com), and 0.8 R_com as well in the isotropic jammed game (the jammer shrinks the
+  range; with directional antennas the longer hops did better there).
 
 Every candidate keeps the baseline's closed-loop fall-backs (a carrier that is within range
 without a hand-over flies on to the next drone's actual position; re-planning at the deadline),
@@ -91,8 +92,8 @@ def candidates(config: RelayConfig) -> list[Candidate]:
     hops: list[float | None] = [None]
     if config.directional:
         hops += [h * config.r_com for h in DIRECTIONAL_HOPS]
-    if config.jammer:
-        hops += [h * config.r_com for h in JAMMER_HOPS] if not config.directional else []
+    elif config.jammer:
+        hops += [h * config.r_com for h in JAMMER_HOPS]
     spread = config.directional
     sp = config.sigma_p
     for hop in hops:

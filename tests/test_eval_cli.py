@@ -216,7 +216,7 @@ def test_refuses_a_folder_of_another_configuration(tmp_path, capsys):
         (["--agents", "0"], "every K must be"),
         (["--n-states", "0"], "--n-states"),
         (["--workers", "-1"], "--workers"),
-        (["--policy", "nobody"], "allowed: baseline, passive, random, an SB3 model file"),
+        (["--policy", "nobody"], "allowed: baseline, planner, passive, random, an SB3 model file"),
         (["--policy", "models/none.zip"], "does not exist"),
         (["--policy", "bad-name:x"], "has the form module:callable"),
         (["--bootstrap", "0"], "--bootstrap"),

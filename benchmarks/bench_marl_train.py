@@ -4,8 +4,9 @@
         [--iters 3] [--pettingzoo] [--threads 1]
 
 For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
-(``relay_gym/training/conf/marl/<algo>.yaml``: 6,000 frames per iteration from 60 games, the
-algorithm's updates), on the native batched TorchRL env (:class:`RelayTorchEnv`), scenario iso.
+(``relay_gym/training/conf/marl/<algo>.yaml``: 6,000 frames per iteration, from 120 games for
+MAPPO and 60 for MADDPG, and the algorithm's updates), on the native batched TorchRL env
+(:class:`RelayTorchEnv`), scenario iso.
 A BenchMARL callback stamps the end of every iteration (collection + training); the first
 iteration (warm-up) is dropped and the table gives frames/s (game steps/s: one step of one game,
 all K drones) and agent-steps/s (frames x K) over the others, with both medians per iteration
@@ -14,7 +15,7 @@ iterations (what one idle core would give; the wall-clock figures depend on what
 
 ``--pettingzoo`` adds the PettingZoo route for comparison: the same experiment on TorchRL's
 ``PettingZooWrapper`` around ``relay_gym.parallel_env`` (one game per env, BenchMARL's
-``SerialEnv`` of 60 of them), MAPPO only and K = 3 by default (it is slow).
+``SerialEnv`` of as many as the native run has games), MAPPO only and K = 3 by default (it is slow).
 Prints a Markdown table.
 """
 
@@ -150,7 +151,8 @@ def main() -> None:
     if args.pettingzoo:
         for K in args.pettingzoo_agents:
             rows.append(("pettingzoo", "mappo", K, measure("mappo", K, 1, pettingzoo=True)))
-    print(f"torch threads: {args.threads}; frames per iteration: 6,000 from 60 games; "
+    games = {algo: marl.MARL_DEFAULTS[algo]["n_games"] for algo in args.algos}
+    print(f"torch threads: {args.threads}; frames per iteration: 6,000; games: {games}; "
           f"timed iterations: {args.iters} (PettingZoo: 1) after one warm-up")  # fmt: skip
     print()
     print("| route | algorithm | K | frames/s (median it.) | frames/s (mean) | agent-steps/s "

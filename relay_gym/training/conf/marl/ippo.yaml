@@ -1,7 +1,7 @@
 comment: "relay-train --algo ippo defaults (BenchMARL IPPO: shared actor and critic, both on the local view)"
 action_type: discrete
 observation: local
-n_games: 60
+n_games: 120
 hyperparams:
   frames_per_batch: 6000
   experiment:

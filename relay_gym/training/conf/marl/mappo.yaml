@@ -1,7 +1,7 @@
 comment: "relay-train --algo mappo defaults (BenchMARL MAPPO: shared actor on the local view, centralized critic on the global state)"
 action_type: discrete
 observation: local
-n_games: 60
+n_games: 120
 hyperparams:
   frames_per_batch: 6000
   experiment:

@@ -272,11 +272,7 @@ def train(args: TrainArgs, settings: dict[str, Any], run: Any) -> int:
         found = latest_experiment_checkpoint(run.path)
         if found is None:
             raise ValueError(f"--resume: {str(run.checkpoints)!r} holds no BenchMARL checkpoint")
-        restore = found[0]
-        if found[1] >= int(settings["steps"]):
-            raise ValueError(
-                f"--resume: the run already has {found[1]} frames; ask for more --steps"
-            )
+        restore = found[0]  # at --steps already (cut off before the export): no iteration runs
         print(f"relay-train: resuming {run.path} from {restore.name} ({found[1]} frames)",
               file=sys.stderr)  # fmt: skip
 

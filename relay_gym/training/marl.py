@@ -277,7 +277,6 @@ def train(args: TrainArgs, settings: dict[str, Any], run: Any) -> int:
               file=sys.stderr)  # fmt: skip
 
     task = make_task(settings)
-    from benchmarl.experiment import Experiment  # noqa: F401  (import error before any work)
 
     algo_cfg = _algorithm_config(args.algo, dict(settings["hyperparams"].get("algorithm", {})))
     exp_cfg = experiment_config(settings, run.path, algo_cfg.on_policy())
@@ -304,7 +303,7 @@ def train(args: TrainArgs, settings: dict[str, Any], run: Any) -> int:
         run.set_status("running", experiment.total_frames)
 
     stop = GracefulStop()
-    callback = _RelayCallback(run, settings, heldout, export, stop, game)
+    callback = _make_callback(run, settings, heldout, export, stop, game)
     experiment = _experiment_class()(
         task=task,
         algorithm_config=algo_cfg,
@@ -342,128 +341,128 @@ def train(args: TrainArgs, settings: dict[str, Any], run: Any) -> int:
     return 0
 
 
-class _RelayCallback:
-    """TensorBoard scalars, training progress for the aids, held-out evaluation, progress bar
-    and the stop request (a BenchMARL Callback; built lazily so BenchMARL is imported late)."""
+def _make_callback(*args: Any) -> Any:
+    """The run's BenchMARL Callback: TensorBoard scalars, training progress for the aids,
+    held-out evaluation, progress bar and the stop request (the class is defined here so that
+    BenchMARL is imported only when a MARL run starts)."""
+    from benchmarl.experiment.callback import Callback
 
-    def __new__(cls, *args: Any, **kwargs: Any) -> Any:
-        from benchmarl.experiment.callback import Callback
+    from relay_gym.training.aids import TrainingAids
+    from relay_gym.training.run import StepBar
 
-        from relay_gym.training.aids import TrainingAids
+    class RelayCallback(Callback):
+        def __init__(self, run, settings, heldout, export, stop, game):  # noqa: ANN001
+            super().__init__()
+            self.run, self.settings, self.heldout = run, settings, heldout
+            self.export, self.stop, self.game = export, stop, game
+            self.steps = int(settings["steps"])
+            self.aids = TrainingAids.from_dict(settings["aids"])
+            self.eval_every = int(settings["eval"]["every"])
+            self.best_V: float | None = None
+            self.writer = None
+            self.bar = None
+            self._t = time.perf_counter()
+            self._frames_at_t = 0
 
-        class RelayCallback(Callback):
-            def __init__(self, run, settings, heldout, export, stop, game):  # noqa: ANN001
-                super().__init__()
-                self.run, self.settings, self.heldout = run, settings, heldout
-                self.export, self.stop, self.game = export, stop, game
-                self.steps = int(settings["steps"])
-                self.aids = TrainingAids.from_dict(settings["aids"])
-                self.eval_every = int(settings["eval"]["every"])
-                self.best_V: float | None = None
-                self.writer = None
-                self.bar = None
-                self._t = time.perf_counter()
-                self._frames_at_t = 0
+        # ---------------------------------------------------------- life cycle
+        def start(self, experiment: Any, enabled_bar: bool) -> None:
+            from torch.utils.tensorboard import SummaryWriter
 
-            # ---------------------------------------------------------- life cycle
-            def start(self, experiment: Any, enabled_bar: bool) -> None:
-                from torch.utils.tensorboard import SummaryWriter
+            frames = int(experiment.total_frames)
+            # events logged after the checkpoint (by a run cut off later) are dropped
+            purge = frames + 1 if frames else None
+            self.writer = SummaryWriter(str(self.run.tb), purge_step=purge)
+            self.bar = StepBar(self.steps, frames, enabled_bar)
+            self._frames_at_t = frames
+            self._set_progress(experiment, frames)
+            best = self.run.path / "best_model.meta.json"
+            if best.exists():
+                import json
 
-                frames = int(experiment.total_frames)
-                # events logged after the checkpoint (by a run cut off later) are dropped
-                purge = frames + 1 if frames else None
-                self.writer = SummaryWriter(str(self.run.tb), purge_step=purge)
-                self.bar = StepBarLazy(self.steps, frames, enabled_bar)
-                self._frames_at_t = frames
-                self._set_progress(experiment, frames)
-                best = self.run.path / "best_model.meta.json"
-                if best.exists():
-                    import json
+                self.best_V = json.loads(best.read_text())["extra"].get("eval_V_mean")
 
-                    self.best_V = json.loads(best.read_text())["extra"].get("eval_V_mean")
+        def close(self) -> None:
+            if self.writer is not None:
+                self.writer.close()
+            if self.bar is not None:
+                self.bar.close()
 
-            def close(self) -> None:
-                if self.writer is not None:
-                    self.writer.close()
-                if self.bar is not None:
-                    self.bar.close()
+        def _set_progress(self, experiment: Any, frames: int) -> None:
+            progress = min(1.0, frames / self.steps)
+            for env in experiment.task.envs():
+                env.progress = progress
+            self.progress = progress
 
-            def _set_progress(self, experiment: Any, frames: int) -> None:
-                progress = min(1.0, frames / self.steps)
-                for env in experiment.task.envs():
-                    env.progress = progress
-                self.progress = progress
+        # ---------------------------------------------------------- BenchMARL hooks
+        def on_batch_collected(self, batch: Any) -> None:
+            from relay_gym.envs.torchrl_env import GROUP, episode_metrics_of
+            from relay_gym.training.benchmarl_task import LOGGED
 
-            # ---------------------------------------------------------- BenchMARL hooks
-            def on_batch_collected(self, batch: Any) -> None:
-                from relay_gym.envs.torchrl_env import GROUP, episode_metrics_of
-                from relay_gym.training.benchmarl_task import LOGGED
+            exp = self.experiment
+            frames = int(exp.total_frames)
+            w = self.writer
+            metrics = episode_metrics_of(batch)
+            if metrics["V"].numel():
+                for name, label in LOGGED.items():
+                    w.add_scalar(f"rollout/{label}", metrics[name].float().mean().item(),
+                                 frames)  # fmt: skip
+                key = ("next", GROUP, "episode_reward")
+                if key in batch.keys(True, True):
+                    done = batch.get(("next", "done")).squeeze(-1)
+                    ret = batch.get(key)[done].mean().item()
+                    w.add_scalar("rollout/ep_rew_mean", ret, frames)
+            # the aids' state while this batch was collected (as the SB3 trainer logs it)
+            bonus, cur, p = self.aids.bonus, self.aids.curriculum, self.progress
+            w.add_scalar("train/shaping_on", float(bonus is not None and bonus.active(p)),
+                         frames)  # fmt: skip
+            cur_p = 1.0 if cur is None or cur.share == 0 else min(p / cur.share, 1.0)
+            w.add_scalar("train/curriculum_progress", cur_p, frames)
+            # the next batch is collected at the new progress
+            self._set_progress(exp, frames)
 
-                exp = self.experiment
-                frames = int(exp.total_frames)
-                w = self.writer
-                metrics = episode_metrics_of(batch)
-                if metrics["V"].numel():
-                    for name, label in LOGGED.items():
-                        w.add_scalar(f"rollout/{label}", metrics[name].float().mean().item(),
-                                     frames)  # fmt: skip
-                    key = ("next", GROUP, "episode_reward")
-                    if key in batch.keys(True, True):
-                        done = batch.get(("next", "done")).squeeze(-1)
-                        ret = batch.get(key)[done].mean().item()
-                        w.add_scalar("rollout/ep_rew_mean", ret, frames)
-                # the aids' state while this batch was collected (as the SB3 trainer logs it)
-                bonus, cur, p = self.aids.bonus, self.aids.curriculum, self.progress
-                w.add_scalar("train/shaping_on", float(bonus is not None and bonus.active(p)),
-                             frames)  # fmt: skip
-                cur_p = 1.0 if cur is None or cur.share == 0 else min(p / cur.share, 1.0)
-                w.add_scalar("train/curriculum_progress", cur_p, frames)
-                # the next batch is collected at the new progress
-                self._set_progress(exp, frames)
+        def on_train_end(self, training_td: Any, group: str) -> None:
+            exp = self.experiment
+            frames = int(exp.total_frames)
+            w = self.writer
+            for key in training_td.keys():
+                if key.startswith("loss") or key in ("entropy", "alpha", "grad_norm"):
+                    w.add_scalar(f"train/{key}", training_td.get(key).float().mean().item(),
+                                 frames)  # fmt: skip
+            now = time.perf_counter()
+            fps = (frames - self._frames_at_t) / max(now - self._t, 1e-9)
+            self._t, self._frames_at_t = now, frames
+            w.add_scalar("time/fps", fps, frames)
+            batch = exp.config.collected_frames_per_batch(exp.on_policy)
+            crossed = frames // self.eval_every != (frames - batch) // self.eval_every
+            if self.heldout is not None and (crossed or frames >= self.steps):
+                self.evaluate(exp, frames)
+            self.bar.update_to(frames)
+            if self.stop.requested:
+                # this iteration has trained in full: checkpoint it as BenchMARL would at
+                # its end (its iteration counter is bumped only after this hook)
+                exp.n_iters_performed += 1
+                exp._save_experiment()
+                raise StopRequested
 
-            def on_train_end(self, training_td: Any, group: str) -> None:
-                exp = self.experiment
-                frames = int(exp.total_frames)
-                w = self.writer
-                for key in training_td.keys():
-                    if key.startswith("loss") or key in ("entropy", "alpha", "grad_norm"):
-                        w.add_scalar(f"train/{key}", training_td.get(key).float().mean().item(),
-                                     frames)  # fmt: skip
-                now = time.perf_counter()
-                fps = (frames - self._frames_at_t) / max(now - self._t, 1e-9)
-                self._t, self._frames_at_t = now, frames
-                w.add_scalar("time/fps", fps, frames)
-                batch = exp.config.collected_frames_per_batch(exp.on_policy)
-                crossed = frames // self.eval_every != (frames - batch) // self.eval_every
-                if self.heldout is not None and (crossed or frames >= self.steps):
-                    self.evaluate(exp, frames)
-                self.bar.update_to(frames)
-                if self.stop.requested:
-                    # this iteration has trained in full: checkpoint it as BenchMARL would at
-                    # its end (its iteration counter is bumped only after this hook)
-                    exp.n_iters_performed += 1
-                    exp._save_experiment()
-                    raise StopRequested
+        def evaluate(self, exp: Any, frames: int) -> None:
+            from relay_gym.evaluation.torch_models import TorchActorPolicy
 
-            def evaluate(self, exp: Any, frames: int) -> None:
-                from relay_gym.evaluation.torch_models import TorchActorPolicy
+            meta = {"n_agents": self.game.n_agents, "scenario": self.game.scenario,
+                    "observation": self.settings["observation"], "view": "agent",
+                    "action_type": self.settings["action_type"]}  # fmt: skip
+            actor = _group_actor(exp)
+            policy = TorchActorPolicy(actor, meta, self.heldout.config)
+            result = self.heldout.evaluate(policy)
+            for name, value in result.items():
+                self.writer.add_scalar(f"eval/{name}", value, frames)
+            self.writer.flush()
+            if self.best_V is None or result["V_mean"] > self.best_V:
+                self.best_V = result["V_mean"]
+                self.export(exp, self.run.path / "best_model.pt",
+                            eval_V_mean=result["V_mean"],
+                            eval_success_rate=result["success_rate"])  # fmt: skip
 
-                meta = {"n_agents": self.game.n_agents, "scenario": self.game.scenario,
-                        "observation": self.settings["observation"], "view": "agent",
-                        "action_type": self.settings["action_type"]}  # fmt: skip
-                actor = _group_actor(exp)
-                policy = TorchActorPolicy(actor, meta, self.heldout.config)
-                result = self.heldout.evaluate(policy)
-                for name, value in result.items():
-                    self.writer.add_scalar(f"eval/{name}", value, frames)
-                self.writer.flush()
-                if self.best_V is None or result["V_mean"] > self.best_V:
-                    self.best_V = result["V_mean"]
-                    self.export(exp, self.run.path / "best_model.pt",
-                                eval_V_mean=result["V_mean"],
-                                eval_success_rate=result["success_rate"])  # fmt: skip
-
-        return RelayCallback(*args, **kwargs)
+    return RelayCallback(*args)
 
 
 @contextlib.contextmanager
@@ -477,10 +476,3 @@ def _quiet_benchmarl_bar() -> Iterator[None]:
         yield
     finally:
         module.tqdm = old
-
-
-def StepBarLazy(total: int, initial: int, enabled: bool) -> Any:  # noqa: N802
-    """relay-train's progress bar in frames (:class:`relay_gym.training.run.StepBar`)."""
-    from relay_gym.training.run import StepBar
-
-    return StepBar(total, initial, enabled)

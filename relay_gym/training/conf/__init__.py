@@ -1,1 +1,2 @@
-"""Shipped YAML configs: BenchMARL relay tasks (task/relay/), relay-train MARL defaults (marl/), and the Hydra entry (config.yaml)."""
+"""Shipped YAML configs: the BenchMARL relay tasks (``task/relay/``), relay-train's MARL defaults
+(``marl/``) and the Hydra entry of the BenchMARL route (``config.yaml``)."""

@@ -66,3 +66,18 @@ def test_pretraining_moves_the_policy_to_the_demonstrations() -> None:
     # 9 actions: an untrained policy agrees about 1/9 of the time; imitation makes it most
     assert after > 0.7 > before
     assert losses["actor"] < np.log(9)
+
+
+def test_planner_demonstrations_carry_the_planner_episodes() -> None:
+    from relay_gym.planner import PlannerPolicy
+
+    cfg = RelayConfig(n_agents=2, directional=True, horizon_factor=1.0)
+    spec = ObservationSpec("slot", "maddpg", False, "continuous")
+    demos = baseline_demonstrations(cfg, spec, 4, seed=9, expert="planner")
+    states = sample_initial_states(cfg, 4, np.random.default_rng(9))
+    played = rollout(PlannerPolicy(cfg), cfg, states)
+    assert len(demos) == 2 * int(played["T_del"].sum())
+    # step 0's return is the episode's V (SPEC.md), here the planner's
+    np.testing.assert_allclose(demos.returns[:8:2], played["V"], rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="expert"):
+        baseline_demonstrations(cfg, spec, 4, seed=9, expert="oracle")

@@ -1,9 +1,11 @@
-"""A warm start for learned policies: imitate the baseline, then let RL improve on it.
+"""A warm start for learned policies: imitate an expert, then let RL improve on it.
 
 From scratch, PPO at K >= 3 learns to stand still long before it finds a delivery (moving costs
 at once, the budget comes only at the end). The baseline delivers in every state, so its
-episodes are demonstrations of the whole task. :func:`baseline_demonstrations` plays the
-baseline in the engine from states of a given seed and records, for every drone and step of every
+episodes are demonstrations of the whole task; so are those of the planner
+(:mod:`relay_gym.planner`), which delivers wherever the baseline does at a higher V.
+:func:`baseline_demonstrations` plays the expert (``"baseline"`` or ``"planner"``) in the engine
+from states of a given seed and records, for every drone and step of every
 active game, the learner's observation (any :class:`~relay_gym.core.observation_spec.
 ObservationSpec` of the slot view), the baseline's action in the learner's action format and the
 team's discounted return from that step on. :func:`pretrain_actor_critic` fits an SB3
@@ -63,18 +65,38 @@ def discrete_actions(config: RelayConfig, actions: np.ndarray) -> np.ndarray:
     return 3 * motion + antenna
 
 
+#: The experts a warm start can imitate (both deterministic, continuous actions).
+EXPERTS = ("baseline", "planner")
+
+
+def make_expert(name: str, config: RelayConfig) -> Any:
+    """The expert controller ``name`` (:data:`EXPERTS`) for ``config``'s game."""
+    if name == "baseline":
+        return BaselinePolicy(config)
+    if name == "planner":
+        from relay_gym.planner import PlannerPolicy
+
+        return PlannerPolicy(config)
+    raise ValueError(f"expert: got {name!r}; allowed: {', '.join(map(repr, EXPERTS))}")
+
+
 def baseline_demonstrations(
-    config: RelayConfig, spec: ObservationSpec, n_states: int, seed: int
+    config: RelayConfig,
+    spec: ObservationSpec,
+    n_states: int,
+    seed: int,
+    expert: str = "baseline",
 ) -> Demonstrations:
-    """Play the baseline from ``n_states`` states drawn with ``seed`` and record every drone's
-    (observation, action, team return to go) at every step of every active game."""
+    """Play the ``expert`` (default the baseline) from ``n_states`` states drawn with ``seed``
+    and record every drone's (observation, action, team return to go) at every step of every
+    active game."""
     if spec.view != "slot":
         raise ValueError(f"baseline_demonstrations: view {spec.view!r}; allowed: 'slot'")
     if n_states < 1:
         raise ValueError(f"baseline_demonstrations: n_states {n_states}; allowed: >= 1")
+    policy = make_expert(expert, config)
     engine = RelayEngine(config, n_states)
     engine.reset(sample_initial_states(config, n_states, np.random.default_rng(seed)))
-    policy = BaselinePolicy(config)
     policy.reset_batch(engine, np.arange(n_states))
     obs, acts, rewards, games = [], [], [], []
     K = config.n_agents

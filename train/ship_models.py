@@ -1,0 +1,102 @@
+"""Ship the final models of finished relay-train runs into models/ and list them in models.csv.
+
+    .venv/bin/python train/ship_models.py runs/ppo_bc_iso_K3 runs/mappo_iso_K3 ...
+
+For each run folder: its final model (``final_model.zip`` for SB3, ``final_model.pt`` for
+TorchRL/BenchMARL) and the metadata beside it are copied to ``models/<run name>.<ext>``, and
+``models/models.csv`` gets (or replaces) the run's row: ``file`` (what ``relay-eval --policy
+models/<file>`` plays), ``algorithm``, ``framework``, ``scenario``, ``K``, ``observation``,
+``action_type``, ``train_steps`` (game steps = frames), ``train_minutes`` (wall clock of the run
+as the queue log of ``train/run_queue.sh`` recorded it, empty when unknown), ``seed`` and
+``command`` (the relay-train command of ``config.yaml``). Unfinished runs are refused.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shlex
+import shutil
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+MODELS = REPO / "models"
+COLUMNS = ("file", "algorithm", "framework", "scenario", "K", "observation", "action_type",
+           "train_steps", "train_minutes", "seed", "command")  # fmt: skip
+
+
+def queue_minutes(run: Path) -> str:
+    """Minutes between the queue log's last ``start`` and ``exit 0`` lines of ``run``."""
+    start = end = None
+    for log in sorted((REPO / "runs").glob("queue_*.log")):
+        for line in log.read_text().splitlines():
+            stamp, _, rest = line.partition(" ")
+            if rest.startswith("start:") and f"--out runs/{run.name} " in rest + " ":
+                start, end = stamp, None
+            elif rest.startswith("exit 0:") and rest.split()[-1] == f"runs/{run.name}":
+                end = stamp
+    if start is None or end is None:
+        return ""
+    fmt = "%Y-%m-%dT%H:%M:%SZ"
+    minutes = (datetime.strptime(end, fmt) - datetime.strptime(start, fmt)).total_seconds() / 60
+    return f"{minutes:.1f}"
+
+
+def ship(run: Path) -> dict[str, str]:
+    """Copy the run's final model into models/ and return its models.csv row."""
+    status = json.loads((run / "status.json").read_text())
+    if status.get("state") != "finished":
+        raise SystemExit(f"ship_models: {run} is not finished ({status.get('state')!r})")
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    model = next((run / f"final_model{ext}" for ext in (".zip", ".pt")
+                  if (run / f"final_model{ext}").exists()), None)  # fmt: skip
+    if model is None:
+        raise SystemExit(f"ship_models: {run} has no final model")
+    meta_file = run / "final_model.meta.json"
+    meta = json.loads(meta_file.read_text())
+    target = MODELS / f"{run.name}{model.suffix}"
+    shutil.copyfile(model, target)
+    shutil.copyfile(meta_file, MODELS / f"{run.name}.meta.json")
+    settings = config["settings"]
+    return {
+        "file": target.name,
+        "algorithm": settings["algo"],
+        "framework": meta.get("framework", "sb3"),
+        "scenario": meta["scenario"],
+        "K": str(meta["n_agents"]),
+        "observation": meta["observation"],
+        "action_type": meta["action_type"],
+        "train_steps": str(status["game_steps"]),
+        "train_minutes": queue_minutes(run),
+        "seed": str(settings["seed"]),
+        "command": shlex.join(config["command"]),
+    }
+
+
+def main(argv: list[str]) -> int:
+    if not argv:
+        print(__doc__)
+        return 2
+    table = MODELS / "models.csv"
+    rows: dict[str, dict[str, str]] = {}
+    if table.exists():
+        with open(table, newline="") as fh:
+            rows = {r["file"]: r for r in csv.DictReader(fh)}
+    for name in argv:
+        row = ship(Path(name))
+        rows[row["file"]] = row
+        print(f"ship_models: {name} -> models/{row['file']}")
+    with open(table, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        for key in sorted(rows):
+            writer.writerow(rows[key])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -36,10 +36,28 @@ def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys)
 
 
 def test_warm_start_is_refused_where_it_does_not_apply(tmp_path, capsys) -> None:
-    args = ["--algo", "sac", "--scenario", "iso", "--agents", "2", "--steps", "64",
-            "--seed", "0", "--out", str(tmp_path / "r"), "--no-progress", "--set",
+    args = ["--algo", "ppo", "--view", "game", "--scenario", "iso", "--agents", "2", "--steps",
+            "64", "--seed", "0", "--out", str(tmp_path / "r"), "--no-progress", "--set",
             "warm_start={n_states: 5}", "eval.n_states=0"]  # fmt: skip
     with pytest.raises(SystemExit) as exc:
         train_main(args)
     assert exc.value.code == 2
-    assert "warm_start: only for ppo and a2c on the slot view" in capsys.readouterr().err
+    assert "warm_start: only on the slot view" in capsys.readouterr().err
+
+
+def test_sac_warm_start_regresses_the_actor_onto_the_expert(tmp_path, capsys) -> None:
+    from relay_gym.evaluation.sb3_models import load_sb3_policy
+
+    run = tmp_path / "sac"
+    args = ["--algo", "sac", "--scenario", "iso", "--agents", "1", "--steps", "40", "--seed",
+            "0", "--out", str(run), "--no-progress", "--set", "n_games=2", "eval.n_states=0",
+            "hyperparams.learning_starts=1000", "hyperparams.buffer_size=1000",
+            "hyperparams.policy_kwargs={net_arch: [32, 32]}",
+            "warm_start={n_states: 40, epochs: 60, batch_size: 256}"]  # fmt: skip
+    assert train_main(args) == 0  # learning_starts > steps: the model is the warm start alone
+    cfg = RelayConfig(n_agents=1, horizon_factor=1.5)
+    states = sample_initial_states(cfg, 50, np.random.default_rng(123))
+    learned = rollout(load_sb3_policy(run / "final_model.zip", cfg), cfg, states)
+    # an untrained actor's mean action is about 0 (it barely moves, it cannot deliver); the
+    # actor regressed onto the baseline's actions delivers in most states
+    assert learned["success"].mean() > 0.5

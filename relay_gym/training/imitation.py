@@ -171,3 +171,56 @@ def pretrain_actor_critic(
             policy.log_std.fill_(log_std)
     policy.set_training_mode(False)
     return losses
+
+
+def pretrain_off_policy(
+    model: Any,
+    demos: Demonstrations,
+    epochs: int = 10,
+    batch_size: int = 4096,
+    learning_rate: float = 1e-3,
+    seed: int = 0,
+) -> dict[str, float]:
+    """Fit an SB3 SAC or TD3 ``model`` to continuous ``demos``: the actor's deterministic action
+    to the expert's (mean squared error), every critic head to the expert's return from that
+    (observation, action) on (the expert's Q), then copy the critic (and actor) into the targets.
+    Returns the last epoch's mean losses (``actor``, ``critic``)."""
+    import torch as th
+
+    if demos.actions.ndim != 2:
+        raise ValueError("pretrain_off_policy: needs continuous actions")
+    gen = th.Generator().manual_seed(seed)
+    device = model.device
+    obs = th.as_tensor(demos.obs, device=device)
+    acts = th.as_tensor(demos.actions, device=device)
+    rets = th.as_tensor(demos.returns, device=device)
+    actor, critic = model.actor, model.critic
+    stochastic = type(model).__name__ == "SAC"
+    opt_actor = th.optim.Adam(actor.parameters(), lr=learning_rate)
+    opt_critic = th.optim.Adam(critic.parameters(), lr=learning_rate)
+    model.policy.set_training_mode(True)
+    n = len(demos)
+    losses = {"actor": float("nan"), "critic": float("nan")}
+    for _ in range(epochs):
+        order = th.randperm(n, generator=gen)
+        sums, batches = np.zeros(2), 0
+        for start in range(0, n, batch_size):
+            idx = order[start : start + batch_size]
+            pred = actor(obs[idx], deterministic=True) if stochastic else actor(obs[idx])
+            actor_loss = th.nn.functional.mse_loss(pred, acts[idx])
+            opt_actor.zero_grad()
+            actor_loss.backward()
+            opt_actor.step()
+            qs = critic(obs[idx], acts[idx])
+            critic_loss = sum(th.nn.functional.mse_loss(q.flatten(), rets[idx]) for q in qs)
+            opt_critic.zero_grad()
+            critic_loss.backward()
+            opt_critic.step()
+            sums += (float(actor_loss.detach()), float(critic_loss.detach()) / len(qs))
+            batches += 1
+        losses = {"actor": sums[0] / batches, "critic": sums[1] / batches}
+    model.critic_target.load_state_dict(critic.state_dict())
+    if hasattr(model, "actor_target"):
+        model.actor_target.load_state_dict(actor.state_dict())
+    model.policy.set_training_mode(False)
+    return losses

@@ -248,14 +248,19 @@ WARM_START_SEED_OFFSET = 1_000_003
 
 
 def warm_start(model: Any, env: Any, config: RelayConfig, settings: dict[str, Any]) -> None:
-    """Pretrain a new on-policy slot-view model on the baseline's demonstrations
+    """Pretrain a new slot-view model (PPO, A2C: actor likelihood and critic; SAC, TD3: actor
+    regression and Q heads) on an expert's demonstrations
     (:mod:`relay_gym.training.imitation`), as ``settings["warm_start"]`` says: ``expert``
     ("baseline" or "planner"), ``n_states`` (demonstration episodes), ``epochs``,
     ``batch_size``, ``learning_rate``, ``log_std``."""
-    from relay_gym.training.imitation import baseline_demonstrations, pretrain_actor_critic
+    from relay_gym.training.imitation import (
+        baseline_demonstrations,
+        pretrain_actor_critic,
+        pretrain_off_policy,
+    )
 
-    if settings["algo"] not in ON_POLICY or settings["view"] != "slot":
-        raise ValueError("warm_start: only for ppo and a2c on the slot view")
+    if settings["view"] != "slot":
+        raise ValueError("warm_start: only on the slot view")
     ws = {"expert": "baseline", "n_states": 4000, "epochs": 10, "batch_size": 4096,
           "learning_rate": 1e-3, "log_std": -1.0, **settings["warm_start"]}  # fmt: skip
     t0 = time.perf_counter()
@@ -263,11 +268,12 @@ def warm_start(model: Any, env: Any, config: RelayConfig, settings: dict[str, An
     demos = baseline_demonstrations(
         config, env.observation_spec, int(ws["n_states"]), seed, expert=str(ws["expert"])
     )
-    losses = pretrain_actor_critic(
-        model.policy, demos, epochs=int(ws["epochs"]), batch_size=int(ws["batch_size"]),
-        learning_rate=float(ws["learning_rate"]), seed=int(settings["seed"]),
-        log_std=ws["log_std"],
-    )  # fmt: skip
+    fit = {"epochs": int(ws["epochs"]), "batch_size": int(ws["batch_size"]),
+           "learning_rate": float(ws["learning_rate"]), "seed": int(settings["seed"])}  # fmt: skip
+    if settings["algo"] in ON_POLICY:
+        losses = pretrain_actor_critic(model.policy, demos, log_std=ws["log_std"], **fit)
+    else:
+        losses = pretrain_off_policy(model, demos, **fit)
     print(f"relay-train: warm start on {len(demos)} {ws['expert']} (drone, step) rows in "
           f"{time.perf_counter() - t0:.0f} s; actor loss {losses['actor']:.3f}, critic loss "
           f"{losses['critic']:.4f}", file=sys.stderr)  # fmt: skip

@@ -46,27 +46,57 @@ def build_parser() -> argparse.ArgumentParser:
         "steps (one step of one game, all K drones), whatever the view.",
     )
     p.add_argument("--algo", required=True, choices=sorted(TRAINERS), help="algorithm")
-    p.add_argument("--view", choices=["slot", "game"], default=None,
-                   help="slot: one policy shared by the drones; game: one centralized policy "
-                   "on the global state (default: the hyperparameter file's, else slot)")
-    p.add_argument("--critic", choices=["local", "global"], default=None,
-                   help="global: the value network sees the global state, the actor only the "
-                   "drone's observation (PPO/A2C, slot view; default: local)")
+    p.add_argument(
+        "--view",
+        choices=["slot", "game"],
+        default=None,
+        help="slot: one policy shared by the drones; game: one centralized policy "
+        "on the global state (default: the hyperparameter file's, else slot)",
+    )
+    p.add_argument(
+        "--critic",
+        choices=["local", "global"],
+        default=None,
+        help="global: the value network sees the global state, the actor only the "
+        "drone's observation (PPO/A2C, slot view; default: local)",
+    )
     p.add_argument("--scenario", choices=list(SCENARIOS), default="iso", help="default: iso")
     p.add_argument("--agents", type=int, default=3, metavar="K", help="drones K (default: 3)")
-    p.add_argument("--action-type", choices=list(ACTION_TYPES), default=None,
-                   help="default: discrete for ppo/a2c, continuous for sac/td3")
-    p.add_argument("--steps", type=int, default=100_000, metavar="N",
-                   help="training length in game steps, in all (default: 100000)")
+    p.add_argument(
+        "--action-type",
+        choices=list(ACTION_TYPES),
+        default=None,
+        help="default: discrete for ppo/a2c, continuous for sac/td3",
+    )
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=100_000,
+        metavar="N",
+        help="training length in game steps, in all (default: 100000)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
     p.add_argument("--out", required=True, metavar="RUN_DIR", help="run folder")
-    p.add_argument("--hyperparams", metavar="FILE", default=None,
-                   help="YAML hyperparameter file (e.g. train/ppo_slot_iso_K3.yaml)")
-    p.add_argument("--set", dest="overrides", nargs="+", default=[], metavar="KEY=VALUE",
-                   help="override settings, dotted keys, YAML values "
-                   "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue the run in RUN_DIR from its newest checkpoint up to --steps")
+    p.add_argument(
+        "--hyperparams",
+        metavar="FILE",
+        default=None,
+        help="YAML hyperparameter file (e.g. train/ppo_slot_iso_K3.yaml)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        nargs="+",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override settings, dotted keys, YAML values "
+        "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in RUN_DIR from its newest checkpoint up to --steps",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p  # fmt: skip
 

@@ -169,8 +169,14 @@ class StepBar:
 
     def __init__(self, total: int, initial: int, enabled: bool) -> None:
         self._bar = (
-            tqdm(total=total, initial=initial, unit="step", unit_scale=True, desc="relay-train",
-                 dynamic_ncols=True)  # fmt: skip
+            tqdm(
+                total=total,
+                initial=initial,
+                unit="step",
+                unit_scale=True,
+                desc="relay-train",
+                dynamic_ncols=True,
+            )  # fmt: skip
             if enabled
             else None
         )

@@ -49,15 +49,38 @@ COMMON_DEFAULTS: dict[str, Any] = {
 
 #: Per-algorithm defaults merged over COMMON_DEFAULTS (frameworks register theirs here too).
 DEFAULTS: dict[str, dict[str, Any]] = {
-    "ppo": {"action_type": "discrete", "hyperparams": {"n_steps": 64, "n_epochs": 4,
-            "batch_size": 1024, "policy_kwargs": {"net_arch": [64, 64]}}},  # fmt: skip
+    "ppo": {
+        "action_type": "discrete",
+        "hyperparams": {
+            "n_steps": 64,
+            "n_epochs": 4,
+            "batch_size": 1024,
+            "policy_kwargs": {"net_arch": [64, 64]},
+        },
+    },  # fmt: skip
     "a2c": {"action_type": "discrete", "hyperparams": {"n_steps": 8}},
-    "sac": {"action_type": "continuous", "n_games": 16,
-            "hyperparams": {"learning_starts": 1000, "batch_size": 256, "train_freq": 1,
-                            "gradient_steps": 1, "buffer_size": 300_000}},  # fmt: skip
-    "td3": {"action_type": "continuous", "n_games": 16,
-            "hyperparams": {"learning_starts": 1000, "batch_size": 256, "train_freq": 1,
-                            "gradient_steps": 1, "buffer_size": 300_000}},  # fmt: skip
+    "sac": {
+        "action_type": "continuous",
+        "n_games": 16,
+        "hyperparams": {
+            "learning_starts": 1000,
+            "batch_size": 256,
+            "train_freq": 1,
+            "gradient_steps": 1,
+            "buffer_size": 300_000,
+        },
+    },  # fmt: skip
+    "td3": {
+        "action_type": "continuous",
+        "n_games": 16,
+        "hyperparams": {
+            "learning_starts": 1000,
+            "batch_size": 256,
+            "train_freq": 1,
+            "gradient_steps": 1,
+            "buffer_size": 300_000,
+        },
+    },  # fmt: skip
 }
 
 
@@ -200,9 +223,7 @@ def check_settings(s: Mapping[str, Any]) -> None:
             f"--action-type: got {s['action_type']!r}; allowed: {', '.join(ACTION_TYPES)}"
         )
     if s["observation"] not in ("local", "maddpg", "global"):
-        raise ValueError(
-            f"observation: got {s['observation']!r}; allowed: local, maddpg, global"
-        )
+        raise ValueError(f"observation: got {s['observation']!r}; allowed: local, maddpg, global")
     _positive_int(s, "n_games", s["n_games"])
     _positive_int(s, "checkpoint_every", s["checkpoint_every"])
     ev = s["eval"]

@@ -39,7 +39,11 @@ _PPO: dict[str, Any] = {
 #: rl-zoo3 reads ``hyperparams[env_id]`` (then ``hyperparams["default"]``).
 hyperparams: dict[str, dict[str, Any]] = {
     env_id: {**_PPO, "env_kwargs": dict(_ENV_KWARGS)}
-    for env_id in ("relay_gym/RelayIso-v0", "relay_gym/RelayIsoJam-v0",
-                   "relay_gym/RelayDir-v0", "relay_gym/RelayDirJam-v0")  # fmt: skip
+    for env_id in (
+        "relay_gym/RelayIso-v0",
+        "relay_gym/RelayIsoJam-v0",
+        "relay_gym/RelayDir-v0",
+        "relay_gym/RelayDirJam-v0",
+    )  # fmt: skip
 }
 hyperparams["default"] = {**_PPO, "env_kwargs": dict(_ENV_KWARGS)}

@@ -10,7 +10,15 @@ Modules:
   ``AidedEngine``, with ``info["is_success"]`` and the true game's metrics in the episode records.
 * :mod:`relay_gym.training.run`: run folders (``config.yaml``, checkpoints, resume, refusal to
   overwrite a finished run, SIGINT/SIGTERM checkpoint), reusable by every framework.
-* :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3).
+* :mod:`relay_gym.training.settings`: :class:`~relay_gym.training.settings.TrainArgs` (the
+  command line) and the run's settings (per-algorithm defaults, ``--hyperparams`` YAML, ``--set``).
+* :mod:`relay_gym.training.heldout`: the periodic evaluation on held-out states through the
+  harness's rollout, paired with the baseline (any framework passes a BatchPolicy).
+* :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3);
+  :mod:`relay_gym.training.policies`: the ``--critic global`` actor-critic policy.
+* :mod:`relay_gym.training.curves`: learning curves from run folders' TensorBoard logs
+  (``relay-eval plot learning-curve``).
+* :mod:`relay_gym.training.zoo_hyperparams`: rl-zoo3's ``--conf-file`` module for the relay IDs.
 * :mod:`relay_gym.training.benchmarl_task`: the relay game as a BenchMARL task (four scenarios,
   any K, YAML configs in ``conf/task/relay``) over
   :class:`relay_gym.envs.torchrl_env.RelayTorchEnv`;

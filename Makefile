@@ -18,6 +18,9 @@ $(STAMP): pyproject.toml
 
 eval: $(STAMP)
 	$(VENV)/bin/relay-eval
+	# a shipped model next to the baseline on the same 1,000 states (see models/models.csv)
+	$(VENV)/bin/relay-eval --policy models/ppo_pl_iso_K3.zip --agents 3 --scenario iso \
+		--n-states 1000 --out eval/out/model_ppo_pl_iso_K3
 
 demo: $(STAMP)
 	$(PY) -m relay_gym.demo --out demo

@@ -136,11 +136,11 @@ def load_zoo_policy(
     device: str = "cpu",
 ) -> Any:
     """The rl-zoo3 run folder ``path`` as a BatchPolicy for ``config`` (None: its own game)."""
-    from relay_gym.evaluation.sb3_models import (
+    from relay_gym.evaluation.sb3_policy import (
         RecurrentSB3Policy,
         SB3Policy,
-        _algorithm_class,
         check_compatible,
+        sb3_algorithm_class,
     )
 
     desc = zoo_description(path)
@@ -153,7 +153,7 @@ def load_zoo_policy(
     config = trained if config is None else config
     name = f"rl-zoo3 run {str(path)!r}"
     check_compatible(meta, config, name)
-    model = _algorithm_class(desc["algorithm"]).load(str(zoo_model_file(path)), device=device)
+    model = sb3_algorithm_class(desc["algorithm"]).load(str(zoo_model_file(path)), device=device)
     cls = RecurrentSB3Policy if desc["algorithm"] == "RecurrentPPO" else SB3Policy
     policy = cls(model, meta, config, deterministic=deterministic, seed=seed, name=name)
     if desc["vecnormalize"] is not None:

@@ -1,14 +1,15 @@
 """Ship the final models of finished relay-train runs into models/ and list them in models.csv.
 
-    .venv/bin/python train/ship_models.py runs/ppo_bc_iso_K3 runs/mappo_iso_K3 ...
+    .venv/bin/python train/ship_models.py runs/ppo_bc_iso_K3 runs/mappo_iso_K3[:NAME] ...
 
 For each run folder: its final model (``final_model.zip`` for SB3, ``final_model.pt`` for
-TorchRL/BenchMARL) and the metadata beside it are copied to ``models/<run name>.<ext>``, and
+TorchRL/BenchMARL) and the metadata beside it are copied to ``models/<NAME>.<ext>`` (NAME: the
+run folder's name unless given after a colon), and
 ``models/models.csv`` gets (or replaces) the run's row: ``file`` (what ``relay-eval --policy
 models/<file>`` plays), ``algorithm``, ``framework``, ``scenario``, ``K``, ``observation``,
 ``action_type``, ``train_steps`` (game steps = frames), ``train_minutes`` (wall clock of the run
-as the queue log of ``train/run_queue.sh`` recorded it, empty when unknown), ``seed`` and
-``command`` (the relay-train command of ``config.yaml``). Unfinished runs are refused.
+as the queue log of ``train/run_queue.sh`` recorded it, else the SB3 trainer's ``wall_s``),
+``seed`` and ``command`` (the relay-train command of ``config.yaml``). Unfinished runs are refused.
 """
 
 from __future__ import annotations
@@ -46,8 +47,14 @@ def queue_minutes(run: Path) -> str:
     return f"{minutes:.1f}"
 
 
-def ship(run: Path) -> dict[str, str]:
-    """Copy the run's final model into models/ and return its models.csv row."""
+def _metadata_minutes(meta: dict) -> str:
+    """The training wall clock the SB3 trainer records in the metadata (``extra.wall_s``)."""
+    wall = (meta.get("extra") or {}).get("wall_s")
+    return f"{wall / 60:.1f}" if wall else ""
+
+
+def ship(run: Path, name: str) -> dict[str, str]:
+    """Copy the run's final model into models/ as ``name`` and return its models.csv row."""
     status = json.loads((run / "status.json").read_text())
     if status.get("state") != "finished":
         raise SystemExit(f"ship_models: {run} is not finished ({status.get('state')!r})")
@@ -58,9 +65,9 @@ def ship(run: Path) -> dict[str, str]:
         raise SystemExit(f"ship_models: {run} has no final model")
     meta_file = run / "final_model.meta.json"
     meta = json.loads(meta_file.read_text())
-    target = MODELS / f"{run.name}{model.suffix}"
+    target = MODELS / f"{name}{model.suffix}"
     shutil.copyfile(model, target)
-    shutil.copyfile(meta_file, MODELS / f"{run.name}.meta.json")
+    shutil.copyfile(meta_file, MODELS / f"{name}.meta.json")
     settings = config["settings"]
     return {
         "file": target.name,
@@ -71,7 +78,7 @@ def ship(run: Path) -> dict[str, str]:
         "observation": meta["observation"],
         "action_type": meta["action_type"],
         "train_steps": str(status["game_steps"]),
-        "train_minutes": queue_minutes(run),
+        "train_minutes": queue_minutes(run) or _metadata_minutes(meta),
         "seed": str(settings["seed"]),
         "command": shlex.join(config["command"]),
     }
@@ -86,10 +93,11 @@ def main(argv: list[str]) -> int:
     if table.exists():
         with open(table, newline="") as fh:
             rows = {r["file"]: r for r in csv.DictReader(fh)}
-    for name in argv:
-        row = ship(Path(name))
+    for arg in argv:
+        folder, _, name = arg.partition(":")
+        row = ship(Path(folder), name or Path(folder).name)
         rows[row["file"]] = row
-        print(f"ship_models: {name} -> models/{row['file']}")
+        print(f"ship_models: {folder} -> models/{row['file']}")
     with open(table, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n")
         writer.writeheader()

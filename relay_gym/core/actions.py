@@ -44,6 +44,15 @@ def joint_action_space(config: RelayConfig, action_type: str) -> spaces.Space:
     return spaces.MultiDiscrete(np.full(K, n_discrete_actions(config), dtype=np.int64))
 
 
+def blank_actions(config: RelayConfig, action_type: str, n: int) -> np.ndarray:
+    """Zero joint actions for ``n`` games: (n, K, action_dim) floats (continuous) or (n, K) int64
+    indices (discrete). A policy's batch starts from these and fills in its active games; the
+    engine ignores the actions of games that have ended."""
+    if check_action_type(action_type) == "continuous":
+        return np.zeros((n, config.n_agents, config.action_dim))
+    return np.zeros((n, config.n_agents), dtype=np.int64)
+
+
 def _motion_table(sigma_p: float) -> np.ndarray:
     """(9, 2): displacement of each discrete motion index."""
     ang = 2 * np.pi * np.arange(8) / 8

@@ -55,6 +55,7 @@ from typing import Any
 
 from relay_gym.core.config import RelayConfig, config_field_names
 from relay_gym.core.observation_spec import ObservationSpec
+from relay_gym.evaluation.metadata import read_meta_file
 from relay_gym.evaluation.sb3_policy import (  # noqa: F401 - public names of this module too
     RecurrentSB3Policy,
     SB3Policy,
@@ -180,24 +181,11 @@ def save_sb3_model(
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """The metadata saved beside the model at ``path``; ``ValueError`` if missing or invalid."""
     mp = meta_path(path)
-    if not mp.exists():
-        raise ValueError(
-            f"SB3 model {str(model_path(path))!r}: no metadata file {str(mp)!r}; save models with "
-            "relay_gym.evaluation.sb3_models.save_sb3_model"
-        )
-    try:
-        meta = json.loads(mp.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{str(mp)!r}: not valid JSON ({exc})") from None
-    if meta.get("format") != META_FORMAT or meta.get("version") != META_VERSION:
-        raise ValueError(
-            f"{str(mp)!r}: format {meta.get('format')!r} version {meta.get('version')!r}; "
-            f"expected {META_FORMAT!r} version {META_VERSION}"
-        )
-    missing = [k for k in ("algorithm", "view", "scenario", "n_agents", "observation",
-                           "with_global_state", "action_type") if k not in meta]  # fmt: skip
-    if missing:
-        raise ValueError(f"{str(mp)!r}: missing fields {missing}")
+    required = ("algorithm", "view", "scenario", "n_agents", "observation", "with_global_state",
+                "action_type")  # fmt: skip
+    hint = "save models with relay_gym.evaluation.sb3_models.save_sb3_model"
+    what = f"SB3 model {str(model_path(path))!r}"
+    meta = read_meta_file(mp, META_FORMAT, META_VERSION, required, what, hint)
     if meta["algorithm"] not in ALGORITHMS + CONTRIB_ALGORITHMS:
         raise ValueError(
             f"{str(mp)!r}: algorithm {meta['algorithm']!r}; allowed: "

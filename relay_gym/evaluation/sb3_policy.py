@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from relay_gym.core.actions import blank_actions
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observation_spec import ObservationSpec
@@ -89,12 +90,9 @@ class SB3Policy:
 
     def act_batch(self, engine: RelayEngine) -> np.ndarray:
         """Joint actions (n, K, action_dim) or (n, K) for every game; ended games get zeros."""
-        n, K = engine.n_envs, engine.n_agents
+        n = engine.n_envs
         active = np.flatnonzero(engine.active)
-        if self.action_type == "continuous":
-            out = np.zeros((n, K, self.config.action_dim))
-        else:
-            out = np.zeros((n, K), dtype=np.int64)
+        out = blank_actions(self.config, self.action_type, n)
         if active.shape[0] == 0:
             return out
         actions = np.asarray(self._predict(self.observations(engine, active)))
@@ -147,14 +145,11 @@ class RecurrentSB3Policy(SB3Policy):
 
     def act_batch(self, engine: RelayEngine) -> np.ndarray:
         """Joint actions as :meth:`SB3Policy.act_batch`, with the LSTM state carried."""
-        n, K = engine.n_envs, engine.n_agents
+        n = engine.n_envs
         if self._state is None:
             self.reset_batch(engine, np.arange(n))
         active = np.flatnonzero(engine.active)
-        if self.action_type == "continuous":
-            out = np.zeros((n, K, self.config.action_dim))
-        else:
-            out = np.zeros((n, K), dtype=np.int64)
+        out = blank_actions(self.config, self.action_type, n)
         if active.shape[0] == 0:
             return out
         obs = self.observations(engine, active)

@@ -39,10 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.core.actions import check_action_type
+from relay_gym.core.actions import blank_actions, check_action_type
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observations import agent_observations, observation_size
+from relay_gym.evaluation.metadata import read_meta_file
 from relay_gym.evaluation.sb3_models import check_compatible, trained_config
 
 META_FORMAT = "relay-gym-torch"
@@ -107,24 +108,10 @@ def save_torch_actor(
 def read_metadata(path: str | os.PathLike) -> dict[str, Any]:
     """The metadata beside the actor at ``path``; ``ValueError`` if missing or invalid."""
     mp = meta_path(path)
-    if not mp.exists():
-        raise ValueError(
-            f"torch actor {str(path)!r}: no metadata file {str(mp)!r}; save actors with "
-            "relay_gym.evaluation.torch_models.save_torch_actor"
-        )
-    try:
-        meta = json.loads(mp.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{str(mp)!r}: not valid JSON ({exc})") from None
-    if meta.get("format") != META_FORMAT or meta.get("version") != META_VERSION:
-        raise ValueError(
-            f"{str(mp)!r}: format {meta.get('format')!r} version {meta.get('version')!r}; "
-            f"expected {META_FORMAT!r} version {META_VERSION}"
-        )
-    missing = [k for k in ("algorithm", "scenario", "n_agents", "observation", "action_type")
-               if k not in meta]  # fmt: skip
-    if missing:
-        raise ValueError(f"{str(mp)!r}: missing fields {missing}")
+    hint = "save actors with relay_gym.evaluation.torch_models.save_torch_actor"
+    required = ("algorithm", "scenario", "n_agents", "observation", "action_type")
+    what = f"torch actor {str(path)!r}"
+    meta = read_meta_file(mp, META_FORMAT, META_VERSION, required, what, hint)
     if meta["scenario"] not in SCENARIOS:
         raise ValueError(f"{str(mp)!r}: unknown scenario {meta['scenario']!r}")
     meta.setdefault("view", "agent")  # for check_compatible's messages
@@ -183,10 +170,7 @@ class TorchActorPolicy:
         """Joint actions (n, K, action_dim) in [-1, 1] or (n, K) indices; ended games get 0."""
         n, K = engine.n_envs, engine.n_agents
         active = np.flatnonzero(engine.active)
-        if self.action_type == "continuous":
-            out = np.zeros((n, K, self.config.action_dim))
-        else:
-            out = np.zeros((n, K), dtype=np.int64)
+        out = blank_actions(self.config, self.action_type, n)
         if active.shape[0] == 0:
             return out
         actions = self._actions(agent_observations(engine, self.observation, active))

@@ -47,6 +47,14 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "warm_start": None,
 }
 
+#: SAC's and TD3's shared defaults (off-policy, continuous actions).
+_OFF_POLICY_DEFAULTS: dict[str, Any] = {
+    "action_type": "continuous",
+    "n_games": 16,
+    "hyperparams": {"learning_starts": 1000, "batch_size": 256, "train_freq": 1,
+                    "gradient_steps": 1, "buffer_size": 300_000},
+}  # fmt: skip
+
 #: Per-algorithm defaults merged over COMMON_DEFAULTS (frameworks register theirs here too).
 DEFAULTS: dict[str, dict[str, Any]] = {
     "ppo": {
@@ -59,28 +67,8 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         },
     },  # fmt: skip
     "a2c": {"action_type": "discrete", "hyperparams": {"n_steps": 8}},
-    "sac": {
-        "action_type": "continuous",
-        "n_games": 16,
-        "hyperparams": {
-            "learning_starts": 1000,
-            "batch_size": 256,
-            "train_freq": 1,
-            "gradient_steps": 1,
-            "buffer_size": 300_000,
-        },
-    },  # fmt: skip
-    "td3": {
-        "action_type": "continuous",
-        "n_games": 16,
-        "hyperparams": {
-            "learning_starts": 1000,
-            "batch_size": 256,
-            "train_freq": 1,
-            "gradient_steps": 1,
-            "buffer_size": 300_000,
-        },
-    },  # fmt: skip
+    "sac": copy.deepcopy(_OFF_POLICY_DEFAULTS),
+    "td3": copy.deepcopy(_OFF_POLICY_DEFAULTS),
 }
 
 

@@ -1,0 +1,92 @@
+"""The README's figures of the shipped models, from the folders that train/models_table.py wrote.
+
+    .venv/bin/python train/models_figures.py [--out docs/figures]
+
+* ``paired_MAPPO_*``: MAPPO against the baseline, one panel per (scenario, K) of the shipped MAPPO
+  models; ``paired_MADDPG_*`` the same for MADDPG (isotropic); ``paired_PPO-planner_*`` for the
+  PPO models warm-started from the planner. Each merges the per-model ``results.csv`` of
+  ``eval/out/models/20250101/`` into one CSV with the model label replaced by the algorithm's
+  and runs ``relay-eval plot paired`` on it.
+* ``trajectories_models_iso_K<K>``: baseline, MAPPO and MADDPG from the first two fixed states of
+  the largest isotropic K that has both a MAPPO and a MADDPG model (``relay-eval plot
+  trajectories``).
+* ``learning_curve_models``: the held-out evaluation curves of the runs of the shipped isotropic
+  MAPPO, MADDPG and planner-warm-started PPO models that are still in ``runs/``
+  (``relay-eval plot learning-curve``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+EVAL = REPO / "eval" / "out" / "models" / "20250101"
+GROUPS = {"MAPPO": "mappo_", "MADDPG": "maddpg_", "PPO-planner": "ppo_pl_"}
+
+
+def relay_eval(*args: str) -> None:
+    print("$ relay-eval " + " ".join(args), file=sys.stderr, flush=True)
+    subprocess.run([sys.executable, "-m", "relay_gym.evaluation.cli", *args], cwd=REPO, check=True)
+
+
+def merged_results(label: str, prefix: str, models: list[dict[str, str]]) -> Path | None:
+    """One results CSV of every evaluated model of a group, relabelled ``label``."""
+    out = EVAL.parent / f"merged_{label}.csv"
+    rows, header = [], None
+    for m in models:
+        if not m["file"].startswith(prefix):
+            continue
+        folder = EVAL / Path(m["file"]).stem
+        if not (folder / "results.csv").exists():
+            continue
+        with open(folder / "results.csv", newline="") as fh:
+            reader = csv.DictReader(fh)
+            header = reader.fieldnames
+            for r in reader:
+                if r["policy"] == f"models/{m['file']}":
+                    rows.append({**r, "policy": label})
+                elif r["policy"] == "baseline":
+                    rows.append(r)
+    if not rows or header is None:
+        return None
+    with open(out, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=header, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "figures")
+    args = parser.parse_args(argv)
+    with open(REPO / "models" / "models.csv", newline="") as fh:
+        models = list(csv.DictReader(fh))
+    for label, prefix in GROUPS.items():
+        csv_path = merged_results(label, prefix, models)
+        if csv_path is not None:
+            relay_eval("plot", "paired", "--results", str(csv_path), "--policy", label,
+                       "--out", str(args.out / f"paired_{label}"))  # fmt: skip
+    iso = {(m["algorithm"], int(m["K"])): m["file"] for m in models if m["scenario"] == "iso"}
+    both = [K for (a, K) in iso if a == "mappo" and ("maddpg", K) in iso]
+    if both:
+        K = max(both)
+        relay_eval("plot", "trajectories", "--policy", "baseline", f"models/{iso[('mappo', K)]}",
+                   f"models/{iso[('maddpg', K)]}", "--agents", str(K), "--scenario", "iso",
+                   "--states", "0", "1", "--out", str(args.out / f"trajectories_models_iso_K{K}"))
+    shown = [m for m in models if m["scenario"] == "iso"
+             and (m["algorithm"] in ("mappo", "maddpg") or m["file"].startswith("ppo_pl_"))]
+    runs = [REPO / "runs" / Path(m["file"]).stem for m in shown]
+    runs = [r for r in runs if (r / "tb").is_dir()]
+    if runs:
+        relay_eval("plot", "learning-curve", *map(str, runs), "--labels",
+                   *[r.name for r in runs], "--out", str(args.out / "learning_curve_models"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

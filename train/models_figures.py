@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -80,11 +81,16 @@ def main(argv: list[str] | None = None) -> int:
                    "--states", "0", "1", "--out", str(args.out / f"trajectories_models_iso_K{K}"))
     shown = [m for m in models if m["scenario"] == "iso"
              and (m["algorithm"] in ("mappo", "maddpg") or m["file"].startswith("ppo_pl_"))]
-    runs = [REPO / "runs" / Path(m["file"]).stem for m in shown]
-    runs = [r for r in runs if (r / "tb").is_dir()]
-    if runs:
-        relay_eval("plot", "learning-curve", *map(str, runs), "--labels",
-                   *[r.name for r in runs], "--out", str(args.out / "learning_curve_models"))
+    pairs = []  # (label, run folder of the command that trained it)
+    for m in shown:
+        words = shlex.split(m["command"])
+        run = REPO / words[words.index("--out") + 1]
+        if (run / "tb").is_dir():
+            pairs.append((Path(m["file"]).stem, run))
+    if pairs:
+        relay_eval("plot", "learning-curve", *[str(r) for _, r in pairs], "--labels",
+                   *[label for label, _ in pairs], "--out",
+                   str(args.out / "learning_curve_models"))  # fmt: skip
     return 0
 
 

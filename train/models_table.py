@@ -7,8 +7,9 @@ For each row: ``relay-eval --policy models/<file> --agents K --scenario S --n-st
 pairing; a folder already complete is read, not played again), then one Markdown table with, per
 model, success, V (mean and IQM with 95 % intervals), T_del, D_tot, the paired difference to the
 baseline, the share of states where it beats the baseline, and the same with the baseline
-fallback; and the baseline's own row per (scenario, K). The default seed is the fixed evaluation
-sets'; another ``--seed`` gives states nobody has tuned to.
+fallback; and the baseline's own row per (scenario, K). A folder whose summary already holds the
+model is read as it is (delete it after retraining a model). The default seed is the fixed
+evaluation sets'; another ``--seed`` gives states nobody has tuned to.
 """
 
 from __future__ import annotations
@@ -54,9 +55,11 @@ def main(argv: list[str] | None = None) -> int:
                "--agents", m["K"], "--scenario", m["scenario"], "--n-states", str(args.n_states),
                "--seed", str(args.seed), "--fallback", "baseline", "--out", str(folder),
                "--no-progress"]  # fmt: skip
-        print("$ relay-eval " + " ".join(cmd[3:]), file=sys.stderr, flush=True)
-        subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
-        rows = _read_summary(folder)
+        rows = _read_summary(folder) if (folder / "summary.csv").exists() else {}
+        if f"{label}+fallback" not in rows:  # a finished folder is read as it is
+            print("$ relay-eval " + " ".join(cmd[3:]), file=sys.stderr, flush=True)
+            subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
+            rows = _read_summary(folder)
         own, fb = rows[label], rows[f"{label}+fallback"]
         baselines[(m["scenario"], m["K"])] = rows["baseline"]
         lines.append(

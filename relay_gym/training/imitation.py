@@ -126,6 +126,22 @@ def baseline_demonstrations(
     return Demonstrations(all_obs, actions, returns.astype(np.float32))
 
 
+def _tensors(demos: Demonstrations, device: Any) -> tuple[Any, Any, Any]:
+    """The demonstrations' observations, actions and returns as torch tensors on ``device``."""
+    import torch as th
+
+    return tuple(th.as_tensor(a, device=device) for a in (demos.obs, demos.actions, demos.returns))
+
+
+def _shuffled_batches(n: int, batch_size: int, gen: Any) -> Any:
+    """Index tensors of one epoch: a random permutation of ``range(n)`` cut into batches."""
+    import torch as th
+
+    order = th.randperm(n, generator=gen)
+    for start in range(0, n, batch_size):
+        yield order[start : start + batch_size]
+
+
 def pretrain_actor_critic(
     policy: Any,
     demos: Demonstrations,
@@ -143,19 +159,14 @@ def pretrain_actor_critic(
     import torch as th
 
     gen = th.Generator().manual_seed(seed)
-    device = policy.device
-    obs = th.as_tensor(demos.obs, device=device)
-    acts = th.as_tensor(demos.actions, device=device)
-    rets = th.as_tensor(demos.returns, device=device)
+    obs, acts, rets = _tensors(demos, policy.device)
     optimiser = th.optim.Adam(policy.parameters(), lr=learning_rate)
     policy.set_training_mode(True)
     n = len(demos)
     losses = {"actor": float("nan"), "critic": float("nan")}
     for _ in range(epochs):
-        order = th.randperm(n, generator=gen)
         sums, batches = np.zeros(2), 0
-        for start in range(0, n, batch_size):
-            idx = order[start : start + batch_size]
+        for idx in _shuffled_batches(n, batch_size, gen):
             values, log_prob, _ = policy.evaluate_actions(obs[idx], acts[idx])
             actor = -log_prob.mean()
             critic = th.nn.functional.mse_loss(values.flatten(), rets[idx])
@@ -190,10 +201,7 @@ def pretrain_off_policy(
     if demos.actions.ndim != 2:
         raise ValueError("pretrain_off_policy: needs continuous actions")
     gen = th.Generator().manual_seed(seed)
-    device = model.device
-    obs = th.as_tensor(demos.obs, device=device)
-    acts = th.as_tensor(demos.actions, device=device)
-    rets = th.as_tensor(demos.returns, device=device)
+    obs, acts, rets = _tensors(demos, model.device)
     actor, critic = model.actor, model.critic
     stochastic = type(model).__name__ == "SAC"
     opt_actor = th.optim.Adam(actor.parameters(), lr=learning_rate)
@@ -202,10 +210,8 @@ def pretrain_off_policy(
     n = len(demos)
     losses = {"actor": float("nan"), "critic": float("nan")}
     for _ in range(epochs):
-        order = th.randperm(n, generator=gen)
         sums, batches = np.zeros(2), 0
-        for start in range(0, n, batch_size):
-            idx = order[start : start + batch_size]
+        for idx in _shuffled_batches(n, batch_size, gen):
             pred = actor(obs[idx], deterministic=True) if stochastic else actor(obs[idx])
             actor_loss = th.nn.functional.mse_loss(pred, acts[idx])
             opt_actor.zero_grad()

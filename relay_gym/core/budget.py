@@ -36,6 +36,7 @@ BUDGET_TABLE: dict[int, tuple[float, float, float]] = {
     20: (0.029555152585173813, 0.5107002094854514, 65.83446197481952),
 }
 
+
 def table_budget(R: np.ndarray | float, n_agents: int) -> np.ndarray:
     """budget(R; K) from SPEC.md's table; R in R_com, K in 1..20."""
     if n_agents not in BUDGET_TABLE:

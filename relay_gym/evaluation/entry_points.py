@@ -28,11 +28,11 @@ POLICY_KINDS = ("sb3 model", "torch model", "entry point", "registered")
 
 
 def policy_kind(name: str) -> str:
-    """Which kind of policy a ``--policy`` name denotes, by its form alone: ``"sb3 model"`` (a
-    name ending in ``.zip``), ``"entry point"`` (containing ``:``) or ``"registered"`` (a name of
-    the harness's registry), or ``"torch model"`` (a TorchRL actor: a ``.pt`` file, or a
-    relay-train run folder holding ``final_model.pt``; a run folder holding ``final_model.zip`` is
-an ``"sb3 model"``). The one place that tells them apart."""
+    """Which kind of policy a ``--policy`` name denotes, by its form alone (the one place that
+    tells them apart): ``"torch model"`` (a TorchRL actor: a ``.pt`` file, or a relay-train run
+    folder holding ``final_model.pt``), ``"sb3 model"`` (a name ending in ``.zip``, or a run
+    folder holding ``final_model.zip``, or an rl-zoo3 run folder), ``"entry point"``
+    (containing ``:``) or ``"registered"`` (a name of the harness's registry)."""
     from relay_gym.evaluation.sb3_models import is_sb3_run_folder
     from relay_gym.evaluation.torch_models import is_torch_model_path
 

@@ -337,9 +337,7 @@ def plot_budget(
             if source not in styles:
                 raise ValueError(f"sources: got {source!r}; allowed: 'table' or 'derived'")
             try:
-                cfg = dataclasses.replace(
-                    base, n_agents=K, budget=source, budget_coefficients=None
-                )
+                cfg = dataclasses.replace(base, n_agents=K, budget=source, budget_coefficients=None)
                 b = budget_values(resolve_budget(cfg), R)
             except (ValueError, RuntimeError):
                 skipped.append(f"{source} K={K}")

@@ -260,9 +260,12 @@ class RelayEngine:
         truncated = active & ~delivered_now & (self.t >= self.max_steps)
         return StepResult(reward=reward, cost=cost, terminated=delivered_now, truncated=truncated)
 
-    def _heard_by(self, holders: np.ndarray) -> np.ndarray:
-        """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
-        a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
+    def link_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """``(gain, dist2, jam_dist2)`` of every link at the current positions, orientations and
+        jammer (SPEC.md, "Communication"): transmitter axis = sender base (0), then drones 1..K;
+        receiver axis = drones 0..K-1, then the receiver base (K). ``gain`` and ``dist2`` are
+        (n, K + 1, K + 1), ``jam_dist2`` (n, 1, K + 1) or None without the jammer. The arrays are
+        the engine's work buffers: read them before the next step."""
         cfg = self.config
         K = self.n_agents
         tx, rx = self._tx, self._rx
@@ -279,6 +282,13 @@ class RelayEngine:
         if cfg.jammer:
             dj = rx - self.jam_pos[:, None, :]
             jam_dist2 = (dj * dj).sum(axis=2)[:, None, :]  # (n, 1, rx)
+        return gain, dist2, jam_dist2
+
+    def _heard_by(self, holders: np.ndarray) -> np.ndarray:
+        """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
+        a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
+        cfg = self.config
+        gain, dist2, jam_dist2 = self.link_geometry()
         ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
         sending = self._sending
         sending[:, 1:, 0] = holders

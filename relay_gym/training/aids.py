@@ -75,7 +75,7 @@ from typing import Any
 
 import numpy as np
 
-from relay_gym.core.comms import directional_gain, link_succeeds, sinr
+from relay_gym.core.comms import link_succeeds, sinr
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine, StepResult
 from relay_gym.core.initial_states import InitialStates, sample_initial_states
@@ -105,23 +105,7 @@ def link_table(engine: RelayEngine) -> tuple[np.ndarray, np.ndarray]:
     then drones 1..K; receiver axis = drones 0..K-1, then the receiver base (K).
     """
     cfg = engine.config
-    n, K = engine.n_envs, engine.n_agents
-    tx = np.zeros((n, K + 1, 2))
-    tx[:, 1:] = engine.pos
-    rx = np.zeros((n, K + 1, 2))
-    rx[:, :K] = engine.pos
-    rx[:, K, 0] = engine.R
-    delta = rx[:, None, :, :] - tx[:, :, None, :]  # (n, tx, rx, 2)
-    dist2 = (delta * delta).sum(axis=-1)  # (n, tx, rx)
-    gain = np.ones((n, K + 1, K + 1))
-    if cfg.directional:
-        gain[:, 1:, :] = directional_gain(
-            tx[:, 1:, None, :], engine.phi[:, :, None], rx[:, None, :, :], cfg.n_elements
-        )
-    jam_dist2 = None
-    if cfg.jammer:
-        dj = rx - engine.jam_pos[:, None, :]
-        jam_dist2 = (dj * dj).sum(axis=-1)[:, None, :]  # (n, 1, rx)
+    gain, dist2, jam_dist2 = engine.link_geometry()
     ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
     return sinr(gain, dist2, jam_dist2, cfg.c_jam), ok
 

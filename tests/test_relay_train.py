@@ -31,13 +31,16 @@ OFF_POLICY_TINY = ["hyperparams.learning_starts=50", "hyperparams.buffer_size=20
 def _scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    out: dict[str, list[tuple[int, float]]] = {}
+    timed: dict[str, list[tuple[float, int, float]]] = {}
     for d in sorted(glob.glob(str(run / "tb" / "*"))):
         ea = EventAccumulator(d, size_guidance={"scalars": 0})
         ea.Reload()
         for tag in ea.Tags()["scalars"]:
-            out.setdefault(tag, []).extend((e.step, e.value) for e in ea.Scalars(tag))
-    return out
+            events = ((e.wall_time, e.step, e.value) for e in ea.Scalars(tag))
+            timed.setdefault(tag, []).extend(events)
+    # in the order they were written (a resumed run's event file need not be read after the
+    # first one's)
+    return {tag: [(step, value) for _, step, value in sorted(ev)] for tag, ev in timed.items()}
 
 
 def _eval_rows(run: Path, out: Path, K: int) -> list[dict]:

@@ -19,8 +19,11 @@ that sequence, with their indices 0..n-1. So
 * a smaller n is a prefix of it, a larger n extends it without changing it;
 * the set of one K does not depend on which other K are requested (K is part of the seed) and
   sets of different K are independent streams;
-* nothing depends on the machine: numpy's ``SeedSequence`` and ``PCG64`` streams are fixed
-  across platforms and numpy versions, and sampling uses only ``uniform`` draws.
+* the draws do not depend on the machine: numpy's ``SeedSequence`` and ``PCG64`` streams are
+  fixed across platforms and numpy versions, and sampling uses only ``uniform`` draws. ``R`` is a
+  scaled draw and the same everywhere; positions and the jammer's velocity go through ``sqrt``,
+  ``cos`` and ``sin``, whose last bit may differ between CPUs and numpy builds (SIMD paths), so
+  across machines they are equal within a few ulps, not bit for bit.
 
 The states depend on the config only through K, ``r_com`` and ``sigma_j`` (the jammer's speed);
 the scenario (directional, jammer) does not change them. They are made on demand in a few

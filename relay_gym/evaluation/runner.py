@@ -25,6 +25,10 @@ played, becomes a ``ValueError`` naming the policy, the game and the phase
 
 Workers ignore SIGINT and SIGTERM (the main process handles both and stops the pool) and end by
 themselves within :data:`PARENT_POLL_S` seconds of their parent's death, also a SIGKILL.
+
+Backends (:data:`BACKENDS`): ``local`` plays the chunks in this process or its process pool;
+``ray`` submits each chunk as a Ray task (:mod:`relay_gym.evaluation.ray_backend`). A chunk's rows
+do not depend on where it was played (the same function, one torch thread in every worker).
 """
 
 from __future__ import annotations
@@ -51,6 +55,8 @@ from relay_gym.evaluation.entry_points import resolve_policy
 from relay_gym.evaluation.fallback import fallback_name, fallback_rows
 from relay_gym.evaluation.results import Key, ResultsFile, format_rows
 
+#: Where chunks can be played (``run_chunks(backend=...)``).
+BACKENDS = ("local", "ray")
 #: States per chunk (one batched rollout).
 CHUNK_SIZE = 500
 #: Below this many states to play, ``workers=0`` (auto) plays in this process.
@@ -206,23 +212,38 @@ def resolve_workers(workers: int, n_to_play: int) -> int:
 
 
 def run_chunks(
-    chunks: list[Chunk], results: ResultsFile, workers: int = 0, progress: bool = True
+    chunks: list[Chunk],
+    results: ResultsFile,
+    workers: int = 0,
+    progress: bool = True,
+    backend: str = "local",
+    address: str | None = None,
 ) -> int:
     """Play every chunk with a state not yet in ``results``; append rows as chunks finish.
 
-    Returns the number of rows written. On an interruption (Ctrl-C or an error) every chunk
-    finished so far is already in the file; the exception is re-raised.
+    ``backend`` is ``"local"`` (``workers`` processes, 0 = auto) or ``"ray"`` (Ray tasks on the
+    cluster at ``address``, or on a local Ray instance of ``workers`` CPUs, 0 = all; an instance
+    already started by ``ray.init`` in this process is used as it is). Returns the number of rows
+    written. On an interruption (Ctrl-C or an error) every chunk finished so far is already in the
+    file; the exception is re-raised.
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: got {backend!r}; allowed: {', '.join(BACKENDS)}")
     todo = [c for c in chunks if any(k not in results.done for k in c.keys())]
     n_total = sum(len(c.idx) for c in chunks)
     n_todo = sum(len(c.idx) for c in todo)
-    workers = resolve_workers(workers, n_todo)
+    if backend == "local":
+        workers = resolve_workers(workers, n_todo)
     bar = tqdm(
         total=n_total, initial=n_total - n_todo, unit="state", disable=not progress, smoothing=0.1
     )
     written = 0
     try:
-        if workers == 1 or len(todo) <= 1:
+        if backend == "ray":
+            from relay_gym.evaluation.ray_backend import run_chunks_ray
+
+            written = run_chunks_ray(todo, results, bar, workers=workers, address=address)
+        elif workers == 1 or len(todo) <= 1:
             for chunk in todo:
                 written += results.append(play_chunk(chunk))
                 bar.update(len(chunk.idx))
@@ -255,8 +276,16 @@ def _run_pool(todo: list[Chunk], results: ResultsFile, workers: int, bar: tqdm) 
     return written
 
 
-#: True in the pool's worker processes.
+#: True in the pool's worker processes (and in Ray workers that played a chunk).
 _IN_WORKER = False
+
+
+def play_chunk_in_worker(chunk: Chunk) -> list[tuple[Key, str]]:
+    """:func:`play_chunk` as a worker of another process plays it (one torch thread): the
+    function a Ray task runs."""
+    global _IN_WORKER
+    _IN_WORKER = True
+    return play_chunk(chunk)
 
 
 def _init_worker(parent_pid: int) -> None:

@@ -1,0 +1,167 @@
+"""From ``relay-eval``'s parsed arguments to the run's jobs: what each ``--policy`` name stands for
+(:func:`policy_spec`), the state sets, and the run folder's identity (:func:`plan`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from relay_gym.baseline.derived_budget import resolve_budget
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.evaluation.arguments import DEFAULT_N_STATES
+from relay_gym.evaluation.entry_points import is_entry_point, policy_kind
+from relay_gym.evaluation.policies import policy_names
+from relay_gym.evaluation.runner import CHUNK_SIZE, Job
+from relay_gym.evaluation.sb3_models import meta_path, model_path
+from relay_gym.evaluation.states import check_state_file, evaluation_states, load_states
+
+#: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
+_PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
+#: The policy every other one is paired with.
+BASELINE = "baseline"
+
+
+def states_tag(args: argparse.Namespace) -> str:
+    """The name of the state source in the default run folder (the file's stem, or seed<S>)."""
+    return Path(args.states).stem if args.states else f"seed{args.seed}"
+
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _game_params(extra: dict[str, float]) -> dict:
+    """The RelayConfig fields shared by every job of the run (defaults, or fixed by a file)."""
+    params = {k: v for k, v in asdict(RelayConfig(**extra)).items() if k not in _PER_JOB_FIELDS}
+    return params
+
+
+def _unique(items: list) -> list:
+    return list(dict.fromkeys(items))
+
+
+def policy_spec(name: str) -> tuple[dict, str]:
+    """What a ``--policy`` name stands for (recorded in ``run.json``: a label may not change its
+    meaning within a run folder) and the name its policy is made from in the workers.
+
+    A model file: its absolute path and the sha256 of the ``.zip`` and of its metadata file (a
+    retrained or edited model is another policy); an entry point: its ``module:callable``; a
+    registered policy: its name. ``ValueError`` for a label a CSV field cannot hold, and for a
+    name that is none of these.
+    """
+    if any(c in name for c in ',"\n\r'):
+        raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
+                         "or line breaks (it is the label in the results)")  # fmt: skip
+    kind = policy_kind(name)
+    if kind == "sb3 model":
+        zip_path = model_path(name).resolve()
+        if not zip_path.exists():
+            raise ValueError(f"--policy: model file {name!r} does not exist")
+        meta = meta_path(zip_path)
+        spec = {
+            "kind": "sb3 model",
+            "path": str(zip_path),
+            "sha256": _file_digest(zip_path),
+            "meta_sha256": _file_digest(meta) if meta.exists() else None,
+        }
+        return spec, str(zip_path)
+    if kind == "torch model":
+        from relay_gym.evaluation.torch_models import meta_path as torch_meta
+        from relay_gym.evaluation.torch_models import resolve_model_file
+
+        pt_path = resolve_model_file(name).resolve()
+        meta = torch_meta(pt_path)
+        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
+                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+        return spec, str(pt_path)
+    if kind == "entry point":
+        if not is_entry_point(name):
+            raise ValueError(f"--policy: got {name!r}; an entry point has the form "
+                             "module:callable, e.g. my_pkg.policies:make_policy")  # fmt: skip
+        return {"kind": "entry point", "spec": name}, name
+    if name not in policy_names():
+        raise ValueError(
+            f"--policy: got {name!r}; allowed: {', '.join(policy_names())}, an SB3 model file "
+            "ending in .zip, a torch actor ending in .pt, a relay-train run folder, or an entry "
+            "point module:callable"
+        )
+    return {"kind": "registered", "name": name}, name
+
+
+def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
+    """The jobs of a run, its identity and this request, from parsed arguments."""
+    scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
+    policies = _unique(args.policy)
+    if BASELINE not in policies and not args.no_baseline:
+        policies.insert(0, BASELINE)  # every policy is paired with the baseline
+    specs = {name: policy_spec(name) for name in policies}
+    if args.states:
+        path = Path(args.states)
+        state_file = load_states(path)
+        agents = [state_file.n_agents]
+        sets = {state_file.n_agents: (state_file.idx, state_file.states)}
+        extra = state_file.params
+        source = {
+            "source": "file",
+            "path": str(path.resolve()),
+            "sha256": _file_digest(path),
+            "format": state_file.format,
+        }
+        n_states = len(state_file.idx)
+    else:
+        agents = _unique(args.agents if args.agents is not None else [3])
+        n_states = args.n_states if args.n_states is not None else DEFAULT_N_STATES
+        extra = {}
+        sets = {K: evaluation_states(RelayConfig(n_agents=K), n_states, args.seed) for K in agents}
+        source = {"source": "evaluation sequence", "seed": args.seed}
+    jobs = []
+    for K in agents:
+        idx, states = sets[K]
+        for scenario in scenarios:
+            config = resolve_budget(  # a derived budget: made here, once, before any worker
+                RelayConfig.for_scenario(
+                    scenario,
+                    n_agents=K,
+                    horizon_factor=args.horizon_factor,
+                    budget=args.budget,
+                    **extra,
+                )
+            )
+            if args.states:  # the file's states against SPEC.md in this scenario (jammer in C)
+                check_state_file(state_file, config, f"state file {str(path)!r}")
+            jobs += [
+                Job(
+                    config,
+                    policy,
+                    idx,
+                    states,
+                    deterministic=not args.stochastic,
+                    fallback=args.fallback if args.fallback and policy != BASELINE else "",
+                    source=specs[policy][1],
+                )  # fmt: skip
+                for policy in policies
+            ]
+    identity = {
+        "states": source,
+        "horizon_factor": args.horizon_factor,
+        "budget": args.budget,
+        "policy_seed": args.policy_seed,
+        "chunk_size": CHUNK_SIZE,
+        "game": _game_params(extra),
+        "deterministic": not args.stochastic,
+        "fallback": args.fallback or "none",
+    }
+    request = {
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "argv": list(args.argv),
+        "scenarios": scenarios,
+        "agents": agents,
+        "policies": policies,
+        "n_states": n_states,
+        "policy_specs": {name: spec for name, (spec, _) in specs.items()},
+    }
+    return jobs, identity, request

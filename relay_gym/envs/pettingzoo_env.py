@@ -32,9 +32,15 @@ whose discounted sum is the episode value V.
 Termination of every drone on delivery; truncation of every drone at t = T_max without it.
 The infos of that last step carry ``episode_metrics`` (success, T_del, D_tot, V, budget).
 
+## Rendering
+``render_mode="rgb_array"``: ``render()`` returns the current frame, an (H, W, 3) uint8 array
+(the picture of :class:`relay_gym.envs.env.RelayEnv`: bases, jammer, trails, holders);
+``render_mode="human"`` draws it in a matplotlib window after every reset and step.
+
 ## Arguments
-``parallel_env(*, config=None, action_type="continuous", observation="local", **game_params)``,
-``game_params`` being RelayConfig fields (``n_agents``, ``directional``, ``jammer``, ...).
+``parallel_env(*, config=None, action_type="continuous", observation="local", render_mode=None,
+**game_params)``, ``game_params`` being RelayConfig fields (``n_agents``, ``directional``,
+``jammer``, ...).
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium import logger as gym_logger
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
@@ -51,6 +58,13 @@ from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import initial_state_from_dict, sample_initial_states
 from relay_gym.core.observation_spec import ObservationSpec
 from relay_gym.core.observations import global_state, global_state_size
+from relay_gym.envs.render import (
+    RENDER_FPS,
+    RENDER_MODES,
+    SceneRenderer,
+    TraceRecorder,
+    check_render_mode,
+)
 from relay_gym.envs.seeding import check_seed
 from relay_gym.envs.view_config import agent_names, config_from_kwargs, metrics_as_python
 
@@ -58,7 +72,12 @@ from relay_gym.envs.view_config import agent_names, config_from_kwargs, metrics_
 class RelayParallelEnv(ParallelEnv):
     """The relay game with one PettingZoo agent per drone (see the module docstring)."""
 
-    metadata = {"name": "relay_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {
+        "name": "relay_v0",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": RENDER_FPS,
+        "is_parallelizable": True,
+    }
 
     def __init__(
         self,
@@ -66,19 +85,22 @@ class RelayParallelEnv(ParallelEnv):
         config: RelayConfig | None = None,
         action_type: str = "continuous",
         observation: str = "local",
+        render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
+        self.render_mode = check_render_mode(render_mode, RENDER_MODES, "parallel_env")
         self.config = config_from_kwargs(config, game_params, "parallel_env")
         #: Every agent's observation layout and action format.
         self.observation_spec = ObservationSpec("agent", observation, False, action_type)
         self.action_type = self.observation_spec.action_type
         self.observation_kind = self.observation_spec.observation
-        self.render_mode = None
         self.possible_agents = agent_names(self.config.n_agents)
         self.agents: list[str] = []
         self._index = {a: k for k, a in enumerate(self.possible_agents)}
         self._decoder = ActionDecoder(self.config, self.action_type, name="actions")
         self._engine = RelayEngine(self.config, 1)
+        self._trails = TraceRecorder(self._engine)
+        self._renderer: SceneRenderer | None = None
         self._rng = np.random.default_rng()
         self._obs_space = self.observation_spec.observation_space(self.config)
         self._act_space = self.observation_spec.action_space(self.config)
@@ -119,6 +141,10 @@ class RelayParallelEnv(ParallelEnv):
             states = sample_initial_states(self.config, 1, self._rng)
         self._engine.reset(states)
         self.agents = list(self.possible_agents)
+        if self.render_mode is not None:
+            self._trails.restart()
+            if self.render_mode == "human":
+                self.render()
         return self._observations(), {a: {} for a in self.agents}
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -134,6 +160,10 @@ class RelayParallelEnv(ParallelEnv):
             )
         dp, dphi = self._decode(actions)
         result = self._engine.step(dp, dphi, self._rng)
+        if self.render_mode is not None:
+            self._trails.record()
+            if self.render_mode == "human":
+                self.render()
         obs = self._observations()
         reward = float(result.reward[0])
         terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
@@ -179,12 +209,20 @@ class RelayParallelEnv(ParallelEnv):
         """The global state (global_state_size,) float32 of the current game."""
         return global_state(self._engine)[0]
 
-    def render(self) -> None:
-        """No rendering in this view (render_mode is None)."""
-        return None
+    def render(self) -> np.ndarray | None:
+        """The current frame, (H, W, 3) uint8, with ``render_mode="rgb_array"``; None (after
+        drawing it in a window) with ``"human"``; None with a warning without a render mode."""
+        if self.render_mode is None:
+            gym_logger.warn("parallel_env.render: no render_mode was given at construction")
+            return None
+        if self._renderer is None:
+            self._renderer = SceneRenderer(self.config, human=self.render_mode == "human")
+        return self._renderer.draw(self._trails.trace(0))
 
     def close(self) -> None:
-        pass
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
 
 def parallel_env(
@@ -192,12 +230,18 @@ def parallel_env(
     config: RelayConfig | None = None,
     action_type: str = "continuous",
     observation: str = "local",
+    render_mode: str | None = None,
     **game_params: Any,
 ) -> RelayParallelEnv:
     """A PettingZoo ParallelEnv of the relay game (see :class:`RelayParallelEnv`).
 
-    Example: ``parallel_env(n_agents=5, directional=True, jammer=True, action_type="discrete")``.
+    Example: ``parallel_env(n_agents=5, directional=True, jammer=True, action_type="discrete")``;
+    ``render_mode="rgb_array"`` makes ``render()`` return frames.
     """
     return RelayParallelEnv(
-        config=config, action_type=action_type, observation=observation, **game_params
+        config=config,
+        action_type=action_type,
+        observation=observation,
+        render_mode=render_mode,
+        **game_params,
     )

@@ -1,5 +1,9 @@
 """Pictures of the relay game with matplotlib (Agg): one frame, or a whole episode.
 
+The one renderer of every view: :class:`relay_gym.envs.env.RelayEnv`, the PettingZoo
+``parallel_env`` and the SB3 VecEnvs (``render_mode="rgb_array"``) all draw their frames with
+:class:`SceneRenderer`; the batched views keep their games' trails with :class:`TraceRecorder`.
+
 A frame shows the sender base s and receiver base r with their communication range R_com, the
 jammer area C (red capsule) with the jammer and its path, each drone's trail, its position
 (filled orange while it holds the message), its antenna boresight and boresight range in
@@ -43,9 +47,14 @@ class EpisodeTrace:
 
 
 def draw_scene(
-    ax: Axes, config: RelayConfig, trace: EpisodeTrace, title: str | None = None
+    ax: Axes,
+    config: RelayConfig,
+    trace: EpisodeTrace,
+    title: str | None = None,
+    highlight: int | None = None,
 ) -> None:
-    """Draw one game's bases, jammer, drone trails and drones on ``ax``."""
+    """Draw one game's bases, jammer, drone trails and drones on ``ax``; ``highlight`` rings
+    one drone (an SB3 slot's own drone)."""
     R, rc = trace.R, config.r_com
     if config.jammer:
         w = JAMMER_AREA_RADIUS * rc
@@ -77,6 +86,8 @@ def draw_scene(
         colour = HOLDER_COLOUR if holders_now[k] else DRONE_COLOUR
         ax.plot([x], [y], marker="o", ms=8, color=colour, mec="black", zorder=7)
         ax.annotate(str(k), (x, y), xytext=(5, 4), textcoords="offset points", fontsize=8)
+        if highlight == k:
+            ax.add_patch(Circle((x, y), 0.22 * rc, fill=False, edgecolor="black", lw=1.6, zorder=8))
         if config.directional:
             deg = np.degrees(trace.phi[k])
             ax.add_patch(
@@ -97,6 +108,8 @@ def draw_scene(
     ax.set_ylabel("y [R_com]")
     status = "delivered" if trace.delivered else "in flight"
     head = title or f"{config.scenario}, K={K}"
+    if highlight is not None:
+        head += f", drone {highlight}"
     ax.set_title(f"{head}: R={R:.2f}, t={trace.t}, {status}", fontsize=10)
     ax.legend(loc="best", fontsize=7, framealpha=0.8)
 
@@ -123,10 +136,10 @@ class SceneRenderer:
             FigureCanvasAgg(self.fig)
         self.ax = self.fig.add_subplot()
 
-    def draw(self, trace: EpisodeTrace) -> np.ndarray | None:
+    def draw(self, trace: EpisodeTrace, highlight: int | None = None) -> np.ndarray | None:
         """Draw ``trace``; return the RGB frame (rgb_array) or show it (human)."""
         self.ax.clear()
-        draw_scene(self.ax, self.config, trace)
+        draw_scene(self.ax, self.config, trace, highlight=highlight)
         self.fig.tight_layout()
         if self.human:
             self.fig.canvas.draw_idle()
@@ -142,3 +155,62 @@ class SceneRenderer:
             import matplotlib.pyplot as plt
 
             plt.close(self.fig)
+
+
+#: The render modes of the views that draw with :class:`SceneRenderer`.
+RENDER_MODES = ("human", "rgb_array")
+#: Frames per second of an episode's video (the views' ``metadata["render_fps"]``).
+RENDER_FPS = 8
+
+
+def check_render_mode(render_mode: str | None, allowed: tuple[str, ...], name: str) -> str | None:
+    """``render_mode`` if it is None or one of ``allowed``; else ``ValueError`` naming both."""
+    if render_mode is not None and render_mode not in allowed:
+        raise ValueError(f"{name}: render_mode: got {render_mode!r}; allowed: None, "
+                         f"{', '.join(repr(m) for m in allowed)}")  # fmt: skip
+    return render_mode
+
+
+class TraceRecorder:
+    """The trails of every game of a batched engine since its last reset, for pictures.
+
+    ``restart(games)`` after those games were reset, ``record()`` after every step; ``trace(g)``
+    is game g's episode so far as an :class:`EpisodeTrace`.
+    """
+
+    def __init__(self, engine) -> None:  # noqa: ANN001 - a RelayEngine
+        self.engine = engine
+        n = engine.n_envs
+        self._pos: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self._holds: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self._jam: list[list[np.ndarray]] = [[] for _ in range(n)]
+
+    def restart(self, games: np.ndarray | list[int] | None = None) -> None:
+        """Start new trails for ``games`` (all if None) at the engine's current state."""
+        e = self.engine
+        for g in range(e.n_envs) if games is None else [int(i) for i in games]:
+            self._pos[g] = [e.pos[g].copy()]
+            self._holds[g] = [e.holds[g].copy()]
+            self._jam[g] = [e.jam_pos[g].copy()]
+
+    def record(self) -> None:
+        """Append the engine's current state to every game's trail."""
+        e = self.engine
+        for g in range(e.n_envs):
+            self._pos[g].append(e.pos[g].copy())
+            self._holds[g].append(e.holds[g].copy())
+            self._jam[g].append(e.jam_pos[g].copy())
+
+    def trace(self, g: int) -> EpisodeTrace:
+        """Game ``g``'s episode so far."""
+        e = self.engine
+        pos = self._pos[g] or [e.pos[g].copy()]
+        return EpisodeTrace(
+            R=float(e.R[g]),
+            positions=np.stack(pos),
+            holders=np.stack(self._holds[g] or [e.holds[g].copy()]),
+            phi=e.phi[g].copy(),
+            jammer=np.stack(self._jam[g]) if e.config.jammer and self._jam[g] else None,
+            t=int(e.t[g]),
+            delivered=bool(e.w[g] >= 1),
+        )

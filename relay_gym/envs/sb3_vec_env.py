@@ -29,6 +29,11 @@ Seeding: the rule of :mod:`relay_gym.envs.seeding`, game g seeded ``s + g``: ``s
 ``set_options({"state": ...})`` makes the next ``reset()`` start the games from that explicit
 state (per game: the option of slot ``g * K``); autoresets always draw.
 
+Rendering: with ``render_mode="rgb_array"``, ``get_images()`` returns one (H, W, 3) uint8 frame
+per slot (the picture of :class:`relay_gym.envs.env.RelayEnv`; in the slot view the slot's own
+drone is ringed, so the K slots of a game show the same game) and ``render()`` tiles them, as
+SB3's ``VecVideoRecorder`` expects; without it ``get_images()`` gives None per slot.
+
 All slots share one engine, so ``get_attr`` / ``set_attr`` / ``env_method`` act on this object
 (``get_attr("game_index")`` and ``get_attr("agent_index")`` give the per-slot values) and
 ``env_is_wrapped`` is False for every slot (no Gymnasium wrapper is involved).
@@ -50,6 +55,7 @@ from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
 from relay_gym.core.observation_spec import ObservationSpec
 from relay_gym.core.observations import global_state_size
+from relay_gym.envs.render import RENDER_FPS, SceneRenderer, TraceRecorder, check_render_mode
 from relay_gym.envs.seeding import GameGenerators, check_seed
 from relay_gym.envs.view_config import config_from_kwargs, metrics_as_python
 
@@ -66,7 +72,12 @@ class _RelayBatchVecEnv(VecEnv):
     """What both views share: the engine, the generator, autoreset and the infos."""
 
     def __init__(
-        self, n_games: int, config: RelayConfig, spec: ObservationSpec, seed: int | None
+        self,
+        n_games: int,
+        config: RelayConfig,
+        spec: ObservationSpec,
+        seed: int | None,
+        render_mode: str | None = None,
     ) -> None:
         self.config = config
         #: The observation layout and action format of every slot.
@@ -74,7 +85,8 @@ class _RelayBatchVecEnv(VecEnv):
         self.n_games = _check_n_games(n_games)
         self.n_agents = config.n_agents
         self.action_type = spec.action_type
-        self.render_mode = None
+        #: None or "rgb_array" (``get_images()`` / ``render()`` give frames).
+        self.render_mode = check_render_mode(render_mode, ("rgb_array",), type(self).__name__)
         slots_per_game = 1 if spec.view == "game" else config.n_agents
         self._spg = slots_per_game
         n_slots = self.n_games * slots_per_game
@@ -82,6 +94,8 @@ class _RelayBatchVecEnv(VecEnv):
         self.game_index = slots // slots_per_game  # (num_envs,) game of each slot
         self.agent_index = slots % slots_per_game  # (num_envs,) drone of each slot (0 if joint)
         self.engine = RelayEngine(config, self.n_games)
+        self._trails = TraceRecorder(self.engine)
+        self._renderer: SceneRenderer | None = None
         self._decoder = ActionDecoder(config, self.action_type, name="actions")
         self._games = GameGenerators(self.n_games, seed)
         self._ep_return = np.zeros(self.n_games)  # undiscounted team return so far
@@ -89,6 +103,7 @@ class _RelayBatchVecEnv(VecEnv):
         self._t_start = time.time()
         self._blank_infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
         super().__init__(n_slots, spec.observation_space(config), spec.action_space(config))
+        self.metadata["render_fps"] = RENDER_FPS
 
     # ------------------------------------------------------------------ observations
     def observation_names(self, agent: int = 0) -> list[str]:
@@ -114,6 +129,8 @@ class _RelayBatchVecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         self.engine.reset(states)
+        if self.render_mode is not None:
+            self._trails.restart()
         self._ep_return[:] = 0.0
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return self._observe().reshape(self.num_envs, -1)
@@ -140,6 +157,8 @@ class _RelayBatchVecEnv(VecEnv):
         dp, dphi = self._decoder.decode(self._joint_actions(self._actions), self.n_games)
         self._actions = None
         result = self.engine.step(dp, dphi, self._games.rngs)  # game g's noise: its generator
+        if self.render_mode is not None:
+            self._trails.record()
         self._ep_return += result.reward
         obs = self._observe()  # (n_games, spg, obs_dim)
         ended = result.terminated | result.truncated  # (n_games,)
@@ -164,6 +183,8 @@ class _RelayBatchVecEnv(VecEnv):
         lengths = self.engine.t[games].copy()
         elapsed = round(time.time() - self._t_start, 6)
         self.engine.reset(self._games.draw(self.config, games), games)
+        if self.render_mode is not None:
+            self._trails.restart(games)
         self._ep_return[games] = 0.0
         obs[games] = self._observe(games)
         for j, g in enumerate(games.tolist()):
@@ -222,7 +243,9 @@ class _RelayBatchVecEnv(VecEnv):
         super().set_options([{} if o is None else o for o in per_slot])
 
     def close(self) -> None:
-        pass
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
@@ -270,7 +293,24 @@ class _RelayBatchVecEnv(VecEnv):
         return [False for _ in self._indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]
+        """One (H, W, 3) uint8 frame per slot with ``render_mode="rgb_array"`` (the game of the
+        slot; in the slot view with its drone ringed), else None per slot (with a warning)."""
+        if self.render_mode != "rgb_array":
+            gym.logger.warn(
+                f"{type(self).__name__}.get_images: no frames without render_mode='rgb_array' "
+                "at construction"
+            )
+            return [None for _ in range(self.num_envs)]
+        if self._renderer is None:
+            self._renderer = SceneRenderer(self.config)
+        frames = []
+        for g in range(self.n_games):
+            trace = self._trails.trace(g)
+            if self._spg == 1:
+                frames.append(self._renderer.draw(trace))
+            else:
+                frames += [self._renderer.draw(trace, highlight=k) for k in range(self._spg)]
+        return frames
 
 
 class RelaySlotVecEnv(_RelayBatchVecEnv):
@@ -285,6 +325,7 @@ class RelaySlotVecEnv(_RelayBatchVecEnv):
         observation: str = "local",
         with_global_state: bool = False,
         seed: int | None = None,
+        render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
         config = config_from_kwargs(config, game_params, "slot_vec_env")
@@ -295,7 +336,7 @@ class RelaySlotVecEnv(_RelayBatchVecEnv):
         self.agent_obs_size = spec.agent_size(config)
         #: Length of the global state part: obs[:, agent_obs_size:] (0 without it).
         self.global_state_size = global_state_size(config) if with_global_state else 0
-        super().__init__(n_games, config, spec, seed)
+        super().__init__(n_games, config, spec, seed, render_mode)
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         arr = np.asarray(actions)
@@ -321,10 +362,11 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
         config: RelayConfig | None = None,
         action_type: str = "continuous",
         seed: int | None = None,
+        render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
         config = config_from_kwargs(config, game_params, "game_vec_env")
-        super().__init__(n_games, config, ObservationSpec.game(action_type), seed)
+        super().__init__(n_games, config, ObservationSpec.game(action_type), seed, render_mode)
 
     def _joint_actions(self, actions: np.ndarray) -> np.ndarray:
         return np.asarray(actions)  # (n_games, K, d) or (n_games, K): the decoder checks it
@@ -333,7 +375,7 @@ class RelayGameVecEnv(_RelayBatchVecEnv):
 def slot_vec_env(n_games: int, **kwargs: Any) -> RelaySlotVecEnv:
     """An SB3 VecEnv of ``n_games`` games with one slot per drone (``num_envs = n_games * K``);
     the keyword arguments are those of :class:`RelaySlotVecEnv` (``config`` or game fields,
-    ``action_type``, ``observation``, ``with_global_state``, ``seed``).
+    ``action_type``, ``observation``, ``with_global_state``, ``seed``, ``render_mode``).
 
     Example: ``slot_vec_env(256, n_agents=9, directional=True, action_type="discrete")``.
     """
@@ -343,5 +385,5 @@ def slot_vec_env(n_games: int, **kwargs: Any) -> RelaySlotVecEnv:
 def game_vec_env(n_games: int, **kwargs: Any) -> RelayGameVecEnv:
     """An SB3 VecEnv of ``n_games`` centralized games (global state in, joint action out); the
     keyword arguments are those of :class:`RelayGameVecEnv` (``config`` or game fields,
-    ``action_type``, ``seed``)."""
+    ``action_type``, ``seed``, ``render_mode``)."""
     return RelayGameVecEnv(n_games, **kwargs)

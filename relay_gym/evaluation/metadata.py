@@ -4,6 +4,7 @@ format of the harness (SB3 ``.zip``, TorchRL ``.pt``)."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -31,3 +32,14 @@ def read_meta_file(
     if missing:
         raise ValueError(f"{str(path)!r}: missing fields {missing}")
     return meta
+
+
+def write_text_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through ``NAME.partial`` and a rename: readers see the old
+    file or the new one, never a part (a full disk or a kill leaves the old one)."""
+    tmp = path.with_name(path.name + ".partial")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)

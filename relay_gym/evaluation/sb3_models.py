@@ -55,7 +55,7 @@ from typing import Any
 
 from relay_gym.core.config import RelayConfig, config_field_names
 from relay_gym.core.observation_spec import ObservationSpec
-from relay_gym.evaluation.metadata import read_meta_file
+from relay_gym.evaluation.metadata import read_meta_file, write_text_atomically
 from relay_gym.evaluation.sb3_policy import (  # noqa: F401 - public names of this module too
     RecurrentSB3Policy,
     SB3Policy,
@@ -160,7 +160,13 @@ def save_sb3_model(
 
     zip_path = model_path(path)
     zip_path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(str(zip_path))
+    # atomically: a save cut off (full disk, kill) leaves the previous file, never half a file
+    tmp = zip_path.with_name(zip_path.name[: -len(".zip")] + ".partial.zip")
+    try:
+        model.save(str(tmp))
+        os.replace(tmp, zip_path)
+    finally:
+        tmp.unlink(missing_ok=True)
     meta = {
         "format": META_FORMAT,
         "version": META_VERSION,
@@ -174,7 +180,7 @@ def save_sb3_model(
         "sb3_version": stable_baselines3.__version__,
         "extra": extra or {},
     }
-    meta_path(zip_path).write_text(json.dumps(meta, indent=2) + "\n")
+    write_text_atomically(meta_path(zip_path), json.dumps(meta, indent=2) + "\n")
     return zip_path
 
 

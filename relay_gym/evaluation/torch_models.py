@@ -43,7 +43,7 @@ from relay_gym.core.actions import blank_actions, check_action_type
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observations import agent_observations, observation_size
-from relay_gym.evaluation.metadata import read_meta_file
+from relay_gym.evaluation.metadata import read_meta_file, write_text_atomically
 from relay_gym.evaluation.sb3_models import check_compatible, trained_config
 
 META_FORMAT = "relay-gym-torch"
@@ -83,9 +83,12 @@ def save_torch_actor(
     if not p.name.endswith(SUFFIX):
         p = p.with_name(p.name + SUFFIX)
     p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp")
-    torch.save(actor, tmp)
-    os.replace(tmp, p)
+    tmp = p.with_name(p.name[: -len(SUFFIX)] + ".partial" + SUFFIX)
+    try:
+        torch.save(actor, tmp)
+        os.replace(tmp, p)
+    finally:
+        tmp.unlink(missing_ok=True)
     meta = {
         "format": META_FORMAT,
         "version": META_VERSION,
@@ -101,7 +104,7 @@ def save_torch_actor(
         "torch_version": torch.__version__,
         "extra": extra or {},
     }
-    meta_path(p).write_text(json.dumps(meta, indent=2) + "\n")
+    write_text_atomically(meta_path(p), json.dumps(meta, indent=2) + "\n")
     return p
 
 

@@ -1,6 +1,6 @@
 """Training with Stable-Baselines3: PPO, A2C (on-policy), SAC, TD3 (off-policy).
 
-Views (``settings["view"]``):
+Views (``settings.view``):
 
 * ``slot``: :class:`~relay_gym.training.envs.TrainingSlotVecEnv`, one slot per drone and one
   policy shared by all drones (parameter-shared independent learners). ``critic: global``
@@ -12,200 +12,83 @@ Views (``settings["view"]``):
 
 ``steps`` counts game steps: SB3's ``total_timesteps`` is ``steps * K`` in the slot view (SB3
 counts slots) and ``steps`` in the game view. The training progress given to the aids is game
-steps done / ``steps``.
+steps done / ``steps``. The training game is the scenario with K drones at C_time =
+``settings.horizon_factor`` (default 1.0).
 
 TensorBoard (``RUN_DIR/tb``): SB3's own scalars, ``rollout/success_rate`` (SB3, from
 ``info["is_success"]``), ``rollout/V_mean``, ``rollout/T_del_mean``, ``rollout/D_tot_mean`` (the
 last 100 episodes' true game metrics), ``train/shaping_on``, ``train/curriculum_progress``
-(fraction of the curriculum's widening done; 1 when it is off or over), ``train/game_steps``,
-and every ``eval.every`` game steps ``eval/success_rate``, ``eval/V_mean``,
-``eval/V_over_baseline`` (:mod:`relay_gym.training.heldout`); the best of these by ``eval/V_mean``
-is ``RUN_DIR/best_model.zip``.
+(:meth:`relay_gym.training.monitor.RunMonitor.aid_scalars`), ``train/game_steps``, and every
+``eval.every`` game steps ``eval/success_rate``, ``eval/V_mean``, ``eval/V_over_baseline``
+(:mod:`relay_gym.training.heldout`); the best of these by ``eval/V_mean`` is
+``RUN_DIR/best_model.zip``.
 
-Resume: the newest checkpoint is loaded with its step counter (``num_timesteps``), SB3
+Resume: the newest checkpoint that loads (broken ones are set aside and named) is loaded with
+its step counter (``num_timesteps``); TensorBoard events logged after it are purged, SB3
 continues the same TensorBoard run (``reset_num_timesteps=False``) and the schedules continue
-from the step counter. Off-policy replay buffers are not checkpointed: a resumed SAC/TD3 run
-refills its buffer (``learning_starts`` steps of its current policy are not re-waited).
+from the step counter. A checkpoint at ``steps`` already finishes the run without training.
+Off-policy replay buffers are not checkpointed: a resumed SAC/TD3 run refills its buffer.
 """
 
 from __future__ import annotations
 
+import inspect
 import sys
 import time
+import warnings
 from collections import deque
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.training.aids import TrainingAids
 from relay_gym.training.envs import training_vec_env
-from relay_gym.training.run import GracefulStop, RunFolder, StepBar
-from relay_gym.training.settings import TrainArgs
+from relay_gym.training.monitor import RunMonitor
+from relay_gym.training.run import GracefulStop, RunFolder, StepBar, iter_loadable
+from relay_gym.training.settings import RunSettings
 
 #: relay-train algorithm name -> SB3 class name.
 SB3_ALGOS = {"ppo": "PPO", "a2c": "A2C", "sac": "SAC", "td3": "TD3"}
 ON_POLICY = ("ppo", "a2c")
-#: Exit status after SIGINT / SIGTERM (a checkpoint was written).
-INTERRUPTED = 130
+#: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
+#: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
+SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
+#: Offset of the warm start's demonstration states from the run's seed (they are training
+#: states: neither the fixed evaluation sets nor the held-out evaluation states).
+WARM_START_SEED_OFFSET = 1_000_003
 
 
-def training_config(settings: dict[str, Any]) -> RelayConfig:
-    """The training game: the scenario with K drones at the training horizon C_time = 1.0."""
+def sb3_class(algo: str) -> Any:
+    """The SB3 class of a relay-train algorithm name."""
+    import stable_baselines3 as sb3
+
+    return getattr(sb3, SB3_ALGOS[algo])
+
+
+def training_config(settings: RunSettings) -> RelayConfig:
+    """The training game: the scenario with K drones at C_time ``settings.horizon_factor``."""
     return RelayConfig.for_scenario(
-        settings["scenario"], n_agents=settings["agents"], horizon_factor=1.0
+        settings.scenario, n_agents=settings.agents, horizon_factor=settings.horizon_factor
     )
 
 
-def check_sb3_settings(settings: dict[str, Any]) -> None:
-    """``ValueError`` for combinations SB3 cannot train."""
-    algo = settings["algo"]
-    if algo in ("sac", "td3") and settings["action_type"] != "continuous":
-        raise ValueError(
-            f"--algo {algo} needs --action-type continuous (SB3's {SB3_ALGOS[algo]} has no "
-            "discrete actions)"
-        )
-    if settings["critic"] == "global":
-        if algo not in ON_POLICY:
-            raise ValueError(f"--critic global: only for ppo and a2c, got --algo {algo}")
-        if settings["view"] != "slot":
-            raise ValueError(
-                "--critic global: only for --view slot (the game view's critic already sees "
-                "the global state)"
-            )
-
-
-def model_meta(settings: dict[str, Any], config: RelayConfig) -> dict[str, Any]:
+def model_meta(settings: RunSettings, config: RelayConfig) -> dict[str, Any]:
     """The harness metadata fields of the models this run writes."""
-    slot = settings["view"] == "slot"
+    slot = settings.view == "slot"
     return {
-        "view": settings["view"],
+        "view": settings.view,
         "scenario": config.scenario,
         "n_agents": config.n_agents,
-        "observation": settings["observation"] if slot else "global",
-        "with_global_state": slot and settings["critic"] == "global",
-        "action_type": settings["action_type"],
+        "observation": settings.observation if slot else "global",
+        "with_global_state": slot and settings.critic == "global",
+        "action_type": settings.action_type,
         "horizon_factor": config.horizon_factor,
     }
 
 
-def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
-    """Save ``model`` with the harness metadata, read from its training ``env``
-    (:func:`relay_gym.evaluation.sb3_models.save_sb3_model`)."""
-    from relay_gym.evaluation.sb3_models import save_sb3_model
-
-    return save_sb3_model(model, path, env, extra=extra)
-
-
-def _make_callback(**kw: Any) -> Any:
-    """The SB3 callback of a run (its class is made here so importing this module needs no
-    SB3)."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class _Callback(BaseCallback):
-        """Schedules, relay scalars, checkpoints, periodic evaluation, stop on signal."""
-
-        def __init__(self, run: RunFolder, env: Any, settings: dict, meta: dict, spg: int,
-                     stop: GracefulStop, bar: StepBar, evaluation: Any) -> None:  # fmt: skip
-            super().__init__(verbose=0)
-            self.run, self.env, self.settings, self.meta = run, env, settings, meta
-            self.spg, self.stop, self.bar, self.evaluation = spg, stop, bar, evaluation
-            self.total = int(settings["steps"])
-            self.episodes: deque[dict] = deque(maxlen=100)
-            self.aids = TrainingAids.from_dict(settings["aids"])
-            self.best_v = -np.inf
-            best = run.status().get("best_eval_V")
-            if best is not None:
-                self.best_v = float(best)
-            self.next_ckpt = self.next_eval = 0
-            self.t0 = time.time()
-
-        def game_steps(self) -> int:
-            return int(self.model.num_timesteps // self.spg)
-
-        def _progress(self) -> float:
-            return min(self.game_steps() / self.total, 1.0)
-
-        def _on_training_start(self) -> None:
-            g = self.game_steps()
-            every_c, every_e = self.settings["checkpoint_every"], self.settings["eval"]["every"]
-            self.next_ckpt = (g // every_c + 1) * every_c
-            self.next_eval = (g // every_e + 1) * every_e if g > 0 else every_e
-            self.env.set_progress(self._progress())
-
-        def _on_step(self) -> bool:
-            g = self.game_steps()
-            self.env.set_progress(self._progress())
-            infos, dones = self.locals.get("infos", []), self.locals.get("dones", [])
-            for i in np.flatnonzero(dones):
-                if i % self.spg == 0 and "episode_metrics" in infos[i]:
-                    self.episodes.append(infos[i]["episode_metrics"])
-            self.bar.update_to(min(g, self.total))
-            if g >= self.next_ckpt:
-                self.save_checkpoint()
-                self.next_ckpt += self.settings["checkpoint_every"]
-            if g >= self.next_eval and self.evaluation is not None:
-                self.run_evaluation()
-                while self.next_eval <= g:
-                    self.next_eval += self.settings["eval"]["every"]
-            return not self.stop.requested
-
-        def _on_rollout_end(self) -> None:
-            self.record_scalars()
-
-        def record_scalars(self) -> None:
-            p = self._progress()
-            log = self.logger.record
-            if self.episodes:
-                for name in ("V", "T_del", "D_tot"):
-                    log(f"rollout/{name}_mean", float(np.mean([e[name] for e in self.episodes])))
-            bonus, cur = self.aids.bonus, self.aids.curriculum
-            log("train/shaping_on", float(bonus is not None and bonus.active(p)))
-            if cur is None or cur.share == 0:
-                cur_p = 1.0
-            else:
-                cur_p = min(p / cur.share, 1.0)
-            log("train/curriculum_progress", cur_p)
-            log("train/game_steps", self.game_steps())
-
-        def extra(self) -> dict[str, Any]:
-            return {"game_steps": self.game_steps(), "seed": self.settings["seed"],
-                    "algo": self.settings["algo"], "run_dir": str(self.run.path),
-                    "wall_s": round(time.time() - self.t0, 1)}  # fmt: skip
-
-        def save_checkpoint(self) -> Path:
-            path = self.run.checkpoint_path(self.game_steps())
-            save_model(self.model, self.env, path, self.extra())
-            self.run.set_status("running", self.game_steps(), best_eval_V=_finite(self.best_v))
-            return path
-
-        def run_evaluation(self) -> dict[str, float]:
-            from relay_gym.evaluation.sb3_models import SB3Policy
-
-            policy = SB3Policy(self.model, dict(self.meta), self.evaluation.config)
-            res = self.evaluation.evaluate(policy)
-            for name in ("success_rate", "V_mean", "V_over_baseline"):
-                self.logger.record(f"eval/{name}", res[name])
-            if res["V_mean"] > self.best_v:
-                self.best_v = res["V_mean"]
-                extra = {**self.extra(), "eval": res}
-                save_model(self.model, self.env, self.run.best_model, extra)
-            self.logger.dump(self.model.num_timesteps)
-            return res
-
-    return _Callback(**kw)
-
-
-def _finite(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
-
-
-#: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
-#: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
-SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
-
-
+# ---------------------------------------------------------------------------- checks
 def linear_schedule_of(name: str, value: Any) -> Any:
     """``value``, or SB3's ``LinearSchedule(start, 0, 1)`` for ``"lin_<start>"`` in a scheduled
     hyperparameter; ``ValueError`` for a malformed one."""
@@ -222,118 +105,293 @@ def linear_schedule_of(name: str, value: Any) -> Any:
     return LinearSchedule(start, 0.0, 1.0)
 
 
-def build_model(settings: dict[str, Any], env: Any, run: RunFolder) -> Any:
-    """A new SB3 model for ``settings`` on ``env`` (TensorBoard under ``run.tb``)."""
-    import stable_baselines3 as sb3
+def sb3_hyperparams(settings: RunSettings) -> dict[str, Any]:
+    """The keyword arguments of the SB3 class for ``settings.hyperparams``, checked against the
+    class's signature: unknown names, a string where the class's default is a number, a
+    malformed ``lin_`` schedule are ``ValueError``; an integral float for an integer parameter
+    is made an int. ``policy_kwargs`` stays a mapping."""
+    cls = sb3_class(settings.algo)
+    params = inspect.signature(cls.__init__).parameters
+    set_here = ("self", "policy", "env", "seed", "device", "verbose", "tensorboard_log",
+                "_init_setup_model")  # fmt: skip
+    allowed = sorted(n for n in params if n not in set_here)
+    out: dict[str, Any] = {}
+    for name, value in settings.hyperparams_copy().items():
+        if name not in allowed:
+            raise ValueError(
+                f"hyperparams.{name}: not an argument of SB3's {cls.__name__} (hyperparams for "
+                f"{cls.__name__}: allowed: {', '.join(allowed)})"
+            )
+        default = params[name].default
+        numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
+        if name in SCHEDULED and isinstance(value, str):
+            out[name] = linear_schedule_of(name, value)
+            continue
+        if numeric and (isinstance(value, (str, bool)) or value is None):
+            raise ValueError(
+                f"hyperparams.{name}: got {value!r}; expected a number (SB3's {cls.__name__} "
+                f"default is {default!r})"
+            )
+        if isinstance(default, int) and not isinstance(default, bool) and isinstance(value, float):
+            if not value.is_integer():
+                raise ValueError(f"hyperparams.{name}: got {value!r}; expected an integer")
+            value = int(value)
+        if name == "policy_kwargs" and value is not None and not isinstance(value, dict):
+            raise ValueError(f"hyperparams.policy_kwargs: got {value!r}; expected a mapping")
+        out[name] = value
+    return out
 
+
+def check(settings: RunSettings) -> None:
+    """``ValueError`` for settings SB3 cannot train; builds the model once on a one-game env
+    (no files written), so bad hyperparameter names and values fail here, before the run
+    folder is touched."""
+    algo = settings.algo
+    if algo in ("sac", "td3") and settings.action_type != "continuous":
+        raise ValueError(
+            f"--algo {algo} needs --action-type continuous (SB3's {SB3_ALGOS[algo]} has no "
+            "discrete actions)"
+        )
+    if settings.critic == "global":
+        if algo not in ON_POLICY:
+            raise ValueError(f"--critic global: only for ppo and a2c, got --algo {algo}")
+        if settings.view != "slot":
+            raise ValueError(
+                "--critic global: only for --view slot (the game view's critic already sees "
+                "the global state)"
+            )
+    if settings.warm_start is not None and settings.view != "slot":
+        raise ValueError("warm_start: only on the slot view")
+    hp = sb3_hyperparams(settings)
+    if "buffer_size" in hp and isinstance(hp["buffer_size"], int) and hp["buffer_size"] > 1000:
+        hp["buffer_size"] = 1000  # the check need not allocate the real buffer
+    config = training_config(settings)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. batch sizes that suit n_games, not one game
+            env = _make_env(settings, config, n_games=1, seed=0)
+            _construct(settings, env, hp, tensorboard_log=None)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - SB3's asserts and type errors, in one line
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"hyperparams for {SB3_ALGOS[algo]}: {msg}") from None
+
+
+# ---------------------------------------------------------------------------- model
+def _make_env(settings: RunSettings, config: RelayConfig, n_games: int, seed: int) -> Any:
+    return training_vec_env(
+        settings.view, n_games, config, action_type=settings.action_type, aids=settings.aids,
+        observation=settings.observation,
+        with_global_state=settings.view == "slot" and settings.critic == "global", seed=seed,
+    )  # fmt: skip
+
+
+def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], tensorboard_log: str | None
+               ) -> Any:  # fmt: skip
     from relay_gym.training.policies import GlobalCriticPolicy
 
-    cls = getattr(sb3, SB3_ALGOS[settings["algo"]])
-    hp = {k: linear_schedule_of(k, v) for k, v in settings["hyperparams"].items()}
+    hp = dict(hp)
     policy_kwargs = dict(hp.pop("policy_kwargs", None) or {})
     policy: Any = "MlpPolicy"
-    if settings["critic"] == "global":
+    if settings.critic == "global":
         policy = GlobalCriticPolicy
         policy_kwargs["agent_obs_size"] = int(env.agent_obs_size)
     try:
-        return cls(policy, env, seed=settings["seed"], device="cpu", verbose=0,
-                   tensorboard_log=str(run.tb), policy_kwargs=policy_kwargs, **hp)  # fmt: skip
+        return sb3_class(settings.algo)(policy, env, seed=settings.seed, device="cpu", verbose=0,
+                                        tensorboard_log=tensorboard_log,
+                                        policy_kwargs=policy_kwargs, **hp)  # fmt: skip
     except TypeError as exc:
-        raise ValueError(f"hyperparams for {cls.__name__}: {exc}") from None
+        raise ValueError(f"hyperparams for {SB3_ALGOS[settings.algo]}: {exc}") from None
 
 
-#: Offset of the warm start's demonstration states from the run's seed (they are training
-#: states: neither the fixed evaluation sets nor the held-out evaluation states).
-WARM_START_SEED_OFFSET = 1_000_003
+def build_model(settings: RunSettings, env: Any, run: RunFolder) -> Any:
+    """A new SB3 model for ``settings`` on ``env`` (TensorBoard under ``run.tb``)."""
+    return _construct(settings, env, sb3_hyperparams(settings), str(run.tb))
 
 
-def warm_start(model: Any, env: Any, config: RelayConfig, settings: dict[str, Any]) -> None:
+def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
+    """Save ``model`` with the harness metadata, read from its training ``env``, atomically
+    (:func:`relay_gym.evaluation.sb3_models.save_sb3_model`)."""
+    from relay_gym.evaluation.sb3_models import save_sb3_model
+
+    return save_sb3_model(model, path, env, extra=extra)
+
+
+def warm_start(model: Any, env: Any, config: RelayConfig, settings: RunSettings) -> None:
     """Pretrain a new slot-view model (PPO, A2C: actor likelihood and critic; SAC, TD3: actor
     regression and Q heads) on an expert's demonstrations
-    (:mod:`relay_gym.training.imitation`), as ``settings["warm_start"]`` says: ``expert``
-    ("baseline" or "planner"), ``n_states`` (demonstration episodes), ``epochs``,
-    ``batch_size``, ``learning_rate``, ``log_std``."""
+    (:mod:`relay_gym.training.imitation`), as ``settings.warm_start`` says."""
     from relay_gym.training.imitation import (
         baseline_demonstrations,
         pretrain_actor_critic,
         pretrain_off_policy,
     )
 
-    if settings["view"] != "slot":
+    ws = settings.warm_start
+    if ws is None:
+        return
+    if settings.view != "slot":
         raise ValueError("warm_start: only on the slot view")
-    ws = {"expert": "baseline", "n_states": 4000, "epochs": 10, "batch_size": 4096,
-          "learning_rate": 1e-3, "log_std": -1.0, **settings["warm_start"]}  # fmt: skip
     t0 = time.perf_counter()
-    seed = int(settings["seed"]) + WARM_START_SEED_OFFSET
-    demos = baseline_demonstrations(
-        config, env.observation_spec, int(ws["n_states"]), seed, expert=str(ws["expert"])
-    )
-    fit = {"epochs": int(ws["epochs"]), "batch_size": int(ws["batch_size"]),
-           "learning_rate": float(ws["learning_rate"]), "seed": int(settings["seed"])}  # fmt: skip
-    if settings["algo"] in ON_POLICY:
-        losses = pretrain_actor_critic(model.policy, demos, log_std=ws["log_std"], **fit)
+    seed = settings.seed + WARM_START_SEED_OFFSET
+    demos = baseline_demonstrations(config, env.observation_spec, ws.n_states, seed,
+                                    expert=ws.expert)  # fmt: skip
+    fit = {"epochs": ws.epochs, "batch_size": ws.batch_size,
+           "learning_rate": ws.learning_rate, "seed": settings.seed}  # fmt: skip
+    if settings.algo in ON_POLICY:
+        losses = pretrain_actor_critic(model.policy, demos, log_std=ws.log_std, **fit)
     else:
         losses = pretrain_off_policy(model, demos, **fit)
-    print(f"relay-train: warm start on {len(demos)} {ws['expert']} (drone, step) rows in "
+    print(f"relay-train: warm start on {len(demos)} {ws.expert} (drone, step) rows in "
           f"{time.perf_counter() - t0:.0f} s; actor loss {losses['actor']:.3f}, critic loss "
           f"{losses['critic']:.4f}", file=sys.stderr)  # fmt: skip
 
 
-def train(args: TrainArgs, settings: dict[str, Any], run: RunFolder) -> int:
-    """Train (or resume) the SB3 run of ``settings`` in ``run``; returns the exit status."""
-    import stable_baselines3 as sb3
-    import torch
+# ---------------------------------------------------------------------------- the run
+class RelayCallback(BaseCallback):
+    """Schedules, relay scalars, checkpoints, periodic evaluation and the stop request of one
+    SB3 run; the bookkeeping is the :class:`RunMonitor`'s."""
 
-    check_sb3_settings(settings)
-    torch.set_num_threads(1)  # small networks: threads only contend on a shared machine
-    config = training_config(settings)
-    slot = settings["view"] == "slot"
-    spg = config.n_agents if slot else 1
-    meta = model_meta(settings, config)
-    aids = TrainingAids.from_dict(settings["aids"])
-    latest = run.latest_checkpoint() if args.resume else None
-    env_seed = settings["seed"] + (latest[1] if latest else 0)
-    env = training_vec_env(
-        settings["view"], settings["n_games"], config, action_type=settings["action_type"],
-        aids=aids, observation=settings["observation"], with_global_state=meta["with_global_state"],
-        seed=env_seed,
-    )  # fmt: skip
-    if latest:
-        cls = getattr(sb3, SB3_ALGOS[settings["algo"]])
-        model = cls.load(str(latest[0]), env=env, device="cpu", tensorboard_log=str(run.tb))
-        print(f"relay-train: resuming {run.path} from {latest[0].name} "
-              f"({latest[1]} game steps)", file=sys.stderr)  # fmt: skip
-    else:
-        model = build_model(settings, env, run)
-        if settings.get("warm_start"):
-            warm_start(model, env, config, settings)
-    total = int(settings["steps"]) * spg
-    remaining = total - int(model.num_timesteps)
-    evaluation = None
-    if settings["eval"]["n_states"] > 0:
-        from relay_gym.training.heldout import HeldoutEvaluation
+    def __init__(self, trainer: SB3Run) -> None:
+        super().__init__(verbose=0)
+        self.t = trainer
+        self.episodes: deque[dict] = deque(maxlen=100)
 
-        ev = settings["eval"]
-        evaluation = HeldoutEvaluation(config, ev["n_states"], ev["seed"])
-    bar = StepBar(int(settings["steps"]), int(model.num_timesteps // spg), args.progress_bar)
-    with GracefulStop() as stop:
-        cb = _make_callback(run=run, env=env, settings=settings, meta=meta, spg=spg, stop=stop,
-                            bar=bar, evaluation=evaluation)  # fmt: skip
-        run.set_status("running", int(model.num_timesteps // spg), best_eval_V=_finite(cb.best_v))
-        if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=cb, reset_num_timesteps=latest is None,
-                        tb_log_name=settings["algo"], progress_bar=False)  # fmt: skip
-        bar.close()
-        cb.save_checkpoint()
-        if stop.requested:
-            run.set_status("interrupted", cb.game_steps(), best_eval_V=_finite(cb.best_v))
-            print(f"relay-train: interrupted at {cb.game_steps()} game steps; continue with "
-                  f"--resume", file=sys.stderr)  # fmt: skip
-            return INTERRUPTED
-        if evaluation is not None:
-            cb.run_evaluation()  # the final model's numbers (and best model if it is best)
-        save_model(model, env, run.final_model, cb.extra())
-        run.set_status("finished", cb.game_steps(), best_eval_V=_finite(cb.best_v))
-    print(f"relay-train: finished {cb.game_steps()} game steps; final model {run.final_model}",
-          file=sys.stderr)  # fmt: skip
-    return 0
+    def _on_training_start(self) -> None:
+        self.t.env.set_progress(self.t.monitor.progress(self.t.game_steps(self.model)))
+
+    def _on_step(self) -> bool:
+        t = self.t
+        g = t.game_steps(self.model)
+        t.monitor.advance(g)
+        t.env.set_progress(t.monitor.progress(g))
+        infos, dones = self.locals.get("infos", []), self.locals.get("dones", [])
+        for i in np.flatnonzero(dones):
+            if i % t.spg == 0 and "episode_metrics" in infos[i]:
+                self.episodes.append(infos[i]["episode_metrics"])
+        t.bar.update_to(min(g, t.settings.steps))
+        if t.monitor.checkpoint_due(g):
+            t.save_checkpoint(self.model)
+        if t.monitor.eval_due(g):
+            t.evaluate(self.model, self.logger.record)
+            self.logger.dump(self.model.num_timesteps)
+        return not t.stop.requested
+
+    def _on_rollout_end(self) -> None:
+        log = self.logger.record
+        if self.episodes:
+            for name in ("V", "T_del", "D_tot"):
+                log(f"rollout/{name}_mean", float(np.mean([e[name] for e in self.episodes])))
+        g = self.t.game_steps(self.model)
+        for tag, value in self.t.monitor.aid_scalars(g).items():
+            log(tag, value)
+        log("train/game_steps", g)
+
+
+class SB3Run:
+    """One SB3 training run in a run folder (:func:`train`)."""
+
+    def __init__(self, settings: RunSettings, run: RunFolder, progress_bar: bool) -> None:
+        self.settings, self.run = settings, run
+        self.config = training_config(settings)
+        self.spg = self.config.n_agents if settings.view == "slot" else 1
+        self.meta = model_meta(settings, self.config)
+        self.progress_bar = progress_bar
+        self.env: Any = None
+        self.monitor: RunMonitor = RunMonitor(run, settings)
+        self.stop = GracefulStop()
+        self.bar: StepBar | None = None
+        self.evaluation: Any = None
+        if settings.eval.n_states > 0:
+            from relay_gym.training.heldout import HeldoutEvaluation
+
+            ev = settings.eval
+            self.evaluation = HeldoutEvaluation(self.config, ev.n_states, ev.seed)
+
+    def game_steps(self, model: Any) -> int:
+        return int(model.num_timesteps // self.spg)
+
+    def save_checkpoint(self, model: Any) -> Path:
+        g = self.game_steps(model)
+        self.monitor.advance(g)
+        path = save_model(model, self.env, self.run.checkpoint_path(g), self.monitor.extra())
+        self.monitor.checkpoint_done(g)
+        return path
+
+    def evaluate(self, model: Any, log: Any = None) -> dict[str, float]:
+        from relay_gym.evaluation.sb3_models import SB3Policy
+
+        g = self.game_steps(model)
+        policy = SB3Policy(model, dict(self.meta), self.evaluation.config)
+        res = self.evaluation.evaluate(policy)
+        if log is not None:
+            for name in ("success_rate", "V_mean", "V_over_baseline"):
+                log(f"eval/{name}", res[name])
+        if self.monitor.record_eval(g, res["V_mean"]):
+            save_model(model, self.env, self.run.model_file("best", ".zip"),
+                       {**self.monitor.extra(), "eval": res})  # fmt: skip
+        return res
+
+    def load_newest(self) -> Any:
+        """The newest checkpoint that loads (``ValueError`` if none does)."""
+        cls = sb3_class(self.settings.algo)
+        candidates = self.run.checkpoint_files("step", ".zip")
+        for steps, path, model in iter_loadable(
+            candidates, lambda p: cls.load(str(p), device="cpu", tensorboard_log=str(self.run.tb)),
+            self.run,
+        ):  # fmt: skip
+            print(f"relay-train: resuming {self.run.path} from {path.name} ({steps} game steps)",
+                  file=sys.stderr)  # fmt: skip
+            return model
+        raise ValueError(
+            f"--resume: no checkpoint in {str(self.run.checkpoints)!r} loads "
+            f"({len(candidates)} tried)"
+        )
+
+    def train(self, resume: bool) -> int:
+        import torch
+
+        torch.set_num_threads(1)  # small networks: threads only contend on a shared machine
+        s = self.settings
+        model = self.load_newest() if resume else None
+        start = self.game_steps(model) if model is not None else 0
+        self.monitor = RunMonitor(self.run, s, start=start)
+        self.env = _make_env(s, self.config, s.n_games, seed=s.seed + start)
+        if model is not None:
+            self.run.purge_events_after(int(model.num_timesteps))
+            model.set_env(self.env)
+        else:
+            model = build_model(s, self.env, self.run)
+            warm_start(model, self.env, self.config, s)
+        self.monitor.set_running(start)
+        remaining = s.steps * self.spg - int(model.num_timesteps)
+        self.bar = StepBar(s.steps, start, self.progress_bar)
+        with self.stop:
+            cb = RelayCallback(self)
+            if remaining > 0:
+                model.learn(total_timesteps=remaining, callback=cb,
+                            reset_num_timesteps=not resume, tb_log_name=s.algo,
+                            progress_bar=False)  # fmt: skip
+                log = model.logger.record
+            else:
+                log = None
+            self.bar.close()
+            g = self.game_steps(model)
+            if g > start or not self.run.checkpoint_path(g).exists():
+                self.save_checkpoint(model)
+            if self.stop.requested:
+                return self.monitor.interrupted(g)
+            if self.evaluation is not None:
+                self.evaluate(model, log)  # the final model's numbers (and best if best)
+                if log is not None:
+                    model.logger.dump(model.num_timesteps)
+            final = save_model(model, self.env, self.run.model_file("final", ".zip"),
+                               self.monitor.extra())  # fmt: skip
+            return self.monitor.finished(g, f"finished {g} game steps; final model {final}")
+
+
+def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
+    """relay-train's trainer for ppo, a2c, sac, td3: train (or resume, with
+    ``options.resume``) the run of ``settings`` in the locked ``run``; the exit status."""
+    return SB3Run(settings, run, options.progress_bar).train(options.resume)

@@ -1,0 +1,73 @@
+# relay-train's defaults table: per algorithm, then scenario, then K (format: the docstring of
+# relay_gym/training/frameworks.py). Merged over the settings' own defaults and under
+# --hyperparams and --set; config.yaml's sources say which entries a run used.
+#
+#   ALGO:
+#     base: {settings}              every scenario and K
+#     scenarios:
+#       SCENARIO | "*":             iso, iso-jam, dir, dir-jam, or any
+#         K | "A-B" | "A+" | "*": {settings}
+#
+# The entries below are the per-algorithm defaults of the first training round (issues 10 and
+# 11); tuned (algorithm, scenario, K) entries go under "scenarios".
+
+ppo:
+  base:
+    action_type: discrete
+    hyperparams:
+      n_steps: 64
+      n_epochs: 4
+      batch_size: 1024
+      policy_kwargs: {net_arch: [64, 64]}
+
+a2c:
+  base:
+    action_type: discrete
+    hyperparams: {n_steps: 8}
+
+sac:
+  base: &off_policy
+    action_type: continuous
+    n_games: 16
+    hyperparams: {learning_starts: 1000, batch_size: 256, train_freq: 1, gradient_steps: 1,
+                  buffer_size: 300000}
+
+td3:
+  base: *off_policy
+
+mappo:
+  # BenchMARL MAPPO: shared actor on the local view, centralized critic on the global state
+  base: &on_policy_marl
+    action_type: discrete
+    observation: local
+    n_games: 120
+    hyperparams:
+      frames_per_batch: 6000
+      experiment: {lr: 0.0003, gamma: 0.99, on_policy_n_minibatch_iters: 4,
+                   on_policy_minibatch_size: 1000}
+      algorithm: {entropy_coef: 0.01}
+      model: {num_cells: [128, 128]}
+
+ippo:
+  # BenchMARL IPPO: shared actor and critic, both on the local view
+  base: *on_policy_marl
+
+maddpg:
+  # BenchMARL MADDPG on the paper's MADDPG view, centralized critic on the state and all actions
+  base:
+    action_type: continuous
+    observation: maddpg
+    n_games: 60
+    hyperparams: &off_policy_marl
+      frames_per_batch: 6000
+      experiment: {lr: 0.0003, gamma: 0.99, off_policy_n_optimizer_steps: 100,
+                   off_policy_train_batch_size: 512, off_policy_memory_size: 300000}
+      model: {num_cells: [128, 128]}
+
+masac:
+  # BenchMARL MASAC on the local view, centralized critics on the global state
+  base:
+    action_type: continuous
+    observation: local
+    n_games: 60
+    hyperparams: *off_policy_marl

@@ -1,0 +1,216 @@
+"""The one registry of training frameworks: which algorithms each trains, its checks, its
+trainer, and the shipped defaults table.
+
+:data:`FRAMEWORKS` lists a :class:`Framework` per library. Adding an algorithm to a framework
+is one edit of its entry's ``algorithms`` (and, if it needs defaults of its own, an entry in the
+defaults table); adding a framework is one :class:`Framework` entry and its trainer module,
+which provides
+
+* ``check(settings: RunSettings) -> None``: ``ValueError`` for settings it cannot train (run
+  before anything is written to the run folder), and
+* ``train(settings: RunSettings, run: RunFolder, options: TrainOptions) -> int``: the exit
+  status (:mod:`relay_gym.training.monitor`).
+
+Both are named ``"module:function"`` and imported only when a run of that framework starts.
+
+The defaults table
+------------------
+``relay_gym/training/conf/defaults.yaml`` (:data:`DEFAULTS_TABLE`), in the manner of rl-zoo3's
+``hyperparams/<algo>.yml``, holds per-(algorithm, scenario, K) defaults::
+
+    ppo:                         # an algorithm of the registry
+      base:                      # settings for every scenario and K (the algorithm's defaults)
+        action_type: discrete
+        hyperparams: {n_steps: 64, ...}
+      scenarios:                 # optional
+        iso:                     # a scenario (iso, iso-jam, dir, dir-jam) or "*" (any)
+          3: {...}               # K = 3
+          "5-9": {...}           # 5 <= K <= 9
+          "10+": {...}           # K >= 10
+          "*": {...}             # any K
+
+Every entry is a partial settings mapping (:class:`relay_gym.training.settings.RunSettings`:
+any key but algo, scenario, agents, steps and seed). For a run of (algo, scenario, K) the
+entries that match are merged from the most general to the most specific, so the most specific
+wins key by key: ``base``; then scenario ``"*"`` before the named scenario; within each, K key
+``"*"``, then open ranges ``"A+"``, then closed ranges ``"A-B"`` (wider before narrower), then
+the exact ``K``. The result goes under ``--hyperparams`` and ``--set``; ``config.yaml`` records
+the entries used (``sources.defaults``, e.g. ``defaults.yaml ppo.base``,
+``defaults.yaml ppo.iso.3``) and, per key, which layer set it (``sources.set_by``).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from relay_gym.core.config import SCENARIOS
+
+if TYPE_CHECKING:  # pragma: no cover
+    from relay_gym.training.settings import Layer, RunSettings
+
+#: The shipped defaults table (module docstring).
+DEFAULTS_TABLE = Path(__file__).parent / "conf" / "defaults.yaml"
+_RANGE = re.compile(r"^(\d+)-(\d+)$")
+_OPEN = re.compile(r"^(\d+)\+$")
+
+
+@dataclass(frozen=True)
+class Framework:
+    """One training library and what relay-train needs from it (module docstring)."""
+
+    name: str
+    """Short name (config.yaml's ``framework``)."""
+    algorithms: tuple[str, ...]
+    """relay-train ``--algo`` names it trains."""
+    trainer: str
+    """``"module:function"`` of ``train(settings, run, options) -> int``."""
+    check: str
+    """``"module:function"`` of ``check(settings) -> None`` (``ValueError``)."""
+    extra: str
+    """The pip extra that installs it (named when its import fails)."""
+    logged_steps_per_game_step: Callable[[RunSettings], int]
+    """TensorBoard steps per game step (SB3 counts one step per drone slot in the slot view)."""
+
+
+def _sb3_steps_per_game_step(settings: RunSettings) -> int:
+    return settings.agents if settings.view == "slot" else 1
+
+
+FRAMEWORKS: tuple[Framework, ...] = (
+    Framework(
+        name="sb3",
+        algorithms=("ppo", "a2c", "sac", "td3"),
+        trainer="relay_gym.training.sb3_train:train",
+        check="relay_gym.training.sb3_train:check",
+        extra="sb3",
+        logged_steps_per_game_step=_sb3_steps_per_game_step,
+    ),
+    Framework(
+        name="benchmarl",
+        algorithms=("mappo", "maddpg", "ippo", "masac"),
+        trainer="relay_gym.training.marl:train",
+        check="relay_gym.training.marl:check",
+        extra="benchmarl",
+        logged_steps_per_game_step=lambda settings: 1,
+    ),
+)
+
+
+def algorithm_names() -> list[str]:
+    """Every ``--algo`` name of the registry, sorted."""
+    return sorted(a for f in FRAMEWORKS for a in f.algorithms)
+
+
+def framework_of(algo: str) -> Framework:
+    """The framework that trains ``algo``; ``ValueError`` naming the allowed ones."""
+    for fw in FRAMEWORKS:
+        if algo in fw.algorithms:
+            return fw
+    raise ValueError(f"--algo: got {algo!r}; allowed: {', '.join(algorithm_names())}")
+
+
+def _function(spec: str, fw: Framework) -> Callable[..., Any]:
+    module, name = spec.split(":")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        raise ValueError(
+            f"--algo: the {fw.name} framework is not installed ({exc}); install the "
+            f"{fw.extra!r} extra (pip install -e '.[{fw.extra}]')"
+        ) from None
+
+
+def trainer_of(algo: str) -> Callable[..., int]:
+    """The trainer function of ``algo`` (imported now; ``ValueError`` if it cannot be)."""
+    fw = framework_of(algo)
+    return _function(fw.trainer, fw)
+
+
+def check_settings(settings: RunSettings) -> None:
+    """The framework's own checks of ``settings`` (``ValueError``): run before a run folder
+    is touched."""
+    fw = framework_of(settings.algo)
+    _function(fw.check, fw)(settings)
+
+
+# ------------------------------------------------------------------------------ the table
+def _k_rank(key: Any, k: int) -> tuple[int, int] | None:
+    """(specificity class, -width) of a K key that matches ``k``, None if it does not; a
+    ``ValueError`` for a malformed key. Larger ranks are more specific."""
+    if isinstance(key, bool):
+        raise ValueError(f"defaults table: K key {key!r}; expected K, 'A-B', 'A+' or '*'")
+    if isinstance(key, int) or (isinstance(key, str) and key.isdigit()):
+        return (3, 0) if int(key) == k else None
+    if key == "*":
+        return (0, 0)
+    if isinstance(key, str):
+        m = _RANGE.match(key)
+        if m:
+            lo, hi = int(m.group(1)), int(m.group(2))
+            if lo > hi:
+                raise ValueError(f"defaults table: K range {key!r} is empty")
+            return (2, -(hi - lo)) if lo <= k <= hi else None
+        m = _OPEN.match(key)
+        if m:
+            return (1, 0) if k >= int(m.group(1)) else None
+    raise ValueError(f"defaults table: K key {key!r}; expected K, 'A-B', 'A+' or '*'")
+
+
+@functools.lru_cache(maxsize=8)
+def _read_table(path: str) -> dict[str, Any]:
+    from relay_gym.training.settings import as_mapping, yaml_load
+
+    try:
+        data = yaml_load(Path(path).read_text()) or {}
+    except Exception as exc:  # noqa: BLE001 - any unreadable table is one clear error
+        raise ValueError(f"defaults table {path!r}: cannot read it ({exc})") from None
+    data = as_mapping(f"defaults table {path!r}", data)
+    for algo, entry in data.items():
+        framework_of(algo)
+        entry = as_mapping(f"defaults table: {algo}", entry, ("base", "scenarios"))
+        for scenario, by_k in as_mapping(f"defaults table: {algo}.scenarios",
+                                         entry.get("scenarios") or {}).items():  # fmt: skip
+            if scenario != "*" and scenario not in SCENARIOS:
+                raise ValueError(
+                    f"defaults table: {algo}.scenarios.{scenario}; allowed: "
+                    f"{', '.join(SCENARIOS)}, *"
+                )
+            if not isinstance(by_k, Mapping):
+                raise ValueError(f"defaults table: {algo}.scenarios.{scenario} is not a mapping")
+            for key in by_k:
+                _k_rank(key, 1)
+    return data
+
+
+def table_defaults(
+    algo: str, scenario: str, k: int, table: str | Path | None = None
+) -> list[Layer]:
+    """The entries of the defaults table (:data:`DEFAULTS_TABLE` unless ``table``) that apply
+    to (``algo``, ``scenario``, ``k``), most general first (module docstring), as settings
+    layers named ``"<file> <algo>.<scenario>.<K key>"``; ``ValueError`` for a bad table."""
+    from relay_gym.training.settings import Layer
+
+    path = Path(table) if table is not None else DEFAULTS_TABLE
+    data = _read_table(str(path))
+    entry = data.get(algo) or {}
+    name = path.name
+    layers = []
+    if entry.get("base"):
+        layers.append(Layer(f"{name} {algo}.base", entry["base"]))
+    scenarios = entry.get("scenarios") or {}
+    for sc in ("*", scenario):
+        by_k = scenarios.get(sc) or {}
+        ranked = []
+        for key, value in by_k.items():
+            rank = _k_rank(key, k)
+            if rank is not None:
+                ranked.append((rank, str(key), value))
+        for _, key, value in sorted(ranked, key=lambda r: r[0]):
+            layers.append(Layer(f"{name} {algo}.{sc}.{key}", value or {}))
+    return layers

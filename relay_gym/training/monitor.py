@@ -1,0 +1,132 @@
+"""What every trainer of relay-train repeats, in one place: the run's status, the best V, the
+checkpoint and evaluation cadences, the aids' scalars and the exit codes.
+
+A trainer makes one :class:`RunMonitor` for its run, tells it the game steps done
+(:meth:`RunMonitor.checkpoint_due`, :meth:`RunMonitor.eval_due`), hands it each held-out
+evaluation (:meth:`RunMonitor.record_eval`: true when the model is the best so far, to be saved
+as ``best_model``), logs :meth:`RunMonitor.aid_scalars`, and ends with :meth:`RunMonitor.finished`
+or :meth:`RunMonitor.interrupted`, which write ``status.json`` and return the exit code.
+
+Exit codes of relay-train: :data:`EXIT_OK` (0, finished, or nothing to do),
+:data:`EXIT_FAILED` (1, an error while training: ``status.json`` says ``failed`` and the
+newest checkpoint resumes it), :data:`EXIT_USAGE` (2, refused before anything was written:
+bad options or settings, a refused resume, a locked or unusable folder),
+:data:`EXIT_INTERRUPTED` (130, SIGINT / SIGTERM).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+from relay_gym.training.run import RunFolder
+from relay_gym.training.settings import RunSettings
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+def next_multiple(done: int, every: int) -> int:
+    """The first multiple of ``every`` strictly after ``done``."""
+    return (done // every + 1) * every
+
+
+class RunMonitor:
+    """Status, best V, cadences and aid scalars of one run (module docstring).
+
+    Args:
+        run: the run folder (locked by the caller).
+        settings: the run's settings.
+        start: game steps already done (the resumed checkpoint's, or 0).
+    """
+
+    def __init__(self, run: RunFolder, settings: RunSettings, start: int = 0) -> None:
+        self.run = run
+        self.settings = settings
+        self.total = settings.steps
+        self.t0 = time.time()
+        best = run.status().get("best_eval_V") if start > 0 else None
+        self.best_v: float | None = float(best) if isinstance(best, (int, float)) else None
+        self.game_steps = int(start)
+        self.next_checkpoint = next_multiple(start, settings.checkpoint_every)
+        self.next_eval = next_multiple(start, settings.eval.every)
+
+    # ---------------------------------------------------------------- progress and aids
+    def progress(self, game_steps: int | None = None) -> float:
+        """Training progress in [0, 1] (what the aids' schedules follow)."""
+        g = self.game_steps if game_steps is None else game_steps
+        return min(max(g / self.total, 0.0), 1.0)
+
+    def aid_scalars(self, game_steps: int | None = None) -> dict[str, float]:
+        """``train/shaping_on`` (1 while the exchange bonus is paid) and
+        ``train/curriculum_progress`` (fraction of the curriculum's widening done; 1 when it
+        is off or over) at ``game_steps``."""
+        p = self.progress(game_steps)
+        bonus, cur = self.settings.aids.bonus, self.settings.aids.curriculum
+        cur_p = 1.0 if cur is None or cur.share == 0 else min(p / cur.share, 1.0)
+        return {"train/shaping_on": float(bonus is not None and bonus.active(p)),
+                "train/curriculum_progress": cur_p}  # fmt: skip
+
+    # ---------------------------------------------------------------- cadences
+    def advance(self, game_steps: int) -> None:
+        """Record the game steps done."""
+        self.game_steps = max(self.game_steps, int(game_steps))
+
+    def checkpoint_due(self, game_steps: int) -> bool:
+        """Whether a checkpoint is due at ``game_steps`` (then call :meth:`checkpoint_done`)."""
+        return game_steps >= self.next_checkpoint
+
+    def checkpoint_done(self, game_steps: int) -> None:
+        """A checkpoint was written at ``game_steps``: status ``running`` at that count."""
+        self.next_checkpoint = next_multiple(game_steps, self.settings.checkpoint_every)
+        self.set_running(game_steps)
+
+    def eval_due(self, game_steps: int) -> bool:
+        """Whether a held-out evaluation is due (never when ``eval.n_states`` is 0)."""
+        return self.settings.eval.n_states > 0 and game_steps >= self.next_eval
+
+    def record_eval(self, game_steps: int, v_mean: float) -> bool:
+        """Note an evaluation's mean V; true when it is the best so far (save best_model)."""
+        self.next_eval = next_multiple(game_steps, self.settings.eval.every)
+        if not math.isfinite(v_mean):
+            return False
+        if self.best_v is None or v_mean > self.best_v:
+            self.best_v = float(v_mean)
+            return True
+        return False
+
+    # ---------------------------------------------------------------- status
+    def extra(self) -> dict[str, Any]:
+        """What every saved model of the run records in its metadata's ``extra``."""
+        return {"game_steps": int(self.game_steps), "seed": self.settings.seed,
+                "algo": self.settings.algo, "run_dir": str(self.run.path),
+                "wall_s": round(time.time() - self.t0, 1)}  # fmt: skip
+
+    def _status(self, state: str, game_steps: int, **extra: Any) -> None:
+        self.run.set_status(state, game_steps, best_eval_V=self.best_v, **extra)
+
+    def set_running(self, game_steps: int) -> None:
+        self.advance(game_steps)
+        self._status("running", game_steps)
+
+    def finished(self, game_steps: int, message: str) -> int:
+        """Status ``finished``; prints ``message``; returns :data:`EXIT_OK`."""
+        self.advance(game_steps)
+        self._status("finished", game_steps)
+        _say(message)
+        return EXIT_OK
+
+    def interrupted(self, game_steps: int) -> int:
+        """Status ``interrupted`` at the checkpoint's ``game_steps``; returns 130."""
+        self._status("interrupted", game_steps)
+        _say(f"interrupted at {game_steps} game steps; continue with --resume")
+        return EXIT_INTERRUPTED
+
+
+def _say(message: str) -> None:
+    import sys
+
+    print(f"relay-train: {message}", file=sys.stderr)

@@ -45,7 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
             "success rate; mean, median and IQM of V, T_del (delivered states) and D_tot; mean "
             "paired differences; win and tie shares; every estimate with a 95% stratified-"
             "bootstrap interval), run.json. Rerunning a command resumes it. "
-            "Figures: relay-eval plot {paired,trajectories,histograms,budget,gif} ... "
+            "Figures: relay-eval plot {paired,trajectories,histograms,budget,gif,learning-curve} "
+            "... "
             "(see relay-eval plot --help and relay-eval plot FIGURE --help)."
         ),
     )

@@ -4,14 +4,15 @@ Examples::
 
     relay-eval                                   # baseline, 1,000 states of K = 3, all scenarios
     relay-eval --policy baseline --scenario iso dir-jam --agents 1 3 5 --n-states 10000 --out DIR
-    relay-eval --policy baseline --scenario iso --states shared/reference/states_K3_first500.csv
+    relay-eval --policy baseline --scenario iso --states states_K3.csv   # a state file
     relay-eval --policy passive random models/m.zip pkg.mod:make_policy --fallback baseline
     relay-eval --policy planner --agents 1 3 5 7 9 --n-states 10000 --no-baseline
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
 Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``
-with the metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them) or
-Python entry points ``module:callable``. The baseline is always played too (unless
+with the metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them),
+TorchRL actor files (``.pt`` with their metadata), ``relay-train`` run folders (their final model)
+or Python entry points ``module:callable``. The baseline is always played too (unless
 ``--no-baseline``), so that every policy is paired with it state by state.
 
 A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended

@@ -14,6 +14,8 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --no-deps rl_zoo3==2.9.2
 	# BenchMARL without its declared deps (torchvision, av): the rest are in the benchmarl extra.
 	$(PY) -m pip install -q --no-deps benchmarl==1.5.2
+	# Ray for the --backend ray of relay-eval and relay-sweep (their tests skip without it).
+	$(PY) -m pip install -q -e ".[ray]"
 	touch $(STAMP)
 
 eval: $(STAMP)

@@ -402,3 +402,91 @@ def write_paired_csv(path: str | os.PathLike, paired: dict[str, np.ndarray]) -> 
         fh.write(",".join(columns) + "\n")
         for j in range(n):
             fh.write(",".join(cell(c, j) for c in columns) + "\n")
+
+
+# ---------------------------------------------------------------------- runs x states
+#: Keys of :func:`runs_states_summary`'s result that carry an interval (``key_lo``, ``key_hi``).
+RUN_STATE_STATISTICS = ("success", "V_mean", "V_iqm", "V_ratio", "prob_improvement")
+
+
+def _run_state_matrix(values: object, name: str) -> np.ndarray:
+    x = np.asarray(values, dtype=np.float64)
+    if x.ndim != 2 or x.shape[0] < 1 or x.shape[1] < 1:
+        raise ValueError(f"{name}: got shape {x.shape}; expected (runs, states), both >= 1")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name}: contains NaN or infinite values; must be finite")
+    return x
+
+
+def runs_states_summary(
+    V: object,
+    success: object,
+    V_base: object,
+    strata: object = None,
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = 0.95,
+    seed: int = BOOTSTRAP_SEED,
+) -> dict[str, float]:
+    """Figures of several training runs (seeds) of one algorithm, each evaluated on the same
+    states, against the baseline on those states, with two-way stratified bootstrap intervals.
+
+    ``V`` and ``success`` are (S, N): run i's V and success (0/1) in state j; ``V_base`` (N,) the
+    baseline's V; ``strata`` (N,) the states' strata (e.g. :func:`r_bins`; None: one).
+
+    Point estimates: ``success`` and ``V_mean``, the means over all runs and states;
+    ``V_iqm``, the interquartile mean over runs of each run's mean V (rliable's IQM of run
+    scores); ``V_ratio`` = V_mean / mean baseline V; ``prob_improvement``, the probability that
+    a run's V in a state beats the baseline's in that state, ties counting one half (the
+    Mann-Whitney form of rliable's probability of improvement, paired by state).
+
+    Intervals (``<key>_lo``, ``<key>_hi``): percentile intervals over ``n_resamples`` resamples
+    that draw the runs with replacement and, independently, the states with replacement within
+    each stratum (the same states for every run, as in the evaluation: a crossed design). With
+    one run only the states vary; with states constant within each run only the runs do. The
+    draws come from ``default_rng(seed)``: the same call gives the same intervals.
+    """
+    V = _run_state_matrix(V, "V")
+    ok = _run_state_matrix(success, "success")
+    S, N = V.shape
+    if ok.shape != (S, N):
+        raise ValueError(f"success: got shape {ok.shape}; expected {V.shape}, as V")
+    base = _as_sample(V_base, "V_base")
+    if base.shape != (N,):
+        raise ValueError(f"V_base: got shape {base.shape}; expected ({N},), one per state")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
+        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
+    if n_resamples < 1:
+        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    better = (V > base).astype(np.float64) + 0.5 * (V == base)
+    weights = iqm_weights(S)
+
+    def estimates(run_V, run_ok, run_better, base_mean):  # (b, S) x3, (b,) -> (b, 5)
+        mean_V = run_V.mean(axis=1)
+        return np.stack([run_ok.mean(axis=1), mean_V, np.sort(run_V, axis=1) @ weights,
+                         mean_V / base_mean, run_better.mean(axis=1)], axis=1)  # fmt: skip
+
+    point = estimates(V.mean(axis=1)[None], ok.mean(axis=1)[None], better.mean(axis=1)[None],
+                      np.array([base.mean()]))[0]  # fmt: skip
+    groups = _strata_index(strata, N)
+    rng = np.random.default_rng(seed)
+    dists = np.empty((int(n_resamples), len(RUN_STATE_STATISTICS)))
+    block = max(1, _BLOCK_VALUES // N)
+    for start in range(0, int(n_resamples), block):
+        b = min(block, int(n_resamples) - start)
+        counts = np.zeros(b * N)
+        for g in groups:  # states drawn within each stratum, as many as it holds
+            draws = g[rng.integers(0, g.shape[0], size=(b, g.shape[0]))]
+            counts += np.bincount((draws + N * np.arange(b)[:, None]).ravel(), minlength=b * N)
+        w = counts.reshape(b, N) / N  # (b, N) weight of each state in each resample
+        runs = rng.integers(0, S, size=(b, S))  # (b, S) the runs drawn
+
+        run_means = [np.take_along_axis(w @ x.T, runs, axis=1) for x in (V, ok, better)]
+        dists[start : start + b] = estimates(*run_means, w @ base)  # (b, S) runs' means x3
+    q = [(1 - confidence) / 2, (1 + confidence) / 2]
+    row: dict[str, float] = {"n_runs": S, "n_states": N, "V_base": float(base.mean())}
+    for j, name in enumerate(RUN_STATE_STATISTICS):
+        lo, hi = np.quantile(dists[:, j], q)
+        row[name], row[f"{name}_lo"], row[f"{name}_hi"] = float(point[j]), float(lo), float(hi)
+    return row

@@ -1,0 +1,195 @@
+"""The cells of a grid: one (algorithm, scenario, K, seed) each, its folders, its command lines
+and how far it got.
+
+Layout of the results tree ``OUT`` (every path below is fixed by the cell)::
+
+    OUT/<name>/<scenario>/<K>/<seed>/          the relay-train run folder (config.yaml, status.json,
+                                               checkpoints/, final_model.*, tb/)
+    OUT/<name>/<scenario>/<K>/<seed>/eval/     the relay-eval run folder of that model and the
+                                               baseline on the grid's fixed states
+    OUT/<name>/<scenario>/<K>/<seed>.log       the output of every command the sweep ran for it
+    OUT/<name>/<scenario>/<K>/<seed>.cell.json the sweep's record (:mod:`relay_gym.sweep.execute`)
+
+The log and the record sit beside the run folder, not in it: relay-train refuses to start a new
+run in a folder that already holds files. relay-eval runs in ``OUT`` with the run folder's path
+relative to it, so the policy's label in ``results.csv`` is ``<name>/<scenario>/<K>/<seed>``.
+
+A cell's :func:`progress` is read from those files alone (so a sweep started again, on any
+machine that sees ``OUT``, knows what is left): ``finished`` (training finished and the evaluation
+summary written), ``evaluate`` (training finished, evaluation not), ``resume`` (a run with a
+checkpoint), ``restart`` (a run folder without a checkpoint: it is moved aside to
+``<seed>.abandoned-<n>`` and started again), ``new``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from relay_gym.sweep.grid import Algorithm, Grid
+
+#: The relay-eval summary whose presence means the evaluation finished.
+EVAL_SUMMARY = "summary.csv"
+#: What :func:`progress` returns.
+PROGRESS = ("finished", "evaluate", "resume", "restart", "new")
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of the grid and its evaluation (everything a worker needs; picklable)."""
+
+    out: str  # absolute path of the results tree
+    name: str
+    algo: str
+    scenario: str
+    agents: int
+    seed: int
+    steps: int
+    hyperparams: str | None = None
+    overrides: tuple[str, ...] = ()
+    view: str | None = None
+    critic: str | None = None
+    action_type: str | None = None
+    eval_n_states: int = 10_000
+    eval_seed: int = 0
+
+    @property
+    def key(self) -> tuple[str, str, int, int]:
+        """(name, scenario, K, seed)."""
+        return (self.name, self.scenario, self.agents, self.seed)
+
+    @property
+    def rel(self) -> str:
+        """The run folder relative to ``out`` (also the policy's label in the evaluation)."""
+        return f"{self.name}/{self.scenario}/{self.agents}/{self.seed}"
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.out) / self.rel
+
+    @property
+    def eval_dir(self) -> Path:
+        return self.run_dir / "eval"
+
+    @property
+    def log_path(self) -> Path:
+        return self.run_dir.with_name(f"{self.seed}.log")
+
+    @property
+    def record_path(self) -> Path:
+        return self.run_dir.with_name(f"{self.seed}.cell.json")
+
+    def label(self) -> str:
+        """A short name for messages: ``name scenario K=k seed=s``."""
+        return f"{self.name} {self.scenario} K={self.agents} seed={self.seed}"
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["overrides"] = list(self.overrides)
+        return d
+
+
+def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int) -> Cell:
+    return Cell(
+        out=str(out),
+        name=a.name,
+        algo=a.algo,
+        scenario=scenario,
+        agents=K,
+        seed=seed,
+        steps=a.steps,
+        hyperparams=str(a.hyperparams) if a.hyperparams else None,
+        overrides=a.overrides,
+        view=a.view,
+        critic=a.critic,
+        action_type=a.action_type,
+        eval_n_states=grid.eval_n_states,
+        eval_seed=grid.eval_seed,
+    )
+
+
+def expand(grid: Grid, out: str | os.PathLike | None = None) -> list[Cell]:
+    """Every cell of ``grid``, algorithm-major, then scenario, K and seed in the file's order;
+    ``out`` (default: the grid's) is made absolute."""
+    root = Path(out if out is not None else grid.out).resolve()
+    return [
+        _cell(grid, root, a, s, K, seed)
+        for a in grid.algorithms
+        for s in grid.scenarios
+        for K in grid.agents
+        for seed in grid.seeds
+    ]
+
+
+def train_command(cell: Cell, resume: bool = False) -> list[str]:
+    """The ``relay-train`` command line of the cell (``--resume`` to continue it)."""
+    cmd = ["relay-train", "--algo", cell.algo, "--scenario", cell.scenario,
+           "--agents", str(cell.agents), "--steps", str(cell.steps), "--seed", str(cell.seed),
+           "--out", str(cell.run_dir)]  # fmt: skip
+    for flag, value in (("--view", cell.view), ("--critic", cell.critic),
+                        ("--action-type", cell.action_type),
+                        ("--hyperparams", cell.hyperparams)):  # fmt: skip
+        if value:
+            cmd += [flag, value]
+    if cell.overrides:
+        cmd += ["--set", *cell.overrides]
+    cmd.append("--no-progress")
+    if resume:
+        cmd.append("--resume")
+    return cmd
+
+
+def eval_command(cell: Cell, workers: int = 1) -> list[str]:
+    """The ``relay-eval`` command line of the cell, run in ``cell.out``: the final model of its
+    run folder and the baseline on the grid's first ``eval_n_states`` fixed states of K."""
+    return ["relay-eval", "--policy", cell.rel, "--scenario", cell.scenario,
+            "--agents", str(cell.agents), "--n-states", str(cell.eval_n_states),
+            "--seed", str(cell.eval_seed), "--out", f"{cell.rel}/eval", "--workers",
+            str(max(1, workers)), "--no-progress"]  # fmt: skip
+
+
+def _train_status(cell: Cell) -> dict:
+    try:
+        return json.loads((cell.run_dir / "status.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def has_checkpoint(cell: Cell) -> bool:
+    """True when the run folder holds a relay-train checkpoint (``checkpoints/step_*``)."""
+    ckpt = cell.run_dir / "checkpoints"
+    return ckpt.is_dir() and any(
+        p.name.startswith("step_") and p.suffix in (".zip", ".pt") for p in ckpt.iterdir()
+    )
+
+
+def train_finished(cell: Cell) -> bool:
+    """relay-train wrote status ``finished`` for the run."""
+    return _train_status(cell).get("state") == "finished"
+
+
+def eval_finished(cell: Cell) -> bool:
+    """relay-eval wrote its summary for the run (it writes it last)."""
+    return (cell.eval_dir / EVAL_SUMMARY).is_file()
+
+
+def progress(cell: Cell) -> str:
+    """How far the cell got (one of :data:`PROGRESS`; module docstring)."""
+    if train_finished(cell):
+        return "finished" if eval_finished(cell) else "evaluate"
+    run = cell.run_dir
+    if (run / "config.yaml").is_file() and has_checkpoint(cell):
+        return "resume"
+    if run.is_dir() and any(run.iterdir()):
+        return "restart"
+    return "new"
+
+
+def read_record(cell: Cell) -> dict:
+    """The cell's record (``{}`` before its first command)."""
+    try:
+        return json.loads(cell.record_path.read_text())
+    except (OSError, ValueError):
+        return {}

@@ -1,0 +1,147 @@
+"""``relay-sweep``: run a grid of relay-train runs and their evaluations, and report on it.
+
+    relay-sweep GRID.yaml [--backend local|ray] [--address ADDR] [--max-concurrent N]
+                [--cpus-per-run C] [--out OUT] [--dry-run] [--no-progress]
+    relay-sweep report OUT [--report-dir DIR] [--bootstrap B] [--bootstrap-seed S]
+
+The grid file's keys: :mod:`relay_gym.sweep.grid`; the results tree: :mod:`relay_gym.sweep.cells`;
+what a cell does (skip, resume, retry once): :mod:`relay_gym.sweep.execute`; the report:
+:mod:`relay_gym.sweep.report`. Exit status: 0 when every cell is finished, 1 when some failed
+(their errors are in their ``.cell.json`` records), 2 for a bad command line or grid, 128 + the
+signal after Ctrl-C / SIGTERM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from relay_gym.sweep.grid import GridError, load_grid
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of a sweep run (``report`` has its own: :func:`build_report_parser`)."""
+    p = argparse.ArgumentParser(
+        prog="relay-sweep",
+        description="Train and evaluate every (algorithm, scenario, K, seed) cell of a grid "
+        "file: relay-train into OUT/<algorithm>/<scenario>/<K>/<seed>, then relay-eval of that "
+        "run folder and the baseline on the grid's fixed states. Finished cells are skipped, "
+        "interrupted ones resumed from their checkpoints, a failed cell is tried once more and "
+        "its error kept; one cell never stops the grid. 'relay-sweep report OUT' makes the "
+        "tables and figures.",
+    )
+    p.add_argument("grid", metavar="GRID.yaml", help="the grid file")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: subprocesses on this machine (default); ray: one Ray task per "
+                   "cell (needs the relay-gym[ray] extra)")  # fmt: skip
+    p.add_argument("--address", metavar="ADDR",
+                   help="with --backend ray: the cluster's head (host:port, or 'auto'); default: "
+                   "a local Ray instance, stopped at the end")  # fmt: skip
+    p.add_argument("--max-concurrent", type=int, metavar="N",
+                   help="cells at once (default: local: CPUs / --cpus-per-run; ray: as many as "
+                   "the cluster's CPUs allow)")  # fmt: skip
+    p.add_argument("--cpus-per-run", type=int, default=1, metavar="C",
+                   help="CPUs per cell: its threads (OMP_NUM_THREADS), relay-eval's workers, "
+                   "the Ray task's num_cpus (default: 1)")  # fmt: skip
+    p.add_argument("--out", metavar="OUT", help="results tree (default: the grid's 'out')")
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print each cell's state and the commands it would run; run nothing",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def build_report_parser() -> argparse.ArgumentParser:
+    """The parser of ``relay-sweep report``."""
+    from relay_gym.evaluation.stats import BOOTSTRAP_SEED, N_RESAMPLES
+
+    p = argparse.ArgumentParser(
+        prog="relay-sweep report",
+        description="Per (algorithm, scenario, K) of a sweep's results tree: success and V with "
+        "stratified bootstrap intervals over seeds and states, IQM over seeds, V / baseline V, "
+        "probability of improvement over the baseline; a Markdown and a CSV table, the figure "
+        "V / baseline V against K, and learning curves over seeds.",
+    )
+    p.add_argument("out", metavar="OUT", help="the sweep's results tree")
+    p.add_argument("--report-dir", metavar="DIR", help="where to write (default: OUT/report)")
+    p.add_argument("--bootstrap", type=int, default=N_RESAMPLES, metavar="B",
+                   help=f"bootstrap resamples (default: {N_RESAMPLES})")  # fmt: skip
+    p.add_argument("--bootstrap-seed", type=int, default=BOOTSTRAP_SEED,
+                   help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})")  # fmt: skip
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    return p
+
+
+def report_main(argv: list[str]) -> int:
+    """``relay-sweep report``; returns the exit status."""
+    from relay_gym.sweep.report import write_report
+
+    parser = build_report_parser()
+    args = parser.parse_args(argv)
+    if args.bootstrap < 1:
+        parser.error(f"--bootstrap: got {args.bootstrap}; must be >= 1")
+    try:
+        written = write_report(args.out, args.report_dir, n_resamples=args.bootstrap,
+                               seed=args.bootstrap_seed, figures=not args.no_figures)  # fmt: skip
+    except (ValueError, OSError) as exc:
+        parser.exit(2, f"relay-sweep report: error: {exc}\n")
+    for path in written:
+        print(f"relay-sweep report: wrote {path}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``relay-sweep`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "report":
+        return report_main(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.address is not None and args.backend != "ray":
+        parser.error("--address names a Ray cluster: give it with --backend ray")
+    try:
+        grid = load_grid(args.grid)
+    except GridError as exc:
+        parser.exit(2, f"relay-sweep: error: {exc}\n")
+    if args.backend == "ray" and not args.dry_run:
+        from relay_gym.evaluation.ray_backend import INSTALL_HINT, ray_installed
+
+        if not ray_installed():
+            parser.exit(2, f"relay-sweep: error: --backend ray: {INSTALL_HINT}\n")
+    from relay_gym.sweep.cells import expand
+    from relay_gym.sweep.run import SweepInterrupted, plan_lines, run_sweep
+
+    if args.dry_run:
+        cells = expand(grid, args.out)
+        print("\n".join(plan_lines(cells)))
+        print(f"relay-sweep: {len(cells)} cells in {cells[0].out} (dry run: nothing started)")
+        return 0
+    try:
+        summary = run_sweep(grid, backend=args.backend, address=args.address,
+                            max_concurrent=args.max_concurrent, cpus_per_run=args.cpus_per_run,
+                            progress_bar=not args.no_progress, out=args.out)  # fmt: skip
+    except ValueError as exc:
+        parser.exit(2, f"relay-sweep: error: {exc}\n")
+    except SweepInterrupted as exc:
+        print("relay-sweep: interrupted; finished cells are kept and running ones were stopped "
+              "(relay-train wrote a checkpoint). Run the same command again to continue.",
+              file=sys.stderr)  # fmt: skip
+        return 128 + int(exc.signum)
+    failed = [r for r in summary.results if r["state"] == "failed"]
+    for r in failed:
+        name = "/".join(str(k) for k in r["key"])
+        last = r["errors"][-1] if r["errors"] else {}
+        tail = (last.get("tail") or "").strip().splitlines()
+        print(f"relay-sweep: cell {name} failed ({last.get('phase')}, exit status "
+              f"{last.get('rc')}): {tail[-1] if tail else ''}", file=sys.stderr)  # fmt: skip
+    print(f"relay-sweep: {summary.n_cells} cells: {summary.skipped} already finished, "
+          f"{summary.count('finished')} finished now ({summary.trained} trained), "
+          f"{len(failed)} failed; {summary.wall_s:.1f} s, scheduler overhead "
+          f"{summary.overhead_per_cell_s:.2f} s per cell run")  # fmt: skip
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

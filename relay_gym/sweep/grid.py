@@ -1,0 +1,298 @@
+"""Grid files of ``relay-sweep``: a YAML mapping read into a checked :class:`Grid`.
+
+Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are required)::
+
+    out: runs/sweep              # the results tree (relative: to the current directory)
+    algorithms: [mappo, ppo]     # relay-train --algo names, or mappings (below)
+    scenarios: [iso]             # iso, iso-jam, dir, dir-jam
+    agents: [1, 3, 5]            # K
+    seeds: [0, 1, 2]
+    steps: 1000000               # game steps per run, or a mapping {algorithm: steps}
+    hyperparams: {ppo: ../ppo_slot_iso_K3.yaml}     # optional: algorithm -> file
+    set: {ppo: [n_games=32, aids.bonus=null]}       # optional: algorithm -> --set overrides
+    eval: {n_states: 10000, seed: 20250101}         # optional (these are the defaults)
+
+An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
+label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
+``set``, ``steps``, ``view``, ``critic``, ``action_type``: so one algorithm can appear twice with
+different settings (``{name: ppo_game, algo: ppo, view: game}``). The top-level ``steps``,
+``hyperparams`` and ``set`` mappings are keyed by that name; an entry's own keys win.
+Hyperparameter files are read relative to the grid file's folder. Anything else (an unknown key,
+a wrong type, an unknown scenario or algorithm, a duplicate, a missing file) is a
+:class:`GridError` naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from relay_gym.core.config import ACTION_TYPES, SCENARIOS
+from relay_gym.evaluation.states import EVAL_BASE_SEED
+
+#: relay-train's --algo names (relay_gym.training.cli.TRAINERS; kept here so that reading a grid
+#: imports no training framework).
+ALGORITHMS = ("a2c", "ippo", "maddpg", "mappo", "masac", "ppo", "sac", "td3")
+#: Keys of a grid file.
+GRID_KEYS = (
+    "out",
+    "algorithms",
+    "scenarios",
+    "agents",
+    "seeds",
+    "steps",
+    "hyperparams",
+    "set",
+    "eval",
+    "description",
+    "cost",
+)
+REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
+#: Keys of a mapping entry of ``algorithms``.
+ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type")
+EVAL_KEYS = ("n_states", "seed")
+#: ``eval`` when not given: the paper's 10,000 fixed states per K.
+DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
+DEFAULT_OUT = "runs/sweep"
+
+
+class GridError(ValueError):
+    """A grid file that cannot be run; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One algorithm of the grid: its label, relay-train's ``--algo`` and its options."""
+
+    name: str
+    algo: str
+    steps: int
+    hyperparams: Path | None = None
+    overrides: tuple[str, ...] = ()
+    view: str | None = None
+    critic: str | None = None
+    action_type: str | None = None
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A checked grid file (module docstring)."""
+
+    path: Path
+    out: Path
+    algorithms: tuple[Algorithm, ...]
+    scenarios: tuple[str, ...]
+    agents: tuple[int, ...]
+    seeds: tuple[int, ...]
+    eval_n_states: int = DEFAULT_EVAL["n_states"]
+    eval_seed: int = DEFAULT_EVAL["seed"]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_cells(self) -> int:
+        """Runs in the grid: algorithms x scenarios x K x seeds."""
+        return len(self.algorithms) * len(self.scenarios) * len(self.agents) * len(self.seeds)
+
+
+def _fail(path: Path, key: str, message: str) -> GridError:
+    return GridError(f"grid {str(path)!r}: {key}: {message}")
+
+
+def _int_list(path: Path, key: str, value: Any, low: int) -> tuple[int, ...]:
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise _fail(path, key, "is empty; give at least one value")
+    out = []
+    for v in items:
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise _fail(path, key, f"got {v!r}; every entry must be an integer >= {low}")
+        out.append(v)
+    if len(set(out)) != len(out):
+        raise _fail(path, key, f"got {out}; an entry appears twice")
+    return tuple(out)
+
+
+def _steps(path: Path, key: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise _fail(path, key, f"got {value!r}; must be an integer >= 1")
+    return value
+
+
+def _per_algorithm(path: Path, data: Mapping, key: str, names: list[str]) -> dict[str, Any]:
+    value = data.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise _fail(path, key, f"got {value!r}; must be a mapping from algorithm to a value")
+    unknown = [k for k in value if k not in names]
+    if unknown:
+        raise _fail(path, key, f"names {unknown}, not in algorithms ({', '.join(names)})")
+    return dict(value)
+
+
+def _overrides(path: Path, key: str, value: Any) -> tuple[str, ...]:
+    if value is None:
+        return ()
+    if isinstance(value, Mapping):  # {hyperparams.gamma: 0.99} -> "hyperparams.gamma=0.99"
+        return tuple(f"{k}={_yaml_value(v)}" for k, v in value.items())
+    items = value if isinstance(value, list) else [value]
+    for v in items:
+        if not isinstance(v, str) or "=" not in v or v.startswith("="):
+            raise _fail(path, key, f"got {v!r}; an override is 'key=value' (relay-train --set)")
+    return tuple(items)
+
+
+def _yaml_value(value: Any) -> str:
+    """``value`` as one line of YAML (what relay-train's ``--set key=value`` reads back)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=1_000_000)
+    return text.removesuffix("\n...\n").strip()
+
+
+def _hyperparams(path: Path, key: str, value: Any) -> Path | None:
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise _fail(path, key, f"got {value!r}; must be the path of a YAML file")
+    file = Path(value) if os.path.isabs(value) else (path.parent / value)
+    if not file.is_file():
+        raise _fail(path, key, f"file {value!r} not found (paths are relative to the grid file)")
+    return file.resolve()
+
+
+def _choice(path: Path, key: str, value: Any, allowed: tuple[str, ...]) -> str | None:
+    if value is not None and value not in allowed:
+        raise _fail(path, key, f"got {value!r}; allowed: {', '.join(allowed)}")
+    return value
+
+
+def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
+    entries = data["algorithms"]
+    if not isinstance(entries, list) or not entries:
+        raise _fail(path, "algorithms", "must be a non-empty list")
+    raw: list[dict[str, Any]] = []
+    for i, entry in enumerate(entries):
+        where = f"algorithms[{i}]"
+        if isinstance(entry, str):
+            entry = {"algo": entry}
+        if not isinstance(entry, Mapping):
+            raise _fail(path, where, f"got {entry!r}; an algorithm name or a mapping")
+        unknown = [k for k in entry if k not in ALGORITHM_KEYS]
+        if unknown:
+            raise _fail(
+                path, where, f"unknown keys {unknown}; allowed: {', '.join(ALGORITHM_KEYS)}"
+            )
+        algo = entry.get("algo")
+        if algo not in ALGORITHMS:
+            raise _fail(path, where, f"algo {algo!r}; allowed: {', '.join(ALGORITHMS)}")
+        name = entry.get("name", algo)
+        if not isinstance(name, str) or not name or any(c in name for c in '/\\,"\n '):
+            raise _fail(
+                path, where, f"name {name!r}; a non-empty name without / , quotes or spaces"
+            )
+        raw.append({**entry, "name": name})
+    names = [e["name"] for e in raw]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise _fail(path, "algorithms", f"{dup} appear twice; give each entry its own name")
+    steps_top = data["steps"]
+    steps_map = _per_algorithm(path, data, "steps", names) if isinstance(steps_top, Mapping) else {}
+    hyper_map = _per_algorithm(path, data, "hyperparams", names)
+    set_map = _per_algorithm(path, data, "set", names)
+    out = []
+    for e in raw:
+        n = e["name"]
+        if "steps" in e:
+            steps = _steps(path, f"algorithms[{n}].steps", e["steps"])
+        elif isinstance(steps_top, Mapping):
+            if n not in steps_map:
+                raise _fail(path, "steps", f"no entry for {n!r} (steps is a mapping)")
+            steps = _steps(path, f"steps.{n}", steps_map[n])
+        else:
+            steps = _steps(path, "steps", steps_top)
+        out.append(
+            Algorithm(
+                name=n,
+                algo=e["algo"],
+                steps=steps,
+                hyperparams=_hyperparams(
+                    path, f"hyperparams.{n}", e.get("hyperparams", hyper_map.get(n))
+                ),
+                overrides=(
+                    *_overrides(path, f"set.{n}", set_map.get(n)),
+                    *_overrides(path, f"algorithms[{n}].set", e.get("set")),
+                ),
+                view=_choice(path, f"algorithms[{n}].view", e.get("view"), ("slot", "game")),
+                critic=_choice(
+                    path, f"algorithms[{n}].critic", e.get("critic"), ("local", "global")
+                ),
+                action_type=_choice(
+                    path, f"algorithms[{n}].action_type", e.get("action_type"), tuple(ACTION_TYPES)
+                ),
+            )
+        )
+    return tuple(out)
+
+
+def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
+    """A :class:`Grid` from the mapping of a grid file (``path`` names it in errors and anchors
+    its relative hyperparameter files); :class:`GridError` for anything that cannot be run."""
+    path = Path(path)
+    if not isinstance(data, Mapping):
+        raise GridError(
+            f"grid {str(path)!r}: must be a YAML mapping with the keys {', '.join(REQUIRED_KEYS)}"
+        )
+    unknown = [k for k in data if k not in GRID_KEYS]
+    if unknown:
+        raise _fail(path, "top level", f"unknown keys {unknown}; allowed: {', '.join(GRID_KEYS)}")
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if missing:
+        raise _fail(path, "top level", f"missing keys {missing}")
+    scen = data["scenarios"]
+    scenarios = tuple(scen if isinstance(scen, list) else [scen])
+    if not scenarios:
+        raise _fail(path, "scenarios", "is empty; give at least one scenario")
+    for s in scenarios:
+        _choice(path, "scenarios", s, tuple(SCENARIOS))
+    if len(set(scenarios)) != len(scenarios):
+        raise _fail(path, "scenarios", f"got {list(scenarios)}; an entry appears twice")
+    ev = data.get("eval") or {}
+    if not isinstance(ev, Mapping) or any(k not in EVAL_KEYS for k in ev):
+        raise _fail(path, "eval", f"got {ev!r}; a mapping with the keys {', '.join(EVAL_KEYS)}")
+    ev = {**DEFAULT_EVAL, **ev}
+    n_states = _steps(path, "eval.n_states", ev["n_states"])
+    seed = ev["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise _fail(path, "eval.seed", f"got {seed!r}; must be an integer >= 0")
+    out = data.get("out", DEFAULT_OUT)
+    if not isinstance(out, str) or not out:
+        raise _fail(path, "out", f"got {out!r}; must be a folder path")
+    return Grid(
+        path=path,
+        out=Path(out),
+        algorithms=_algorithms(path, data),
+        scenarios=scenarios,
+        agents=_int_list(path, "agents", data["agents"], 1),
+        seeds=_int_list(path, "seeds", data["seeds"], 0),
+        eval_n_states=n_states,
+        eval_seed=seed,
+        extra={k: data[k] for k in ("description", "cost") if k in data},
+    )
+
+
+def load_grid(path: str | os.PathLike) -> Grid:
+    """Read and check the grid file ``path`` (:class:`GridError` on any problem)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise GridError(f"grid {str(path)!r}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise GridError(f"grid {str(path)!r}: not valid YAML ({exc})") from None
+    return parse_grid(data, path)

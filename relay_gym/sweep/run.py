@@ -1,0 +1,176 @@
+"""A sweep: the cells of a grid brought to ``finished`` on a backend, with one progress bar.
+
+:func:`run_sweep` expands the grid, counts the cells already finished (they are skipped without
+starting anything), hands the others to the backend (:mod:`relay_gym.sweep.local` or
+:mod:`relay_gym.sweep.ray_scheduler`) and writes ``OUT/sweep.json``: the grid, every cell's
+state and the time the sweep itself took beyond its commands. SIGTERM is handled like Ctrl-C:
+running commands are stopped (relay-train checkpoints first), finished cells stay, and a sweep
+started again with the same grid continues where this one stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tqdm import tqdm
+
+from relay_gym.sweep.cells import Cell, eval_command, expand, progress, train_command
+from relay_gym.sweep.execute import Tools, default_tools
+from relay_gym.sweep.grid import Grid
+
+BACKENDS = ("local", "ray")
+SWEEP_RECORD = "sweep.json"
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The sweep was stopped by Ctrl-C or SIGTERM (``signum`` says which)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__()
+        self.signum = signum
+
+
+@dataclass
+class SweepSummary:
+    """What a sweep did: per-cell results and timings."""
+
+    n_cells: int
+    skipped: int = 0
+    results: list[dict] = field(default_factory=list)
+    wall_s: float = 0.0
+    interrupted: bool = False
+
+    def count(self, state: str) -> int:
+        return sum(r["state"] == state for r in self.results)
+
+    @property
+    def trained(self) -> int:
+        """Cells whose relay-train ran in this sweep."""
+        return sum(bool(r.get("trained")) for r in self.results)
+
+    @property
+    def commands_s(self) -> float:
+        """Wall time of every command the sweep ran (relay-train, relay-eval), summed."""
+        return sum(r["seconds"].get("train", 0.0) + r["seconds"].get("eval", 0.0)
+                   for r in self.results if r.get("seconds"))  # fmt: skip
+
+    @property
+    def overhead_per_cell_s(self) -> float:
+        """Mean over the cells run of the cell's wall time less its commands' (reading its
+        state, writing its record, starting the commands; NaN when no cell ran). With one cell
+        at a time, ``(wall_s - commands_s) / cells`` adds the sweep's start and end
+        (benchmarks/bench_sweep.py measures both)."""
+        ran = [r["seconds"] for r in self.results if r.get("seconds", {}).get("cell")]
+        if not ran:
+            return float("nan")
+        return sum(s["cell"] - s.get("train", 0.0) - s.get("eval", 0.0) for s in ran) / len(ran)
+
+
+def default_concurrency(cpus_per_run: int) -> int:
+    """Cells at once on the local backend: this machine's CPUs / CPUs per run (at least 1)."""
+    return max(1, (os.cpu_count() or 1) // max(1, cpus_per_run))
+
+
+def plan_lines(cells: list[Cell]) -> list[str]:
+    """The commands a sweep would run next, one cell per line group (``--dry-run``)."""
+    lines = []
+    for cell in cells:
+        state = progress(cell)
+        lines.append(f"# {cell.label()}: {state}")
+        if state == "finished":
+            continue
+        if state in ("new", "resume", "restart"):
+            lines.append(" ".join(train_command(cell, resume=state == "resume")))
+        lines.append(f"(cd {cell.out} && {' '.join(eval_command(cell))})")
+    return lines
+
+
+def _raise_interrupted(signum: int, frame: object) -> None:
+    raise SweepInterrupted(signum)
+
+
+def run_sweep(
+    grid: Grid,
+    backend: str = "local",
+    address: str | None = None,
+    max_concurrent: int | None = None,
+    cpus_per_run: int = 1,
+    progress_bar: bool = True,
+    tools: Tools | None = None,
+    out: str | os.PathLike | None = None,
+) -> SweepSummary:
+    """Run the grid's unfinished cells (module docstring). ``tools`` replaces the relay-train /
+    relay-eval programs (benchmarks); ``out`` the grid's results tree. Raises
+    :class:`SweepInterrupted` after a Ctrl-C or SIGTERM, once the running cells have stopped."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: got {backend!r}; allowed: {', '.join(BACKENDS)}")
+    if cpus_per_run < 1:
+        raise ValueError(f"--cpus-per-run: got {cpus_per_run}; must be >= 1")
+    if max_concurrent is not None and max_concurrent < 1:
+        raise ValueError(f"--max-concurrent: got {max_concurrent}; must be >= 1")
+    t0 = time.perf_counter()
+    cells = expand(grid, out)
+    root = Path(cells[0].out)
+    root.mkdir(parents=True, exist_ok=True)
+    todo = [c for c in cells if progress(c) != "finished"]
+    summary = SweepSummary(n_cells=len(cells), skipped=len(cells) - len(todo))
+    bar = tqdm(total=len(cells), initial=summary.skipped, unit="cell", desc="relay-sweep",
+               disable=not progress_bar, dynamic_ncols=True)  # fmt: skip
+    lock = threading.Lock()
+
+    def on_result(result: dict) -> None:
+        with lock:
+            summary.results.append(result)
+            if result["state"] in ("finished", "failed"):
+                bar.update(1)
+            bar.set_postfix(failed=summary.count("failed"), refresh=False)
+
+    stop = threading.Event()
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_interrupted) if in_main else None
+    try:
+        if backend == "local":
+            from relay_gym.sweep.local import run_local
+
+            run_local(todo, on_result, max_concurrent or default_concurrency(cpus_per_run),
+                      cpus_per_run, tools or default_tools(), stop)  # fmt: skip
+        elif todo:
+            from relay_gym.sweep.ray_scheduler import run_ray
+
+            run_ray(todo, on_result, max_concurrent, cpus_per_run, tools, stop, address)
+    except KeyboardInterrupt as exc:
+        summary.interrupted = True
+        signum = exc.signum if isinstance(exc, SweepInterrupted) else signal.SIGINT
+        raise SweepInterrupted(signum) from None
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
+        bar.close()
+        summary.wall_s = time.perf_counter() - t0
+        _write_record(root / SWEEP_RECORD, grid, backend, cells, summary)
+    return summary
+
+
+def _write_record(path: Path, grid: Grid, backend: str, cells: list[Cell], s: SweepSummary) -> None:
+    doc = {
+        "grid": str(grid.path),
+        "backend": backend,
+        "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "cells": {c.rel: progress(c) for c in cells},
+        "skipped": s.skipped,
+        "ran": len(s.results),
+        "failed": s.count("failed"),
+        "interrupted": s.interrupted,
+        "wall_s": round(s.wall_s, 3),
+        "commands_s": round(s.commands_s, 3),
+        "overhead_per_cell_s": None if not s.results else round(s.overhead_per_cell_s, 3),
+    }
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    tmp.replace(path)

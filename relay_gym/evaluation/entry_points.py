@@ -28,18 +28,16 @@ POLICY_KINDS = ("sb3 model", "torch model", "entry point", "registered")
 
 
 def policy_kind(name: str) -> str:
-    """Which kind of policy a ``--policy`` name denotes, by its form alone (the one place that
-    tells them apart): ``"torch model"`` (a TorchRL actor: a ``.pt`` file, or a relay-train run
-    folder holding ``final_model.pt``), ``"sb3 model"`` (a name ending in ``.zip``, or a run
-    folder holding ``final_model.zip``, or an rl-zoo3 run folder), ``"entry point"``
+    """Which kind of policy a ``--policy`` name denotes (the one place that tells them apart):
+    a model of a format of :data:`relay_gym.evaluation.model_formats.FORMATS` (``"torch
+    model"``: a ``.pt`` file; ``"sb3 model"``: a ``.zip`` file or an rl-zoo3 run folder; a
+    relay-train run folder is the kind of the model it is played by), ``"entry point"``
     (containing ``:``) or ``"registered"`` (a name of the harness's registry)."""
-    from relay_gym.evaluation.sb3_models import is_sb3_run_folder
-    from relay_gym.evaluation.torch_models import is_torch_model_path
+    from relay_gym.evaluation.model_formats import find_model
 
-    if is_torch_model_path(name):
-        return "torch model"
-    if name.endswith(".zip") or is_sb3_run_folder(name):
-        return "sb3 model"
+    found = find_model(name)
+    if found is not None:
+        return found.format.name
     if ":" in name:
         return "entry point"
     return "registered"
@@ -128,25 +126,20 @@ def resolve_policy(
 ) -> BatchPolicy:
     """The policy a ``--policy`` name denotes, for ``config``'s game:
 
-    * a name ending in ``.zip``: an SB3 model file with its metadata
-      (:func:`relay_gym.evaluation.sb3_models.load_sb3_policy`; ``deterministic`` and ``seed``
-      apply to its actions);
-    * a ``.pt`` file or a run folder with ``final_model.pt``: a TorchRL / BenchMARL actor
-      (:func:`relay_gym.evaluation.torch_models.load_torch_policy`, likewise);
+    * a model file or a run folder (:func:`relay_gym.evaluation.model_formats.find_model`): an
+      SB3 ``.zip`` or TorchRL ``.pt`` model with its metadata, loaded by its format
+      (``deterministic`` and ``seed`` apply to its actions);
     * ``module:callable``: an entry point (:func:`load_entry_point`, with ``seed``);
     * anything else: a registered policy (``relay_gym.evaluation.policies.make_policy``).
 
     Every failure is a ``ValueError`` naming the policy.
     """
+    from relay_gym.evaluation.model_formats import find_model
+
+    found = find_model(name)
+    if found is not None:
+        return found.format.load(found.path, config, deterministic, seed)
     kind = policy_kind(name)
-    if kind == "sb3 model":
-        from relay_gym.evaluation.sb3_models import load_sb3_policy
-
-        return load_sb3_policy(name, config, deterministic=deterministic, seed=seed)
-    if kind == "torch model":
-        from relay_gym.evaluation.torch_models import load_torch_policy
-
-        return load_torch_policy(name, config, deterministic=deterministic, seed=seed)
     if kind == "entry point":
         return load_entry_point(name, config, seed=seed)
     from relay_gym.evaluation.policies import make_policy

@@ -25,7 +25,8 @@ Playing
 :func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
 SAC, TD3, DDPG, DQN, or the sb3-contrib ones of :data:`CONTRIB_ALGORITHMS` when sb3-contrib is
 installed) and returns an :class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO).
-A path may be a relay-train run folder (its ``final_model.zip`` is played) or an rl-zoo3 run
+A path may be a relay-train run folder (its ``final_model.zip``, else ``best_model.zip``, else
+its newest checkpoint: :mod:`relay_gym.evaluation.model_formats`) or an rl-zoo3 run
 folder (:mod:`relay_gym.evaluation.zoo_models`, with its VecNormalize statistics). Each step it
 builds, for every game still active, exactly the observation the model was trained on, from the
 engine's state with :mod:`relay_gym.core.observations`, and calls ``model.predict`` once for
@@ -76,25 +77,30 @@ RUN_MODEL = "final_model.zip"
 
 
 def model_path(path: str | os.PathLike) -> Path:
-    """The ``.zip`` path of a model path given with or without the suffix, or of a relay-train
-    run folder (its ``final_model.zip``)."""
-    from relay_gym.evaluation.zoo_models import is_zoo_run_folder, zoo_model_file
+    """The ``.zip`` path of a model path given with or without the suffix, or of a run folder
+    (a relay-train run's final model, else its best model, else its newest checkpoint; an
+    rl-zoo3 run's model: :func:`relay_gym.evaluation.model_formats.find_model`)."""
+    from relay_gym.evaluation.model_formats import find_model
 
     p = Path(path)
-    if p.is_dir() and (p / RUN_MODEL).is_file():
-        return p / RUN_MODEL
-    if is_zoo_run_folder(p):
-        return zoo_model_file(p)
+    if p.is_dir():
+        found = find_model(p)
+        if found is not None and found.format.name == "sb3 model":
+            return found.path
     return p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
 
 
 def is_sb3_run_folder(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a relay-train run folder with an SB3 ``final_model.zip``, or an
-    rl-zoo3 run folder (:mod:`relay_gym.evaluation.zoo_models`)."""
-    from relay_gym.evaluation.zoo_models import is_zoo_run_folder
+    """Whether ``path`` is a run folder played by an SB3 model: a relay-train run folder with
+    an SB3 final, best or checkpoint model, or an rl-zoo3 run folder
+    (:mod:`relay_gym.evaluation.zoo_models`)."""
+    from relay_gym.evaluation.model_formats import find_model
 
     p = Path(path)
-    return (p.is_dir() and (p / RUN_MODEL).is_file()) or is_zoo_run_folder(p)
+    if not p.is_dir():
+        return False
+    found = find_model(p)
+    return found is not None and found.format.name == "sb3 model"
 
 
 def meta_path(path: str | os.PathLike) -> Path:

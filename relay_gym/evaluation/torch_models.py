@@ -15,7 +15,8 @@ Files
 
 A relay-train run folder of a TorchRL algorithm holds ``final_model.pt`` (and ``best_model.pt``,
 ``checkpoints/step_<N>.pt``), each with its ``.meta.json``; ``relay-eval --policy RUN_DIR`` plays
-``final_model.pt``.
+``final_model.pt``, else ``best_model.pt``, else the newest checkpoint
+(:mod:`relay_gym.evaluation.model_formats`).
 
 Playing
 -------
@@ -210,22 +211,34 @@ def load_torch_policy(
 
 
 def resolve_model_file(path: str | os.PathLike) -> Path:
-    """The ``.pt`` file of ``path`` (itself, or ``RUN_DIR/final_model.pt``); ``ValueError``."""
+    """The ``.pt`` file of ``path``: itself, or a run folder's model (``final_model.pt``, else
+    ``best_model.pt``, else its newest checkpoint:
+    :func:`relay_gym.evaluation.model_formats.run_folder_model`); ``ValueError``."""
+    from relay_gym.evaluation.model_formats import run_folder_model
+
     p = Path(path)
     if p.is_dir():
-        model = p / RUN_MODEL
-        if not model.exists():
-            raise ValueError(f"run folder {str(p)!r}: no {RUN_MODEL} (has the run finished?)")
-        return model
+        found = run_folder_model(p)
+        if found is None or found.format.suffix != SUFFIX:
+            raise ValueError(
+                f"run folder {str(p)!r}: no {RUN_MODEL}, best_model.pt or checkpoint actor "
+                "with metadata"
+            )
+        return found.path
     if not p.exists():
         raise ValueError(f"torch actor: file {str(p)!r} does not exist")
     return p
 
 
 def is_torch_model_path(name: str) -> bool:
-    """Whether a ``--policy`` name denotes a torch actor: a ``.pt`` file, or a run folder with
-    ``final_model.pt``."""
+    """Whether a ``--policy`` name denotes a torch actor: a ``.pt`` file, or a run folder
+    played by one."""
+    from relay_gym.evaluation.model_formats import run_folder_model
+
     if name.endswith(SUFFIX):
         return True
     p = Path(name)
-    return p.is_dir() and (p / RUN_MODEL).exists()
+    if not p.is_dir():
+        return False
+    found = run_folder_model(p, announce=False)
+    return found is not None and found.format.suffix == SUFFIX

@@ -9,40 +9,24 @@ Each :class:`ModelFormat` says how to **recognise** a model file of its format, 
 * ``"torch model"``: a TorchRL / BenchMARL actor ``.pt`` with ``.meta.json``
   (:mod:`relay_gym.evaluation.torch_models`).
 
-A new format is one entry of :data:`FORMATS`; :func:`find_model` (which the harness's
-``--policy`` resolution and ``relay-eval``'s planning use) needs no other change.
+A new format is one entry of :data:`FORMATS`; :func:`find_model` and :func:`load_model`, which
+the harness's ``--policy`` resolution uses
+(:func:`relay_gym.evaluation.entry_points.resolve_policy`), need no other change.
 
 Run folders
 -----------
-A ``relay-train`` run folder (:mod:`relay_gym.training.run`) is played by the first of
-
-1. ``final_model.<suffix>`` (the run finished),
-2. ``best_model.<suffix>`` (the best by held-out V so far: an interrupted or unfinished run),
-3. the newest checkpoint ``checkpoints/step_<N>.<suffix>`` that has its metadata,
-
-and :func:`run_folder_model` says which on stderr, once per folder and process, when it is not
-the final model (``relay-eval: RUN: no final model (unfinished run); playing best_model.zip``).
-The trainers write these names (:data:`RUN_MODEL_STEMS`, :func:`checkpoint_name`).
+A ``relay-train`` run folder is played by its final model, else its best model, else its
+newest checkpoint, and says which on stderr (:mod:`relay_gym.evaluation.run_models`).
 """
 
 from __future__ import annotations
 
-import json
-import re
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-#: The models of a run folder, in the order a run folder is played by.
-RUN_MODEL_STEMS = ("final_model", "best_model")
-_STEP = re.compile(r"^step_(\d+)\.(zip|pt)$")
-
-
-def checkpoint_name(game_steps: int, suffix: str) -> str:
-    """The file name of a run's checkpoint model at ``game_steps`` (``step_<12 digits>``)."""
-    return f"step_{int(game_steps):012d}{suffix}"
+from relay_gym.evaluation import run_models
 
 
 def _sb3_meta(path: Path) -> Path:
@@ -146,65 +130,15 @@ class FoundModel:
     """``file`` (named directly), ``final_model``, ``best_model`` or ``checkpoint``."""
 
 
-def is_train_run_folder(path: str | Path) -> bool:
-    """Whether ``path`` is a relay-train run folder (it holds ``config.yaml`` or a model)."""
-    p = Path(path)
-    if not p.is_dir():
-        return False
-    if (p / "config.yaml").is_file() and (p / "checkpoints").is_dir():
-        return True
-    return any((p / f"{stem}{f.suffix}").is_file() for stem in RUN_MODEL_STEMS for f in FORMATS)
-
-
 def run_folder_model(path: str | Path, announce: bool = True) -> FoundModel | None:
-    """The model a relay-train run folder is played by (module docstring), or None when it
-    holds none; ``announce`` prints which one on stderr when it is not the final model."""
-    p = Path(path)
-    if not p.is_dir():
+    """The model a relay-train run folder is played by
+    (:func:`relay_gym.evaluation.run_models.run_folder_model`), or None."""
+    found = run_models.run_folder_model(path, tuple(f.suffix for f in FORMATS), announce)
+    if found is None:
         return None
-    found: FoundModel | None = None
-    for stem in RUN_MODEL_STEMS:
-        for fmt in FORMATS:
-            f = p / f"{stem}{fmt.suffix}"
-            if f.is_file():
-                found = FoundModel(f, fmt, stem)
-                break
-        if found:
-            break
-    if found is None and (p / "checkpoints").is_dir():
-        steps = []
-        for f in (p / "checkpoints").iterdir():
-            m = _STEP.match(f.name)
-            fmt = format_of_file(f)
-            if m and fmt is not None and fmt.has_metadata(f):
-                steps.append((int(m.group(1)), f.name, f, fmt))
-        if steps:
-            _, _, f, fmt = max(steps)
-            found = FoundModel(f, fmt, "checkpoint")
-    if found is not None and announce and found.which != "final_model":
-        _announce(p, found)
-    return found
-
-
-_ANNOUNCED: set[str] = set()
-
-
-def _announce(folder: Path, found: FoundModel) -> None:
-    key = str(folder.resolve())
-    if key in _ANNOUNCED:
-        return
-    _ANNOUNCED.add(key)
-    state = _run_state(folder)
-    print(f"relay-eval: {folder}: no final model ({state}); playing "
-          f"{found.path.relative_to(folder)}", file=sys.stderr)  # fmt: skip
-
-
-def _run_state(folder: Path) -> str:
-    try:
-        status = json.loads((folder / "status.json").read_text())
-        return f"run {status['state']} at {status['game_steps']} game steps"
-    except (OSError, ValueError, KeyError, TypeError):
-        return "unfinished run"
+    fmt = format_of_file(found[0])
+    assert fmt is not None
+    return FoundModel(found[0], fmt, found[1])
 
 
 def find_model(name: str | Path) -> FoundModel | None:

@@ -26,7 +26,7 @@ Playing
 SAC, TD3, DDPG, DQN, or the sb3-contrib ones of :data:`CONTRIB_ALGORITHMS` when sb3-contrib is
 installed) and returns an :class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO).
 A path may be a relay-train run folder (its ``final_model.zip``, else ``best_model.zip``, else
-its newest checkpoint: :mod:`relay_gym.evaluation.model_formats`) or an rl-zoo3 run
+its newest checkpoint: :mod:`relay_gym.evaluation.run_models`) or an rl-zoo3 run
 folder (:mod:`relay_gym.evaluation.zoo_models`, with its VecNormalize statistics). Each step it
 builds, for every game still active, exactly the observation the model was trained on, from the
 engine's state with :mod:`relay_gym.core.observations`, and calls ``model.predict`` once for
@@ -78,15 +78,18 @@ RUN_MODEL = "final_model.zip"
 
 def model_path(path: str | os.PathLike) -> Path:
     """The ``.zip`` path of a model path given with or without the suffix, or of a run folder
-    (a relay-train run's final model, else its best model, else its newest checkpoint; an
-    rl-zoo3 run's model: :func:`relay_gym.evaluation.model_formats.find_model`)."""
-    from relay_gym.evaluation.model_formats import find_model
+    (a relay-train run's final model, else its best model, else its newest checkpoint:
+    :mod:`relay_gym.evaluation.run_models`; an rl-zoo3 run's model)."""
+    from relay_gym.evaluation.run_models import run_folder_model
+    from relay_gym.evaluation.zoo_models import is_zoo_run_folder, zoo_model_file
 
     p = Path(path)
     if p.is_dir():
-        found = find_model(p)
-        if found is not None and found.format.name == "sb3 model":
-            return found.path
+        if is_zoo_run_folder(p):
+            return zoo_model_file(p)
+        found = run_folder_model(p)
+        if found is not None and found[0].suffix == ".zip":
+            return found[0]
     return p if p.suffix == ".zip" else p.with_name(p.name + ".zip")
 
 
@@ -94,13 +97,16 @@ def is_sb3_run_folder(path: str | os.PathLike) -> bool:
     """Whether ``path`` is a run folder played by an SB3 model: a relay-train run folder with
     an SB3 final, best or checkpoint model, or an rl-zoo3 run folder
     (:mod:`relay_gym.evaluation.zoo_models`)."""
-    from relay_gym.evaluation.model_formats import find_model
+    from relay_gym.evaluation.run_models import run_folder_model
+    from relay_gym.evaluation.zoo_models import is_zoo_run_folder
 
     p = Path(path)
     if not p.is_dir():
         return False
-    found = find_model(p)
-    return found is not None and found.format.name == "sb3 model"
+    if is_zoo_run_folder(p):
+        return True
+    found = run_folder_model(p, announce=False)
+    return found is not None and found[0].suffix == ".zip"
 
 
 def meta_path(path: str | os.PathLike) -> Path:

@@ -16,7 +16,7 @@ Files
 A relay-train run folder of a TorchRL algorithm holds ``final_model.pt`` (and ``best_model.pt``,
 ``checkpoints/step_<N>.pt``), each with its ``.meta.json``; ``relay-eval --policy RUN_DIR`` plays
 ``final_model.pt``, else ``best_model.pt``, else the newest checkpoint
-(:mod:`relay_gym.evaluation.model_formats`).
+(:mod:`relay_gym.evaluation.run_models`).
 
 Playing
 -------
@@ -213,18 +213,18 @@ def load_torch_policy(
 def resolve_model_file(path: str | os.PathLike) -> Path:
     """The ``.pt`` file of ``path``: itself, or a run folder's model (``final_model.pt``, else
     ``best_model.pt``, else its newest checkpoint:
-    :func:`relay_gym.evaluation.model_formats.run_folder_model`); ``ValueError``."""
-    from relay_gym.evaluation.model_formats import run_folder_model
+    :func:`relay_gym.evaluation.run_models.run_folder_model`); ``ValueError``."""
+    from relay_gym.evaluation.run_models import run_folder_model
 
     p = Path(path)
     if p.is_dir():
         found = run_folder_model(p)
-        if found is None or found.format.suffix != SUFFIX:
+        if found is None or found[0].suffix != SUFFIX:
             raise ValueError(
                 f"run folder {str(p)!r}: no {RUN_MODEL}, best_model.pt or checkpoint actor "
                 "with metadata"
             )
-        return found.path
+        return found[0]
     if not p.exists():
         raise ValueError(f"torch actor: file {str(p)!r} does not exist")
     return p
@@ -233,7 +233,7 @@ def resolve_model_file(path: str | os.PathLike) -> Path:
 def is_torch_model_path(name: str) -> bool:
     """Whether a ``--policy`` name denotes a torch actor: a ``.pt`` file, or a run folder
     played by one."""
-    from relay_gym.evaluation.model_formats import run_folder_model
+    from relay_gym.evaluation.run_models import run_folder_model
 
     if name.endswith(SUFFIX):
         return True
@@ -241,4 +241,4 @@ def is_torch_model_path(name: str) -> bool:
     if not p.is_dir():
         return False
     found = run_folder_model(p, announce=False)
-    return found is not None and found.format.suffix == SUFFIX
+    return found is not None and found[0].suffix == SUFFIX

@@ -7,7 +7,7 @@
 The algorithm picks the framework in the registry (:mod:`relay_gym.training.frameworks`);
 everything else is shared and happens here, in this order:
 
-1. the settings (:func:`relay_gym.training.settings.load_settings`: defaults table,
+1. the settings (:func:`relay_gym.training.loader.load_settings`: defaults table,
    ``--hyperparams``, options, ``--set``), or for ``--resume`` the saved ones with the
    command's changes refused (:func:`plan_resume`); the framework's own checks; the folder's
    state (:meth:`relay_gym.training.run.RunFolder.check_new`). Nothing is written before all
@@ -36,6 +36,7 @@ from relay_gym.training.frameworks import (
     framework_of,
     trainer_of,
 )
+from relay_gym.training.loader import load_settings
 from relay_gym.training.monitor import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from relay_gym.training.run import CHECKPOINT_NAMES, RunFolder
 from relay_gym.training.settings import (
@@ -43,7 +44,6 @@ from relay_gym.training.settings import (
     RunSettings,
     TrainArgs,
     command_layers,
-    load_settings,
     merge_layers,
     settings_diff,
 )

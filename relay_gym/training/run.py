@@ -52,6 +52,7 @@ import yaml
 from tqdm import tqdm
 
 from relay_gym.evaluation.run_lock import FolderLock
+from relay_gym.evaluation.run_models import checkpoint_name
 
 LOCK_NAME = "relay-train.lock"
 #: Checkpoint file names: ``step_<N>.zip`` (SB3), ``step_<N>.pt`` (exported actors),
@@ -300,7 +301,9 @@ class RunFolder:
         return target
 
     def checkpoint_path(self, game_steps: int, suffix: str = ".zip") -> Path:
-        return self.checkpoints / f"step_{int(game_steps):012d}{suffix}"
+        """The checkpoint model at ``game_steps`` (the name relay-eval finds it by:
+        :func:`relay_gym.evaluation.run_models.checkpoint_name`)."""
+        return self.checkpoints / checkpoint_name(game_steps, suffix)
 
     def purge_events_after(self, step: int) -> int:
         """Drop the TensorBoard events logged after ``step`` (TensorBoard's own step unit) from

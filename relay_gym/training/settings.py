@@ -17,7 +17,8 @@ A run's settings (what ``RUN_DIR/config.yaml`` records under ``settings``)::
     aids            {bonus, curriculum} (:class:`relay_gym.training.aids.TrainingAids`)
     warm_start      null or {expert, n_states, epochs, ...} (:class:`WarmStartSettings`)
 
-:func:`load_settings` builds them in layers, each later one winning key by key:
+:func:`relay_gym.training.loader.load_settings` builds them in layers, each later one winning
+key by key:
 
 1. the field defaults of :class:`RunSettings` (the common defaults);
 2. the shipped defaults table (:mod:`relay_gym.training.frameworks`): the algorithm's base
@@ -436,37 +437,6 @@ def _merge_checked(base: dict[str, Any], over: Mapping[str, Any], source: str) -
         return deep_merge(base, over)
     except (TypeError, AttributeError) as exc:  # pragma: no cover - keys that are not names
         raise ValueError(f"{source}: {exc}") from None
-
-
-def load_settings(args: TrainArgs) -> tuple[RunSettings, dict[str, Any]]:
-    """The settings of a new run for ``args`` and where they came from (``sources``: the
-    defaults-table entries used and, per dotted key, the layer that set it).
-
-    ``ValueError`` (one line, naming the key) for an unknown algorithm, key or value. The
-    algorithm's ``hyperparams`` are checked later by its framework
-    (:func:`relay_gym.training.frameworks.check_settings`).
-    """
-    from relay_gym.training.frameworks import algorithm_names, table_defaults
-
-    if args.algo not in algorithm_names():
-        raise ValueError(f"--algo: got {args.algo!r}; allowed: {', '.join(algorithm_names())}")
-    given = {k: getattr(args, k) for k in COMMAND_LINE_KEYS[1:]}
-    cli = {k: (COMMAND_LINE_DEFAULTS[k] if v is None else v) for k, v in given.items()}
-    # the table is keyed by scenario and K: check those before looking them up
-    as_choice("--scenario", cli["scenario"], SCENARIOS)
-    as_int("--agents", cli["agents"], 1)
-    table_layers = table_defaults(args.algo, cli["scenario"], cli["agents"])
-    layers = [*table_layers, *command_layers(args)]
-    merged, origin = merge_layers(layers)
-    merged.update(algo=args.algo, **cli)
-    settings = RunSettings.from_dict(merged)
-    sources = {"defaults": [layer.source for layer in table_layers], "set_by": origin}
-    return settings, sources
-
-
-def resolve_settings(args: TrainArgs) -> RunSettings:
-    """:func:`load_settings` without the sources."""
-    return load_settings(args)[0]
 
 
 def settings_diff(a: RunSettings, b: RunSettings) -> list[tuple[str, Any, Any]]:

@@ -8,12 +8,19 @@ layout is written once, in :mod:`relay_gym.core.observations`.
 Views:
 
 * ``"slot"``: one row per drone, for one policy shared by every drone (SB3's slot VecEnv). A row
-  is the drone's ``observation`` ("local", "maddpg" or "global"), followed by its game's global
-  state when ``with_global_state`` (the centralized-critic input); the action is one drone's.
+  is the drone's ``observation`` ("local", "maddpg", "global" or "set"), followed by its game's
+  global state when ``with_global_state`` (the centralized-critic input); the action is one
+  drone's.
 * ``"agent"``: the same rows, one per PettingZoo / TorchRL agent; the global state is given
   separately (``state``), so ``with_global_state`` is False.
 * ``"game"``: one row per game, the global state, and the joint action of all K drones
   (the centralized env); ``observation`` is then "global".
+
+The ``"set"`` observation (team-size invariant) travels through the slot and agent views as one
+flat row per drone, own features first, then the other drones' entity blocks
+(:mod:`relay_gym.core.observations`); :meth:`ObservationSpec.set_dims` gives the split
+(own_dim, entity_dim), which does not depend on K, and :meth:`ObservationSpec.observe_set` the
+two arrays without the flattening.
 """
 
 from __future__ import annotations
@@ -28,12 +35,16 @@ from relay_gym.core.actions import check_action_type, drone_action_space, joint_
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observations import (
+    SET_KIND,
     check_observation_kind,
     drone_observations,
     global_state,
     global_state_size,
     observation_names,
     observation_size,
+    set_entity_size,
+    set_observations,
+    set_own_size,
 )
 
 VIEWS = ("slot", "agent", "game")
@@ -46,7 +57,8 @@ class ObservationSpec:
     view: str = "slot"
     """"slot" (shared per-drone policy), "agent" (one agent per drone) or "game" (centralized)."""
     observation: str = "local"
-    """The drone's own part: "local" (the paper's MAPPO), "maddpg" or "global"."""
+    """The drone's own part: "local" (the paper's MAPPO), "maddpg", "global" or "set" (own
+    features, then the other drones as entities: team-size invariant)."""
     with_global_state: bool = False
     """Slot view only: append the game's global state to every drone's row."""
     action_type: str = "continuous"
@@ -112,6 +124,25 @@ class ObservationSpec:
         if self.view == "game":
             return global_state(engine, index)
         return drone_observations(engine, self.observation, self.with_global_state, index)
+
+    @property
+    def team_size_invariant(self) -> bool:
+        """Whether the drone's own part is the set observation (sizes of its parts do not
+        depend on K) and no K-shaped global state is appended."""
+        return self.observation == SET_KIND and not self.with_global_state
+
+    def set_dims(self, config: RelayConfig) -> tuple[int, int]:
+        """(own_dim, entity_dim) of the set observation; ``ValueError`` for another kind."""
+        if self.observation != SET_KIND:
+            raise ValueError(f"set_dims: observation is {self.observation!r}, not 'set'")
+        return set_own_size(config), set_entity_size(config)
+
+    def observe_set(
+        self, engine: RelayEngine, index: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(own (m, K, own_dim), entities (m, K, K - 1, entity_dim)) for the set kind."""
+        self.set_dims(engine.config)
+        return set_observations(engine, index)
 
     # ------------------------------------------------------------------ metadata
     def as_dict(self) -> dict[str, Any]:

@@ -23,6 +23,27 @@ MADDPG (the paper's), one row per drone k (0-based; the paper's k-1 shift with 1
     b_i  for i = k, k+1..K-1, 0..k-1           (own flag first)
     [dp_jam, v_jam if jammer], [cos phi_i, sin phi_i for i = k, k+1..K-1, 0..k-1 if directional]
 
+Set (team-size invariant, :func:`set_observations`): drone k's own features and the other K - 1
+drones as an entity set, two arrays (n, K, own_dim) and (n, K, K - 1, entity_dim)::
+
+    own (per drone k):
+        dp_s (2), dp_r (2), [dp_jam (2), v_jam (2) if jammer], [cos phi_k, sin phi_k if
+        directional], b_k, link_s_k, link_k_r
+    entity (per other drone i, in ascending index i != k):
+        dp_i (2), [cos phi_i, sin phi_i if directional], b_i, |dp_i|, link_i_k, link_k_i
+
+``link_a_b`` is 1.0 when a link from a to b succeeds at the current positions, orientations and
+jammer (SPEC.md, "Communication": SINR >= SINR_0 (1 - 1e-9), from the engine's
+``link_geometry``), else 0.0; s is the sender base, r the receiver base. In the isotropic
+jammer-free game link_i_k = link_k_i = [|dp_i| <= R_com]. own_dim = 7 + 4 jammer + 2
+directional, entity_dim = 6 + 2 directional: neither depends on K. As one flat row per drone
+(the ``"set"`` kind of the views, ``observation_size = own_dim + (K - 1) entity_dim``) the own
+features come first, then the K - 1 entity blocks: :func:`split_set_rows` undoes it.
+
+Set state (team-size invariant, for centralized critics, :func:`set_state`): the game's globals
+(n, 1 + 4 jammer) = R, [jammer x, y, dx, dy], and one entity per drone (n, K, 3 + 2
+directional) = x_k, y_k, [cos phi_k, sin phi_k], b_k.
+
 Antenna and jammer fields are present exactly in the scenarios that have them. The global state
 of each drone's game is what the ``"global"`` kind gives every drone.
 """
@@ -31,6 +52,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from relay_gym.core.comms import link_succeeds
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 
@@ -76,15 +98,19 @@ def global_state(engine: RelayEngine, index: np.ndarray | None = None) -> np.nda
 
 
 # ---------------------------------------------------------------------- per-drone observations
-#: Observation kinds a per-drone view offers (the ``observation`` kwarg of the views).
+#: Observation kinds whose row layout is fixed by K (the paper's views and the global state).
 OBSERVATION_KINDS = ("local", "maddpg", "global")
+#: The team-size-invariant kind: own features, then the other drones as an entity set.
+SET_KIND = "set"
+#: Every observation kind a per-drone view offers (the ``observation`` kwarg of the views).
+ALL_OBSERVATION_KINDS = OBSERVATION_KINDS + (SET_KIND,)
 
 
 def check_observation_kind(kind: object) -> str:
-    """The kind if it is "local", "maddpg" or "global"; else a ValueError."""
-    if kind not in OBSERVATION_KINDS:
+    """The kind if it is "local", "maddpg", "global" or "set"; else a ValueError."""
+    if kind not in ALL_OBSERVATION_KINDS:
         raise ValueError(
-            f"observation: got {kind!r}; allowed: {' or '.join(map(repr, OBSERVATION_KINDS))}"
+            f"observation: got {kind!r}; allowed: {' or '.join(map(repr, ALL_OBSERVATION_KINDS))}"
         )
     return str(kind)
 
@@ -173,19 +199,22 @@ def _check_agent(config: RelayConfig, agent: object) -> int:
 
 
 def observation_size(config: RelayConfig, kind: str) -> int:
-    """Length of one drone's observation of ``kind`` ("local", "maddpg" or "global")."""
+    """Length of one drone's observation of ``kind`` ("local", "maddpg", "global" or "set")."""
     kind = check_observation_kind(kind)
     if kind == "local":
         return local_observation_size(config)
     if kind == "maddpg":
         return maddpg_observation_size(config)
+    if kind == SET_KIND:
+        return set_observation_size(config)
     return global_state_size(config)
 
 
 def observation_names(config: RelayConfig, kind: str, agent: int = 0) -> list[str]:
     """Name of every entry of drone ``agent``'s observation of ``kind``.
 
-    Only the MADDPG names depend on ``agent``; the local and global names are the same for all.
+    Only the MADDPG and set names depend on ``agent``; the local and global names are the same
+    for all.
     """
     kind = check_observation_kind(kind)
     _check_agent(config, agent)
@@ -193,6 +222,8 @@ def observation_names(config: RelayConfig, kind: str, agent: int = 0) -> list[st
         return local_observation_names(config)
     if kind == "maddpg":
         return maddpg_observation_names(config, agent)
+    if kind == SET_KIND:
+        return set_observation_names(config, agent)
     return global_state_names(config)
 
 
@@ -305,6 +336,8 @@ def agent_observations(
         return local_observations(engine, index)
     if kind == "maddpg":
         return maddpg_observations(engine, index)
+    if kind == SET_KIND:
+        return set_observation_rows(engine, index)
     state = global_state(engine, index)  # (n, G)
     return np.repeat(state[:, None, :], engine.n_agents, axis=1)
 
@@ -324,3 +357,165 @@ def drone_observations(
     out[..., :D] = own
     out[..., D:] = state[:, None, :]
     return out
+
+
+# ---------------------------------------------------------------------- the set observation
+def set_own_names(config: RelayConfig) -> list[str]:
+    """Names of drone k's own features in the set observation (module docstring)."""
+    names = ["sender.dx", "sender.dy", "receiver.dx", "receiver.dy"]
+    if config.jammer:
+        names += ["jammer.dx", "jammer.dy", "jammer.vx", "jammer.vy"]
+    if config.directional:
+        names += ["self.cos_phi", "self.sin_phi"]
+    return names + ["self.has_message", "self.link_from_sender", "self.link_to_receiver"]
+
+
+def set_entity_fields(config: RelayConfig) -> list[str]:
+    """Field names of one entity (another drone) of the set observation (module docstring)."""
+    fields = ["dx", "dy"] + (["cos_phi", "sin_phi"] if config.directional else [])
+    return fields + ["has_message", "distance", "link_to_self", "link_from_self"]
+
+
+def set_own_size(config: RelayConfig) -> int:
+    """own_dim: 7 + 4 with the jammer + 2 when directional (independent of K)."""
+    return len(set_own_names(config))
+
+
+def set_entity_size(config: RelayConfig) -> int:
+    """entity_dim: 6 + 2 when directional (independent of K)."""
+    return len(set_entity_fields(config))
+
+
+def set_observation_size(config: RelayConfig) -> int:
+    """Length of one drone's flat set row: own_dim + (K - 1) entity_dim."""
+    return set_own_size(config) + (config.n_agents - 1) * set_entity_size(config)
+
+
+def set_others(n_agents: int) -> np.ndarray:
+    """(K, K - 1) int: row k lists the other drones i != k in ascending index (entity order)."""
+    K = n_agents
+    idx = np.arange(K)
+    return np.array([np.delete(idx, k) for k in range(K)], dtype=np.int64).reshape(K, K - 1)
+
+
+def set_observation_names(config: RelayConfig, agent: int) -> list[str]:
+    """Name of every entry of drone ``agent``'s flat set row (0-based): the own names, then
+    ``drone_i.<field>`` for every other drone i in ascending index."""
+    agent = _check_agent(config, agent)
+    names = set_own_names(config)
+    for i in set_others(config.n_agents)[agent]:
+        names += [f"drone_{int(i)}.{f}" for f in set_entity_fields(config)]
+    return names
+
+
+def _links(engine: RelayEngine, index: np.ndarray | None) -> np.ndarray:
+    """(m, K + 1, K + 1) bool link table (tx: sender, drones; rx: drones, receiver) from the
+    engine's ``link_geometry`` and the link rule of :mod:`relay_gym.core.comms`."""
+    cfg = engine.config
+    gain, dist2, jam_dist2 = engine.link_geometry()
+    ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
+    ok = np.broadcast_to(ok, dist2.shape)
+    return ok if index is None else ok[index]
+
+
+def set_observations(
+    engine: RelayEngine, index: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(own, entities)`` float32 for the games at ``index`` (all if None): own (m, K, own_dim)
+    and entities (m, K, K - 1, entity_dim), laid out as the module docstring's set table.
+    Entity j of drone k is drone ``set_others(K)[k, j]`` (ascending index, k left out), so
+    renumbering the other drones reorders drone k's entities and nothing else."""
+    cfg = engine.config
+    R, pos, phi, holds, jam_pos, jam_vel = _selected(engine, index)
+    m, K = pos.shape[0], cfg.n_agents
+    ok = _links(engine, index)  # (m, 1 + K, K + 1)
+    own = np.empty((m, K, set_own_size(cfg)), dtype=np.float32)
+    own[..., 0:2] = -pos
+    own[..., 2] = R[:, None] - pos[..., 0]
+    own[..., 3] = -pos[..., 1]
+    c = 4
+    if cfg.jammer:
+        own[..., 4:6] = jam_pos[:, None, :] - pos
+        own[..., 6:8] = jam_vel[:, None, :]
+        c = 8
+    if cfg.directional:
+        cos_phi, sin_phi = np.cos(phi), np.sin(phi)
+        own[..., c] = cos_phi
+        own[..., c + 1] = sin_phi
+        c += 2
+    own[..., c] = holds
+    own[..., c + 1] = ok[:, 0, :K]  # sender -> drone k
+    own[..., c + 2] = ok[:, 1:, K]  # drone k -> receiver
+    ents = np.empty((m, K, K - 1, set_entity_size(cfg)), dtype=np.float32)
+    if K == 1:
+        return own, ents
+    others = set_others(K)  # (K, K - 1)
+    me = np.arange(K)[:, None]
+    delta = pos[:, others, :] - pos[:, :, None, :]  # (m, K, K - 1, 2): p_i - p_k
+    ents[..., 0:2] = delta
+    c = 2
+    if cfg.directional:
+        ents[..., 2] = cos_phi[:, others]
+        ents[..., 3] = sin_phi[:, others]
+        c = 4
+    ents[..., c] = holds[:, others]
+    ents[..., c + 1] = np.sqrt((delta * delta).sum(axis=-1))
+    drone_links = ok[:, 1:, :K]  # (m, tx drone, rx drone)
+    ents[..., c + 2] = drone_links[:, others, me]  # i -> k
+    ents[..., c + 3] = drone_links[:, me, others]  # k -> i
+    return own, ents
+
+
+def set_observation_rows(engine: RelayEngine, index: np.ndarray | None = None) -> np.ndarray:
+    """(m, K, set_observation_size) float32: the set observation as one flat row per drone,
+    own features first, then the K - 1 entity blocks (the ``"set"`` kind of the views)."""
+    own, ents = set_observations(engine, index)
+    m, K = own.shape[:2]
+    return np.concatenate([own, ents.reshape(m, K, -1)], axis=-1)
+
+
+def split_set_rows(
+    rows: np.ndarray, own_dim: int, entity_dim: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(own, entities)`` of flat set rows (..., own_dim + S entity_dim): (..., own_dim) and
+    (..., S, entity_dim); works for numpy arrays and torch tensors alike."""
+    extra = rows.shape[-1] - own_dim
+    if extra < 0 or extra % entity_dim:
+        raise ValueError(
+            f"split_set_rows: row length {rows.shape[-1]} is not {own_dim} + S * {entity_dim}"
+        )
+    own = rows[..., :own_dim]
+    ents = rows[..., own_dim:].reshape(*rows.shape[:-1], extra // entity_dim, entity_dim)
+    return own, ents
+
+
+def set_state_globals_size(config: RelayConfig) -> int:
+    """Length of the set state's globals: 1 (R) + 4 with the jammer."""
+    return 1 + (4 if config.jammer else 0)
+
+
+def set_state_drone_size(config: RelayConfig) -> int:
+    """Length of one drone entity of the set state: 3 + 2 when directional."""
+    return 5 if config.directional else 3
+
+
+def set_state_names(config: RelayConfig) -> tuple[list[str], list[str]]:
+    """(globals names, per-drone field names) of the set state."""
+    glob = ["R"] + (["jammer.x", "jammer.y", "jammer.dx", "jammer.dy"] if config.jammer else [])
+    drone = ["x", "y"] + (["cos_phi", "sin_phi"] if config.directional else []) + ["has_message"]
+    return glob, drone
+
+
+def set_state(
+    engine: RelayEngine, index: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(globals, drones)`` float32: the team-size-invariant global state (module docstring),
+    (m, 1 [+ 4]) and (m, K, 3 [+ 2]); the same numbers as :func:`global_state`, with the drones
+    as a set instead of K fixed slots."""
+    cfg = engine.config
+    state = global_state(engine, index)
+    m, K = state.shape[0], cfg.n_agents
+    per = set_state_drone_size(cfg)
+    drones = state[:, 1 : 1 + K * per].reshape(m, K, per).copy()
+    glob = np.concatenate([state[:, :1], state[:, 1 + K * per :]], axis=1)
+    return glob, drones

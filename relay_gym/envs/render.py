@@ -135,12 +135,13 @@ class SceneRenderer:
             self.fig = Figure(figsize=(8, 4.5), dpi=80)
             FigureCanvasAgg(self.fig)
         self.ax = self.fig.add_subplot()
+        # a fixed layout: tight_layout at every frame would cost about half of the frame's time
+        self.fig.subplots_adjust(left=0.09, right=0.98, bottom=0.11, top=0.93)
 
     def draw(self, trace: EpisodeTrace, highlight: int | None = None) -> np.ndarray | None:
         """Draw ``trace``; return the RGB frame (rgb_array) or show it (human)."""
         self.ax.clear()
         draw_scene(self.ax, self.config, trace, highlight=highlight)
-        self.fig.tight_layout()
         if self.human:
             self.fig.canvas.draw_idle()
             if matplotlib.get_backend().lower() != "agg":

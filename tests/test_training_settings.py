@@ -1,0 +1,240 @@
+"""relay_gym.training.settings, loader and frameworks: one typed RunSettings from the defaults
+table, the hyperparameter file and --set; numbers read as numbers; unknown keys and bad values
+refused in one line at every level; the defaults table's lookup; the framework registry."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+from hypothesis import given, settings as hsettings, strategies as st
+
+from relay_gym.training import frameworks
+from relay_gym.training.loader import load_settings, resolve_settings
+from relay_gym.training.settings import (
+    EvalSettings,
+    RunSettings,
+    TrainArgs,
+    merge_layers,
+    yaml_load,
+)
+
+
+def _load(*overrides: str, algo: str = "ppo", **kw) -> RunSettings:  # noqa: ANN003
+    return resolve_settings(TrainArgs(algo=algo, overrides=list(overrides), **kw))
+
+
+# ------------------------------------------------------------------------- numbers
+@pytest.mark.parametrize("text,value", [("1e-4", 1e-4), ("1e5", 1e5), ("2.5E3", 2500.0),
+                                        ("-3e-2", -0.03), (".5e-3", 5e-4), ("1.0e5", 1e5)])  # fmt: skip
+def test_exponents_without_a_dot_or_sign_are_numbers(text, value) -> None:
+    # plain YAML 1.1 reads 1e-4 as the string '1e-4' (it needs a dot and a signed exponent)
+    assert yaml_load(text) == value and isinstance(yaml_load(text), float)
+    s = _load(f"hyperparams.learning_rate={text}")
+    assert s.hyperparams["learning_rate"] == value
+    assert isinstance(s.hyperparams["learning_rate"], float)
+
+
+def test_numbers_in_a_settings_file_and_integral_floats_for_integers(tmp_path) -> None:
+    f = tmp_path / "hp.yaml"
+    f.write_text("hyperparams:\n  ent_coef: 1e-3\ncheckpoint_every: 2e4\neval: {every: 1e4}\n")
+    s = _load(hyperparams=str(f))
+    assert s.hyperparams["ent_coef"] == 0.001
+    assert s.checkpoint_every == 20_000 and isinstance(s.checkpoint_every, int)
+    assert s.eval.every == 10_000 and isinstance(s.eval.every, int)
+    with pytest.raises(ValueError, match="checkpoint_every: got 2.5"):
+        _load("checkpoint_every=2.5")
+
+
+# ------------------------------------------------------------------------- strictness
+@pytest.mark.parametrize(
+    "override,key",
+    [
+        ("nosuchkey=1", "nosuchkey"),
+        ("n_game=32", "n_game"),  # a typo of n_games
+        ("eval.n_state=20", "n_state"),
+        ("aids.bonus={shares: 0.5}", "shares"),
+        ("aids.curriculm=true", "curriculm"),
+        ("warm_start={epoch: 3}", "epoch"),
+    ],
+)
+def test_unknown_keys_are_refused_at_every_level(override, key) -> None:
+    with pytest.raises(ValueError, match=key):
+        _load(override)
+
+
+def test_unknown_keys_in_a_file_are_refused(tmp_path) -> None:
+    f = tmp_path / "hp.yaml"
+    f.write_text("eval: {every: 100, n_stats: 3}\n")
+    with pytest.raises(ValueError, match="n_stats"):
+        _load(hyperparams=str(f))
+    f.write_text("n_game: 3\n")
+    with pytest.raises(ValueError, match="n_game"):
+        _load(hyperparams=str(f))
+
+
+@pytest.mark.parametrize(
+    "override,message",
+    [
+        ("aids=5", "aids: got 5; expected a mapping"),
+        ("eval=3", "eval: got 3"),
+        ("n_games=0", "n_games: got 0"),
+        ("n_games=true", "n_games: got True"),
+        ("horizon_factor=-1", "horizon_factor: got -1"),
+        ("hyperparams=[1, 2]", "hyperparams: got [1, 2]"),
+        ("observation=pixels", "observation: got 'pixels'"),
+        ("aids.bonus.share=2", "share"),
+        ("eval.n_states=-1", "eval.n_states: got -1"),
+        ("seed=3", "command-line option"),
+        ("hyperparams..gamma=1", "empty part"),
+    ],
+)
+def test_bad_values_are_one_clear_error(override, message) -> None:
+    with pytest.raises(ValueError) as exc:
+        _load(override)
+    text = str(exc.value)
+    assert message in text and "\n" not in text
+
+
+def test_the_file_must_be_for_the_algorithm(tmp_path) -> None:
+    f = tmp_path / "hp.yaml"
+    f.write_text("algo: sac\nn_games: 3\n")
+    with pytest.raises(ValueError, match="is for algo 'sac'"):
+        _load(hyperparams=str(f))
+    f.write_text("[1, 2]\n")
+    with pytest.raises(ValueError, match="expected a mapping"):
+        _load(hyperparams=str(f))
+
+
+def test_horizon_factor_is_a_setting_both_frameworks_train_at(tmp_path) -> None:
+    s = _load("horizon_factor=1.5")
+    assert s.horizon_factor == 1.5
+    from relay_gym.training.sb3_train import training_config
+
+    # T_max = ceil(C_time * T_ref): 1.5 / 1.0 of the default training horizon's
+    base = training_config(_load())
+    longer = training_config(s)
+    assert longer.horizon_factor == 1.5 and base.horizon_factor == 1.0
+    assert longer.max_steps > base.max_steps
+    pytest.importorskip("benchmarl")
+    from relay_gym.training.marl import make_task
+
+    task = make_task(_load("horizon_factor=1.5", algo="mappo"))
+    assert task.config["horizon_factor"] == 1.5
+
+
+def test_settings_are_frozen_and_round_trip() -> None:
+    s = _load("aids.bonus=true", "warm_start={n_states: 5}")
+    with pytest.raises(AttributeError):
+        s.n_games = 3  # type: ignore[misc]
+    assert RunSettings.from_dict(s.to_dict()) == s
+    assert s.warm_start is not None and s.warm_start.n_states == 5
+    assert s.warm_start.epochs == 10  # the field default
+    assert s.aids.bonus is not None and s.aids.bonus.share == pytest.approx(1 / 3)
+    assert s.eval == EvalSettings()
+
+
+# ------------------------------------------------------------------------- the table
+def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
+    # the values of the first training round (issues 10, 11: settings.DEFAULTS, conf/marl)
+    ppo, sources = load_settings(TrainArgs(algo="ppo", agents=3))
+    assert ppo.action_type == "discrete" and ppo.n_games == 64
+    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 1024,
+                               "policy_kwargs": {"net_arch": [64, 64]}}  # fmt: skip
+    assert sources["defaults"] == ["defaults.yaml ppo.base"]
+    assert sources["set_by"]["hyperparams.n_steps"] == "defaults.yaml ppo.base"
+    sac = resolve_settings(TrainArgs(algo="sac"))
+    assert (sac.action_type, sac.n_games, sac.hyperparams["buffer_size"]) == (
+        "continuous", 16, 300_000)  # fmt: skip
+    mappo, sources = load_settings(TrainArgs(algo="mappo", overrides=["n_games=7"]))
+    assert mappo.n_games == 7 and mappo.hyperparams["frames_per_batch"] == 6000
+    assert mappo.hyperparams["experiment"]["gamma"] == 0.99
+    assert sources["set_by"]["n_games"] == "--set n_games=7"
+    maddpg = resolve_settings(TrainArgs(algo="maddpg"))
+    assert (maddpg.observation, maddpg.action_type, maddpg.n_games) == (
+        "maddpg", "continuous", 60)  # fmt: skip
+    for algo in frameworks.algorithm_names():
+        assert frameworks.table_defaults(algo, "iso", 3)[0].source == f"defaults.yaml {algo}.base"
+
+
+def test_table_entries_merge_from_general_to_specific(tmp_path) -> None:
+    table = tmp_path / "defaults.yaml"
+    table.write_text(yaml.safe_dump({"ppo": {
+        "base": {"n_games": 1, "hyperparams": {"n_steps": 8}},
+        "scenarios": {
+            "*": {"*": {"n_games": 2}, "2-9": {"n_games": 3}, "3-4": {"n_games": 4}},
+            "iso": {"5+": {"n_games": 5}, 3: {"n_games": 6, "hyperparams": {"gamma": 0.9}}},
+        },
+    }}))  # fmt: skip
+
+    def chosen(scenario: str, k: int) -> tuple[list[str], dict]:
+        layers = frameworks.table_defaults("ppo", scenario, k, table=table)
+        merged, _ = merge_layers(layers)
+        return [layer.source.split(" ", 1)[1] for layer in layers], merged
+
+    names, merged = chosen("iso", 3)
+    # base; any scenario: "*", then the wider range 2-9, then 3-4; iso: the exact K
+    assert names == ["ppo.base", "ppo.*.*", "ppo.*.2-9", "ppo.*.3-4", "ppo.iso.3"]
+    assert merged == {"n_games": 6, "hyperparams": {"n_steps": 8, "gamma": 0.9}}
+    assert chosen("dir", 3)[1]["n_games"] == 4
+    assert chosen("dir", 9)[1]["n_games"] == 3
+    assert chosen("dir", 12)[1]["n_games"] == 2
+    assert chosen("iso", 12)[0][-1] == "ppo.iso.5+"
+    assert chosen("iso", 1)[1] == {"n_games": 2, "hyperparams": {"n_steps": 8}}
+
+
+@pytest.mark.parametrize("bad,message", [
+    ({"nosuchalgo": {"base": {}}}, "nosuchalgo"),
+    ({"ppo": {"bsae": {}}}, "bsae"),
+    ({"ppo": {"scenarios": {"isso": {3: {}}}}}, "isso"),
+    ({"ppo": {"scenarios": {"iso": {"3..5": {}}}}}, "3..5"),
+    ({"ppo": {"scenarios": {"iso": {"5-3": {}}}}}, "empty"),
+])  # fmt: skip
+def test_a_bad_table_is_one_clear_error(tmp_path, bad, message) -> None:
+    table = tmp_path / "t.yaml"
+    table.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ValueError, match=message):
+        frameworks.table_defaults("ppo", "iso", 3, table=table)
+
+
+def test_the_registry_names_each_algorithm_once() -> None:
+    names = [a for f in frameworks.FRAMEWORKS for a in f.algorithms]
+    assert sorted(names) == sorted(set(names)) == frameworks.algorithm_names()
+    assert {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac"} == set(names)
+    assert frameworks.framework_of("mappo").name == "benchmarl"
+    with pytest.raises(ValueError, match="allowed"):
+        frameworks.framework_of("dqn")
+
+
+# ------------------------------------------------------------------------- property
+_KEYS = ["n_games", "observation", "view", "critic", "action_type", "horizon_factor",
+         "checkpoint_every", "hyperparams", "hyperparams.learning_rate", "eval", "eval.every",
+         "eval.n_states", "eval.seed", "aids", "aids.bonus", "aids.bonus.share",
+         "aids.bonus.receive", "aids.curriculum", "aids.curriculum.start", "warm_start",
+         "warm_start.epochs", "warm_start.expert", "nosuchkey", "eval.bogus"]  # fmt: skip
+_scalars = (st.none() | st.booleans() | st.integers(-10**6, 10**6)
+            | st.floats(allow_nan=False) | st.text(max_size=6)
+            | st.sampled_from(["local", "slot", "game", "discrete", "baseline", "global"]))  # fmt: skip
+_values = st.recursive(
+    _scalars, lambda inner: st.lists(inner, max_size=3)
+    | st.dictionaries(st.sampled_from(["every", "share", "bonus", "x", "n_states", "epochs"])
+                      | st.text(max_size=3), inner, max_size=3),
+    max_leaves=6,
+)  # fmt: skip
+
+
+@hsettings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(_KEYS), _values), max_size=4))
+def test_any_yaml_value_loads_or_is_one_clear_error(pairs) -> None:
+    overrides = [f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...')}"
+                 .strip() for k, v in pairs]  # fmt: skip
+    try:
+        s = _load(*overrides)
+    except ValueError as exc:
+        assert str(exc) and "\n" not in str(exc)
+        return
+    assert isinstance(s, RunSettings)
+    assert RunSettings.from_dict(s.to_dict()) == s
+    assert s.n_games >= 1 and s.checkpoint_every >= 1 and s.eval.every >= 1
+    assert math.isfinite(s.horizon_factor) and s.horizon_factor > 0

@@ -443,7 +443,8 @@ def runs_states_summary(
     that draw the runs with replacement and, independently, the states with replacement within
     each stratum (the same states for every run, as in the evaluation: a crossed design). With
     one run only the states vary; with states constant within each run only the runs do. The
-    draws come from ``default_rng(seed)``: the same call gives the same intervals.
+    draws come from ``default_rng(seed)``: the same call gives the same intervals. ``V_ratio``
+    is NaN when the baseline's mean V is 0 (its interval: over the resamples where it is not).
     """
     V = _run_state_matrix(V, "V")
     ok = _run_state_matrix(success, "success")
@@ -464,8 +465,10 @@ def runs_states_summary(
 
     def estimates(run_V, run_ok, run_better, base_mean):  # (b, S) x3, (b,) -> (b, 5)
         mean_V = run_V.mean(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a baseline mean of 0: no ratio
+            ratio = np.where(base_mean != 0, mean_V / base_mean, np.nan)
         return np.stack([run_ok.mean(axis=1), mean_V, np.sort(run_V, axis=1) @ weights,
-                         mean_V / base_mean, run_better.mean(axis=1)], axis=1)  # fmt: skip
+                         ratio, run_better.mean(axis=1)], axis=1)  # fmt: skip
 
     point = estimates(V.mean(axis=1)[None], ok.mean(axis=1)[None], better.mean(axis=1)[None],
                       np.array([base.mean()]))[0]  # fmt: skip
@@ -487,6 +490,7 @@ def runs_states_summary(
     q = [(1 - confidence) / 2, (1 + confidence) / 2]
     row: dict[str, float] = {"n_runs": S, "n_states": N, "V_base": float(base.mean())}
     for j, name in enumerate(RUN_STATE_STATISTICS):
-        lo, hi = np.quantile(dists[:, j], q)
+        finite = dists[:, j][np.isfinite(dists[:, j])]
+        lo, hi = np.quantile(finite, q) if finite.size else (math.nan, math.nan)
         row[name], row[f"{name}_lo"], row[f"{name}_hi"] = float(point[j]), float(lo), float(hi)
     return row

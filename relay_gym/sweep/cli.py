@@ -136,10 +136,13 @@ def main(argv: list[str] | None = None) -> int:
         tail = (last.get("tail") or "").strip().splitlines()
         print(f"relay-sweep: cell {name} failed ({last.get('phase')}, exit status "
               f"{last.get('rc')}): {tail[-1] if tail else ''}", file=sys.stderr)  # fmt: skip
+    timing = ""
+    if summary.results:
+        timing = (f"; {summary.wall_s:.1f} s, scheduler overhead "
+                  f"{summary.overhead_per_cell_s:.2f} s per cell run")  # fmt: skip
     print(f"relay-sweep: {summary.n_cells} cells: {summary.skipped} already finished, "
           f"{summary.count('finished')} finished now ({summary.trained} trained), "
-          f"{len(failed)} failed; {summary.wall_s:.1f} s, scheduler overhead "
-          f"{summary.overhead_per_cell_s:.2f} s per cell run")  # fmt: skip
+          f"{len(failed)} failed, {summary.count('interrupted')} interrupted{timing}")  # fmt: skip
     return 1 if failed else 0
 
 

@@ -1,8 +1,9 @@
-"""relay-train end to end: every SB3 algorithm x view trains a few hundred game steps into a run
-folder that relay-eval plays; TensorBoard scalars; resume after SIGTERM; bad arguments."""
+"""relay_gym.training.sb3_train through relay-train: every SB3 algorithm x view trains a few
+hundred game steps into a run folder that relay-eval plays; TensorBoard scalars; resume after
+SIGTERM (same run, events past the checkpoint purged); a checkpoint at the last step; bad
+arguments."""
 
 import csv
-import glob
 import json
 import os
 import signal
@@ -20,27 +21,11 @@ pytest.importorskip("stable_baselines3")
 from relay_gym.evaluation.cli import main as eval_main  # noqa: E402
 from relay_gym.training.cli import main as train_main  # noqa: E402
 
+from .conftest import OFF_POLICY_TINY, ON_POLICY_TINY, SB3_TINY, read_scalars  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[1]
-TINY = ["eval.every=200", "eval.n_states=8", "checkpoint_every=200", "n_games=4",
-        "hyperparams.policy_kwargs.net_arch=[16,16]"]  # fmt: skip
-ON_POLICY_TINY = ["hyperparams.n_steps=16", "hyperparams.batch_size=64"]
-OFF_POLICY_TINY = ["hyperparams.learning_starts=50", "hyperparams.buffer_size=2000",
-                   "hyperparams.batch_size=32"]  # fmt: skip
-
-
-def _scalars(run: Path) -> dict[str, list[tuple[int, float]]]:
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    timed: dict[str, list[tuple[float, int, float]]] = {}
-    for d in sorted(glob.glob(str(run / "tb" / "*"))):
-        ea = EventAccumulator(d, size_guidance={"scalars": 0})
-        ea.Reload()
-        for tag in ea.Tags()["scalars"]:
-            events = ((e.wall_time, e.step, e.value) for e in ea.Scalars(tag))
-            timed.setdefault(tag, []).extend(events)
-    # in the order they were written (a resumed run's event file need not be read after the
-    # first one's)
-    return {tag: [(step, value) for _, step, value in sorted(ev)] for tag, ev in timed.items()}
+TINY = SB3_TINY
+_scalars = read_scalars
 
 
 def _eval_rows(run: Path, out: Path, K: int) -> list[dict]:
@@ -188,27 +173,131 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
         (["--algo", "sac", "--critic", "global"], "only for ppo and a2c"),
         (["--algo", "ppo", "--critic", "global", "--view", "game"], "only for --view slot"),
         (["--algo", "ppo", "--steps", "0"], "--steps"),
+        (["--algo", "ppo", "--agents", "0"], "--agents"),
         (["--algo", "ppo", "--set", "nokey"], "expected key=value"),
         (["--algo", "ppo", "--set", "hyperparams.bogus=1"], "hyperparams for PPO"),
+        (["--algo", "ppo", "--set", "hyperparams.n_steps=-1"], "hyperparams for PPO"),
+        (["--algo", "ppo", "--set", "hyperparams.ent_coef=abc"], "expected a number"),
         (["--algo", "ppo", "--set", "seed=3"], "command-line option"),
+        (["--algo", "ppo", "--set", "nosuchkey=1"], "nosuchkey"),
+        (["--algo", "ppo", "--set", "aids=5"], "aids: got 5"),
         (["--algo", "ppo", "--hyperparams", "missing.yaml"], "does not exist"),
         (["--algo", "ppo", "--resume"], "holds no run"),
         (["--algo", "ppo", "--set", "aids.bonus.share=2"], "share"),
+        (["--algo", "ppo", "--view", "game", "--set", "warm_start={n_states: 5}"],
+         "warm_start: only on the slot view"),
     ],
 )
-def test_bad_arguments_get_clear_errors(tmp_path, capsys, args, message):
+def test_bad_arguments_get_clear_errors_and_leave_no_folder(tmp_path, capsys, args, message):
+    out = tmp_path / "r"
     with pytest.raises(SystemExit) as exc:
-        train_main([*args, "--out", str(tmp_path / "r"), "--no-progress"])
+        train_main([*args, "--out", str(out), "--no-progress"])
     assert exc.value.code == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()  # every check runs before anything is written
 
 
 def test_shipped_hyperparameter_file_turns_the_aids_on():
-    from relay_gym.training.settings import TrainArgs, resolve_settings
+    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.settings import TrainArgs
 
     path = str(REPO / "train/ppo_slot_iso_K3.yaml")
     s = resolve_settings(TrainArgs(algo="ppo", hyperparams=path))
-    assert s["aids"]["bonus"]["share"] == pytest.approx(1 / 3)
-    assert s["aids"]["curriculum"] == {"share": 0.5, "start": 0.5, "end": 2.0}
-    assert s["view"] == "slot" and s["action_type"] == "discrete"
-    assert np.isclose(s["hyperparams"]["gamma"], 0.99)
+    assert s.aids.bonus is not None and s.aids.bonus.share == pytest.approx(1 / 3)
+    assert s.aids.as_dict()["curriculum"] == {"share": 0.5, "start": 0.5, "end": 2.0}
+    assert s.view == "slot" and s.action_type == "discrete"
+    assert np.isclose(s.hyperparams["gamma"], 0.99)
+
+
+# ------------------------------------------------------------------------- resume
+def _tiny(run: Path, *extra: str, steps: int = 400) -> list[str]:
+    return ["--algo", "ppo", "--agents", "2", "--steps", str(steps), "--seed", "1", "--out",
+            str(run), "--no-progress", "--set", *TINY, *ON_POLICY_TINY, *extra]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory) -> Path:
+    """A finished tiny PPO run (K = 2, 400 game steps, checkpoints every 200)."""
+    run = tmp_path_factory.mktemp("finished") / "run"
+    assert train_main(_tiny(run)) == 0
+    return run
+
+
+@pytest.mark.parametrize(
+    "change,named",
+    [
+        (["--algo", "a2c"], "algo ('ppo' -> 'a2c')"),
+        (["--algo", "mappo"], "algo ('ppo' -> 'mappo')"),
+        (["--agents", "4"], "agents (2 -> 4)"),
+        (["--scenario", "dir-jam"], "scenario ('iso' -> 'dir-jam')"),
+        (["--seed", "2"], "seed (1 -> 2)"),
+        (["--set", "eval.n_states=20"], "eval.n_states (8 -> 20)"),
+        (["--hyperparams", str(REPO / "train/aids_paper.yaml")], "aids.bonus (None -> "),
+        (["--steps", "100"], "steps (400 -> 100)"),
+    ],
+)
+def test_resume_refuses_a_changed_run_and_leaves_its_files(finished_run, capsys, change, named):
+    before = {p: p.read_bytes() for p in (finished_run / "config.yaml", finished_run /
+                                          "status.json")}  # fmt: skip
+    algo = change[1] if change[0] == "--algo" else "ppo"
+    rest = change if change[0] != "--algo" else []
+    with pytest.raises(SystemExit) as exc:
+        train_main(["--algo", algo, "--out", str(finished_run), "--resume", "--no-progress",
+                    *rest])  # fmt: skip
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert named in err and "Traceback" not in err
+    for path, data in before.items():
+        assert path.read_bytes() == data  # config.yaml and status.json untouched
+
+
+def test_resuming_a_finished_run_is_nothing_to_do(finished_run, capsys):
+    before = (finished_run / "status.json").read_bytes()
+    assert train_main(["--algo", "ppo", "--out", str(finished_run), "--resume",
+                       "--no-progress"]) == 0  # fmt: skip
+    assert "nothing to do" in capsys.readouterr().err
+    assert (finished_run / "status.json").read_bytes() == before
+
+
+def test_resume_at_the_last_step_writes_the_final_model(tmp_path):
+    # cut after the last checkpoint, before the final model: --resume finishes the run
+    run = tmp_path / "run"
+    assert train_main(_tiny(run)) == 0
+    last = json.loads((run / "status.json").read_text())["game_steps"]
+    assert (run / "checkpoints" / f"step_{last:012d}.zip").exists() and last >= 400
+    for name in ("final_model.zip", "final_model.meta.json"):
+        (run / name).unlink()
+    (run / "status.json").write_text(json.dumps({"state": "running", "game_steps": last}))
+    assert train_main(["--algo", "ppo", "--out", str(run), "--resume", "--no-progress"]) == 0
+    status = json.loads((run / "status.json").read_text())
+    assert status["state"] == "finished" and status["game_steps"] == last
+    assert (run / "final_model.zip").exists()
+
+
+def test_resume_continues_to_the_saved_length_and_purges_later_events(tmp_path):
+    # a run killed after its checkpoint at 200 game steps had logged up to 448: the resume
+    # drops those later events, so the curves do not overlap, and stops at the saved 400 steps
+    run = tmp_path / "run"
+    assert train_main(_tiny(run)) == 0
+    first = _scalars(run)["train/game_steps"]
+    assert max(v for _, v in first) >= 400
+    for p in (run / "checkpoints").iterdir():
+        if not p.name.startswith("step_000000000200"):
+            p.unlink()
+    for name in ("final_model.zip", "final_model.meta.json"):
+        (run / name).unlink()
+    (run / "status.json").write_text(json.dumps({"state": "running", "game_steps": 448}))
+    assert train_main(["--algo", "ppo", "--out", str(run), "--resume", "--no-progress"]) == 0
+    status = json.loads((run / "status.json").read_text())
+    assert status["state"] == "finished" and 400 <= status["game_steps"] < 600
+    counted = [v for _, v in _scalars(run)["train/game_steps"]]
+    assert counted == sorted(set(counted))  # each game step count logged once, in order
+    assert all(step <= 2 * status["game_steps"] for step, _ in _scalars(run)["eval/V_mean"])
+
+
+def test_horizon_factor_is_honoured(tmp_path):
+    run = tmp_path / "run"
+    assert train_main(_tiny(run, "horizon_factor=1.5", "eval.n_states=0", steps=64)) == 0
+    meta = json.loads((run / "final_model.meta.json").read_text())
+    assert meta["horizon_factor"] == 1.5 and meta["game"]["horizon_factor"] == 1.5

@@ -440,16 +440,15 @@ def _merge_checked(base: dict[str, Any], over: Mapping[str, Any], source: str) -
 
 
 def settings_diff(a: RunSettings, b: RunSettings) -> list[tuple[str, Any, Any]]:
-    """(dotted key, value in ``a``, value in ``b``) for every leaf that differs."""
-    fa, fb = _flatten(a.to_dict()), _flatten(b.to_dict())
-    return [(k, fa.get(k), fb.get(k)) for k in sorted(set(fa) | set(fb)) if fa.get(k) != fb.get(k)]
+    """(dotted key, value in ``a``, value in ``b``) for every key whose values differ, at the
+    deepest level where both are mappings (``aids.bonus (None -> {...})``)."""
+    return _diff(a.to_dict(), b.to_dict(), "")
 
 
-def _flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        if isinstance(value, Mapping) and value:
-            out.update(_flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
+def _diff(a: Any, b: Any, prefix: str) -> list[tuple[str, Any, Any]]:
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        out = []
+        for key in sorted(set(a) | set(b), key=str):
+            out += _diff(a.get(key), b.get(key), f"{prefix}{key}.")
+        return out
+    return [] if a == b else [(prefix[:-1], a, b)]

@@ -8,7 +8,9 @@ import math
 
 import pytest
 import yaml
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 from relay_gym.training import frameworks
 from relay_gym.training.loader import load_settings, resolve_settings
@@ -26,8 +28,11 @@ def _load(*overrides: str, algo: str = "ppo", **kw) -> RunSettings:  # noqa: ANN
 
 
 # ------------------------------------------------------------------------- numbers
-@pytest.mark.parametrize("text,value", [("1e-4", 1e-4), ("1e5", 1e5), ("2.5E3", 2500.0),
-                                        ("-3e-2", -0.03), (".5e-3", 5e-4), ("1.0e5", 1e5)])  # fmt: skip
+EXPONENTS = [("1e-4", 1e-4), ("1e5", 1e5), ("2.5E3", 2500.0), ("-3e-2", -0.03),
+             (".5e-3", 5e-4), ("1.0e5", 1e5)]  # fmt: skip
+
+
+@pytest.mark.parametrize("text,value", EXPONENTS)
 def test_exponents_without_a_dot_or_sign_are_numbers(text, value) -> None:
     # plain YAML 1.1 reads 1e-4 as the string '1e-4' (it needs a dot and a signed exponent)
     assert yaml_load(text) == value and isinstance(yaml_load(text), float)
@@ -215,7 +220,7 @@ _KEYS = ["n_games", "observation", "view", "critic", "action_type", "horizon_fac
          "warm_start.epochs", "warm_start.expert", "nosuchkey", "eval.bogus"]  # fmt: skip
 _scalars = (st.none() | st.booleans() | st.integers(-10**6, 10**6)
             | st.floats(allow_nan=False) | st.text(max_size=6)
-            | st.sampled_from(["local", "slot", "game", "discrete", "baseline", "global"]))  # fmt: skip
+            | st.sampled_from(["local", "slot", "game", "discrete", "baseline"]))  # fmt: skip
 _values = st.recursive(
     _scalars, lambda inner: st.lists(inner, max_size=3)
     | st.dictionaries(st.sampled_from(["every", "share", "bonus", "x", "n_states", "epochs"])

@@ -252,7 +252,7 @@ def save_set_model(
         "arch": actor.arch.as_dict(),
         "horizon_factor": config.horizon_factor,
         "game": dataclasses.asdict(config),
-        "torch_version": torch.__version__,
+        "torch_version": str(torch.__version__),
         "extra": extra or {},
     }
     mp = meta_path(p)

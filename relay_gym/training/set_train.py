@@ -1,0 +1,512 @@
+"""Training one team-size-invariant policy across several K (issue 19): MAPPO-style PPO with the
+set actor and the pooled critic of :mod:`relay_gym.evaluation.set_models`, in stages cycling K.
+
+    python -m relay_gym.training.set_train --scenario iso --agents 1 3 5 --steps 3000000 \\
+        --stage-steps 100000 --seed 0 --out runs/set_iso [--set key=value ...] [--resume]
+
+Stages: stage s trains at K = ``agents[s % len(agents)]`` for ``stage_steps`` game steps (one
+step of one game, all K drones: BenchMARL's frames), until ``--steps`` game steps in all. The
+actor, the critic and their Adam state are the same modules in every stage (their weights do not
+depend on K), so a stage starts from the previous stage's state dicts; each stage builds its own
+batch of ``n_games`` games of its K (:class:`relay_gym.training.aids.AidedEngine`: the training
+aids, driven by the overall progress = game steps done / ``--steps``).
+
+The algorithm (one shared actor for all drones, a centralized critic, the team reward): every
+iteration plays ``n_steps`` steps of the ``n_games`` games with actions sampled from the actor,
+computes GAE(``gae_lambda``) advantages of the team reward (truncation at T_max bootstrapped with
+the critic's value of the last state), and runs ``epochs`` passes of ``minibatches`` minibatches
+of PPO's clipped objective (each drone's own probability ratio, its game's advantage), a value
+loss and an entropy bonus, clipping the gradient norm. Rewards are divided by budget(K + 2; K)
+during training only, so that the value targets of different K have similar scales; V and the
+episode metrics are always the true game's.
+
+Settings (``--set key=value``, YAML values; recorded in ``config.yaml``): the fields of
+:class:`SetTrainSettings`.
+
+Run folder::
+
+    config.yaml                  settings, command, versions
+    status.json                  state (running, finished, interrupted), game steps, stage
+    tb/K_<k>/                    TensorBoard per K: rollout/success_rate, rollout/V_mean,
+                                 rollout/T_del_mean, rollout/ep_rew_mean (learner's scaled return),
+                                 train/policy_loss, train/value_loss, train/entropy,
+                                 train/shaping_on, eval/success_rate, eval/V_mean,
+                                 eval/V_over_baseline (held-out states, C_time 1.5)
+    tb/all/                      time/fps, train/stage_K, eval/score (mean V / baseline V over the
+                                 trained K)
+    checkpoints/step_<N>.ckpt    training state at stage ends (and on SIGINT / SIGTERM): actor,
+                                 critic and optimizer state dicts, counters, generators
+    checkpoints/step_<N>.set.pt  the actor then (+ .set.meta.json)
+    best_model.set.pt            the best actor by eval/score; final_model.set.pt the last
+
+``--resume`` continues from the newest ``.ckpt`` (the stage and its remaining steps, the step
+counter, the aids' schedules, the TensorBoard runs); the games of the interrupted stage start
+from new states. The evaluation at the end of every stage plays the actor deterministically on
+``eval_states`` held-out states per K (seed ``heldout_seed``, not the evaluation sets' seed) with
+the harness's rollout (:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K
+and at ``eval_agents`` (K never trained on, to watch zero-shot play).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import re
+import signal
+import sys
+import time
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+
+from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.budget import budget_values
+from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.initial_states import sample_initial_states
+from relay_gym.evaluation.set_models import (
+    SetActor,
+    SetArch,
+    SetCritic,
+    SetModelPolicy,
+    observe,
+    save_set_model,
+)
+from relay_gym.training.aids import AidedEngine, TrainingAids
+from relay_gym.training.heldout import HeldoutEvaluation
+
+#: Held-out seed of the stage evaluations (the value relay-train uses; not EVAL_BASE_SEED).
+HELDOUT_SEED = 31_415
+#: Exit status of an interrupted run.
+INTERRUPTED = 130
+_CKPT = re.compile(r"^step_(\d+)\.ckpt$")
+
+
+@dataclasses.dataclass
+class SetTrainSettings:
+    """Everything a set-training run depends on (``config.yaml``)."""
+
+    scenario: str = "iso"
+    agents: list[int] = dataclasses.field(default_factory=lambda: [1, 3, 5])
+    """K of the stages, cycled in this order."""
+    steps: int = 1_000_000
+    """Game steps in all."""
+    stage_steps: int = 50_000
+    """Game steps per stage (rounded up to whole iterations)."""
+    seed: int = 0
+    n_games: int = 64
+    n_steps: int = 32
+    """Steps per game and iteration (an iteration is n_games * n_steps game steps)."""
+    epochs: int = 4
+    minibatches: int = 4
+    lr: float = 3e-4
+    gae_lambda: float = 0.95
+    clip: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    hidden: int = 64
+    embed: int = 64
+    horizon_factor: float = 1.0
+    """C_time of the training games (SPEC.md: 1.0)."""
+    aids: dict[str, Any] = dataclasses.field(
+        default_factory=lambda: {"bonus": True, "curriculum": True}
+    )
+    """The training aids (relay_gym.training.aids.TrainingAids.from_dict)."""
+    eval_states: int = 200
+    heldout_seed: int = HELDOUT_SEED
+    eval_agents: list[int] = dataclasses.field(default_factory=list)
+    """K evaluated at every stage end besides the trained ones (zero-shot)."""
+
+    def check(self) -> None:
+        """``ValueError`` naming the first bad field."""
+        if self.scenario not in SCENARIOS:
+            raise ValueError(f"scenario: got {self.scenario!r}; allowed: {', '.join(SCENARIOS)}")
+        if not self.agents or any(int(k) < 1 for k in self.agents):
+            raise ValueError(f"agents: got {self.agents!r}; allowed: a list of integers >= 1")
+        for name in ("steps", "stage_steps", "n_games", "n_steps", "epochs", "minibatches",
+                     "hidden", "embed", "eval_states"):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= 1")
+        if self.n_games * self.n_steps < self.minibatches:
+            raise ValueError("minibatches: more minibatches than game steps per iteration")
+        TrainingAids.from_dict(self.aids)
+
+
+def _parse_set(items: Sequence[str], settings: SetTrainSettings) -> None:
+    names = {f.name for f in dataclasses.fields(settings)}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or key not in names:
+            raise ValueError(f"--set {item!r}: expected key=value, key one of {sorted(names)}")
+        setattr(settings, key, yaml.safe_load(text))
+
+
+# ------------------------------------------------------------------------------ one K's games
+class _Stage:
+    """The training games of one K: an aided engine, its state generator and decoder."""
+
+    def __init__(self, s: SetTrainSettings, K: int, seed: int, aids: TrainingAids) -> None:
+        self.K = K
+        self.config = RelayConfig.for_scenario(
+            s.scenario, n_agents=K, horizon_factor=s.horizon_factor
+        )
+        self.engine = AidedEngine(self.config, s.n_games, aids, seed=seed)
+        self.rng = np.random.default_rng([seed, K])
+        self.decoder = ActionDecoder(self.config, "discrete", name="set actor")
+        self.scale = float(budget_values(self.config, K + 2.0))
+        self.engine.reset(sample_initial_states(self.config, s.n_games, self.rng))
+        self.episode_return = np.zeros(s.n_games)
+
+
+class _Logger:
+    """TensorBoard writers: one per K (``tb/K_<k>``) and ``tb/all``."""
+
+    def __init__(self, folder: Path) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self._folder = folder
+        self._writers: dict[str, Any] = {}
+        self._cls = SummaryWriter
+
+    def scalar(self, run: str, tag: str, value: float, step: int) -> None:
+        if run not in self._writers:
+            self._writers[run] = self._cls(str(self._folder / run))
+        self._writers[run].add_scalar(tag, float(value), int(step))
+
+    def close(self) -> None:
+        for w in self._writers.values():
+            w.close()
+
+
+# ------------------------------------------------------------------------------ the trainer
+class SetTrainer:
+    """A set-training run in ``out`` (module docstring)."""
+
+    def __init__(self, settings: SetTrainSettings, out: str | os.PathLike) -> None:
+        settings.check()
+        self.s = settings
+        self.out = Path(out)
+        cfg1 = RelayConfig.for_scenario(settings.scenario, n_agents=1)
+        self.arch = SetArch(cfg1.jammer, cfg1.directional, settings.hidden, settings.embed)
+        torch.manual_seed(settings.seed)
+        self.actor = SetActor(self.arch)
+        self.critic = SetCritic(self.arch)
+        params = list(self.actor.parameters()) + list(self.critic.parameters())
+        self.optim = torch.optim.Adam(params, lr=settings.lr, eps=1e-5)
+        self.aids = TrainingAids.from_dict(settings.aids)
+        self.game_steps = 0
+        self.stage = 0
+        self.stage_done = 0
+        self.frames_per_k: dict[int, int] = {}
+        self.best_score = -np.inf
+        self._stop = False
+        self._heldout: dict[int, HeldoutEvaluation] = {}
+        self._recent: dict[int, deque] = {}
+
+    # -------------------------------------------------------------- folder
+    def _write_status(self, state: str) -> None:
+        status = {"state": state, "game_steps": self.game_steps, "stage": self.stage,
+                  "frames_per_k": {str(k): v for k, v in sorted(self.frames_per_k.items())},
+                  "time": time.time()}  # fmt: skip
+        (self.out / "status.json").write_text(json.dumps(status, indent=2) + "\n")
+
+    def prepare(self, resume: bool, command: str) -> None:
+        """Create the run folder (refusing a used one without ``resume``), or reload the newest
+        checkpoint with ``resume``."""
+        ckpts = self._checkpoints()
+        if resume:
+            if not ckpts:
+                raise ValueError(f"--resume: no checkpoint in {str(self.out / 'checkpoints')!r}")
+            self._load(ckpts[-1][1])
+            return
+        if (self.out / "config.yaml").exists():
+            raise ValueError(f"--out: {str(self.out)!r} holds a run; use --resume or a new folder")
+        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        config = {"settings": dataclasses.asdict(self.s), "command": command,
+                  "versions": {"torch": str(torch.__version__),
+                               "numpy": str(np.__version__)}}  # fmt: skip
+        (self.out / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+
+    def _checkpoints(self) -> list[tuple[int, Path]]:
+        folder = self.out / "checkpoints"
+        if not folder.is_dir():
+            return []
+        found = [(int(m.group(1)), f) for f in folder.iterdir() if (m := _CKPT.match(f.name))]
+        return sorted(found)
+
+    def _save_checkpoint(self) -> Path:
+        path = self.out / "checkpoints" / f"step_{self.game_steps:012d}.ckpt"
+        data = {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "optim": self.optim.state_dict(),
+            "game_steps": self.game_steps,
+            "stage": self.stage,
+            "stage_done": self.stage_done,
+            "frames_per_k": self.frames_per_k,
+            "best_score": self.best_score,
+            "torch_rng": torch.get_rng_state(),
+        }
+        tmp = path.with_name(path.name + ".tmp")
+        torch.save(data, tmp)
+        os.replace(tmp, path)
+        self._save_model(self.out / "checkpoints" / f"step_{self.game_steps:012d}")
+        return path
+
+    def _load(self, path: Path) -> None:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+        self.actor.load_state_dict(data["actor"])
+        self.critic.load_state_dict(data["critic"])
+        self.optim.load_state_dict(data["optim"])
+        self.game_steps = int(data["game_steps"])
+        self.stage = int(data["stage"])
+        self.stage_done = int(data["stage_done"])
+        self.frames_per_k = {int(k): int(v) for k, v in data["frames_per_k"].items()}
+        self.best_score = float(data["best_score"])
+        torch.set_rng_state(data["torch_rng"])
+
+    def _save_model(self, stem: Path) -> Path:
+        K = self.s.agents[0]
+        config = RelayConfig.for_scenario(
+            self.s.scenario, n_agents=K, horizon_factor=self.s.horizon_factor
+        )
+        return save_set_model(
+            self.actor, stem, config=config, n_agents_seen=sorted(self.frames_per_k) or [K],
+            frames_per_k=self.frames_per_k,
+            extra={"game_steps": self.game_steps, "settings": dataclasses.asdict(self.s)},
+        )  # fmt: skip
+
+    # -------------------------------------------------------------- evaluation
+    def evaluate(self, log: _Logger) -> float:
+        """Held-out evaluation at every trained K and ``eval_agents``; returns the score (mean
+        over the trained K of V / baseline V)."""
+        scores = []
+        for K in sorted(set(self.s.agents) | set(self.s.eval_agents)):
+            if K not in self._heldout:
+                cfg = RelayConfig.for_scenario(self.s.scenario, n_agents=K)
+                self._heldout[K] = HeldoutEvaluation(cfg, self.s.eval_states, self.s.heldout_seed)
+            ev = self._heldout[K]
+            self.actor.eval()
+            m = ev.evaluate(SetModelPolicy(self.actor, ev.config))
+            self.actor.train()
+            for name in ("success_rate", "V_mean", "V_over_baseline", "T_del_mean"):
+                log.scalar(f"K_{K}", f"eval/{name}", m[name], self.game_steps)
+            print(f"  eval K={K}: success {m['success_rate']:.3f}  V {m['V_mean']:.3f}  "
+                  f"V/baseline {m['V_over_baseline']:.3f}", flush=True)  # fmt: skip
+            if K in self.s.agents:
+                scores.append(m["V_over_baseline"])
+        score = float(np.mean(scores))
+        log.scalar("all", "eval/score", score, self.game_steps)
+        return score
+
+    # -------------------------------------------------------------- PPO
+    def _iteration(self, st: _Stage, log: _Logger) -> dict[str, float]:
+        s, eng = self.s, st.engine
+        gamma = st.config.gamma
+        T, G, K = s.n_steps, s.n_games, st.K
+        own_buf, ent_buf, act_buf, logp_buf, val_buf = [], [], [], [], []
+        rew = np.zeros((T, G))
+        done = np.zeros((T, G), dtype=bool)
+        recent = self._recent.setdefault(K, deque(maxlen=100))
+        for t in range(T):
+            own, ents = observe(eng)
+            with torch.no_grad():
+                dist = torch.distributions.Categorical(logits=self.actor(own, ents))
+                action = dist.sample()
+                value = self.critic(own, ents)
+            own_buf.append(own)
+            ent_buf.append(ents)
+            act_buf.append(action)
+            logp_buf.append(dist.log_prob(action))
+            val_buf.append(value)
+            eng.progress = min(self.game_steps / s.steps, 1.0)
+            dp, dphi = st.decoder.decode(action.numpy(), G)
+            result = eng.step(dp, dphi)
+            r = result.reward / st.scale
+            st.episode_return += r
+            ended = result.terminated | result.truncated
+            if result.truncated.any():
+                with torch.no_grad():
+                    v_last = self.critic(*observe(eng)).numpy()
+                r = r + gamma * v_last * result.truncated
+            rew[t] = r
+            done[t] = ended
+            if ended.any():
+                idx = np.flatnonzero(ended)
+                metrics = eng.episode_metrics(idx)
+                for j, g in enumerate(idx):
+                    recent.append((float(metrics["success"][j]), float(metrics["V"][j]),
+                                   float(metrics["T_del"][j]), st.episode_return[g]))  # fmt: skip
+                st.episode_return[idx] = 0.0
+                eng.reset(sample_initial_states(st.config, idx.size, st.rng), idx)
+            self.game_steps += G
+        with torch.no_grad():
+            next_value = self.critic(*observe(eng)).numpy()
+        values = torch.stack(val_buf).numpy()  # (T, G)
+        adv = np.zeros((T, G))
+        last = np.zeros(G)
+        for t in reversed(range(T)):
+            nv = next_value if t == T - 1 else values[t + 1]
+            nonterminal = 1.0 - done[t]
+            delta = rew[t] + gamma * nv * nonterminal - values[t]
+            last = delta + gamma * s.gae_lambda * nonterminal * last
+            adv[t] = last
+        returns = adv + values
+        flat_adv = torch.from_numpy(adv.reshape(-1)).float()
+        flat_ret = torch.from_numpy(returns.reshape(-1)).float()
+        stats = self._update(
+            torch.cat(own_buf), torch.cat(ent_buf), torch.cat(act_buf), torch.cat(logp_buf),
+            flat_adv, flat_ret,
+        )  # fmt: skip
+        if recent:
+            arr = np.array(recent)
+            stats.update(success_rate=arr[:, 0].mean(), V_mean=arr[:, 1].mean(),
+                         T_del_mean=arr[:, 2].mean(), ep_rew_mean=arr[:, 3].mean())  # fmt: skip
+        return stats
+
+    def _update(self, own, ents, actions, logp_old, adv, returns) -> dict[str, float]:
+        s = self.s
+        n = own.shape[0]
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        params = list(self.actor.parameters()) + list(self.critic.parameters())
+        sums = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0}
+        count = 0
+        for _ in range(s.epochs):
+            perm = torch.randperm(n)
+            for mb in perm.chunk(s.minibatches):
+                dist = torch.distributions.Categorical(logits=self.actor(own[mb], ents[mb]))
+                logp = dist.log_prob(actions[mb])  # (b, K)
+                ratio = torch.exp(logp - logp_old[mb])
+                a = adv[mb][:, None]
+                pg = -torch.min(ratio * a, ratio.clamp(1 - s.clip, 1 + s.clip) * a).mean()
+                v = self.critic(own[mb], ents[mb])
+                vl = 0.5 * ((v - returns[mb]) ** 2).mean()
+                ent = dist.entropy().mean()
+                loss = pg + s.vf_coef * vl - s.ent_coef * ent
+                self.optim.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(params, s.max_grad_norm)
+                self.optim.step()
+                sums["policy_loss"] += pg.item()
+                sums["value_loss"] += vl.item()
+                sums["entropy"] += ent.item()
+                count += 1
+        return {k: v / count for k, v in sums.items()}
+
+    # -------------------------------------------------------------- the run
+    def _on_signal(self, signum: int, frame: object) -> None:
+        self._stop = True
+
+    def run(self) -> int:
+        """Train to ``steps`` game steps; returns 0, or 130 when SIGINT / SIGTERM stopped it."""
+        s = self.s
+        log = _Logger(self.out / "tb")
+        old = {sig: signal.signal(sig, self._on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        per_iter = s.n_games * s.n_steps
+        state = "finished"
+        try:
+            self._write_status("running")
+            while self.game_steps < s.steps:
+                K = s.agents[self.stage % len(s.agents)]
+                st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
+                print(f"stage {self.stage}: K={K} from {self.game_steps} game steps", flush=True)
+                t0, s0 = time.time(), self.game_steps
+                while self.stage_done < s.stage_steps and self.game_steps < s.steps:
+                    stats = self._iteration(st, log)
+                    self.stage_done += per_iter
+                    self.frames_per_k[K] = self.frames_per_k.get(K, 0) + per_iter
+                    for name, value in stats.items():
+                        group = "train" if name in ("policy_loss", "value_loss", "entropy") else (
+                            "rollout")  # fmt: skip
+                        log.scalar(f"K_{K}", f"{group}/{name}", value, self.game_steps)
+                    bonus = self.aids.bonus
+                    on = bonus is not None and bonus.active(st.engine.progress)
+                    log.scalar(f"K_{K}", "train/shaping_on", float(on), self.game_steps)
+                    if self._stop:
+                        break
+                fps = (self.game_steps - s0) / max(time.time() - t0, 1e-9)
+                log.scalar("all", "time/fps", fps, self.game_steps)
+                log.scalar("all", "train/stage_K", K, self.game_steps)
+                if self._stop:
+                    state = "interrupted"
+                    self._save_checkpoint()
+                    break
+                print(f"stage {self.stage} done: {fps:.0f} game steps/s", flush=True)
+                self.stage += 1
+                self.stage_done = 0
+                score = self.evaluate(log)
+                if score > self.best_score:
+                    self.best_score = score
+                    self._save_model(self.out / "best_model")
+                self._save_checkpoint()
+            if state == "finished":
+                self._save_model(self.out / "final_model")
+            self._write_status(state)
+        finally:
+            log.close()
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+        return 0 if state == "finished" else INTERRUPTED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m relay_gym.training.set_train``."""
+    p = argparse.ArgumentParser(
+        prog="python -m relay_gym.training.set_train",
+        description="Train one team-size-invariant set policy across several K (stages).",
+    )
+    p.add_argument("--scenario", default="iso", choices=list(SCENARIOS))
+    p.add_argument("--agents", nargs="+", type=int, required=True, metavar="K",
+                   help="K of the stages, cycled in this order (e.g. 1 3 5)")  # fmt: skip
+    p.add_argument("--steps", type=int, required=True, help="game steps in all")
+    p.add_argument("--stage-steps", type=int, default=None, help="game steps per stage")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, metavar="RUN_DIR")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="settings (fields of SetTrainSettings; YAML values)")  # fmt: skip
+    p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    return p
+
+
+def settings_from_args(args: argparse.Namespace) -> SetTrainSettings:
+    """The run's settings: the defaults, the named options, then ``--set``."""
+    s = SetTrainSettings(scenario=args.scenario, agents=list(args.agents), steps=args.steps,
+                         seed=args.seed)  # fmt: skip
+    if args.stage_steps is not None:
+        s.stage_steps = args.stage_steps
+    _parse_set(args.set, s)
+    s.check()
+    return s
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status (2 for bad arguments)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    torch.set_num_threads(max(1, args.threads))
+    out = Path(args.out)
+    try:
+        settings = settings_from_args(args)
+        if args.resume and (out / "config.yaml").exists():
+            saved = yaml.safe_load((out / "config.yaml").read_text())["settings"]
+            saved["steps"] = settings.steps  # --steps may extend a resumed run
+            settings = SetTrainSettings(**saved)
+        trainer = SetTrainer(settings, out)
+        command = " ".join(["python -m relay_gym.training.set_train", *(argv or sys.argv[1:])])
+        trainer.prepare(args.resume, command)
+    except ValueError as exc:
+        parser.exit(2, f"set_train: error: {exc}\n")
+    return trainer.run()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,60 @@
+"""The set trainer: stages cycling K, one actor across them, run folder, per-K TensorBoard, and
+--resume across stages (tiny runs; counts worked out from the settings)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("tensorboard")
+
+from relay_gym.evaluation.set_models import load_set_policy  # noqa: E402
+from relay_gym.training.set_train import main  # noqa: E402
+
+# 4 games x 4 steps = 16 game steps per iteration; 16 per stage: one iteration per stage
+TINY = ["--set", "n_games=4", "n_steps=4", "minibatches=2", "epochs=1", "hidden=8", "embed=8",
+        "eval_states=4", "eval_agents=[4]"]  # fmt: skip
+
+
+def _run(out, steps: int, *extra: str) -> int:
+    argv = ["--agents", "1", "2", "--steps", str(steps), "--stage-steps", "16", "--out", str(out)]
+    return main([*argv, *extra, *TINY])
+
+
+def test_stages_cycle_k_and_resume_continues(tmp_path) -> None:
+    out = tmp_path / "run"
+    assert _run(out, 32) == 0  # stages 0 (K=1) and 1 (K=2)
+    meta = json.loads((out / "final_model.set.meta.json").read_text())
+    assert meta["n_agents_seen"] == [1, 2] and meta["frames_per_k"] == {"1": 16, "2": 16}
+    assert meta["team_size_invariant"] is True
+    # a used folder is refused without --resume
+    with pytest.raises(SystemExit) as exc:
+        _run(out, 64)
+    assert exc.value.code == 2
+    # --resume to 64 game steps: stages 2 (K=1) and 3 (K=2) follow
+    assert _run(out, 64, "--resume") == 0
+    meta = json.loads((out / "final_model.set.meta.json").read_text())
+    assert meta["frames_per_k"] == {"1": 32, "2": 32}
+    assert meta["extra"]["game_steps"] == 64
+    status = json.loads((out / "status.json").read_text())
+    assert status["state"] == "finished" and status["stage"] == 4
+    ckpts = sorted(p.name for p in (out / "checkpoints").glob("*.ckpt"))
+    assert ckpts == [f"step_{n:012d}.ckpt" for n in (16, 32, 48, 64)]
+    assert {p.name for p in (out / "tb").iterdir()} == {"K_1", "K_2", "K_4", "all"}
+    assert (out / "best_model.set.pt").exists()
+    # the one model plays a K it never saw
+    from relay_gym.core.config import RelayConfig
+
+    policy = load_set_policy(out, RelayConfig(n_agents=6))
+    assert policy.meta["n_agents_seen"] == [1, 2]
+
+
+def test_bad_settings_exit_2(tmp_path) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["--agents", "0", "--steps", "10", "--out", str(tmp_path / "x")])
+    assert exc.value.code == 2
+    with pytest.raises(SystemExit) as exc:
+        main(["--agents", "3", "--steps", "10", "--out", str(tmp_path / "x"), "--set", "nope=1"])
+    assert exc.value.code == 2

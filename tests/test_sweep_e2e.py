@@ -1,0 +1,153 @@
+"""relay-sweep and relay-eval --backend ray end to end, with real relay-train and relay-eval runs.
+
+A tiny grid (PPO, iso, K = 1, seeds 0 and 1, a few hundred game steps, 20 evaluation states) is
+swept on the local backend, reported, swept again (nothing may be retrained), and swept on Ray
+(``ray.init(num_cpus=2)`` in this process) into a second tree, whose evaluation rows must be the
+same bytes as the local ones. The Ray tests skip when Ray is not installed.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import sys
+
+import numpy as np
+import pytest
+
+from relay_gym.evaluation import cli as eval_cli
+from relay_gym.evaluation.results import read_results
+from relay_gym.sweep.cells import expand, progress, read_record
+from relay_gym.sweep.cli import main as sweep_main
+from relay_gym.sweep.grid import load_grid
+from relay_gym.sweep.run import run_sweep
+
+pytest.importorskip("stable_baselines3")
+
+#: Short PPO runs: 2 updates of 4 games x 64 steps, a checkpoint and a held-out evaluation each.
+TINY_SET = ["n_games=4", "hyperparams.n_steps=64", "hyperparams.batch_size=64",
+            "hyperparams.n_epochs=1", "eval.every=256", "eval.n_states=10",
+            "checkpoint_every=256"]  # fmt: skip
+N_STATES = 20
+
+
+def _write_grid(path, out):
+    path.write_text(json.dumps({
+        "out": str(out), "algorithms": ["ppo"], "scenarios": ["iso"], "agents": [1],
+        "seeds": [0, 1], "steps": 400, "set": {"ppo": TINY_SET},
+        "eval": {"n_states": N_STATES},
+    }))  # fmt: skip
+    return path
+
+
+@pytest.fixture(scope="module")
+def local_tree(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep_local")
+    grid = load_grid(_write_grid(root / "grid.yaml", root / "out"))
+    summary = run_sweep(grid, backend="local", max_concurrent=2, progress_bar=False)
+    return grid, summary
+
+
+def test_local_sweep_trains_and_evaluates_every_cell(local_tree):
+    grid, summary = local_tree
+    assert summary.count("finished") == 2 and summary.trained == 2, summary.results
+    for cell in expand(grid):
+        assert progress(cell) == "finished"
+        table = read_results(cell.eval_dir / "results.csv")
+        labels = sorted(set(table["policy"]))
+        assert labels == sorted(["baseline", cell.rel])
+        assert (table["policy"] == cell.rel).sum() == N_STATES
+        assert [launch["phase"] for launch in read_record(cell)["launches"]] == ["train", "eval"]
+
+
+def test_report_matches_the_evaluation_rows(local_tree, tmp_path):
+    grid, _ = local_tree
+    assert sweep_main(["report", str(grid.out), "--report-dir", str(tmp_path), "--bootstrap",
+                       "200"]) == 0  # fmt: skip
+    with open(tmp_path / "report.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert (row["algorithm"], row["scenario"], row["K"]) == ("ppo", "iso", "1")
+    assert (row["n_seeds"], row["n_states"]) == ("2", str(N_STATES))
+    # the same figures computed here from the two cells' results files
+    V, ok, base = [], [], None
+    for cell in expand(grid):
+        t = read_results(cell.eval_dir / "results.csv")
+        mine, b = t["policy"] == cell.rel, t["policy"] == "baseline"
+        V.append(t["V"][mine][np.argsort(t["idx"][mine])])
+        ok.append(t["success"][mine][np.argsort(t["idx"][mine])])
+        base = t["V"][b][np.argsort(t["idx"][b])]
+    assert float(row["V_mean"]) == pytest.approx(np.mean(V))
+    assert float(row["success"]) == pytest.approx(np.mean(ok))
+    assert float(row["V_base"]) == pytest.approx(base.mean())
+    assert float(row["V_ratio"]) == pytest.approx(np.mean(V) / base.mean())
+    wins = np.mean([(v > base) + 0.5 * (v == base) for v in V])
+    assert float(row["prob_improvement"]) == pytest.approx(wins)
+    for key in ("V_mean", "success", "V_ratio"):
+        assert float(row[f"{key}_lo"]) <= float(row[key]) <= float(row[f"{key}_hi"])
+    md = (tmp_path / "report.md").read_text()
+    assert "| ppo | iso | 1 | 2 | 20 |" in md
+    assert (tmp_path / "v_ratio_vs_K.png").stat().st_size > 0
+    assert (tmp_path / "learning_curves.png").stat().st_size > 0
+
+
+def test_second_sweep_on_a_finished_grid_retrains_nothing(local_tree):
+    grid, _ = local_tree
+    cells = expand(grid)
+    before = {c.rel: (c.run_dir / "final_model.zip").stat().st_mtime_ns for c in cells}
+    launches = {c.rel: len(read_record(c)["launches"]) for c in cells}
+    again = run_sweep(grid, backend="local", progress_bar=False)
+    assert again.skipped == 2 and again.results == [] and again.trained == 0
+    assert {c.rel: (c.run_dir / "final_model.zip").stat().st_mtime_ns for c in cells} == before
+    assert {c.rel: len(read_record(c)["launches"]) for c in cells} == launches
+
+
+def test_backend_ray_without_ray_is_one_clear_error(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    with pytest.raises(SystemExit) as info:
+        eval_cli.main(["--backend", "ray", "--n-states", "5", "--out", str(tmp_path / "e")])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "pip install 'relay-gym[ray]'" in err and "Traceback" not in err
+    grid = _write_grid(tmp_path / "g.yaml", tmp_path / "o")
+    with pytest.raises(SystemExit) as info:
+        sweep_main([str(grid), "--backend", "ray"])
+    assert info.value.code == 2 and "pip install 'relay-gym[ray]'" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+# ---------------------------------------------------------------------- Ray
+@pytest.fixture(scope="module")
+def ray_instance():
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def test_relay_eval_rows_are_the_same_on_ray_and_locally(ray_instance, tmp_path):
+    # 2 chunks of 500 states per policy, so the Ray run has 4 tasks on 2 CPUs
+    args = ["--policy", "baseline", "random", "--scenario", "iso", "--agents", "1",
+            "--n-states", "1000", "--no-progress"]  # fmt: skip
+    assert eval_cli.main([*args, "--out", str(tmp_path / "local"), "--workers", "1"]) == 0
+    assert eval_cli.main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
+    local = (tmp_path / "local" / "results.csv").read_bytes()
+    assert local.count(b"\n") == 1 + 2000
+    assert (tmp_path / "ray" / "results.csv").read_bytes() == local
+    assert ray_instance.is_initialized()  # an instance started by the caller is left running
+
+
+def test_ray_sweep_gives_the_local_sweeps_evaluation_rows(ray_instance, local_tree, tmp_path):
+    grid_local, _ = local_tree
+    grid = load_grid(_write_grid(tmp_path / "grid.yaml", tmp_path / "out"))
+    # cell 0 is copied from the local tree without its evaluation (Ray only evaluates it);
+    # cell 1 is trained and evaluated from scratch in a Ray task
+    src0, dst0 = expand(grid_local)[0], expand(grid)[0]
+    shutil.copytree(src0.run_dir, dst0.run_dir, ignore=shutil.ignore_patterns("eval"))
+    assert progress(dst0) == "evaluate"
+    summary = run_sweep(grid, backend="ray", progress_bar=False)
+    states = sorted((r["key"][3], r["state"], r["trained"]) for r in summary.results)
+    assert states == [(0, "finished", False), (1, "finished", True)]
+    for here, there in zip(expand(grid_local), expand(grid), strict=True):
+        rows = (there.eval_dir / "results.csv").read_bytes()
+        assert rows == (here.eval_dir / "results.csv").read_bytes(), there.rel

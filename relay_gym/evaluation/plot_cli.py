@@ -1,6 +1,6 @@
 """``relay-eval plot FIGURE ...``: the command line of the figures in
 :mod:`relay_gym.evaluation.figures` (sub-commands paired, trajectories, histograms, budget, gif,
-learning-curve).
+learning-curve, scaling).
 
 Games are built with :meth:`RelayConfig.for_scenario` and the fixed evaluation states of
 :mod:`relay_gym.evaluation.states`; policies are resolved by the harness's own resolver
@@ -32,7 +32,7 @@ from relay_gym.evaluation.options import add_game_options
 
 def build_plot_parser() -> argparse.ArgumentParser:
     """The parser of ``relay-eval plot`` (sub-commands paired, trajectories, histograms, budget,
-    gif, learning-curve)."""
+    gif, learning-curve, scaling)."""
     from relay_gym.evaluation.states import EVAL_BASE_SEED
 
     parser = argparse.ArgumentParser(
@@ -172,6 +172,19 @@ def build_plot_parser() -> argparse.ArgumentParser:
         "--out", default="learning_curve", metavar="STEM",
         help="output stem: writes STEM.png and STEM.pdf (default: learning_curve)",
     )  # fmt: skip
+
+    p = sub.add_parser(
+        "scaling",
+        help="V / baseline V and success against K from relay-eval results, with the baseline, "
+        "the planner and the paper's MAPPO and MADDPG (relay_gym.evaluation.scaling)",
+    )
+    p.add_argument("--results", nargs="+", required=True, metavar="CSV", help="results.csv files")
+    p.add_argument("--policy", nargs="+", required=True, help="policy labels in the results")
+    p.add_argument("--labels", nargs="+", default=None, help="legend labels (default: the labels)")
+    p.add_argument("--scenario", default="iso", choices=list(SCENARIOS))
+    p.add_argument("--trained", nargs="*", type=int, default=[], metavar="K",
+                   help="K the first policy was trained on (circled)")  # fmt: skip
+    p.add_argument("--out", default="scaling", metavar="STEM", help="output stem (PNG and PDF)")
     return parser
 
 
@@ -227,6 +240,12 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         )
     if args.figure == "budget":
         return plot_budget(args.agents, args.out, args.sources, log_y=not args.linear)
+    if args.figure == "scaling":
+        from relay_gym.evaluation.scaling import plot_scaling, read_many
+
+        trained = {args.policy[0]: args.trained} if args.trained else None
+        return plot_scaling(read_many(args.results), args.out, args.policy, args.scenario,
+                            args.labels, trained)  # fmt: skip
     if args.figure == "learning-curve":
         from relay_gym.training.curves import plot_learning_curves
 

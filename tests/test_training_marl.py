@@ -1,6 +1,8 @@
-"""relay-train with BenchMARL (issue 11): two-iteration MAPPO and MADDPG runs whose exported
-actors play through relay-eval, the run folder and its TensorBoard scalars, stop and resume, the
-BenchMARL task and its logged metrics, and the Hydra route's config."""
+"""relay_gym.training.marl through relay-train: two-iteration MAPPO and MADDPG runs whose
+exported actors play through relay-eval, the run folder and its TensorBoard scalars, stop and
+resume (falling back from a broken checkpoint, later events purged), the settings that reach
+BenchMARL (gamma, typed values), the BenchMARL task and its logged metrics, and the Hydra
+route's config."""
 
 from __future__ import annotations
 
@@ -22,14 +24,10 @@ from relay_gym.training import cli as train_cli  # noqa: E402
 from relay_gym.training import run as run_module  # noqa: E402
 from relay_gym.training.benchmarl_task import RelayTask, RelayTaskClass  # noqa: E402
 
+from .conftest import MARL_OFF_POLICY as OFF_POLICY  # noqa: E402
+from .conftest import MARL_TINY as TINY  # noqa: E402
+from .conftest import read_scalars  # noqa: E402
 from .helpers import table_budget_by_hand  # noqa: E402
-
-# two iterations of 400 frames (10 games x 40 steps: games truncate at T_max = 52 in the
-# second one), a tiny learner, 10 held-out states
-TINY = ["hyperparams.frames_per_batch=400", "n_games=10", "eval.n_states=10", "eval.every=400",
-        "checkpoint_every=400", "hyperparams.model.num_cells=[16,16]"]  # fmt: skip
-OFF_POLICY = ["hyperparams.experiment.off_policy_n_optimizer_steps=3",
-              "hyperparams.experiment.off_policy_train_batch_size=64"]  # fmt: skip
 
 
 def _train(tmp_path, name, *args):
@@ -62,8 +60,10 @@ def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
                  "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
         assert (out / name).exists(), name
-    assert json.loads((out / "status.json").read_text()) == {"state": "finished",
-                                                             "game_steps": 800}  # fmt: skip
+    status = json.loads((out / "status.json").read_text())
+    assert (status["state"], status["game_steps"]) == ("finished", 800)
+    best = json.loads((out / "best_model.meta.json").read_text())["extra"]["eval_V_mean"]
+    assert status["best_eval_V"] == best
     meta = json.loads((out / "final_model.meta.json").read_text())
     # local view of K = 3, isotropic, jammer-free: 4 + 1 + 2 * 3 = 11 entries
     assert (meta["algorithm"], meta["observation"], meta["action_type"]) == (
@@ -133,8 +133,8 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
         _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY)
     _, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--resume")
     assert status == 0
-    assert json.loads((out / "status.json").read_text()) == {"state": "finished",
-                                                             "game_steps": 800}  # fmt: skip
+    status = json.loads((out / "status.json").read_text())
+    assert (status["state"], status["game_steps"]) == ("finished", 800)
     scalars = _scalars(out / "tb")
     assert [s for s, _ in scalars["eval/V_mean"]] == [400, 800]  # one TensorBoard run, continued
     # the schedules continue: batch 1 collected at progress 0, batch 2 (after the resume) at
@@ -183,11 +183,58 @@ def test_task_configs_log_info_and_bad_values():
         RelayTask.ISO.get_task(config={"scenario": "dir"}).get_env_fun(2, True, 0, "cpu")
 
 
-def test_bad_marl_arguments(tmp_path):
-    with pytest.raises(SystemExit):
-        _train(tmp_path, "a", "--algo", "maddpg", "--action-type", "discrete", "--steps", "400")
-    with pytest.raises(SystemExit):
-        _train(tmp_path, "b", "--algo", "mappo", "--steps", "400", "--set", "observation=global")
+@pytest.mark.parametrize("args,message", [
+    (["--algo", "maddpg", "--action-type", "discrete"], "maddpg needs continuous"),
+    (["--algo", "mappo", "--set", "observation=global"], "observation: got 'global'"),
+    (["--algo", "mappo", "--set", "hyperparams.experiment.lr=abc"], "expected a number"),
+    (["--algo", "mappo", "--set", "hyperparams.experiment.max_n_frames=5"], "set by relay-train"),
+    (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_cof=0.1"], "entropy_cof"),
+    (["--algo", "mappo", "--set", "hyperparams.model.num_cells=[0]"], "positive integers"),
+    (["--algo", "ippo", "--set", "warm_start=true"], "warm_start: SB3 only"),
+])  # fmt: skip
+def test_bad_marl_arguments_are_refused_before_the_folder(tmp_path, capsys, args, message):
+    with pytest.raises(SystemExit) as exc:
+        _train(tmp_path, "a", *args, "--steps", "400")
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "a").exists()
+
+
+def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
+    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.marl import experiment_config
+    from relay_gym.training.settings import TrainArgs
+
+    default = resolve_settings(TrainArgs(algo="mappo"))
+    assert experiment_config(default, tmp_path).gamma == 0.99  # the shipped default
+    s = resolve_settings(TrainArgs(algo="mappo", overrides=[
+        "hyperparams.experiment.gamma=0.9", "hyperparams.experiment.lr=1e-4"]))  # fmt: skip
+    cfg = experiment_config(s, tmp_path)
+    assert cfg.gamma == 0.9 and cfg.lr == 1e-4 and isinstance(cfg.lr, float)
+
+
+def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, capsys):
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY)
+    assert status == 0
+    ckpt = out / "checkpoints"
+    names = sorted(p.name for p in ckpt.glob("checkpoint_*.pt"))
+    assert names == ["checkpoint_400.pt", "checkpoint_800.pt"]
+    broken = ckpt / "checkpoint_800.pt"
+    data = broken.read_bytes()
+    broken.write_bytes(data[: len(data) // 2])  # cut off by a full disk
+    (out / "final_model.pt").unlink()
+    (out / "status.json").write_text(json.dumps({"state": "running", "game_steps": 800}))
+    capsys.readouterr()
+    _, status = _train(tmp_path, "mappo", "--algo", "mappo", "--resume")
+    assert status == 0
+    err = capsys.readouterr().err
+    assert "skipped checkpoint checkpoint_800.pt" in err and "from checkpoint_400.pt" in err
+    assert json.loads((out / "status.json").read_text())["state"] == "finished"
+    scalars = read_scalars(out)  # each event file on its own: purged from the files
+    # the first part's evaluation at 800 was purged; the resumed part logged its own
+    assert [s for s, _ in scalars["eval/V_mean"]] == [400, 800]
+    assert [s for s, _ in scalars["time/fps"]] == [400, 800]
 
 
 def test_hydra_route_composes_the_shipped_config():

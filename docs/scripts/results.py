@@ -1,0 +1,432 @@
+"""The result tables of the README and the docs site, made from result files.
+
+    python docs/scripts/results.py render          # = make docs-results: tables from docs/data/
+    python docs/scripts/results.py run NAME [...]  # re-run NAME's commands, refresh docs/data/NAME
+    python docs/scripts/results.py list            # the tables
+
+``render`` reads only files: the ``summary.csv`` and ``run.json`` that ``relay-eval`` wrote
+(copied into ``docs/data/<name>/``), ``models/models.csv`` with the models' summaries
+(``docs/data/models/<seed>/<model>.csv``), and the benchmark records under
+``docs/data/transcribed/`` (each with its command, machine, commit and date). It writes one
+Markdown snippet per table into ``docs/generated/`` (the pages include them) and the README's
+headline table between its ``<!-- results:headline -->`` markers. The commands printed above each
+table are the ones of this file's registry, which ``run`` executes (``relay-eval`` with
+``--no-progress`` added; that flag changes no result).
+
+``run`` plays the evaluations again (from seconds for ``default_eval`` to minutes for
+``paper_grid`` and ``models``); the benchmark records are re-made by running their command on an
+idle machine and writing its printed table into the record.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+DATA = REPO / "docs" / "data"
+GENERATED = REPO / "docs" / "generated"
+README = REPO / "README.md"
+FIXED_SEED = 20250101
+HELD_OUT_SEED = 777
+#: The paper's reference data (its first 500 states of K = 3 and its reported baseline figures).
+REFERENCE = Path(os.environ.get("RELAY_GYM_REFERENCE", REPO.parent / "shared" / "reference"))
+
+
+# ---------------------------------------------------------------------------- the registry
+@dataclass
+class EvalTable:
+    """A table made from one relay-eval run folder's summary.csv."""
+
+    commands: list[str]
+    folder: str  #: the run folder the commands write
+    title: str
+    policies: list[str] | None = None  #: rows to show (all if None)
+    extra: list[str] = field(default_factory=list)  #: other files of the folder to keep
+
+
+EVAL_TABLES: dict[str, EvalTable] = {
+    "default_eval": EvalTable(
+        ["relay-eval"],
+        "eval/out/seed20250101_h1.5_table",
+        "The baseline on the first 1,000 fixed states of K = 3 (relay-eval with no arguments)",
+    ),
+    "harness_demo": EvalTable(
+        [
+            "relay-eval --policy baseline passive random models/ppo_tiny_iso_K3.zip --scenario iso "
+            "--agents 3 --n-states 1000 --fallback baseline --out eval/out/harness_demo"
+        ],
+        "eval/out/harness_demo",
+        "Registered policies, a tiny PPO model and the fallback (iso, K = 3, 1,000 states)",
+    ),  # fmt: skip
+    "paper_grid": EvalTable(
+        [
+            "relay-eval --policy baseline --scenario all --agents 1 3 5 7 9 --n-states 10000 "
+            "--out eval/out/paper_grid"
+        ],
+        "eval/out/paper_grid",
+        "The baseline on the paper's grid (10,000 fixed states per K, C_time = 1.5)",
+    ),  # fmt: skip
+    "reference500": EvalTable(
+        [
+            "relay-eval --policy baseline --scenario iso --states "
+            "$RELAY_GYM_REFERENCE/states_K3_first500.csv --out eval/out/reference500"
+        ],
+        "eval/out/reference500",
+        "The baseline on the paper's 500 reference states (K = 3, iso)",
+    ),  # fmt: skip
+}
+
+MODELS_COMMANDS = {
+    FIXED_SEED: ["python train/models_table.py"],
+    HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
+}
+BUDGET_COMMAND = "python -m relay_gym.baseline.budget_plot --out docs/figures/budget_vs_R.png"
+
+#: The paper's published means over its own 10,000 states per K (isotropic, jammer-free; its
+#: baseline figures are its planner's bookkeeping): V, and success in % where published.
+PAPER = {
+    "baseline": {1: 0.878, 3: 1.702, 5: 3.246, 7: 5.605, 9: 8.644},
+    "mappo": {1: (0.849, 99.6), 3: (1.650, 99.2), 5: (3.214, 98.9), 7: (5.335, 99.6),
+              9: (7.009, 93.2)},
+    "maddpg": {1: 0.870, 3: 1.462, 5: 2.478, 7: 2.931, 9: 0.315},
+}  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- reading
+def _number(text: str) -> object:
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_summary(path: Path) -> list[dict]:
+    """The rows of a relay-eval summary.csv, numbers as numbers."""
+    with open(path, newline="") as fh:
+        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def read_models() -> list[dict[str, str]]:
+    with open(REPO / "models" / "models.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _ci(row: dict, col: str, digits: int, scale: float = 1.0, sign: bool = False) -> str:
+    fmt = f"{{:{'+' if sign else ''}.{digits}f}}"
+    est, lo, hi = (scale * float(row[c]) for c in (col, f"{col}_lo", f"{col}_hi"))
+    if math.isnan(est):
+        return "-"
+    return f"{fmt.format(est)} [{fmt.format(lo)}, {fmt.format(hi)}]"
+
+
+def _f(x: object, digits: int) -> str:
+    x = float(x)  # type: ignore[arg-type]
+    return "-" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def _md(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def _commands_block(commands: list[str]) -> str:
+    return "```bash\n" + "\n".join(commands) + "\n```"
+
+
+def _run_note(folder: Path) -> str:
+    run = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
+    times = [r.get("time", "") for r in run.get("requests", [])]
+    when = f", written {times[-1][:10]}" if times else ""
+    return f"Data: `{folder.relative_to(REPO)}/summary.csv`{when}."
+
+
+# ---------------------------------------------------------------------------- rendering
+def render_eval(name: str) -> str:
+    from relay_gym.evaluation.summary import format_paired_markdown
+
+    t = EVAL_TABLES[name]
+    rows = read_summary(DATA / name / "summary.csv")
+    if t.policies:
+        rows = [r for r in rows if r["policy"] in t.policies]
+    return "\n\n".join(
+        [_commands_block(t.commands), format_paired_markdown(rows), _run_note(DATA / name)]
+    )
+
+
+def _model_summaries(seed: int) -> dict[str, dict[str, dict]]:
+    out = {}
+    for m in read_models():
+        path = DATA / "models" / str(seed) / (Path(m["file"]).stem + ".csv")
+        if path.exists():
+            out[m["file"]] = {r["policy"]: r for r in read_summary(path)}
+    if not out:
+        raise FileNotFoundError(2, "no model summaries", str(DATA / "models" / str(seed)))
+    return out
+
+
+def render_models(seed: int) -> str:
+    """Every shipped model against the baseline (models_table.py's columns)."""
+    head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "V IQM [95% CI]",
+            "T_del (succ.)", "D_tot", "dV vs baseline [95% CI]", "beats baseline %",
+            "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
+    summaries = _model_summaries(seed)
+    rows, baselines = [], {}
+    for m in read_models():
+        if m["file"] not in summaries:
+            continue
+        s = summaries[m["file"]]
+        label = f"models/{m['file']}"
+        own, fb = s[label], s[f"{label}+fallback"]
+        baselines[(m["scenario"], int(m["K"]))] = s["baseline"]
+        rows.append([
+            f"`{m['file']}` ({m['algorithm']})", m["scenario"], m["K"],
+            _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3), _ci(own, "V_iqm", 3),
+            _f(own["T_del_mean"], 1), _f(own["D_tot_mean"], 2), _ci(own, "dV_mean", 3, sign=True),
+            _f(100 * own["win_share"], 1), _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
+            _ci(fb, "dV_mean", 3, sign=True),
+        ])  # fmt: skip
+    for (scenario, K), b in sorted(baselines.items()):
+        rows.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
+                     _ci(b, "V_mean", 3), _ci(b, "V_iqm", 3), _f(b["T_del_mean"], 1),
+                     _f(b["D_tot_mean"], 2), "", "", "", "", ""])  # fmt: skip
+    note = (f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
+            "relay-eval folder) and `models/models.csv`.")  # fmt: skip
+    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows), note])
+
+
+def render_paper_side_by_side() -> str:
+    """V (success) of ours on the first 1,000 fixed states next to the paper's means."""
+    s = _model_summaries(FIXED_SEED)
+
+    def ours(prefix: str, K: int) -> str:
+        f = next((f for f in s if f.startswith(f"{prefix}iso_K{K}.")), None)
+        if f is None:
+            return "-"
+        r = s[f][f"models/{f}"]
+        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+
+    def base(K: int) -> str:
+        r = next((v["baseline"] for f, v in s.items() if f.endswith(f"iso_K{K}.pt")), None)
+        if r is None:
+            return "-"
+        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+
+    head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
+            "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start"]  # fmt: skip
+    rows = []
+    for K in (1, 3, 5, 7, 9):
+        v, succ = PAPER["mappo"][K]
+        rows.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
+                     f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
+                     ours("maddpg_", K), ours("ppo_pl_", K)])  # fmt: skip
+    note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
+            "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
+            "states per K, its baseline figures being its planner's bookkeeping.")  # fmt: skip
+    return _md(head, rows) + "\n\n" + note
+
+
+def render_training_cost() -> str:
+    rows = []
+    for m in read_models():
+        frames, minutes = int(m["train_steps"]), float(m["train_minutes"])
+        rate = f"{frames / (60 * minutes):,.0f}" if minutes > 0 else "-"
+        rows.append([f"`{m['file']}`", f"{frames:,}", f"{minutes:.1f}", rate])
+    note = (
+        "From `models/models.csv` (each row also holds the `relay-train` command); trained "
+        "on a 2-core machine shared with other jobs, so the minutes are upper bounds."
+    )
+    return _md(["model", "frames", "minutes", "frames/s"], rows) + "\n\n" + note
+
+
+def render_reference500() -> str:
+    path = DATA / "reference500" / "summary.csv"
+    ref_path = DATA / "reference500" / "reference_means.json"
+    ours = next(r for r in read_summary(path) if r["policy"] == "baseline")
+    ref = json.loads(ref_path.read_text())
+    rows = [
+        ["this baseline, executed in the engine", f"{float(ours['V_mean']):.4f}",
+         f"{float(ours['T_del_mean']):.2f}", f"{float(ours['D_tot_mean']):.2f}"],
+        ["the paper's reported baseline (planner bookkeeping)", f"{ref['V']:.4f}",
+         f"{ref['T_del']:.2f}", f"{ref['D_tot']:.2f}"],
+    ]  # fmt: skip
+    note = (
+        f"Data: `docs/data/reference500/summary.csv` and `reference_means.json` (the means of "
+        f"the paper's `baseline_reported_K3_iso_nojam_first500.csv`; {ref['per_state']})."
+    )
+    return "\n\n".join([_commands_block(EVAL_TABLES["reference500"].commands),
+                        _md(["", "mean V", "mean T_del", "mean D_tot"], rows), note])  # fmt: skip
+
+
+def render_budget() -> str:
+    table = (DATA / "budget" / "comparison.md").read_text().strip()
+    return _commands_block([BUDGET_COMMAND]) + "\n\n" + table
+
+
+def render_transcribed(name: str) -> str:
+    d = json.loads((DATA / "transcribed" / f"{name}.json").read_text())
+    parts = [_commands_block(d["commands"])] if d.get("commands") else []
+    parts.append(_md(d["columns"], d["rows"]))
+    parts.append(f"Machine: {d['machine']}. Source: {d['source']}.")
+    return "\n\n".join(parts)
+
+
+def renderers() -> dict[str, Callable[[], str]]:
+    out: dict[str, Callable[[], str]] = {n: (lambda n=n: render_eval(n)) for n in EVAL_TABLES}
+    out.pop("reference500")
+    out.update({
+        "reference500": render_reference500,
+        "models": lambda: render_models(FIXED_SEED),
+        "models_held_out": lambda: render_models(HELD_OUT_SEED),
+        "paper_side_by_side": render_paper_side_by_side,
+        "training_cost": render_training_cost,
+        "budget": render_budget,
+    })  # fmt: skip
+    for path in sorted((DATA / "transcribed").glob("*.json")):
+        out[path.stem] = lambda n=path.stem: render_transcribed(n)
+    return out
+
+
+HEADLINE = "paper_side_by_side"
+START, END = "<!-- results:headline -->", "<!-- /results:headline -->"
+
+
+def render() -> int:
+    """Write every table; 1 if a table's result files are missing (named), else 0."""
+    GENERATED.mkdir(exist_ok=True)
+    missing = []
+    for name, make in renderers().items():
+        try:
+            table = make()
+        except FileNotFoundError as exc:
+            missing.append(f"{name}: {exc.filename}")
+            continue
+        text = "<!-- made by docs/scripts/results.py from result files: do not edit -->\n\n"
+        (GENERATED / f"{name}.md").write_text(text + table + "\n")
+        print(f"docs/generated/{name}.md")
+    readme = README.read_text()
+    if START in readme and END in readme and not any(m.startswith(HEADLINE) for m in missing):
+        head, rest = readme.split(START, 1)
+        _, tail = rest.split(END, 1)
+        README.write_text(f"{head}{START}\n{renderers()[HEADLINE]()}\n{END}{tail}")
+        print("README.md (headline table)")
+    for m in missing:
+        print(
+            f"results.py: no result files for {m} (python docs/scripts/results.py run ...)",
+            file=sys.stderr,
+        )
+    return 1 if missing else 0
+
+
+# ---------------------------------------------------------------------------- running
+def _sh(command: str) -> None:
+    argv = shlex.split(os.path.expandvars(command))
+    if argv[0] == "relay-eval":
+        argv = [sys.executable, "-m", "relay_gym.evaluation.cli", *argv[1:], "--no-progress"]
+    elif argv[0] == "python":
+        argv[0] = sys.executable
+    print("$ " + command, file=sys.stderr, flush=True)
+    subprocess.run(argv, cwd=REPO, check=True)
+
+
+def run(name: str) -> None:
+    os.environ.setdefault("RELAY_GYM_REFERENCE", str(REFERENCE))
+    if name in EVAL_TABLES:
+        t = EVAL_TABLES[name]
+        folder = REPO / t.folder
+        if folder.exists():
+            shutil.rmtree(folder)
+        for command in t.commands:
+            _sh(command)
+        collect(name)
+    elif name == "models":
+        for commands in MODELS_COMMANDS.values():
+            for command in commands:
+                _sh(command)
+        collect("models")
+    elif name == "budget":
+        out = subprocess.run(
+            shlex.split(BUDGET_COMMAND.replace("python", sys.executable, 1)),
+            cwd=REPO,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        table = "\n".join(line for line in out.splitlines() if line.startswith("|"))
+        (DATA / "budget").mkdir(parents=True, exist_ok=True)
+        (DATA / "budget" / "comparison.md").write_text(table + "\n")
+    else:
+        raise SystemExit(f"results.py: no run for {name!r}; allowed: "
+                         f"{', '.join([*EVAL_TABLES, 'models', 'budget'])}")  # fmt: skip
+
+
+def collect(name: str) -> None:
+    """Copy the result files of ``name``'s run folder(s) into docs/data/."""
+    if name == "models":
+        for seed in MODELS_COMMANDS:
+            dest = DATA / "models" / str(seed)
+            dest.mkdir(parents=True, exist_ok=True)
+            for m in read_models():
+                src = REPO / "eval" / "out" / "models" / str(seed) / Path(m["file"]).stem
+                if (src / "summary.csv").exists():
+                    shutil.copy(src / "summary.csv", dest / (Path(m["file"]).stem + ".csv"))
+        return
+    t = EVAL_TABLES[name]
+    dest = DATA / name
+    dest.mkdir(parents=True, exist_ok=True)
+    for f in ("summary.csv", "run.json", *t.extra):
+        shutil.copy(REPO / t.folder / f, dest / f)
+    if name == "reference500":
+        _reference_means(dest)
+
+
+def _reference_means(dest: Path) -> None:
+    """The means of the paper's reported baseline on its 500 states, and how ours compare."""
+    with open(REFERENCE / "baseline_reported_K3_iso_nojam_first500.csv", newline="") as fh:
+        ref = {int(r["idx"]): r for r in csv.DictReader(fh)}
+    with open(REPO / EVAL_TABLES["reference500"].folder / "results.csv", newline="") as fh:
+        ours = {int(r["idx"]): r for r in csv.DictReader(fh) if r["policy"] == "baseline"}
+    common = sorted(set(ref) & set(ours))
+    higher = sum(float(ours[i]["V"]) > float(ref[i]["value"]) for i in common)
+    shorter = sum(float(ours[i]["T_del"]) < float(ref[i]["delivery_time"]) for i in common)
+    longer = sum(float(ours[i]["T_del"]) > float(ref[i]["delivery_time"]) for i in common)
+    means = {
+        "V": sum(float(ref[i]["value"]) for i in common) / len(common),
+        "T_del": sum(float(ref[i]["delivery_time"]) for i in common) / len(common),
+        "D_tot": sum(float(ref[i]["agent_sum_distance"]) for i in common) / len(common),
+        "per_state": (f"state by state, our V is higher in {higher} of {len(common)} states; "
+                      f"our T_del is shorter in {shorter} and longer in {longer}"),
+    }  # fmt: skip
+    (dest / "reference_means.json").write_text(json.dumps(means, indent=1) + "\n")
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0] not in ("render", "run", "list", "collect"):
+        print(__doc__)
+        return 2
+    if argv[0] == "render":
+        return render()
+    if argv[0] == "list":
+        for name in renderers():
+            print(name)
+    elif argv[0] in ("run", "collect"):
+        for name in argv[1:]:
+            (run if argv[0] == "run" else collect)(name)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

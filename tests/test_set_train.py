@@ -58,3 +58,26 @@ def test_bad_settings_exit_2(tmp_path) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["--agents", "3", "--steps", "10", "--out", str(tmp_path / "x"), "--set", "nope=1"])
     assert exc.value.code == 2
+
+
+def test_relay_train_adapter(tmp_path) -> None:
+    from types import SimpleNamespace
+
+    from relay_gym.training.set_train import check, settings_from_run, train
+    from relay_gym.training.settings import RunSettings
+
+    hp = {"stage_agents": [2, 1], "stage_steps": 16, "n_steps": 4, "minibatches": 2,
+          "epochs": 1, "hidden": 8, "embed": 8, "eval_states": 4}  # fmt: skip
+    rs = RunSettings.from_dict({"algo": "set-ppo", "agents": 2, "steps": 32, "n_games": 4,
+                                "seed": 3, "hyperparams": hp})  # fmt: skip
+    s = settings_from_run(rs)
+    assert (s.agents, s.steps, s.n_games, s.seed, s.stage_steps) == ([2, 1], 32, 4, 3, 16)
+    with pytest.raises(ValueError, match="unknown keys"):
+        check(rs.replace(hyperparams={"nope": 1}))
+    with pytest.raises(ValueError, match="discrete"):
+        check(rs.replace(action_type="continuous"))
+    run = SimpleNamespace(path=tmp_path / "r")
+    assert train(rs, run, SimpleNamespace(resume=False)) == 0
+    meta = json.loads((tmp_path / "r" / "final_model.set.meta.json").read_text())
+    assert meta["frames_per_k"] == {"1": 16, "2": 16}
+    assert (tmp_path / "r" / "set_config.yaml").exists()

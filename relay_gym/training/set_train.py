@@ -218,22 +218,23 @@ class SetTrainer:
                   "time": time.time()}  # fmt: skip
         (self.out / "status.json").write_text(json.dumps(status, indent=2) + "\n")
 
-    def prepare(self, resume: bool, command: str) -> None:
+    def prepare(self, resume: bool, command: str, config_name: str = "config.yaml") -> None:
         """Create the run folder (refusing a used one without ``resume``), or reload the newest
-        checkpoint with ``resume``."""
+        checkpoint with ``resume``. The settings go to ``config_name`` (relay-train writes its
+        own ``config.yaml``, so its adapter :func:`train` names another file)."""
         ckpts = self._checkpoints()
         if resume:
             if not ckpts:
                 raise ValueError(f"--resume: no checkpoint in {str(self.out / 'checkpoints')!r}")
             self._load(ckpts[-1][1])
             return
-        if (self.out / "config.yaml").exists():
+        if (self.out / config_name).exists() or ckpts:
             raise ValueError(f"--out: {str(self.out)!r} holds a run; use --resume or a new folder")
         (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
         config = {"settings": dataclasses.asdict(self.s), "command": command,
                   "versions": {"torch": str(torch.__version__),
                                "numpy": str(np.__version__)}}  # fmt: skip
-        (self.out / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+        (self.out / config_name).write_text(yaml.safe_dump(config, sort_keys=False))
 
     def _checkpoints(self) -> list[tuple[int, Path]]:
         folder = self.out / "checkpoints"
@@ -455,6 +456,56 @@ class SetTrainer:
             for sig, handler in old.items():
                 signal.signal(sig, handler)
         return 0 if state == "finished" else INTERRUPTED
+
+
+# ------------------------------------------------------------------------------ relay-train
+#: ``hyperparams`` keys of a relay-train run that the adapter passes to SetTrainSettings.
+ADAPTER_KEYS = ("stage_agents", "stage_steps", "n_steps", "epochs", "minibatches", "lr",
+                "gae_lambda", "clip", "ent_coef", "vf_coef", "max_grad_norm", "hidden", "embed",
+                "eval_states", "eval_agents")  # fmt: skip
+
+
+def settings_from_run(settings: Any) -> SetTrainSettings:
+    """SetTrainSettings of a relay-train ``RunSettings`` (relay_gym.training.settings): its
+    scenario, steps, seed, n_games, horizon_factor, aids and eval seed; the stage K from
+    ``hyperparams.stage_agents`` (default: ``[agents]``) and the PPO settings from the other
+    :data:`ADAPTER_KEYS` of ``hyperparams``. ``ValueError`` for an unknown key, continuous
+    actions or a bad value."""
+    hp = dict(settings.hyperparams)
+    unknown = sorted(set(hp) - set(ADAPTER_KEYS))
+    if unknown:
+        raise ValueError(f"hyperparams: unknown keys {unknown}; allowed: {', '.join(ADAPTER_KEYS)}")
+    if settings.action_type != "discrete":
+        raise ValueError("--action-type: the set trainer has discrete actions only")
+    stage_agents = hp.pop("stage_agents", None)
+    s = SetTrainSettings(
+        scenario=settings.scenario,
+        agents=[int(k) for k in stage_agents] if stage_agents else [int(settings.agents)],
+        steps=int(settings.steps),
+        seed=int(settings.seed),
+        n_games=int(settings.n_games),
+        horizon_factor=float(settings.horizon_factor),
+        aids=settings.aids.as_dict(),
+        heldout_seed=int(getattr(settings.eval, "seed", HELDOUT_SEED)),
+    )
+    for key, value in hp.items():
+        setattr(s, key, value)
+    s.check()
+    return s
+
+
+def check(settings: Any) -> None:
+    """relay-train's framework check (``ValueError`` before the run folder is touched)."""
+    settings_from_run(settings)
+
+
+def train(settings: Any, run: Any, options: Any) -> int:
+    """relay-train's trainer: the set run of ``settings`` in ``run`` (a RunFolder: its
+    ``path``), resuming with ``options.resume``; the settings of the set trainer go to
+    ``set_config.yaml`` beside relay-train's ``config.yaml``. Returns the exit status."""
+    trainer = SetTrainer(settings_from_run(settings), run.path)
+    trainer.prepare(bool(options.resume), "relay-train", config_name="set_config.yaml")
+    return trainer.run()
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     """relay-train's argument parser."""
     p = argparse.ArgumentParser(
         prog="relay-train",
-        description="Train a policy for the relay game (SPEC.md) into a run folder: config.yaml, "
+        description="Train a policy for the relay game into a run folder: config.yaml, "
         "TensorBoard logs (tb/), checkpoints/, best and final models, status.json. Steps are "
         "game steps (one step of one game, all K drones), whatever the view. Exit status: 0 "
         "finished, 1 failed while training, 2 refused (nothing written), 130 interrupted.",

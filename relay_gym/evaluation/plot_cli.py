@@ -247,7 +247,7 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         return plot_scaling(read_many(args.results), args.out, args.policy, args.scenario,
                             args.labels, trained)  # fmt: skip
     if args.figure == "learning-curve":
-        from relay_gym.training.curves import plot_learning_curves
+        from relay_gym.evaluation.learning_curves import plot_learning_curves
 
         return plot_learning_curves(args.runs, args.out, args.labels)
     if args.figure == "trajectories":

@@ -157,9 +157,10 @@ def plan_new(args: TrainArgs, run: RunFolder) -> Plan:
     trainer_of(settings.algo)  # the framework imports
     run.check_writable()
     replace = run.check_new()
-    fw = framework_of(settings.algo).name
-    return Plan(settings, run.new_config(settings, sources, args.argv, fw), resume=False,
-                replace=replace)  # fmt: skip
+    fw = framework_of(settings.algo)
+    config = run.new_config(settings, sources, args.argv, fw.name)
+    config["tb_steps_per_game_step"] = fw.logged_steps_per_game_step(settings)
+    return Plan(settings, config, resume=False, replace=replace)
 
 
 def _show(value: Any) -> str:

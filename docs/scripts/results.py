@@ -7,7 +7,7 @@
 ``render`` reads only files: the ``summary.csv`` and ``run.json`` that ``relay-eval`` wrote
 (copied into ``docs/data/<name>/``), ``models/models.csv`` with the models' summaries
 (``docs/data/models/<seed>/<model>.csv``), and the benchmark records under
-``docs/data/transcribed/`` (each with its command, machine, commit and date). It writes one
+``docs/data/transcribed/`` (each with its command, machine and load, commit and date). It writes one
 Markdown snippet per table into ``docs/generated/`` (the pages include them) and the README's
 headline table between its ``<!-- results:headline -->`` markers. The commands printed above each
 table are the ones of this file's registry, which ``run`` executes (``relay-eval`` with
@@ -280,7 +280,8 @@ def render_transcribed(name: str) -> str:
     d = json.loads((DATA / "transcribed" / f"{name}.json").read_text())
     parts = [_commands_block(d["commands"])] if d.get("commands") else []
     parts.append(_md(d["columns"], d["rows"]))
-    parts.append(f"Machine: {d['machine']}. Source: {d['source']}.")
+    note = f" ({d['note']})" if d.get("note") else ""
+    parts.append(f"Machine: {d['machine']}{note}. Source: {d['source']}.")
     return "\n\n".join(parts)
 
 

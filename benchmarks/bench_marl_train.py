@@ -35,7 +35,8 @@ from torchrl.data import Composite
 
 from relay_gym.training import marl
 from relay_gym.training.benchmarl_task import RelayTaskClass, task_game
-from relay_gym.training.settings import COMMON_DEFAULTS, deep_merge
+from relay_gym.training.loader import resolve_settings
+from relay_gym.training.settings import TrainArgs
 
 
 class Stamps(Callback):
@@ -106,19 +107,18 @@ class PettingZooRouteTask(RelayTaskClass):
 
 def measure(algo: str, K: int, iters: int, pettingzoo: bool) -> dict[str, float]:
     """Frames/s of ``iters`` timed iterations (after one warm-up) of ``algo`` at K drones."""
-    settings = deep_merge(COMMON_DEFAULTS, copy.deepcopy(marl.MARL_DEFAULTS[algo]))
-    batch = int(settings["hyperparams"]["frames_per_batch"])
-    settings.update(algo=algo, scenario="iso", agents=K, steps=batch * (iters + 1), seed=0)
-    settings["checkpoint_every"] = 10**12
+    defaults = resolve_settings(TrainArgs(algo=algo, agents=K))
+    batch = marl.frames_per_batch(defaults)
+    settings = defaults.replace(steps=batch * (iters + 1), checkpoint_every=10**12)
     task = marl.make_task(settings)
     if pettingzoo:
         task = PettingZooRouteTask(task.name, task.config)
-    algo_cfg = marl._algorithm_config(algo, dict(settings["hyperparams"].get("algorithm", {})))
+    algo_cfg = marl._algorithm_config(algo, settings.hyperparams.get("algorithm") or {})
     with tempfile.TemporaryDirectory() as tmp:
-        exp_cfg = marl.experiment_config(settings, Path(tmp), algo_cfg.on_policy())
+        exp_cfg = marl.experiment_config(settings, Path(tmp))
         exp_cfg.checkpoint_at_end = False
         exp_cfg.save_folder = tmp
-        model_cfg = marl._model_config(dict(settings["hyperparams"].get("model", {})))
+        model_cfg = marl._model_config(settings.hyperparams.get("model") or {})
         stamps = Stamps()
         exp = Experiment(task=task, algorithm_config=algo_cfg, model_config=model_cfg,
                          critic_model_config=copy.deepcopy(model_cfg), seed=0, config=exp_cfg,
@@ -151,7 +151,7 @@ def main() -> None:
     if args.pettingzoo:
         for K in args.pettingzoo_agents:
             rows.append(("pettingzoo", "mappo", K, measure("mappo", K, 1, pettingzoo=True)))
-    games = {algo: marl.MARL_DEFAULTS[algo]["n_games"] for algo in args.algos}
+    games = {algo: resolve_settings(TrainArgs(algo=algo)).n_games for algo in args.algos}
     print(f"torch threads: {args.threads}; frames per iteration: 6,000; games: {games}; "
           f"timed iterations: {args.iters} (PettingZoo: 1) after one warm-up")  # fmt: skip
     print()

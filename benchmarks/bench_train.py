@@ -4,7 +4,7 @@ agent-steps/s.
 Usage: ``python benchmarks/bench_train.py [--agents 3 5 9] [--ppo-steps N] [--sac-steps N]``.
 For PPO (discrete actions) and SAC (continuous) on the slot view (one slot per drone, one
 shared policy) and the game view (one centralized policy), K in {3, 5, 9}, it builds the env and
-model exactly as ``relay-train`` does with its defaults (``relay_gym.training.settings.DEFAULTS``,
+model exactly as ``relay-train`` does with its defaults (``relay_gym/training/conf/defaults.yaml``,
 no aids, no evaluation, no checkpoints) and times ``model.learn`` over a fixed number of game
 steps (PPO: whole updates; SAC: after ``learning_starts``, one gradient step per env step). A
 game step is one game advancing one step (all K drones); an agent-step is one drone advancing
@@ -18,9 +18,10 @@ import tempfile
 import time
 
 from relay_gym.training.envs import training_vec_env
+from relay_gym.training.loader import resolve_settings
 from relay_gym.training.run import RunFolder
 from relay_gym.training.sb3_train import build_model, training_config
-from relay_gym.training.settings import TrainArgs, resolve_settings
+from relay_gym.training.settings import TrainArgs
 
 
 def bench(algo: str, view: str, K: int, steps: int) -> tuple[float, dict]:
@@ -30,13 +31,13 @@ def bench(algo: str, view: str, K: int, steps: int) -> tuple[float, dict]:
     torch.set_num_threads(1)
     settings = resolve_settings(TrainArgs(algo=algo, agents=K, steps=steps, view=view))
     config = training_config(settings)
-    env = training_vec_env(view, settings["n_games"], config,
-                           action_type=settings["action_type"], seed=0)  # fmt: skip
+    env = training_vec_env(view, settings.n_games, config, action_type=settings.action_type,
+                           seed=0)  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         run = RunFolder(tmp)
         model = build_model(settings, env, run)  # SB3's TensorBoard logger on, as in a run
         spg = K if view == "slot" else 1
-        warm = settings["hyperparams"].get("learning_starts", 0)
+        warm = settings.hyperparams.get("learning_starts", 0)
         if warm:
             model.learn(warm + env.num_envs)  # fill the buffer to learning_starts first
         start_steps = model.num_timesteps
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> None:
         for view in ("slot", "game"):
             for K in args.agents:
                 rate, s = bench(algo, view, K, steps)
-                print(f"{algo:<6}{view:<6}{K:>3}{s['n_games']:>7}{rate:>14,.0f}{rate * K:>15,.0f}",
+                print(f"{algo:<6}{view:<6}{K:>3}{s.n_games:>7}{rate:>14,.0f}{rate * K:>15,.0f}",
                       flush=True)  # fmt: skip
 
 

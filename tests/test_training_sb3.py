@@ -184,8 +184,10 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
         (["--algo", "ppo", "--hyperparams", "missing.yaml"], "does not exist"),
         (["--algo", "ppo", "--resume"], "holds no run"),
         (["--algo", "ppo", "--set", "aids.bonus.share=2"], "share"),
-        (["--algo", "ppo", "--view", "game", "--set", "warm_start={n_states: 5}"],
-         "warm_start: only on the slot view"),
+        (
+            ["--algo", "ppo", "--view", "game", "--set", "warm_start={n_states: 5}"],
+            "warm_start: only on the slot view",
+        ),
     ],
 )
 def test_bad_arguments_get_clear_errors_and_leave_no_folder(tmp_path, capsys, args, message):

@@ -25,7 +25,10 @@ def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys)
             "warm_start={n_states: 5, epochs: 2}"]  # fmt: skip
     assert train_main(args) == 0
     settings = yaml.safe_load((run / "config.yaml").read_text())["settings"]
-    assert settings["warm_start"] == {"n_states": 5, "epochs": 2}
+    # the given fields, the rest at their documented defaults (settings.WarmStartSettings)
+    assert settings["warm_start"] == {"expert": "baseline", "n_states": 5, "epochs": 2,
+                                      "batch_size": 4096, "learning_rate": 0.001,
+                                      "log_std": -1.0}  # fmt: skip
     # the demonstrations are the baseline's 5 training episodes (C_time = 1) of seed 3 + offset:
     # one row per drone and step, K * sum of T_del
     cfg = RelayConfig(n_agents=2, horizon_factor=1.0)

@@ -8,26 +8,30 @@ Modules:
   applies both to an engine. They never change V or the per-episode metrics.
 * :mod:`relay_gym.training.envs`: the SB3 training VecEnvs (slot and game view) over an
   ``AidedEngine``, with ``info["is_success"]`` and the true game's metrics in the episode records.
-* :mod:`relay_gym.training.run`: run folders (``config.yaml``, checkpoints, resume, refusal to
-  overwrite a finished run, SIGINT/SIGTERM checkpoint), reusable by every framework.
-* :mod:`relay_gym.training.settings`: :class:`~relay_gym.training.settings.TrainArgs` (the
-  command line) and the run's settings (per-algorithm defaults, ``--hyperparams`` YAML, ``--set``).
+* :mod:`relay_gym.training.run`: run folders (``config.yaml``, one writer by lock, atomic
+  checkpoints, what a folder allows, TensorBoard purge, SIGINT/SIGTERM), for every framework;
+  :mod:`relay_gym.training.monitor`: status, best V, cadences, aid scalars and exit codes, which
+  both trainers share.
+* :mod:`relay_gym.training.settings`: :class:`~relay_gym.training.settings.RunSettings`, the
+  frozen, typed run, and its layers; :mod:`relay_gym.training.loader`: the one loader (defaults
+  table, ``--hyperparams`` YAML, options, ``--set``).
+* :mod:`relay_gym.training.frameworks`: the registry of frameworks (algorithms, checks,
+  trainers) and the per-(algorithm, scenario, K) defaults table ``conf/defaults.yaml``.
 * :mod:`relay_gym.training.heldout`: the periodic evaluation on held-out states through the
   harness's rollout, paired with the baseline (any framework passes a BatchPolicy).
 * :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3);
   :mod:`relay_gym.training.policies`: the ``--critic global`` actor-critic policy.
-* :mod:`relay_gym.training.curves`: learning curves from run folders' TensorBoard logs
-  (``relay-eval plot learning-curve``).
+* :mod:`relay_gym.training.curves`: re-exports :mod:`relay_gym.evaluation.learning_curves`
+  (learning curves from run folders' TensorBoard logs, ``relay-eval plot learning-curve``).
 * :mod:`relay_gym.training.zoo_hyperparams`: rl-zoo3's ``--conf-file`` module for the relay IDs.
 * :mod:`relay_gym.training.benchmarl_task`: the relay game as a BenchMARL task (four scenarios,
   any K, YAML configs in ``conf/task/relay``) over
   :class:`relay_gym.envs.torchrl_env.RelayTorchEnv`;
   :mod:`relay_gym.training.benchmarl_hydra`: its Hydra route.
 * :mod:`relay_gym.training.marl`: training with BenchMARL (MAPPO, MADDPG, IPPO, MASAC) for
-  ``relay-train``, defaults in ``conf/marl``; actors exported for the harness
-  (:mod:`relay_gym.evaluation.torch_models`).
-* :mod:`relay_gym.training.cli`: the ``relay-train`` console script; the algorithm picks the
-  framework through the ``TRAINERS`` dispatch table (algorithm name -> training function).
+  ``relay-train``; actors exported for the harness (:mod:`relay_gym.evaluation.torch_models`).
+* :mod:`relay_gym.training.cli`: the ``relay-train`` console script: settings, checks, the
+  folder's lock and config.yaml, then the framework's trainer (docs/training.md).
 
 Steps are counted in *game steps* (one step of one game, all K drones; BenchMARL's frames)
 whatever the view, so runs of different views and frameworks compare.

@@ -63,12 +63,20 @@ class RunMonitor:
     def aid_scalars(self, game_steps: int | None = None) -> dict[str, float]:
         """``train/shaping_on`` (1 while the exchange bonus is paid) and
         ``train/curriculum_progress`` (fraction of the curriculum's widening done; 1 when it
-        is off or over) at ``game_steps``."""
+        is off or over) at ``game_steps``; an aid counted in episodes per game is left out."""
         p = self.progress(game_steps)
         bonus, cur = self.settings.aids.bonus, self.settings.aids.curriculum
-        cur_p = 1.0 if cur is None or cur.share == 0 else min(p / cur.share, 1.0)
-        return {"train/shaping_on": float(bonus is not None and bonus.active(p)),
-                "train/curriculum_progress": cur_p}  # fmt: skip
+        out = {}
+        # an aid whose window is counted in episodes per game (share None) has no single
+        # value for the run: left out
+        if bonus is None or getattr(bonus, "share", 0) is not None:
+            out["train/shaping_on"] = float(bonus is not None and bonus.active(p))
+        share = None if cur is None else getattr(cur, "share", 0)
+        if cur is None or share == 0:
+            out["train/curriculum_progress"] = 1.0
+        elif share is not None:
+            out["train/curriculum_progress"] = min(p / share, 1.0)
+        return out
 
     # ---------------------------------------------------------------- cadences
     def advance(self, game_steps: int) -> None:

@@ -156,8 +156,15 @@ def test_aided_engine_curriculum_keeps_r_and_bad_values_are_refused():
     with pytest.raises(ValueError, match="unknown keys"):
         TrainingAids.from_dict({"bonsu": True})
     assert TrainingAids.from_dict({"bonus": True, "curriculum": {"share": 0.2}}).as_dict() == {
-        "bonus": {"receive": 0.25, "passed": 0.25, "deliver": 1.0, "share": 1 / 3},
-        "curriculum": {"share": 0.2, "start": 0.5, "end": 2.0},
+        "bonus": {
+            "receive": 0.25,
+            "passed": 0.25,
+            "deliver": 1.0,
+            "share": 1 / 3,
+            "episodes": None,
+            "credit": "team",
+        },
+        "curriculum": {"share": 0.2, "episodes": None, "start": 0.5, "end": 2.0},
     }
 
 
@@ -184,3 +191,93 @@ def test_training_vec_env_pays_bonus_in_reward_but_records_the_true_game():
     assert infos[0]["episode_metrics"]["V"] == pytest.approx(GAMMA**4 * budget)
     assert infos[0]["episode"]["V"] == pytest.approx(GAMMA**4 * budget)
     assert infos[0]["episode"]["r"] == pytest.approx(sum(expected), rel=1e-6)
+
+
+# ---------------------------------------------------------------------------- credit and windows
+def test_drone_credit_pays_each_drone_the_game_reward_plus_its_own_bonus():
+    # the chain game of test_chain_bonus_by_hand: bonuses [.25, 0, 0], [.25, .25, 0],
+    # [0, .25, .25], [0, 0, 1]; the game reward is 0, 0, 0, gamma * budget(3; 3) (no cost)
+    gb = GAMMA * table_budget_by_hand(3.0, *BUDGET_TABLE[3])
+    aids = TrainingAids(bonus=ExchangeBonus(credit="drone"))
+    engine = _chain_engine(AidedEngine, aids=aids)
+    results = [engine.step(_stay()) for _ in range(4)]
+    per_drone = np.array([r.drone_reward[0] for r in results])
+    np.testing.assert_allclose(
+        per_drone,
+        [[0.25, 0, 0], [0.25, 0.25, 0], [0, 0.25, 0.25], [gb, gb, 1.0 + gb]],
+        atol=1e-12,
+    )
+    # the team reward (a centralized learner's) is still the game reward plus all bonuses
+    assert [float(r.reward[0]) for r in results] == pytest.approx([0.25, 0.5, 0.5, 1.0 + gb])
+    # team credit (the default) leaves drone_reward unset: every drone gets the team reward
+    team = _chain_engine(AidedEngine, aids=TrainingAids(bonus=ExchangeBonus()))
+    r = team.step(_stay())
+    assert r.drone_reward is None
+    np.testing.assert_allclose(r.rewards_per_drone(3), [[0.25, 0.25, 0.25]])
+
+
+def test_bonus_counted_in_episodes_is_paid_in_each_games_first_episodes_only():
+    # episodes=2: the game's episodes 0 and 1 are paid (first step +0.25), episode 2 is not,
+    # whatever the run's progress
+    aids = TrainingAids(bonus=ExchangeBonus(share=None, episodes=2))
+    engine = _chain_engine(AidedEngine, aids=aids)
+    engine.progress = 0.99
+    state = initial_state_from_dict(CONFIG, {"R": 3.0, "agent_pos": [[0.5, 0.0], [1.4, 0.0],
+                                                                     [2.3, 0.0]]})  # fmt: skip
+    first_step = []
+    for episode in range(3):
+        if episode:
+            engine.reset(state)
+        assert engine.episode_number[0] == episode
+        first_step.append(float(engine.step(_stay()).reward[0]))
+        assert engine.aid_shares()["shaping_on"] == (1.0 if episode < 2 else 0.0)
+    assert first_step == pytest.approx([0.25, 0.25, 0.0])
+
+
+def test_curriculum_counted_in_episodes_widens_per_game():
+    # start 0.5 rho, end 2 rho over 4 episodes: episode e has width 0.5 + 1.5 e / 4
+    cur = Curriculum(share=None, episodes=4, start=0.5, end=2.0)
+    np.testing.assert_allclose(cur.game_widths(0.0, np.array([0, 2, 3, 4, 9])),
+                               [0.5, 1.25, 1.625, np.inf, np.inf])  # fmt: skip
+    # by progress (the default window): one width for every game, inf once over
+    by_share = Curriculum(share=0.5)
+    np.testing.assert_allclose(by_share.game_widths(0.25, np.zeros(2)), [1.25, 1.25])
+    assert np.isinf(by_share.game_widths(0.5, np.zeros(1))).all()
+    # an aided engine keeps the first episode's drones in the band |y| <= 0.25 rho = 0.15 R
+    cfg = RelayConfig(n_agents=4)
+    engine = AidedEngine(cfg, 200, TrainingAids(curriculum=cur), seed=3)
+    states = sample_initial_states(cfg, 200, np.random.default_rng(8))
+    engine.reset(states)
+    assert (np.abs(engine.pos[..., 1]) <= 0.15 * engine.R[:, None] + 1e-12).all()
+    for _ in range(4):  # episodes 1..4: from episode 4 on the plain states are kept as given
+        engine.reset(states)
+    np.testing.assert_array_equal(engine.pos, states.agent_pos)
+
+
+@pytest.mark.parametrize(
+    "cls, kwargs, match",
+    [
+        (ExchangeBonus, {"share": 0.3, "episodes": 10}, "not both"),
+        (ExchangeBonus, {"share": None}, "episodes is needed"),
+        (ExchangeBonus, {"share": None, "episodes": 0}, "episodes"),
+        (ExchangeBonus, {"credit": "each"}, "credit"),
+        (Curriculum, {"share": None, "episodes": 2.5}, "episodes"),
+    ],
+)
+def test_bad_windows_and_credit_are_refused(cls, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        cls(**kwargs)
+    with pytest.raises(ValueError, match=match):  # and from a settings mapping
+        TrainingAids.from_dict({"bonus" if cls is ExchangeBonus else "curriculum": kwargs})
+
+
+def test_slot_vec_env_gives_each_slot_its_drones_reward_under_drone_credit():
+    from relay_gym.training.envs import training_vec_env
+
+    aids = TrainingAids(bonus=ExchangeBonus(credit="drone"))
+    venv = training_vec_env("slot", 1, CONFIG, action_type="continuous", aids=aids, seed=0)
+    venv.reset()
+    state = {"R": 3.0, "agent_pos": [[0.5, 0.0], [1.4, 0.0], [2.3, 0.0]]}
+    venv.engine.reset(initial_state_from_dict(CONFIG, state))
+    _, rewards, _, _ = venv.step(np.zeros((3, 2), dtype=np.float32))
+    np.testing.assert_allclose(rewards, [0.25, 0.0, 0.0])  # d0 received from the sender base

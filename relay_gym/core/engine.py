@@ -56,6 +56,16 @@ class StepResult:
     cost: np.ndarray  # cost_t (clipped actions)
     terminated: np.ndarray  # bool: delivered at this step
     truncated: np.ndarray  # bool: reached T_max at this step without delivery
+    drone_reward: np.ndarray | None = None
+    """(n, K) per-drone training rewards where a training layer pays each drone its own (the
+    exchange bonus with ``credit="drone"``, ``relay_gym.training.aids``); None: every drone's
+    reward is ``reward``. The engine itself never sets it."""
+
+    def rewards_per_drone(self, n_agents: int) -> np.ndarray:
+        """(n, K): ``drone_reward`` if set, else the team ``reward`` for every drone."""
+        if self.drone_reward is not None:
+            return self.drone_reward
+        return np.repeat(self.reward[:, None], n_agents, axis=1)
 
 
 class RelayEngine:

@@ -12,8 +12,10 @@ over one :class:`relay_gym.core.engine.RelayEngine` of ``n_games`` games:
       obs[:, agent_obs_size:]   the global state of its game    (centralized-critic input)
 
   It acts for its drone (``Box(-1, 1, (2 or 3,))`` or ``Discrete(9 or 27)``) and gets the team
-  reward. SB3's ``ep_rew_mean`` / ``ep_len_mean`` are team returns and lengths: the episode record
-  ``info["episode"]`` is given once per game, in slot ``g * K`` only.
+  reward (or, under a training layer that pays each drone its own bonus, the drone's reward:
+  ``StepResult.drone_reward``). SB3's ``ep_rew_mean`` / ``ep_len_mean`` are team returns and
+  lengths: the episode record ``info["episode"]`` is given once per game, in slot ``g * K``
+  only.
 * :func:`game_vec_env` / :class:`RelayGameVecEnv`: the centralized game batched, one slot per
   game, observation the global state and the joint action (``Box(-1, 1, (K, 2 or 3))`` or
   ``MultiDiscrete([9 or 27] * K)``), as the centralized Gymnasium env, for comparison runs.
@@ -163,7 +165,10 @@ class _RelayBatchVecEnv(VecEnv):
         obs = self._observe()  # (n_games, spg, obs_dim)
         ended = result.terminated | result.truncated  # (n_games,)
         spg = self._spg
-        rewards = np.repeat(result.reward.astype(np.float32), spg)
+        if spg == 1:  # one slot per game: the team reward
+            rewards = result.reward.astype(np.float32)
+        else:  # one slot per drone: its own reward (the team's unless a training layer pays)
+            rewards = result.rewards_per_drone(spg).astype(np.float32).reshape(-1)
         dones = np.repeat(ended, spg)
         if any(self._blank_infos):  # someone wrote into a blank info: start clean ones
             self._blank_infos = [{} for _ in range(self.num_envs)]

@@ -14,6 +14,7 @@ Keys, shapes and dtypes::
     ("agents", "action")        (n, K) int64        discrete: index 0..8 (0..26 directional)
                                 (n, K, 2 or 3)      continuous: a in [-1, 1], float32
     ("agents", "reward")        (n, K, 1) float32   the team reward, the same for every drone
+                                                    (each drone's own under a per-drone bonus)
     "done", "terminated",       (n, 1) bool         delivered (terminated) or T_max reached
     "truncated"                                     without delivery (truncated)
     ("episode", name)           (n,) float32        success, V, T_del, D_tot, budget of the
@@ -23,9 +24,9 @@ Keys, shapes and dtypes::
 r_t = -cost_t + gamma budget(R; K) [delivered at this step] (SPEC.md), the team reward, given to
 every drone. ``engine_factory`` builds another engine of the same interface: the training code
 passes the SB3 path's :class:`relay_gym.training.aids.AidedEngine` (the training aids: the
-exchange bonus of all drones added to the team reward while ``progress`` is below its share, the
-curriculum moving new states' drones into its band); the episode fields always hold the true
-game's values.
+exchange bonus of all drones added to the team reward while it is paid, or with
+``credit="drone"`` each drone's own bonus added to its reward; the curriculum moving new states'
+drones into its band); the episode fields always hold the true game's values.
 
 ## Episode metrics
 ``("episode", name)`` is the engine's ``episode_metrics()`` at every step: at a step whose
@@ -244,7 +245,7 @@ class RelayTorchEnv(EnvBase):
         engine = self.engine
         result = engine.step(dp, dphi, rng=self._noise_rng)  # team reward (+ bonus if aided)
         K = self.n_agents
-        rewards = np.repeat(result.reward.astype(np.float32)[:, None, None], K, axis=1)
+        rewards = result.rewards_per_drone(K).astype(np.float32)[:, :, None]  # (n, K, 1)
         out = self._observe()
         out[GROUP]["reward"] = torch.from_numpy(rewards)
         terminated = torch.from_numpy(result.terminated[:, None].copy())

@@ -45,6 +45,16 @@ While ``progress < share`` (default 1/3 of training) each step pays, per drone:
 
 From ``progress >= share`` on, every bonus is 0 and the training reward is the game's reward.
 
+*Windows in episodes.* With ``episodes=N`` (and ``share=None``) the bonus is paid instead in the
+first N episodes of each game of the training engine (each environment instance, as the paper's
+runs counted it), whatever the run's progress: game g pays while fewer than N of its episodes
+have started before the current one.
+
+*Credit.* ``credit="team"`` (default) sums the step's bonuses of all drones into the team reward,
+which every drone receives; ``credit="drone"`` pays each drone the team's game reward plus its own
+bonus (``StepResult.drone_reward``, (n, K); the team reward of a centralized learner is still
+the game reward plus all bonuses). SPEC.md allows either; the run's configuration names which.
+
 *Who passed.* The engine only says that a link from the sender base or from some holder
 H_t (holders before the step) reaches the drone; several may. The bonus credits exactly one
 transmitter per receiving drone (and per delivery): among the candidates whose link succeeds at
@@ -65,6 +75,10 @@ until it lies in the band (rejection sampling, so the law is the disc's law cond
 band). R, the antenna orientations and the jammer are drawn as in
 :func:`relay_gym.core.initial_states.sample_initial_states`. From ``progress >= share`` on, the
 states are the plain distribution (``sample_initial_states``).
+
+With ``episodes=N`` (and ``share=None``) the widening is counted in each game's episodes instead
+of the run's progress: the i-th episode (0-based) of a game starts on the band of width
+h(i / N), and from its N-th episode on that game draws plain states.
 """
 
 from __future__ import annotations
@@ -92,9 +106,36 @@ def check_progress(progress: float) -> float:
     return p
 
 
-def _check_share(name: str, share: float) -> None:
+def _check_share(name: str, share: float | None) -> None:
+    if share is None:
+        return
     if not isinstance(share, (int, float)) or isinstance(share, bool) or not 0.0 <= share <= 1.0:
         raise ValueError(f"{name}.share: got {share!r}; allowed: a number in [0, 1]")
+
+
+def _check_window(name: str, share: float | None, episodes: int | None) -> None:
+    """One window: ``share`` (progress) or ``episodes`` (per game), never both nor neither."""
+    _check_share(name, share)
+    if episodes is not None:
+        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+            raise ValueError(f"{name}.episodes: got {episodes!r}; allowed: an integer >= 1")
+        if share is not None:
+            raise ValueError(
+                f"{name}: give share (a share of training) or episodes (per game), not both; "
+                f"set share: null to count the window in episodes"
+            )
+    elif share is None:
+        raise ValueError(f"{name}: share is null, so episodes is needed (an integer >= 1)")
+
+
+def _episode_window(
+    share: float | None, episodes: int | None, progress: float, episode_number: np.ndarray
+) -> np.ndarray:
+    """(m,) bool: whether an aid acts in games whose current episode is ``episode_number``
+    (0-based) at training progress ``progress``."""
+    if episodes is None:
+        return np.full(np.shape(episode_number), check_progress(progress) < share)
+    return np.asarray(episode_number) < episodes
 
 
 def link_table(engine: RelayEngine) -> tuple[np.ndarray, np.ndarray]:
@@ -121,8 +162,12 @@ class ExchangeBonus:
     """Paid to the drone that passed it (the largest-SINR holder; none if the sender base)."""
     deliver: float = 1.0
     """Paid to the drone that delivers the message to the receiver base."""
-    share: float = 1.0 / 3.0
-    """The bonus is paid while progress < share, then never."""
+    share: float | None = 1.0 / 3.0
+    """The bonus is paid while progress < share, then never (None: counted in ``episodes``)."""
+    episodes: int | None = None
+    """With ``share=None``: paid in the first ``episodes`` episodes of each game."""
+    credit: str = "team"
+    """"team": bonuses summed into the team reward; "drone": each drone its own bonus."""
 
     def __post_init__(self) -> None:
         for name in ("receive", "passed", "deliver"):
@@ -131,11 +176,21 @@ class ExchangeBonus:
                 raise ValueError(f"ExchangeBonus.{name}: got {value!r}; allowed: a number")
             if not np.isfinite(value):
                 raise ValueError(f"ExchangeBonus.{name}: got {value!r}; must be finite")
-        _check_share("ExchangeBonus", self.share)
+        _check_window("ExchangeBonus", self.share, self.episodes)
+        if self.credit not in ("team", "drone"):
+            raise ValueError(f"ExchangeBonus.credit: got {self.credit!r}; allowed: team, drone")
 
     def active(self, progress: float) -> bool:
-        """Whether the bonus is paid at training progress ``progress``."""
+        """Whether the bonus is paid at training progress ``progress`` (an episode window is
+        decided per game: :meth:`games_paid`)."""
+        if self.episodes is not None:
+            check_progress(progress)
+            return True
         return check_progress(progress) < self.share
+
+    def games_paid(self, progress: float, episode_number: np.ndarray) -> np.ndarray:
+        """(n,) bool: the games whose current episode (0-based ``episode_number``) is paid."""
+        return _episode_window(self.share, self.episodes, progress, episode_number)
 
     def drone_bonus(
         self,
@@ -189,36 +244,60 @@ class Curriculum:
     """The curriculum of SPEC.md (module docstring): band width from ``start * rho`` to
     ``end * rho`` over the first ``share`` of training, then the plain distribution."""
 
-    share: float = 0.5
-    """Share of training (progress) over which the band widens; plain states afterwards."""
+    share: float | None = 0.5
+    """Share of training (progress) over which the band widens; plain states afterwards
+    (None: counted in ``episodes``)."""
+    episodes: int | None = None
+    """With ``share=None``: the band widens over the first ``episodes`` episodes of each game."""
     start: float = 0.5
     """Band width h at progress 0, in units of rho = 0.6 R (SPEC.md: rho / 2)."""
     end: float = 2.0
     """Band width h at progress = share, in units of rho (SPEC.md: 2 rho, the whole disc)."""
 
     def __post_init__(self) -> None:
-        _check_share("Curriculum", self.share)
+        _check_window("Curriculum", self.share, self.episodes)
         for name in ("start", "end"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
                 raise ValueError(f"Curriculum.{name}: got {value!r}; allowed: a number > 0")
 
     def active(self, progress: float) -> bool:
-        """Whether the states come from the band at training progress ``progress``."""
+        """Whether the states come from the band at training progress ``progress`` (an episode
+        window is decided per game: :meth:`game_widths`)."""
+        if self.episodes is not None:
+            check_progress(progress)
+            return True
         return check_progress(progress) < self.share
 
     def width(self, progress: float) -> float:
         """Band width h / rho at ``progress`` (``end`` once the curriculum is over)."""
         p = check_progress(progress)
+        if self.episodes is not None:
+            return float(self.start)
         if p >= self.share:
             return float(self.end)
         return float(self.start + (self.end - self.start) * p / self.share)
+
+    def game_widths(self, progress: float, episode_number: np.ndarray) -> np.ndarray:
+        """(m,) band width h / rho of games starting episode ``episode_number`` (0-based);
+        ``inf`` where the curriculum is over for that game (plain states)."""
+        if self.episodes is None:
+            w = self.width(progress) if self.active(progress) else np.inf
+            return np.full(np.shape(episode_number), w, dtype=np.float64)
+        e = np.asarray(episode_number, dtype=np.float64)
+        w = self.start + (self.end - self.start) * e / self.episodes
+        return np.where(e < self.episodes, w, np.inf)
 
     def sample(
         self, config: RelayConfig, n: int, rng: np.random.Generator, progress: float
     ) -> InitialStates:
         """n initial states for training at ``progress`` (band states, or the plain ones)."""
         states = sample_initial_states(config, n, rng)
+        if self.episodes is not None:
+            raise ValueError(
+                "Curriculum.sample: a curriculum counted in episodes needs each game's episode "
+                "number (AidedEngine applies it)"
+            )
         if not self.active(progress) or n == 0:
             return states
         half = 0.5 * self.width(progress) * 0.6 * states.R  # h / 2, (n,)
@@ -302,7 +381,10 @@ class AidedEngine(RelayEngine):
     (state, ``value``, ``episode_metrics``, ``cost``) is the plain engine's.
 
     Attributes: ``aids``, ``progress`` (training progress in [0, 1], set by the trainer),
-    ``last_bonus`` (n, K) and ``last_game_reward`` (n,) of the latest step.
+    ``episode_number`` (n,) the 0-based number of each game's current episode (counted by
+    ``reset``: the episode windows of the aids), ``last_bonus`` (n, K) and ``last_game_reward``
+    (n,) of the latest step. With ``credit="drone"`` the step's ``StepResult.drone_reward`` is
+    the game reward plus each drone's own bonus.
     """
 
     def __init__(
@@ -314,6 +396,7 @@ class AidedEngine(RelayEngine):
         self._aid_rng = np.random.default_rng(seed)
         self.last_bonus = np.zeros((self.n_envs, self.n_agents))
         self.last_game_reward = np.zeros(self.n_envs)
+        self.episode_number = np.full(self.n_envs, -1, dtype=np.int64)
 
     @property
     def progress(self) -> float:
@@ -325,11 +408,31 @@ class AidedEngine(RelayEngine):
         self._progress = check_progress(value)
 
     def reset(self, states: InitialStates, index: Any = None) -> None:
+        idx = self._indices(index)
+        if len(states) == idx.shape[0]:  # else the plain engine refuses the call below
+            self.episode_number[idx] += 1
         cur = self.aids.curriculum
         if cur is not None and cur.active(self._progress) and len(states) > 0:
-            half = 0.5 * cur.width(self._progress) * 0.6 * states.R
-            states = sample_band(states, half, self._aid_rng)
+            widths = cur.game_widths(self._progress, self.episode_number[idx])
+            if np.isfinite(widths).any():
+                half = 0.5 * widths * 0.6 * states.R  # inf: that game's curriculum is over
+                states = sample_band(states, half, self._aid_rng)
         super().reset(states, index)
+
+    def aid_shares(self) -> dict[str, float]:
+        """The aids' state over the games now: ``shaping_on`` (share of games whose bonus is
+        paid) and ``curriculum_progress`` (mean over games of the share of the band's widening
+        done; 1 when the curriculum is off or over)."""
+        bonus, cur = self.aids.bonus, self.aids.curriculum
+        e = np.maximum(self.episode_number, 0)
+        paid = 0.0 if bonus is None else float(np.mean(bonus.games_paid(self._progress, e)))
+        if cur is None:
+            done = 1.0
+        elif cur.episodes is not None:
+            done = float(np.mean(np.minimum(e / cur.episodes, 1.0)))
+        else:
+            done = 1.0 if cur.share == 0 else min(self._progress / cur.share, 1.0)
+        return {"shaping_on": paid, "curriculum_progress": done}
 
     def step(
         self, dp: np.ndarray, dphi: np.ndarray | None = None, rng: np.random.Generator | None = None
@@ -342,6 +445,12 @@ class AidedEngine(RelayEngine):
             return result
         holds_before = self.holds.copy()
         result = super().step(dp, dphi, rng)
-        self.last_bonus = bonus.drone_bonus(self, holds_before, result.terminated, self._progress)
+        b = bonus.drone_bonus(self, holds_before, result.terminated, self._progress)
+        paid = bonus.games_paid(self._progress, np.maximum(self.episode_number, 0))
+        self.last_bonus = b * paid[:, None]
         self.last_game_reward = result.reward
-        return replace(result, reward=result.reward + self.last_bonus.sum(axis=1))
+        team = result.reward + self.last_bonus.sum(axis=1)
+        if bonus.credit == "drone":
+            per_drone = result.reward[:, None] + self.last_bonus
+            return replace(result, reward=team, drone_reward=per_drone)
+        return replace(result, reward=team)

@@ -2,8 +2,8 @@
 
 ## Description
 K drones relay a message from the sender base at (0, 0) to the receiver base at (R, 0)
-(SPEC.md). This view is a batch-of-one adapter over :class:`relay_gym.core.engine.RelayEngine`:
-the game logic lives there only.
+(the rules: docs/game.md). This view is a batch-of-one adapter over
+:class:`relay_gym.core.engine.RelayEngine`: the game logic lives there only.
 
 ## Agents
 ``drone_0 .. drone_{K-1}``; all of them act at every step until the game ends, then ``agents``
@@ -12,7 +12,7 @@ is empty.
 ## Action Space (per agent)
 ``Box(-1, 1, (2,))`` (isotropic) or ``Box(-1, 1, (3,))`` (directional) with
 ``action_type="continuous"``: dp = sigma_p a[0:2] (clipped onto the ball), dphi = sigma_phi a[2].
-``Discrete(9)`` or ``Discrete(27)`` with ``action_type="discrete"`` (SPEC.md, "Actions").
+``Discrete(9)`` or ``Discrete(27)`` with ``action_type="discrete"`` (docs/game.md, "Actions").
 
 ## Observation Space (per agent)
 ``Box(-inf, inf, (D,), float32)`` with the layout of ``observation`` ("local", "maddpg" or
@@ -24,7 +24,7 @@ Every drone gets the team reward r_t = -cost_t + gamma budget(R; K) [delivered a
 whose discounted sum is the episode value V.
 
 ## Starting State
-``reset(seed=...)`` draws from SPEC.md's distribution with the env's own generator;
+``reset(seed=...)`` draws from the initial-state distribution with the env's own generator;
 ``reset(options={"state": {...}})`` starts from an explicit state
 (:func:`relay_gym.core.initial_states.initial_state_from_dict`). Other option keys are ignored.
 

@@ -116,6 +116,11 @@ def test_file_round_trip_and_play_at_unseen_k(tmp_path) -> None:
     assert meta["team_size_invariant"] is True and meta["n_agents_seen"] == [1, 3]
     assert meta["frames_per_k"] == {"1": 10, "3": 20} and meta["format"] == "relay-gym-set"
     assert path.name == "final_model.set.pt"
+    from relay_gym.evaluation import set_format
+
+    assert set_format.meta_path(path).name == "final_model.set.meta.json"
+    assert set_format.describe(meta).endswith("iso, trained on K=1,3, 30 game steps")
+    assert set_format.read_metadata(path)["n_agents_seen"] == [1, 3]
     assert is_set_model_path(str(path)) and is_set_model_path(str(tmp_path))
     assert not is_set_model_path(str(tmp_path / "other.pt"))
     cfg7 = RelayConfig(n_agents=7)

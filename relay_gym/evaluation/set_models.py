@@ -57,22 +57,24 @@ import torch
 from torch import nn
 
 from relay_gym.core.actions import blank_actions, n_discrete_actions
-from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observations import (
     set_entity_size,
     set_observations,
     set_own_size,
 )
-from relay_gym.evaluation.metadata import read_meta_file
+from relay_gym.evaluation.set_format import (
+    META_FORMAT,
+    META_VERSION,
+    RUN_MODEL,
+    SUFFIX,
+    describe,
+    is_set_model_path,
+    meta_path,
+)
+from relay_gym.evaluation.set_format import read_metadata as read_set_metadata
 
-META_FORMAT = "relay-gym-set"
-META_VERSION = 1
-#: Suffix of a set model file: ``.set.pt`` (a ``.pt`` that the torch-actor format must not
-#: claim; a model-format registry recognising files by suffix lists this one first).
-SUFFIX = ".set.pt"
-#: The model file a set-trainer run folder is played by.
-RUN_MODEL = "final_model.set.pt"
 #: Environment variable read by :func:`from_env`.
 ENV_MODEL = "RELAY_SET_MODEL"
 
@@ -211,14 +213,6 @@ def observe(engine: RelayEngine, index: np.ndarray | None = None) -> tuple[torch
 
 
 # ------------------------------------------------------------------------------ files
-def meta_path(path: str | os.PathLike) -> Path:
-    """``dir/name.set.pt`` -> ``dir/name.set.meta.json`` (the ``.pt`` replaced, as for every
-    model file of the harness)."""
-    p = Path(path)
-    stem = p.name[:-3] if p.name.endswith(".pt") else p.name
-    return p.with_name(stem + ".meta.json")
-
-
 def save_set_model(
     actor: SetActor,
     path: str | os.PathLike,
@@ -259,42 +253,6 @@ def save_set_model(
     mp.with_name(mp.name + ".tmp").write_text(json.dumps(meta, indent=2) + "\n")
     os.replace(mp.with_name(mp.name + ".tmp"), mp)
     return p
-
-
-def read_set_metadata(path: str | os.PathLike) -> dict[str, Any]:
-    """The metadata beside the set model at ``path``; ``ValueError`` if missing or invalid."""
-    required = ("scenario", "observation", "action_type", "n_agents_seen", "arch")
-    hint = "save set models with relay_gym.evaluation.set_models.save_set_model"
-    meta = read_meta_file(
-        meta_path(path), META_FORMAT, META_VERSION, required, f"set model {str(path)!r}", hint
-    )
-    if meta["scenario"] not in SCENARIOS:
-        raise ValueError(f"{str(meta_path(path))!r}: unknown scenario {meta['scenario']!r}")
-    return meta
-
-
-def is_set_model_path(name: str | os.PathLike) -> bool:
-    """Whether ``name`` denotes a set model, by its name: a ``.set.pt`` file, or a folder
-    holding ``final_model.set.pt``."""
-    p = Path(name)
-    return p.name.endswith(SUFFIX) or (p.is_dir() and (p / RUN_MODEL).is_file())
-
-
-def describe(meta: dict[str, Any]) -> str:
-    """One line about a set model from its metadata."""
-    frames = sum(int(v) for v in (meta.get("frames_per_k") or {}).values())
-    seen = ",".join(str(k) for k in meta.get("n_agents_seen", []))
-    return (
-        f"{meta.get('algorithm')} (set observation, discrete actions, team-size invariant), "
-        f"{meta.get('scenario')}, trained on K={seen}, {frames} game steps"
-    )
-
-
-def load_for_registry(
-    path: str | os.PathLike, config: RelayConfig, deterministic: bool = True, seed: int | None = 0
-) -> SetModelPolicy:
-    """``load(path, config, deterministic, seed)`` as a model-format registry calls it."""
-    return load_set_policy(path, config, deterministic=deterministic, seed=seed)
 
 
 def load_set_actor(path: str | os.PathLike) -> tuple[SetActor, dict[str, Any]]:
@@ -383,3 +341,11 @@ def from_env(config: RelayConfig, seed: int = 0) -> SetModelPolicy:
     if not path:
         raise ValueError(f"set model entry point: set {ENV_MODEL} to a set model file")
     return load_set_policy(path, config, seed=seed)
+
+
+__all__ = [
+    "META_FORMAT", "META_VERSION", "RUN_MODEL", "SUFFIX", "SetActor", "SetArch", "SetCritic",
+    "SetEncoder", "SetModelPolicy", "describe", "from_env", "is_set_model_path",
+    "load_set_actor", "load_set_policy", "meta_path", "observe",
+    "read_set_metadata", "save_set_model",
+]  # fmt: skip

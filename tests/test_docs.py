@@ -110,10 +110,25 @@ def test_readme_is_short() -> None:
     assert len((REPO / "README.md").read_text().splitlines()) <= 250
 
 
+#: Pages written for a newcomer: no words of the project's tracker or of the machine it runs on.
+NEWCOMER_PAGES = [REPO / "README.md"] + [
+    REPO / "docs" / p
+    for p in ("index.md", "getting-started.md", "game.md", "relay-train.md", "evaluation.md",
+              "baseline.md", "planner.md", "results.md", "benchmarks.md", "api.md", "cli.md",
+              "layout.md", "about.md", "views/gymnasium.md", "views/pettingzoo.md",
+              "views/sb3.md", "views/torchrl.md", "views/rendering.md")
+]  # fmt: skip
+
+
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(REPO)))
-def test_no_links_into_private_folders(page: Path) -> None:
+def test_no_links_outside_the_repository(page: Path) -> None:
+    assert "../shared" not in page.read_text(), f"{page.relative_to(REPO)}: a link into ../shared"
+
+
+@pytest.mark.parametrize("page", NEWCOMER_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_no_tracker_or_machine_words(page: Path) -> None:
     text = page.read_text()
-    for bad in ("../shared", "SPEC.md", "this machine"):
+    for bad in ("SPEC.md", "this machine", "load average", "engineer"):
         assert bad not in text, f"{page.relative_to(REPO)}: {bad!r}"
     assert not re.search(r"\bissue \d+", text), f"{page.relative_to(REPO)}: an issue number"
 

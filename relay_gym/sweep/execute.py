@@ -14,8 +14,9 @@ Record ``OUT/<name>/<scenario>/<K>/<seed>.cell.json``::
      "errors": [{"phase": ..., "rc": ..., "tail": "..."}],  # failures of the latest sweep
      "seconds": {"train": .., "eval": .., "cell": ..}}      # this sweep's wall times
 
-Stopping: the scheduler sets ``stop`` and calls :meth:`Processes.terminate_all`, which sends
-SIGTERM to each running command (relay-train writes a checkpoint and exits; relay-eval keeps its
+Stopping: the local scheduler sets ``stop`` and calls :meth:`Processes.terminate_all`, the Ray
+scheduler creates the sweep's stop file (each task polls it), which sends SIGTERM to each
+running command (relay-train writes a checkpoint and exits; relay-eval keeps its
 finished chunks), then SIGKILL after :data:`STOP_GRACE_S` seconds. A cell stopped that way is
 ``interrupted``, not failed, and the next sweep continues it. The commands run in their own
 process group (a Ctrl-C at the terminal reaches the sweep only, which stops them once) and, on
@@ -114,9 +115,9 @@ def _terminate(proc: subprocess.Popen) -> None:
             pass
 
 
-def _wait(proc: subprocess.Popen, stop: threading.Event) -> int:
-    """Wait for ``proc``; once ``stop`` is set, SIGTERM it and SIGKILL after the grace time.
-    A KeyboardInterrupt here (a cancelled Ray task) stops the command the same way."""
+def _wait(proc: subprocess.Popen, stop: threading.Event, stop_file: str | None) -> int:
+    """Wait for ``proc``; once ``stop`` is set or ``stop_file`` exists, SIGTERM it and SIGKILL
+    after the grace time. A KeyboardInterrupt here (a cancelled Ray task) stops it the same way."""
     stopped_at = None
     while True:
         try:
@@ -125,6 +126,8 @@ def _wait(proc: subprocess.Popen, stop: threading.Event) -> int:
         except subprocess.TimeoutExpired:
             pass
         except KeyboardInterrupt:
+            stop.set()
+        if stop_file and not stop.is_set() and os.path.exists(stop_file):
             stop.set()
         if stop.is_set():
             if stopped_at is None:
@@ -154,9 +157,10 @@ class CellRunner:
         cpus: int,
         stop: threading.Event,
         processes: Processes | None,
+        stop_file: str | None = None,
     ) -> None:
         self.cell, self.tools, self.cpus, self.stop = cell, tools, cpus, stop
-        self.processes = processes
+        self.processes, self.stop_file = processes, stop_file
         self.record = read_record(cell)
         self.record.update(cell=cell.as_dict(), errors=[], seconds={})
         self.record.setdefault("launches", [])
@@ -196,7 +200,7 @@ class CellRunner:
             if self.processes is not None:
                 self.processes.add(proc)
             try:
-                rc = _wait(proc, self.stop)
+                rc = _wait(proc, self.stop, self.stop_file)
             finally:
                 if self.processes is not None:
                     self.processes.discard(proc)
@@ -262,8 +266,12 @@ def run_cell(
     cpus: int = 1,
     stop: threading.Event | None = None,
     processes: Processes | None = None,
+    stop_file: str | None = None,
 ) -> dict:
     """Bring ``cell`` to ``finished`` (module docstring); never raises for a failing command.
+
+    ``stop`` (this process) or the existence of ``stop_file`` (any process that sees the path:
+    how a Ray driver stops its tasks on other nodes) stop the cell's running command.
 
     Returns ``{"key", "state", "trained", "evaluated", "errors", "seconds"}``: ``state`` one of
     finished, failed, interrupted; ``trained`` / ``evaluated`` whether relay-train / relay-eval
@@ -271,7 +279,9 @@ def run_cell(
     """
     t0 = time.perf_counter()
     stop = stop if stop is not None else threading.Event()
-    runner = CellRunner(cell, tools or default_tools(), cpus, stop, processes)
+    if stop_file and os.path.exists(stop_file):
+        stop.set()
+    runner = CellRunner(cell, tools or default_tools(), cpus, stop, processes, stop_file)
     n_before = len(runner.record["launches"])
     if progress(cell) == "finished":
         state = "finished"
@@ -279,7 +289,8 @@ def run_cell(
         runner.save("running")
         state = "failed"
         for _ in range(ATTEMPTS):
-            if stop.is_set():
+            if stop.is_set() or (stop_file and os.path.exists(stop_file)):
+                stop.set()
                 break
             try:
                 ok = runner.attempt()

@@ -4,17 +4,21 @@ or the cluster at ``--address``.
 The task runs :func:`relay_gym.sweep.execute.run_cell` on whichever node Ray picks, so ``OUT``
 must be on a filesystem every node sees at the same path, and relay-gym must be installed on
 every node (docs/cluster.md). At most ``max_concurrent`` tasks are submitted at once (default:
-as many as the cluster's CPUs allow). On Ctrl-C or SIGTERM the driver cancels the tasks
-(``ray.cancel`` raises KeyboardInterrupt in each, which stops its command with SIGTERM, so
-relay-train checkpoints), waits for them, and shuts Ray down if it started it; with
-``--address`` the cluster itself is left running.
+as many as the cluster's CPUs allow). On Ctrl-C or SIGTERM the driver creates the sweep's stop
+file ``OUT/.relay-sweep-stop-<id>``, which every task polls: the task stops its command with
+SIGTERM (relay-train checkpoints) and returns. (``ray.cancel`` without ``force`` did not reach a
+task blocked in ``Popen.wait`` with Ray 2.60.) The driver waits for the tasks, cancels with
+``force`` those still running after the commands' grace time, removes the stop file, and shuts
+Ray down if it started it; with ``--address`` the cluster itself is left running.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+import uuid
 from collections.abc import Callable
+from pathlib import Path
 
 from relay_gym.evaluation.ray_backend import ray_session, task_error
 from relay_gym.sweep.cells import Cell
@@ -24,9 +28,14 @@ from relay_gym.sweep.execute import STOP_GRACE_S, Tools, run_cell
 CANCEL_WAIT_S = STOP_GRACE_S + 30.0
 
 
-def _task(cell: Cell, tools: Tools | None, cpus: int) -> dict:
-    """The body of a cell's Ray task (tools None: those installed on the node)."""
-    return run_cell(cell, tools, cpus)
+def _task(cell: Cell, tools: Tools | None, cpus: int, stop_file: str) -> dict:
+    """The body of a cell's Ray task (tools None: those installed on the node); the result
+    names the Ray node that ran it (``node``)."""
+    import ray
+
+    result = run_cell(cell, tools, cpus, stop_file=stop_file)
+    result["node"] = ray.get_runtime_context().get_node_id()
+    return result
 
 
 def run_ray(
@@ -41,6 +50,9 @@ def run_ray(
     """Run ``cells`` as Ray tasks (module docstring); ``on_result`` as in
     :func:`relay_gym.sweep.local.run_local`. A task that fails inside Ray (its worker died) gives
     a ``failed`` result with Ray's message; the grid goes on."""
+    if not cells:
+        return
+    stop_file = Path(cells[0].out) / f".relay-sweep-stop-{uuid.uuid4().hex[:12]}"
     with ray_session(address) as ray:
         remote = ray.remote(num_cpus=cpus_per_run, max_retries=0)(_task)
         todo = list(cells)
@@ -50,7 +62,7 @@ def run_ray(
             while todo or pending:
                 while todo and len(pending) < limit and not stop.is_set():
                     cell = todo.pop(0)
-                    pending[remote.remote(cell, tools, cpus_per_run)] = cell
+                    pending[remote.remote(cell, tools, cpus_per_run, str(stop_file))] = cell
                 if stop.is_set():
                     break
                 if not pending:
@@ -61,7 +73,11 @@ def run_ray(
                     on_result(_result(ray, ref, cell))
         finally:
             if pending:
-                _cancel(ray, pending, on_result)
+                stop_file.touch()
+                try:
+                    _cancel(ray, pending, on_result)
+                finally:
+                    stop_file.unlink(missing_ok=True)
 
 
 def _result(ray, ref, cell: Cell) -> dict:  # noqa: ANN001 - Ray's module and ObjectRef
@@ -77,8 +93,8 @@ def _result(ray, ref, cell: Cell) -> dict:  # noqa: ANN001 - Ray's module and Ob
 
 
 def _cancel(ray, pending: dict, on_result: Callable[[dict], None]) -> None:  # noqa: ANN001
-    """Cancel the running tasks (KeyboardInterrupt inside them) and wait until they have ended."""
-    for ref in pending:
+    """Wait for the tasks to stop (the stop file exists); force-cancel those that do not."""
+    for ref in pending:  # those not started yet end here; running ones stop by the file
         ray.cancel(ref, force=False)
     deadline = time.monotonic() + CANCEL_WAIT_S
     while pending and time.monotonic() < deadline:

@@ -91,7 +91,13 @@ def plan_lines(cells: list[Cell]) -> list[str]:
     return lines
 
 
+#: The signals received by the running sweep (Ray re-raises a KeyboardInterrupt of its own
+#: from ray.wait, so the signal number cannot ride on the exception).
+_RECEIVED: list[int] = []
+
+
 def _raise_interrupted(signum: int, frame: object) -> None:
+    _RECEIVED.append(signum)
     raise SweepInterrupted(signum)
 
 
@@ -132,6 +138,7 @@ def run_sweep(
             bar.set_postfix(failed=summary.count("failed"), refresh=False)
 
     stop = threading.Event()
+    _RECEIVED.clear()
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_interrupted) if in_main else None
     try:
@@ -147,6 +154,7 @@ def run_sweep(
     except KeyboardInterrupt as exc:
         summary.interrupted = True
         signum = exc.signum if isinstance(exc, SweepInterrupted) else signal.SIGINT
+        signum = _RECEIVED[0] if _RECEIVED else signum
         raise SweepInterrupted(signum) from None
     finally:
         if in_main:
@@ -163,6 +171,7 @@ def _write_record(path: Path, grid: Grid, backend: str, cells: list[Cell], s: Sw
         "backend": backend,
         "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "cells": {c.rel: progress(c) for c in cells},
+        "ray_nodes": sorted({r["node"] for r in s.results if r.get("node")}),
         "skipped": s.skipped,
         "ran": len(s.results),
         "failed": s.count("failed"),

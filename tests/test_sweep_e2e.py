@@ -10,8 +10,14 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
+import signal
+import subprocess
 import sys
+import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,3 +157,64 @@ def test_ray_sweep_gives_the_local_sweeps_evaluation_rows(ray_instance, local_tr
     for here, there in zip(expand(grid_local), expand(grid), strict=True):
         rows = (there.eval_dir / "results.csv").read_bytes()
         assert rows == (here.eval_dir / "results.csv").read_bytes(), there.rel
+
+
+_RAY_KILL_SCRIPT = """
+import sys
+from relay_gym.sweep.grid import load_grid
+from relay_gym.sweep.run import SweepInterrupted, run_sweep
+stub = sys.argv[2]
+tools = {"relay-train": [sys.executable, stub, "train"],
+         "relay-eval": [sys.executable, stub, "eval"]}
+try:
+    run_sweep(load_grid(sys.argv[1]), backend="ray", progress_bar=False, tools=tools)
+except SweepInterrupted as exc:
+    sys.exit(128 + exc.signum)
+"""
+
+
+def _processes_mentioning(text: str) -> list[str]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        try:
+            cmd = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if text in cmd and str(os.getpid()) != proc.name:
+            found.append(f"{proc.name}: {cmd[:100]}")
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to look for processes")
+def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
+    pytest.importorskip("ray")
+    from tests.test_sweep import STUB, _grid
+
+    path = _grid(tmp_path, steps=100_000)  # stand-in runs that never finish by themselves
+    cells = expand(load_grid(path))
+    ray_tmp = tempfile.mkdtemp(prefix="rsw", dir="/tmp")  # short: Ray's socket paths
+    env = {**os.environ, "STUB_STEP_S": "0.01", "RAY_TMPDIR": ray_tmp}
+    proc = subprocess.Popen([sys.executable, "-c", _RAY_KILL_SCRIPT, str(path), str(STUB)],
+                            env=env)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not all(progress(c) == "resume" for c in cells):
+            assert time.monotonic() < deadline and proc.poll() is None, "tasks did not start"
+            time.sleep(0.1)
+        assert _processes_mentioning(ray_tmp), "the Ray instance is not under RAY_TMPDIR"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=120) == 128 + signal.SIGTERM
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    for cell in cells:
+        assert read_record(cell)["state"] == "interrupted"
+        assert json.loads((cell.run_dir / "status.json").read_text())["state"] == "interrupted"
+    assert not list(Path(cells[0].out).glob(".relay-sweep-stop-*"))
+    deadline = time.monotonic() + 20
+    while (left := _processes_mentioning(ray_tmp) + _processes_mentioning(str(STUB))) and (
+        time.monotonic() < deadline
+    ):
+        time.sleep(0.5)
+    assert left == []
+    shutil.rmtree(ray_tmp, ignore_errors=True)

@@ -39,7 +39,8 @@ Run folder::
     checkpoints/step_<N>.set.pt  the actor then (+ .set.meta.json)
     best_model.set.pt            the best actor by eval/score; final_model.set.pt the last
 
-``--resume`` continues from the newest ``.ckpt`` (the stage and its remaining steps, the step
+``--resume`` takes the saved settings (only a longer ``--steps`` is read from the command line)
+and continues from the newest ``.ckpt`` (the stage and its remaining steps, the step
 counter, the aids' schedules, the TensorBoard runs); the games of the interrupted stage start
 from new states. The evaluation at the end of every stage plays the actor deterministically on
 ``eval_states`` held-out states per K (seed ``heldout_seed``, not the evaluation sets' seed) with

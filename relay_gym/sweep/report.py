@@ -176,7 +176,7 @@ def format_markdown(rows: list[dict], missing: int = 0) -> str:
 
 def _curve(run: Path) -> tuple[np.ndarray, np.ndarray] | None:
     try:
-        from relay_gym.training.curves import read_curves
+        from relay_gym.evaluation.learning_curves import read_curves
 
         curve = read_curves(run, (CURVE_TAG,))[CURVE_TAG]
     except (ValueError, OSError, ImportError, KeyError):

@@ -337,3 +337,39 @@ def test_reference_ratios_from_spec_table():
     assert pts[1] == pytest.approx(0.849 / 0.878) and pts[9] == pytest.approx(7.009 / 8.644)
     assert [k for k, _ in reference_ratios("MAPPO", "dir")] == [3, 5, 7]
     assert reference_ratios("MADDPG", "dir") == []
+
+
+def test_a_second_sweep_on_the_same_tree_is_refused(stub_env):
+    from relay_gym.sweep.run import TreeLock
+
+    grid = load_grid(_grid(stub_env))
+    root = stub_env / "out"
+    root.mkdir()
+    with TreeLock(root):
+        with pytest.raises(ValueError, match="another relay-sweep .* is running"):
+            run_sweep(grid, progress_bar=False, tools=TOOLS)
+    assert _launches(stub_env) == []
+    assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 2
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_sigkill_of_the_sweep_stops_its_commands(stub_env):
+    path = _grid(stub_env, steps=100_000, seeds=[0])  # a stand-in run that never ends by itself
+    (cell,) = expand(load_grid(path))
+    env = {**os.environ, "STUB_STEP_S": "0.01"}
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(path), str(STUB)], env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while progress(cell) != "resume":
+            assert time.monotonic() < deadline and proc.poll() is None, "training did not start"
+            time.sleep(0.05)
+        proc.kill()  # no handler runs: only the kernel's parent-death signal reaches the stub
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    status = cell.run_dir / "status.json"
+    deadline = time.monotonic() + 20
+    while not status.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert json.loads(status.read_text())["state"] == "interrupted"

@@ -19,9 +19,9 @@ scheduler creates the sweep's stop file (each task polls it), which sends SIGTER
 running command (relay-train writes a checkpoint and exits; relay-eval keeps its
 finished chunks), then SIGKILL after :data:`STOP_GRACE_S` seconds. A cell stopped that way is
 ``interrupted``, not failed, and the next sweep continues it. The commands run in their own
-process group (a Ctrl-C at the terminal reaches the sweep only, which stops them once) and, on
-Linux, get SIGTERM when the thread that started them dies (``PR_SET_PDEATHSIG``), so a sweep or
-Ray worker killed with SIGKILL leaves no training behind.
+session (a Ctrl-C at the terminal reaches the sweep only, which stops them once) and, on Linux,
+get SIGTERM when the thread that started them dies (``PR_SET_PDEATHSIG``), so a sweep or Ray
+worker killed with SIGKILL leaves no training behind.
 """
 
 from __future__ import annotations
@@ -194,7 +194,7 @@ class CellRunner:
                 stdout=fh,
                 stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL,
-                process_group=0,
+                start_new_session=True,
                 preexec_fn=_PREEXEC,
             )
             if self.processes is not None:

@@ -26,6 +26,45 @@ from relay_gym.sweep.grid import Grid
 
 BACKENDS = ("local", "ray")
 SWEEP_RECORD = "sweep.json"
+#: The driver's lock on the results tree: one sweep per tree at a time.
+SWEEP_LOCK = "relay-sweep.lock"
+
+
+class TreeLock:
+    """An exclusive ``flock`` on ``OUT/relay-sweep.lock`` for the length of a sweep (released
+    when the process ends, also by SIGKILL); ``ValueError`` naming the holder when taken."""
+
+    def __init__(self, root: Path) -> None:
+        self.path = root / SWEEP_LOCK
+        self._fh = None
+
+    def __enter__(self) -> TreeLock:
+        try:
+            import fcntl
+        except ImportError:  # not POSIX: no protection
+            return self
+        fh = open(self.path, "a+")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            holder = fh.read().strip() or "unknown"
+            fh.close()
+            raise ValueError(
+                f"{self.path.parent}: another relay-sweep (pid {holder}) is running "
+                "on this results tree; wait for it or use another out"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+        self._fh = fh
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
 
 
 class SweepInterrupted(KeyboardInterrupt):
@@ -124,6 +163,23 @@ def run_sweep(
     cells = expand(grid, out)
     root = Path(cells[0].out)
     root.mkdir(parents=True, exist_ok=True)
+    with TreeLock(root):
+        return _run_locked(grid, cells, root, backend, address, max_concurrent, cpus_per_run,
+                           progress_bar, tools, t0)  # fmt: skip
+
+
+def _run_locked(
+    grid: Grid,
+    cells: list[Cell],
+    root: Path,
+    backend: str,
+    address: str | None,
+    max_concurrent: int | None,
+    cpus_per_run: int,
+    progress_bar: bool,
+    tools: Tools | None,
+    t0: float,
+) -> SweepSummary:
     todo = [c for c in cells if progress(c) != "finished"]
     summary = SweepSummary(n_cells=len(cells), skipped=len(cells) - len(todo))
     bar = tqdm(total=len(cells), initial=summary.skipped, unit="cell", desc="relay-sweep",

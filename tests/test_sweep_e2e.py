@@ -132,9 +132,10 @@ def ray_instance():
 
 
 def test_relay_eval_rows_are_the_same_on_ray_and_locally(ray_instance, tmp_path):
-    # 2 chunks of 500 states per policy, so the Ray run has 4 tasks on 2 CPUs
-    args = ["--policy", "baseline", "random", "--scenario", "iso", "--agents", "1",
-            "--n-states", "1000", "--no-progress"]  # fmt: skip
+    # 2 chunks of 500 states per policy, so the Ray run has 4 tasks on 2 CPUs; random is seeded
+    # per chunk, so a chunk played elsewhere or in another order would show in its rows
+    args = ["--policy", "passive", "random", "--no-baseline", "--scenario", "iso", "--agents",
+            "2", "--n-states", "1000", "--no-progress"]  # fmt: skip
     assert eval_cli.main([*args, "--out", str(tmp_path / "local"), "--workers", "1"]) == 0
     assert eval_cli.main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
     local = (tmp_path / "local" / "results.csv").read_bytes()

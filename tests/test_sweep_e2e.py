@@ -219,3 +219,23 @@ def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
         time.sleep(0.5)
     assert left == []
     shutil.rmtree(ray_tmp, ignore_errors=True)
+
+
+@pytest.mark.parametrize(
+    ("policy", "message"),
+    [
+        ("raises_later", "while playing states 0..4 failed: RuntimeError: the network exploded"),
+        ("dies_in_a_worker", "a Ray task playing states 0..4 failed"),
+    ],
+)
+def test_relay_eval_on_ray_reports_a_failing_chunk_in_one_line(
+    ray_instance, tmp_path, capsys, policy, message
+):
+    args = ["--policy", f"tests.reliability_policies:{policy}", "--no-baseline", "--scenario",
+            "iso", "--agents", "1", "--n-states", "5", "--no-progress", "--backend", "ray",
+            "--out", str(tmp_path / "e")]  # fmt: skip
+    with pytest.raises(SystemExit) as info:
+        eval_cli.main(args)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err

@@ -100,7 +100,8 @@ def run_chunks_ray(
     """Play the chunks ``todo`` as Ray tasks; rows appended to ``results`` as tasks finish.
 
     ``workers`` > 0 sizes a local instance (ignored with ``address``); returns the rows written.
-    A chunk's ``ValueError`` (a failing policy) is raised as it is, without Ray's wrapper.
+    A chunk's ``ValueError`` (a failing policy) is raised as it is, without Ray's wrapper; a
+    task lost by Ray (its worker or node died) is a ``ValueError`` saying so.
     """
     from relay_gym.evaluation.runner import play_chunk_in_worker
 
@@ -117,6 +118,14 @@ def run_chunks_ray(
                         rows = ray.get(ref)
                     except ray.exceptions.RayTaskError as exc:
                         raise task_error(ray, exc) from None
+                    except ray.exceptions.RayError as exc:  # a worker or node lost
+                        first = (str(exc).strip().splitlines() or [""])[0]
+                        raise ValueError(
+                            f"a Ray task playing states {int(chunk.idx[0])}.."
+                            f"{int(chunk.idx[-1])} failed ({type(exc).__name__}: "
+                            f"{first}); finished chunks are kept, run the same "
+                            "command again to continue"
+                        ) from None
                     written += results.append(rows)
                     bar.update(len(chunk.idx))
         finally:

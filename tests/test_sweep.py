@@ -193,8 +193,9 @@ def test_interrupted_run_is_resumed_and_unfinished_eval_rerun(stub_env):
 def test_folder_without_checkpoint_is_moved_aside_and_restarted(stub_env):
     grid = load_grid(_grid(stub_env, seeds=[0]))
     (cell,) = expand(grid)
-    cell.run_dir.mkdir(parents=True)
+    (cell.run_dir / "checkpoints").mkdir(parents=True)
     (cell.run_dir / "config.yaml").write_text("settings: {}\n")  # started, no checkpoint
+    (cell.run_dir / "checkpoints" / "step_000000000504.partial.zip").write_text("")  # half one
     assert progress(cell) == "restart"
     assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 1
     assert (cell.run_dir.parent / "0.abandoned-1" / "config.yaml").exists()

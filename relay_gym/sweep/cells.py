@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -32,6 +33,8 @@ from relay_gym.sweep.grid import Algorithm, Grid
 
 #: The relay-eval summary whose presence means the evaluation finished.
 EVAL_SUMMARY = "summary.csv"
+#: A finished relay-train checkpoint (not a ``step_<n>.partial.zip`` still being written).
+CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt)$")
 #: What :func:`progress` returns.
 PROGRESS = ("finished", "evaluate", "resume", "restart", "new")
 
@@ -158,11 +161,10 @@ def _train_status(cell: Cell) -> dict:
 
 
 def has_checkpoint(cell: Cell) -> bool:
-    """True when the run folder holds a relay-train checkpoint (``checkpoints/step_*``)."""
+    """True when the run folder holds a finished relay-train checkpoint
+    (``checkpoints/step_<n>.zip`` or ``.pt``)."""
     ckpt = cell.run_dir / "checkpoints"
-    return ckpt.is_dir() and any(
-        p.name.startswith("step_") and p.suffix in (".zip", ".pt") for p in ckpt.iterdir()
-    )
+    return ckpt.is_dir() and any(CHECKPOINT.match(p.name) for p in ckpt.iterdir())
 
 
 def train_finished(cell: Cell) -> bool:

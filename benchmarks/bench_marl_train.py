@@ -4,7 +4,7 @@
         [--iters 3] [--pettingzoo] [--threads 1]
 
 For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
-(``relay_gym/training/conf/marl/<algo>.yaml``: 6,000 frames per iteration, from 120 games for
+(``relay_gym/training/conf/defaults.yaml``: 6,000 frames per iteration, from 120 games for
 MAPPO and 60 for MADDPG, and the algorithm's updates), on the native batched TorchRL env
 (:class:`RelayTorchEnv`), scenario iso.
 A BenchMARL callback stamps the end of every iteration (collection + training); the first

@@ -74,9 +74,11 @@ nav:
       - Training runs: training.md
       - Training guarantees: guarantees_train.md
       - Learners: probes.md
+      - One policy for every K: scaling.md
   - Evaluation:
       - relay-eval: evaluation.md
       - Sweeps: sweep.md
+      - A sweep's report: sweep_demo/report.md
       - Clusters: cluster.md
   - Policies:
       - Baseline: baseline.md

@@ -165,9 +165,18 @@ def _parser(argv: list[str]):  # noqa: ANN202 - an ArgumentParser
         from relay_gym.training.cli import build_parser
 
         return build_parser(), argv[1:]
+    if argv[1:2] == ["report"]:
+        from relay_gym.sweep.cli import build_report_parser
+
+        return build_report_parser(), argv[2:]
     from relay_gym.sweep.cli import build_parser
 
     return build_parser(), argv[1:]
+
+
+#: A word of a usage pattern rather than of a command: an upper-case placeholder (MODEL, K,
+#: RUN_DIR), optionally in brackets, or an ellipsis.
+_PLACEHOLDER = re.compile(r"^\[?[A-Z][A-Z0-9_]*\]?$|^\[?\.\.\.\]?$|^\[[A-Z]")
 
 
 def _in_repo(word: str) -> bool:
@@ -201,6 +210,8 @@ COMMAND_LINES = [(b, argv) for b in BASH for argv in command_lines(b.code) if ar
 def test_command_line_parses(block: Block, argv: list[str], scratch: Path) -> None:
     if argv[0] == "relay-sweep":
         pytest.importorskip("relay_gym.sweep.cli")
+    if any(_PLACEHOLDER.match(w) for w in argv[1:]):
+        pytest.skip(f"{block.name}: a usage pattern with placeholders, not a command")
     parser, rest = _parser(argv)
     try:
         args = parser.parse_args(rest)

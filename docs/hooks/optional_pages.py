@@ -13,6 +13,8 @@ OPTIONAL = {
     "cluster.md",
     "probes.md",
     "install.md",
+    "scaling.md",
+    "sweep_demo/report.md",
 }
 
 

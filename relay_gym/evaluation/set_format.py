@@ -1,12 +1,19 @@
 """The set-model file format by name alone, without torch: what a model-format registry needs
-to recognise, describe and (lazily) load a team-size-invariant set model
-(:mod:`relay_gym.evaluation.set_models`).
+to recognise and describe a team-size-invariant set model; loading it is
+:func:`relay_gym.evaluation.set_models.load_set_policy` (which imports torch, and this module:
+so the registry imports that one lazily, as it does for the other formats).
 
 Registering the format in :data:`relay_gym.evaluation.model_formats.FORMATS` is one entry,
-placed **before** the torch-actor entry (whose suffix ``.pt`` also ends ``.set.pt``)::
+placed **before** the torch-actor entry (whose suffix ``.pt`` also ends ``.set.pt``), with a
+lazy loader beside the others::
+
+    def _set_load(path, config, deterministic, seed):
+        from relay_gym.evaluation.set_models import load_set_policy
+
+        return load_set_policy(path, config, deterministic=deterministic, seed=seed)
 
     ModelFormat("set model", set_format.SUFFIX, set_format.meta_path,
-                set_format.read_metadata, set_format.load, set_format.describe),
+                set_format.read_metadata, _set_load, set_format.describe),
 """
 
 from __future__ import annotations
@@ -60,12 +67,3 @@ def describe(meta: dict[str, Any]) -> str:
         f"{meta.get('algorithm')} (set observation, discrete actions, team-size invariant), "
         f"{meta.get('scenario')}, trained on K={seen}, {frames} game steps"
     )
-
-
-def load(path: str | os.PathLike, config: Any, deterministic: bool = True,
-         seed: int | None = 0) -> Any:  # fmt: skip
-    """``load(path, config, deterministic, seed)`` as the registry calls it: the set model as a
-    BatchPolicy for ``config`` (any K of its scenario; imports torch)."""
-    from relay_gym.evaluation.set_models import load_set_policy
-
-    return load_set_policy(path, config, deterministic=deterministic, seed=seed)

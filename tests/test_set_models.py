@@ -135,3 +135,19 @@ def test_file_round_trip_and_play_at_unseen_k(tmp_path) -> None:
     np.testing.assert_array_equal(policy.act_batch(engine), direct)
     with pytest.raises(ValueError, match="scenario"):
         load_set_policy(tmp_path, RelayConfig(n_agents=3, jammer=True))
+
+
+def test_stochastic_actions_are_seeded() -> None:
+    torch.manual_seed(4)
+    cfg = RelayConfig(n_agents=4)
+    actor = SetActor(SetArch(jammer=False, directional=False, hidden=8, embed=8))
+    engine = _engine(cfg, 50, seed=9)
+    a = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
+    b = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
+    c = SetModelPolicy(actor, cfg, deterministic=False, seed=2).act_batch(engine)
+    assert a.shape == (50, 4) and a.min() >= 0 and a.max() < 9
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    engine.w[:10] = 2  # ended games get action 0
+    d = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
+    assert (d[:10] == 0).all()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -234,7 +235,11 @@ def test_generated_tables_are_those_of_the_result_files() -> None:
 
     spec = importlib.util.spec_from_file_location("results", REPO / "docs/scripts/results.py")
     results = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(results)
+    sys.modules["results"] = results  # dataclasses look their module up there
+    try:
+        spec.loader.exec_module(results)
+    finally:
+        del sys.modules["results"]
     for name, make in results.renderers().items():
         path = REPO / "docs" / "generated" / f"{name}.md"
         assert path.exists(), f"{path.relative_to(REPO)} missing: run make docs-results"

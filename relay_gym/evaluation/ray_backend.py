@@ -9,8 +9,8 @@ test, say) is used as it is and left running. Ray's own SIGTERM handler (``sys.e
 by the handler that was there before ``ray.init``, so the caller's Ctrl-C / SIGTERM handling stays
 in charge.
 
-:func:`run_chunks_ray` plays evaluation chunks as Ray tasks (one CPU each) with
-:func:`relay_gym.evaluation.runner.play_chunk_in_worker`, the function a process-pool worker runs,
+:func:`run_chunks_ray` plays evaluation chunks as Ray tasks (one CPU each) with the function
+it is given (:func:`relay_gym.evaluation.runner.play_chunk_in_worker`, what a pool worker runs),
 and appends each chunk's rows as it finishes; on an interruption or an error every task still
 pending is cancelled before the exception goes on.
 """
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import ModuleType
 from typing import Any
@@ -95,19 +95,24 @@ def task_error(ray: ModuleType, exc: BaseException) -> BaseException:
 
 
 def run_chunks_ray(
-    todo: list, results: ResultsFile, bar: tqdm, workers: int = 0, address: str | None = None
+    todo: list,
+    results: ResultsFile,
+    bar: tqdm,
+    play: Callable[[Any], list],
+    workers: int = 0,
+    address: str | None = None,
 ) -> int:
-    """Play the chunks ``todo`` as Ray tasks; rows appended to ``results`` as tasks finish.
+    """Play the chunks ``todo`` as Ray tasks running ``play`` (one chunk -> its rows:
+    :func:`relay_gym.evaluation.runner.play_chunk_in_worker`); rows appended to ``results`` as
+    tasks finish.
 
     ``workers`` > 0 sizes a local instance (ignored with ``address``); returns the rows written.
     A chunk's ``ValueError`` (a failing policy) is raised as it is, without Ray's wrapper; a
     task lost by Ray (its worker or node died) is a ``ValueError`` saying so.
     """
-    from relay_gym.evaluation.runner import play_chunk_in_worker
-
     written = 0
     with ray_session(address, num_cpus=workers or None) as ray:
-        remote = ray.remote(num_cpus=1, max_retries=0)(play_chunk_in_worker)
+        remote = ray.remote(num_cpus=1, max_retries=0)(play)
         pending = {remote.remote(chunk): chunk for chunk in todo}
         try:
             while pending:

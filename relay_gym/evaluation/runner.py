@@ -242,7 +242,9 @@ def run_chunks(
         if backend == "ray":
             from relay_gym.evaluation.ray_backend import run_chunks_ray
 
-            written = run_chunks_ray(todo, results, bar, workers=workers, address=address)
+            written = run_chunks_ray(
+                todo, results, bar, play_chunk_in_worker, workers=workers, address=address
+            )
         elif workers == 1 or len(todo) <= 1:
             for chunk in todo:
                 written += results.append(play_chunk(chunk))

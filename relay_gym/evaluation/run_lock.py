@@ -24,12 +24,26 @@ except ImportError:  # pragma: no cover - not POSIX
 LOCK_NAME = "relay-eval.lock"
 
 
-class FolderLock:
-    """The exclusive lock of a run folder, held from :meth:`acquire` to :meth:`release`."""
+#: The refusal of relay-eval's lock ({folder}: the folder, {pid}: the holder's).
+EVAL_REFUSAL = (
+    "{folder}: another relay-eval (pid {pid}) is writing to this folder; wait until it ends or "
+    "use another --out"
+)
 
-    def __init__(self, folder: str | os.PathLike) -> None:
+
+class FolderLock:
+    """The exclusive lock of a folder, held from :meth:`acquire` to :meth:`release`.
+
+    ``lock_name`` is the lock file's name in the folder (relay-eval's by default; relay-train and
+    relay-sweep use their own), ``refusal`` the message of the ``ValueError`` a second holder
+    gets, formatted with ``folder`` and ``pid`` (the holder's process id, as the file says)."""
+
+    def __init__(
+        self, folder: str | os.PathLike, lock_name: str = LOCK_NAME, refusal: str = EVAL_REFUSAL
+    ) -> None:
         self.folder = Path(folder)
-        self.path = self.folder / LOCK_NAME
+        self.path = self.folder / lock_name
+        self.refusal = refusal
         self._fh = None
 
     @property
@@ -48,10 +62,7 @@ class FolderLock:
                 fh.seek(0)
                 holder = fh.read().strip() or "unknown"
                 fh.close()
-                raise ValueError(
-                    f"{self.folder}: another relay-eval (pid {holder}) is writing to this folder; "
-                    "wait until it ends or use another --out"
-                ) from None
+                raise ValueError(self.refusal.format(folder=self.folder, pid=holder)) from None
         fh.seek(0)
         fh.truncate()
         fh.write(f"{os.getpid()}\n")

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from relay_gym.evaluation.run_lock import FolderLock
 from relay_gym.sweep.cells import Cell, eval_command, expand, progress, train_command
 from relay_gym.sweep.execute import Tools, default_tools
 from relay_gym.sweep.grid import Grid
@@ -28,43 +29,19 @@ BACKENDS = ("local", "ray")
 SWEEP_RECORD = "sweep.json"
 #: The driver's lock on the results tree: one sweep per tree at a time.
 SWEEP_LOCK = "relay-sweep.lock"
+SWEEP_REFUSAL = (
+    "{folder}: another relay-sweep (pid {pid}) is running on this results tree; wait for it or "
+    "use another out"
+)
 
 
-class TreeLock:
-    """An exclusive ``flock`` on ``OUT/relay-sweep.lock`` for the length of a sweep (released
-    when the process ends, also by SIGKILL); ``ValueError`` naming the holder when taken."""
+class TreeLock(FolderLock):
+    """An exclusive ``flock`` on ``OUT/relay-sweep.lock`` for the length of a sweep (the harness's
+    folder lock: released when the process ends, also by SIGKILL); ``ValueError`` naming the
+    holder when taken."""
 
     def __init__(self, root: Path) -> None:
-        self.path = root / SWEEP_LOCK
-        self._fh = None
-
-    def __enter__(self) -> TreeLock:
-        try:
-            import fcntl
-        except ImportError:  # not POSIX: no protection
-            return self
-        fh = open(self.path, "a+")
-        try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.seek(0)
-            holder = fh.read().strip() or "unknown"
-            fh.close()
-            raise ValueError(
-                f"{self.path.parent}: another relay-sweep (pid {holder}) is running "
-                "on this results tree; wait for it or use another out"
-            ) from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"{os.getpid()}\n")
-        fh.flush()
-        self._fh = fh
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        super().__init__(root, SWEEP_LOCK, SWEEP_REFUSAL)
 
 
 class SweepInterrupted(KeyboardInterrupt):

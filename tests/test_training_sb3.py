@@ -207,7 +207,8 @@ def test_shipped_hyperparameter_file_turns_the_aids_on():
     path = str(REPO / "train/ppo_slot_iso_K3.yaml")
     s = resolve_settings(TrainArgs(algo="ppo", hyperparams=path))
     assert s.aids.bonus is not None and s.aids.bonus.share == pytest.approx(1 / 3)
-    assert s.aids.as_dict()["curriculum"] == {"share": 0.5, "start": 0.5, "end": 2.0}
+    cur = s.aids.curriculum
+    assert cur is not None and (cur.share, cur.start, cur.end) == (0.5, 0.5, 2.0)
     assert s.view == "slot" and s.action_type == "discrete"
     assert np.isclose(s.hyperparams["gamma"], 0.99)
 

@@ -140,12 +140,23 @@ def test_a_second_signal_stops_at_once_with_a_sane_status(
 
 
 def test_graceful_stop_flags_the_first_signal_and_raises_on_the_second() -> None:
-    with GracefulStop() as stop:
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with GracefulStop() as stop:
+            os.kill(os.getpid(), signal.SIGINT)
+            assert stop.requested and stop.signal == signal.SIGINT
+            with pytest.raises(StopNow):
+                os.kill(os.getpid(), signal.SIGTERM)
+        # the run is exiting: later signals are ignored, not a traceback at the exit
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
         os.kill(os.getpid(), signal.SIGINT)
-        assert stop.requested and stop.signal == signal.SIGINT
-        with pytest.raises(StopNow):
-            os.kill(os.getpid(), signal.SIGTERM)
-    assert signal.getsignal(signal.SIGINT) is not stop._handle
+        with GracefulStop() as calm:
+            pass
+        assert not calm.requested
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+    assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
 
 
 # ------------------------------------------------------------------------- checkpoints

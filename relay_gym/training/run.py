@@ -359,7 +359,8 @@ def iter_loadable(
 class GracefulStop:
     """Context manager: the first SIGINT / SIGTERM sets :attr:`signal` (the training loop
     writes a checkpoint and exits); a second one raises :class:`StopNow` at once (relay-train
-    then records the run as interrupted at its newest checkpoint)."""
+    then records the run as interrupted at its newest checkpoint). After a stop request, the
+    context's exit leaves SIGINT and SIGTERM ignored: the process is exiting."""
 
     def __init__(self) -> None:
         self.signal: int | None = None
@@ -386,7 +387,9 @@ class GracefulStop:
 
     def __exit__(self, *exc: object) -> None:
         for sig, old in self._old.items():
-            signal.signal(sig, old)
+            # after a stop request the process is on its way out with its checkpoint written:
+            # a later signal is ignored (not a KeyboardInterrupt in the interpreter's exit)
+            signal.signal(sig, signal.SIG_IGN if self.signal is not None else old)
         self._old.clear()
 
 

@@ -55,7 +55,10 @@ def _eval(tmp_path, policy, *extra):
 
 
 def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
-    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY)
+    # the entropy coefficient 0.2 halved after each of the two collected batches of 400 frames
+    decay = ["hyperparams.algorithm.entropy_coef=0.2", "hyperparams.algorithm.entropy_decay=0.5"]
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY,
+                         *decay)  # fmt: skip
     assert status == 0
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
                  "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
@@ -75,6 +78,12 @@ def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
                 "eval/V_over_baseline", "train/shaping_on", "time/fps"):  # fmt: skip
         assert tag in scalars, tag
     assert [s for s, _ in scalars["eval/V_mean"]] == [400, 800]  # every 400 frames
+    assert scalars["train/entropy_coef"] == [(400, pytest.approx(0.1)), (800, pytest.approx(0.05))]
+    # the actor's diagnostics beside the evaluation: P(stay) is a probability, and the entropy
+    # of a distribution over the 9 isotropic actions is at most ln 9 = 2.197
+    assert [s for s, _ in scalars["actor/p_stay_mean"]] == [400, 800]
+    assert all(0.0 <= v <= 1.0 for _, v in scalars["actor/p_stay_mean"])
+    assert all(0.0 <= v <= np.log(9) + 1e-6 for _, v in scalars["actor/entropy"])
     # success rate is a rate, T_del at most T_max of the training horizon (C_time = 1)
     t_max = RelayConfig(n_agents=3, horizon_factor=1.0).max_steps
     assert all(0.0 <= v <= 1.0 for _, v in scalars["rollout/success_rate"])
@@ -191,6 +200,8 @@ def test_task_configs_log_info_and_bad_values():
     (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_cof=0.1"], "entropy_cof"),
     (["--algo", "mappo", "--set", "hyperparams.model.num_cells=[0]"], "positive integers"),
     (["--algo", "ippo", "--set", "warm_start=true"], "warm_start: SB3 only"),
+    (["--algo", "maddpg", "--set", "hyperparams.algorithm.entropy_decay=0.9"], "no entropy"),
+    (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_decay=1.5"], "entropy_decay"),
 ])  # fmt: skip
 def test_bad_marl_arguments_are_refused_before_the_folder(tmp_path, capsys, args, message):
     with pytest.raises(SystemExit) as exc:
@@ -215,7 +226,10 @@ def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
 
 
 def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, capsys):
-    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY)
+    # the entropy coefficient 0.2 halved after each of the two collected batches of 400 frames
+    decay = ["hyperparams.algorithm.entropy_coef=0.2", "hyperparams.algorithm.entropy_decay=0.5"]
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY,
+                         *decay)  # fmt: skip
     assert status == 0
     ckpt = out / "checkpoints"
     names = sorted(p.name for p in ckpt.glob("checkpoint_*.pt"))

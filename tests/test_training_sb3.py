@@ -113,8 +113,14 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
     for tag in ("rollout/success_rate", "rollout/V_mean", "rollout/T_del_mean",
                 "rollout/D_tot_mean", "train/shaping_on", "train/curriculum_progress",
                 "eval/success_rate", "eval/V_mean", "eval/V_over_baseline",
-                "train/policy_gradient_loss"):  # fmt: skip
+                "train/policy_gradient_loss", "actor/entropy", "actor/p_stay_std",
+                "actor/state_dependence"):  # fmt: skip
         assert tag in s, tag
+    # the actor's diagnostics come with each evaluation: P(stay) a probability, the entropy
+    # over the 9 isotropic discrete actions at most ln 9
+    assert [st for st, _ in s["actor/p_stay_mean"]] == [st for st, _ in s["eval/V_mean"]]
+    assert all(0.0 <= v <= 1.0 for _, v in s["actor/p_stay_mean"])
+    assert all(0.0 <= v <= np.log(9) + 1e-6 for _, v in s["actor/entropy"])
     # slot view, K = 2: SB3's step is 2 x game steps; the bonus is on below 300 game steps
     for step, value in s["train/shaping_on"]:
         assert value == float(step / 2 < 300)

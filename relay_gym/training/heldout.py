@@ -51,3 +51,10 @@ class HeldoutEvaluation:
             "T_del_mean": float(np.mean(m["T_del"])),
             "D_tot_mean": float(np.mean(m["D_tot"])),
         }
+
+    def actor_scalars(self, policy: BatchPolicy) -> dict[str, float]:
+        """The actor's entropy, P(stay) and state dependence on the held-out initial states
+        (:mod:`relay_gym.training.actor_diagnostics`; empty for the centralized game view)."""
+        from relay_gym.training.actor_diagnostics import policy_diagnostics
+
+        return policy_diagnostics(policy, self.config, self.states)

@@ -36,7 +36,13 @@ TensorBoard scalars (x axis: frames): ``rollout/success_rate``, ``rollout/V_mean
 ``rollout/T_del_mean``, ``rollout/D_tot_mean``, ``rollout/ep_rew_mean`` (the learner's team
 return, bonus included), ``train/<loss>``, ``train/shaping_on``, ``train/curriculum_progress``,
 ``time/fps``, and every ``eval.every`` frames ``eval/success_rate``, ``eval/V_mean``,
-``eval/V_over_baseline``, ``eval/T_del_mean``, ``eval/D_tot_mean`` on the held-out states.
+``eval/V_over_baseline``, ``eval/T_del_mean``, ``eval/D_tot_mean`` on the held-out states, with
+the actor's ``actor/entropy``, ``actor/p_stay_mean``, ``actor/p_stay_std`` and
+``actor/state_dependence`` there (:mod:`relay_gym.training.actor_diagnostics`: a collapsed or
+state-independent actor shows as P(stay) with no spread). With ``hyperparams.algorithm``
+``entropy_decay: f`` (and optionally ``entropy_floor``), MAPPO's and IPPO's entropy coefficient
+is multiplied by f after every collected batch (:mod:`relay_gym.training.entropy_schedule`; the
+paper's 0.2 x 0.995), logged as ``train/entropy_coef``; the checkpoints carry it.
 
 ``--resume`` reloads the newest BenchMARL checkpoint that loads (losses, optimizers, collector,
 frame and iteration counters; broken ones are set aside and named), purges the TensorBoard
@@ -65,6 +71,7 @@ import torch
 from benchmarl.experiment import Experiment
 from benchmarl.experiment.callback import Callback
 
+from relay_gym.training.entropy_schedule import EntropyDecay, decay_entropy
 from relay_gym.training.monitor import RunMonitor
 from relay_gym.training.run import GracefulStop, RunFolder, StepBar, iter_loadable
 from relay_gym.training.settings import RunSettings
@@ -154,12 +161,36 @@ def _replace(cfg: Any, overrides: Any, where: str, forced: tuple[str, ...] = ())
         raise ValueError(f"{where}: {exc}") from None
 
 
+#: ``hyperparams.algorithm`` keys that relay-train reads itself (the entropy schedule of
+#: :mod:`relay_gym.training.entropy_schedule`) instead of passing them to BenchMARL's config.
+SCHEDULE_KEYS = ("entropy_decay", "entropy_floor")
+#: Algorithms whose loss has an entropy coefficient to schedule.
+ENTROPY_ALGOS = ("mappo", "ippo")
+
+
+def entropy_schedule(algo: str, overrides: Any) -> EntropyDecay | None:
+    """The per-batch entropy decay named in ``hyperparams.algorithm`` (None: constant);
+    ``ValueError`` for a bad one or for an algorithm without an entropy coefficient."""
+    options = dict(overrides or {})
+    schedule = EntropyDecay.from_algorithm(options)
+    if schedule is None and "entropy_floor" in options:
+        raise ValueError("hyperparams.algorithm.entropy_floor: only with entropy_decay")
+    if schedule is not None and algo not in ENTROPY_ALGOS:
+        raise ValueError(
+            f"hyperparams.algorithm.entropy_decay: {algo} has no entropy coefficient to decay "
+            f"(only {', '.join(ENTROPY_ALGOS)})"
+        )
+    return schedule
+
+
 def _algorithm_config(algo: str, overrides: Any) -> Any:
     from benchmarl.algorithms import IppoConfig, MaddpgConfig, MappoConfig, MasacConfig
 
     cls = {"mappo": MappoConfig, "maddpg": MaddpgConfig, "ippo": IppoConfig,
            "masac": MasacConfig}[algo]  # fmt: skip
-    return _replace(cls.get_from_yaml(), overrides, "hyperparams.algorithm")
+    entropy_schedule(algo, overrides)
+    fields = {k: v for k, v in dict(overrides or {}).items() if k not in SCHEDULE_KEYS}
+    return _replace(cls.get_from_yaml(), fields, "hyperparams.algorithm")
 
 
 def _model_config(overrides: Any) -> Any:
@@ -306,10 +337,12 @@ class RelayCallback(Callback):
     held-out evaluation, progress bar and the stop request; bookkeeping in the monitor."""
 
     def __init__(self, run: RunFolder, settings: RunSettings, monitor: RunMonitor, heldout: Any,
-                 export: Any, stop: GracefulStop, game: Any) -> None:  # fmt: skip
+                 export: Any, stop: GracefulStop, game: Any,
+                 entropy: EntropyDecay | None = None) -> None:  # fmt: skip
         super().__init__()
         self.run, self.settings, self.monitor, self.heldout = run, settings, monitor, heldout
         self.export, self.stop, self.game = export, stop, game
+        self.entropy = entropy
         self.steps = settings.steps
         self.writer: Any = None
         self.bar: StepBar | None = None
@@ -360,6 +393,9 @@ class RelayCallback(Callback):
         for tag, value in self.monitor.aid_scalars(self._collected_at).items():
             w.add_scalar(tag, value, frames)
         self._set_progress(exp, frames)  # the next batch is collected at the new progress
+        if self.entropy is not None:  # the batch's updates ran at the old coefficient
+            for value in decay_entropy(exp.losses, self.entropy).values():
+                w.add_scalar("train/entropy_coef", value, frames)
 
     def on_train_end(self, training_td: Any, group: str) -> None:
         exp = self.experiment
@@ -393,6 +429,8 @@ class RelayCallback(Callback):
         result = self.heldout.evaluate(policy)
         for name, value in result.items():
             self.writer.add_scalar(f"eval/{name}", value, frames)
+        for name, value in self.heldout.actor_scalars(policy).items():
+            self.writer.add_scalar(f"actor/{name}", value, frames)
         self.writer.flush()
         if self.monitor.record_eval(frames, result["V_mean"]):
             self.export(exp, self.run.model_file("best", ".pt"), eval_V_mean=result["V_mean"],
@@ -446,7 +484,8 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
         monitor.checkpoint_done(frames)
 
     stop = GracefulStop()
-    callback = RelayCallback(run, settings, monitor, heldout, export, stop, game)
+    entropy = entropy_schedule(settings.algo, hp.get("algorithm"))
+    callback = RelayCallback(run, settings, monitor, heldout, export, stop, game, entropy)
     experiment = RunExperiment(
         task=task, algorithm_config=algo_cfg, model_config=model_cfg,
         critic_model_config=copy.deepcopy(model_cfg), seed=settings.seed, config=exp_cfg,

@@ -20,7 +20,9 @@ TensorBoard (``RUN_DIR/tb``): SB3's own scalars, ``rollout/success_rate`` (SB3, 
 last 100 episodes' true game metrics), ``train/shaping_on``, ``train/curriculum_progress``
 (:meth:`relay_gym.training.monitor.RunMonitor.aid_scalars`), ``train/game_steps``, and every
 ``eval.every`` game steps ``eval/success_rate``, ``eval/V_mean``, ``eval/V_over_baseline``
-(:mod:`relay_gym.training.heldout`); the best of these by ``eval/V_mean`` is
+(:mod:`relay_gym.training.heldout`) with the actor's ``actor/entropy``, ``actor/p_stay_mean``,
+``actor/p_stay_std`` and ``actor/state_dependence`` on the same states
+(:mod:`relay_gym.training.actor_diagnostics`); the best of these by ``eval/V_mean`` is
 ``RUN_DIR/best_model.zip``.
 
 Resume: the newest checkpoint that loads (broken ones are set aside and named) is loaded with
@@ -328,6 +330,8 @@ class SB3Run:
         if log is not None:
             for name in ("success_rate", "V_mean", "V_over_baseline"):
                 log(f"eval/{name}", res[name])
+            for name, value in self.evaluation.actor_scalars(policy).items():
+                log(f"actor/{name}", value)
         if self.monitor.record_eval(g, res["V_mean"]):
             save_model(model, self.env, self.run.model_file("best", ".zip"),
                        {**self.monitor.extra(), "eval": res})  # fmt: skip

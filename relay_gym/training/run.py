@@ -98,27 +98,18 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         tmp.unlink(missing_ok=True)
 
 
+#: relay-train's refusal of a second writer ({folder}: the run folder, {pid}: the holder's).
+TRAIN_REFUSAL = (
+    "--out '{folder}': another relay-train (pid {pid}) is writing to this run folder; wait until "
+    "it ends or use another --out"
+)
+
+
 class TrainLock(FolderLock):
     """The harness's folder lock on ``RUN_DIR/relay-train.lock`` with relay-train's message."""
 
     def __init__(self, folder: str | os.PathLike) -> None:
-        super().__init__(folder)
-        self.path = self.folder / LOCK_NAME
-
-    def acquire(self) -> TrainLock:
-        """Take the lock; ``ValueError`` naming the holder's pid if another process holds it."""
-        try:
-            super().acquire()
-        except ValueError:
-            try:
-                holder = self.path.read_text().strip() or "unknown"
-            except OSError:
-                holder = "unknown"
-            raise ValueError(
-                f"--out {str(self.folder)!r}: another relay-train (pid {holder}) is writing to "
-                "this run folder; wait until it ends or use another --out"
-            ) from None
-        return self
+        super().__init__(folder, LOCK_NAME, TRAIN_REFUSAL)
 
 
 class RunFolder:

@@ -208,13 +208,6 @@ def render_models(seed: int) -> str:
     return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows), note])
 
 
-def render_models_held_out() -> str:
-    """The models on the held-out seed: their summaries if played, else the transcribed record."""
-    if (DATA / "models" / str(HELD_OUT_SEED)).exists():
-        return render_models(HELD_OUT_SEED)
-    return render_transcribed("models_held_out")
-
-
 def render_paper_side_by_side() -> str:
     """V (success) of ours on the first 1,000 fixed states next to the paper's means."""
     s = _model_summaries(FIXED_SEED)
@@ -298,7 +291,7 @@ def renderers() -> dict[str, Callable[[], str]]:
     out.update({
         "reference500": render_reference500,
         "models": lambda: render_models(FIXED_SEED),
-        "models_held_out": render_models_held_out,
+        "models_held_out": lambda: render_models(HELD_OUT_SEED),
         "paper_side_by_side": render_paper_side_by_side,
         "training_cost": render_training_cost,
         "budget": render_budget,

@@ -112,3 +112,30 @@ def test_vec_envs_without_render_mode_give_none_and_refuse_human() -> None:
         slot_vec_env(1, n_agents=2, render_mode="human")
     with pytest.raises(ValueError, match="render_mode"):
         game_vec_env(1, n_agents=2, render_mode="human")
+
+
+def test_vector_env_rgb_array_gives_one_frame_per_game_as_relay_env_draws_it() -> None:
+    from relay_gym import RelayVectorEnv
+
+    kw = {"n_agents": 3, "directional": False, "jammer": False}
+    actions = _actions(3, 3, 2, seed=4)
+    expected = _env_frames(kw, STATE, actions)
+    venv = RelayVectorEnv(2, render_mode="rgb_array", **kw)
+    venv.reset(options={"state": STATE})  # both games start from STATE
+    frames = [venv.render()]
+    for a in actions:
+        venv.step(np.stack([a, a]))
+        frames.append(venv.render())
+    venv.close()
+    for got, want in zip(frames, expected, strict=True):
+        assert isinstance(got, tuple) and len(got) == 2
+        for frame in got:
+            np.testing.assert_array_equal(frame, want)
+    assert venv.metadata["render_modes"] == ["rgb_array"]
+    with pytest.raises(ValueError, match="render_mode"):
+        RelayVectorEnv(1, render_mode="human", n_agents=2)
+    plain = RelayVectorEnv(1, n_agents=2)
+    plain.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert plain.render() is None

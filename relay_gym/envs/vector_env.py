@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -20,6 +21,7 @@ from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES, RelayEngine
 from relay_gym.core.initial_states import InitialStates, initial_state_from_dict
 from relay_gym.core.observations import global_state, global_state_size
 from relay_gym.envs.env import check_reset_options
+from relay_gym.envs.render import RENDER_FPS, SceneRenderer, TraceRecorder, check_render_mode
 from relay_gym.envs.seeding import GameGenerators, check_seed
 from relay_gym.envs.view_config import config_from_kwargs
 
@@ -35,7 +37,10 @@ class RelayVectorEnv(VectorEnv):
             resets that game, ignoring its action, with reward 0) or ``"same_step"`` (the game is
             reset in the step that ends it; its last observation and info are in
             ``info["final_obs"]`` and ``info["final_info"]``).
-        The other arguments are those of :class:`RelayEnv` (render_mode is not supported).
+        render_mode: None or ``"rgb_array"``: ``render()`` returns a tuple of one (H, W, 3)
+            uint8 frame per game, each game's episode so far drawn as ``RelayEnv`` draws it (as
+            ``SyncVectorEnv.render`` gives one frame per copy).
+        The other arguments are those of :class:`RelayEnv`.
 
     Step for step this is ``gymnasium.vector.SyncVectorEnv`` over ``num_envs`` RelayEnv (the
     test ``tests/test_vector_env_sync.py`` runs both side by side): the same observations,
@@ -53,7 +58,8 @@ class RelayVectorEnv(VectorEnv):
     only them). Every argument of ``reset`` is checked before any game changes.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}  # fmt: skip
 
     def __init__(
         self,
@@ -64,8 +70,7 @@ class RelayVectorEnv(VectorEnv):
         render_mode: str | None = None,
         **game_params: Any,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"RelayVectorEnv.render_mode: got {render_mode!r}; allowed: None")
+        self.render_mode = check_render_mode(render_mode, ("rgb_array",), "RelayVectorEnv")
         self.config = config_from_kwargs(config, game_params, "RelayVectorEnv")
         self.action_type = check_action_type(action_type)
         if isinstance(autoreset_mode, AutoresetMode):
@@ -85,7 +90,8 @@ class RelayVectorEnv(VectorEnv):
         self.engine = RelayEngine(self.config, num_envs)
         self.num_envs = self.engine.n_envs
         self.max_steps = self.config.max_steps
-        self.render_mode = None
+        self._trails = TraceRecorder(self.engine)
+        self._renderer: SceneRenderer | None = None
         self._decoder = ActionDecoder(self.config, self.action_type, name="actions")
         size = global_state_size(self.config)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float32)
@@ -175,6 +181,7 @@ class RelayVectorEnv(VectorEnv):
         if states is None:
             states = self._sample(index)
         self.engine.reset(states, index)
+        self._restart_trails(index)
         self._needs_reset[index] = False
         self._started = True
         mask = np.zeros(self.num_envs, dtype=bool)
@@ -196,10 +203,12 @@ class RelayVectorEnv(VectorEnv):
         restart = np.flatnonzero(self._needs_reset)
         # restarting games are inactive in the engine: they neither move nor draw noise
         result = self.engine.step(dp, dphi, rng=self._games.rngs)
+        self._record_trails()
         ended = result.terminated | result.truncated
         metrics = self._metrics(ended) if ended.any() else None
         if restart.size:
             self.engine.reset(self._sample(restart), restart)
+            self._restart_trails(restart)
         info = self._info(np.ones(self.num_envs, dtype=bool))  # a restarted game: its reset info
         if metrics is not None:
             info["episode_metrics"], info["_episode_metrics"] = metrics, ended.copy()
@@ -211,6 +220,7 @@ class RelayVectorEnv(VectorEnv):
 
     def _step_same_step(self, dp: np.ndarray, dphi: np.ndarray | None):
         result = self.engine.step(dp, dphi, rng=self._games.rngs)
+        self._record_trails()
         ended = result.terminated | result.truncated
         final = None
         if ended.any():
@@ -226,11 +236,36 @@ class RelayVectorEnv(VectorEnv):
             final = (final_obs, final_info)
             restart = np.flatnonzero(ended)
             self.engine.reset(self._sample(restart), restart)
+            self._restart_trails(restart)
         info = self._info(np.ones(self.num_envs, dtype=bool))  # an ended game: its reset info
         if final is not None:
             info["final_obs"], info["_final_obs"] = final[0], ended.copy()
             info["final_info"], info["_final_info"] = final[1], ended.copy()
         return global_state(self.engine), result.reward, result.terminated, result.truncated, info
+
+    # ------------------------------------------------------------------ rendering
+    def _restart_trails(self, games: np.ndarray) -> None:
+        if self.render_mode is not None:
+            self._trails.restart(games)
+
+    def _record_trails(self) -> None:
+        if self.render_mode is not None:
+            self._trails.record()
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One (H, W, 3) uint8 frame per game with ``render_mode="rgb_array"`` (each game's
+        episode since its last reset); None, with a warning, without a render mode."""
+        if self.render_mode is None:
+            gym.logger.warn("RelayVectorEnv.render: no render_mode was given at construction")
+            return None
+        if self._renderer is None:
+            self._renderer = SceneRenderer(self.config)
+        return tuple(self._renderer.draw(self._trails.trace(g)) for g in range(self.num_envs))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     # ------------------------------------------------------------------ infos
     def _info(self, mask: np.ndarray) -> dict[str, Any]:

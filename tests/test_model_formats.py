@@ -57,7 +57,7 @@ def test_unfinished_run_folders_play_their_best_model_then_their_newest_checkpoi
 
 
 def test_the_registry_recognises_each_format_by_its_file() -> None:
-    assert [f.name for f in model_formats.FORMATS] == ["torch model", "sb3 model"]
+    assert [f.name for f in model_formats.FORMATS] == ["set model", "torch model", "sb3 model"]
     assert model_formats.format_of_file("a/b.zip").name == "sb3 model"
     assert model_formats.format_of_file("a/b.pt").name == "torch model"
     assert model_formats.format_of_file("a/b.onnx") is None

@@ -61,7 +61,6 @@ def test_bad_settings_exit_2(tmp_path) -> None:
 
 
 def test_relay_train_adapter(tmp_path) -> None:
-    from types import SimpleNamespace
 
     from relay_gym.training.set_train import check, settings_from_run, train
     from relay_gym.training.settings import RunSettings
@@ -76,8 +75,28 @@ def test_relay_train_adapter(tmp_path) -> None:
         check(rs.replace(hyperparams={"nope": 1}))
     with pytest.raises(ValueError, match="discrete"):
         check(rs.replace(action_type="continuous"))
-    run = SimpleNamespace(path=tmp_path / "r")
-    assert train(rs, run, SimpleNamespace(resume=False)) == 0
-    meta = json.loads((tmp_path / "r" / "final_model.set.meta.json").read_text())
+    assert train  # relay-train's trainer, called below through the framework registry
+
+
+def test_relay_train_and_relay_eval_through_the_registries(tmp_path) -> None:
+    from relay_gym.evaluation.cli import main as eval_main
+    from relay_gym.evaluation.results import read_results
+    from relay_gym.training.cli import main as train_main
+
+    run = tmp_path / "r"
+    hp = ["hyperparams.stage_agents=[2,1]", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",
+          "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
+          "hyperparams.embed=8", "hyperparams.eval_states=4"]  # fmt: skip
+    argv = ["--algo", "set-mappo", "--scenario", "iso", "--agents", "2", "--steps", "32",
+            "--out", str(run), "--no-progress", "--set", "n_games=4", *hp]  # fmt: skip
+    assert train_main(argv) == 0
+    meta = json.loads((run / "final_model.set.meta.json").read_text())
     assert meta["frames_per_k"] == {"1": 16, "2": 16}
-    assert (tmp_path / "r" / "set_config.yaml").exists()
+    assert (run / "set_config.yaml").exists() and (run / "config.yaml").exists()
+    out = tmp_path / "eval"
+    argv = ["--policy", str(run), "--agents", "3", "6", "--scenario", "iso", "--n-states", "2",
+            "--out", str(out), "--no-progress"]  # fmt: skip
+    assert eval_main(argv) == 0
+    res = read_results(out / "results.csv")
+    mine = res["policy"] == str(run)
+    assert sorted(set(res["K"][mine].tolist())) == [3, 6] and mine.sum() == 4

@@ -206,7 +206,8 @@ def test_a_bad_table_is_one_clear_error(tmp_path, bad, message) -> None:
 def test_the_registry_names_each_algorithm_once() -> None:
     names = [a for f in frameworks.FRAMEWORKS for a in f.algorithms]
     assert sorted(names) == sorted(set(names)) == frameworks.algorithm_names()
-    assert {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac"} == set(names)
+    algos = {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac", "set-mappo"}
+    assert algos == set(names)
     assert frameworks.framework_of("mappo").name == "benchmarl"
     with pytest.raises(ValueError, match="allowed"):
         frameworks.framework_of("dqn")

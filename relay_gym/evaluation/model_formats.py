@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from relay_gym.evaluation import run_models
+from relay_gym.evaluation import run_models, set_format
 
 
 def _sb3_meta(path: Path) -> Path:
@@ -65,6 +65,12 @@ def _torch_load(path: Path, config: Any, deterministic: bool, seed: int | None) 
     return load_torch_policy(path, config, deterministic=deterministic, seed=seed)
 
 
+def _set_load(path: Path, config: Any, deterministic: bool, seed: int | None) -> Any:
+    from relay_gym.evaluation.set_models import load_set_policy
+
+    return load_set_policy(path, config, deterministic=deterministic, seed=seed)
+
+
 def _describe(meta: dict[str, Any]) -> str:
     steps = (meta.get("extra") or {}).get("game_steps", (meta.get("extra") or {}).get("frames"))
     at = f", {steps} game steps" if steps is not None else ""
@@ -99,6 +105,15 @@ class ModelFormat:
 
 
 FORMATS: tuple[ModelFormat, ...] = (
+    # before "torch model": a set model's .set.pt also ends in .pt
+    ModelFormat(
+        "set model",
+        set_format.SUFFIX,
+        set_format.meta_path,
+        set_format.read_metadata,
+        _set_load,
+        set_format.describe,
+    ),
     ModelFormat("torch model", ".pt", _torch_meta, _torch_read, _torch_load),
     ModelFormat("sb3 model", ".zip", _sb3_meta, _sb3_read, _sb3_load),
 )

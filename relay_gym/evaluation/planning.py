@@ -78,6 +78,17 @@ def policy_spec(name: str) -> tuple[dict, str]:
         spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
                 "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
         return spec, str(pt_path)
+    if kind == "set model":
+        from relay_gym.evaluation.model_formats import find_model
+
+        found = find_model(name)
+        path = found.path.resolve()
+        if not path.exists():
+            raise ValueError(f"--policy: model file {name!r} does not exist")
+        meta = found.format.meta_path(path)
+        spec = {"kind": kind, "path": str(path), "sha256": _file_digest(path),
+                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+        return spec, str(path)
     if kind == "entry point":
         if not is_entry_point(name):
             raise ValueError(f"--policy: got {name!r}; an entry point has the form "

@@ -99,6 +99,14 @@ FRAMEWORKS: tuple[Framework, ...] = (
         extra="benchmarl",
         logged_steps_per_game_step=lambda settings: 1,
     ),
+    Framework(
+        name="set",
+        algorithms=("set-mappo",),
+        trainer="relay_gym.training.set_train:train",
+        check="relay_gym.training.set_train:check",
+        extra="benchmarl",
+        logged_steps_per_game_step=lambda settings: 1,
+    ),
 )
 
 

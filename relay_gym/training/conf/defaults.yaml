@@ -71,3 +71,9 @@ masac:
     observation: local
     n_games: 60
     hyperparams: *off_policy_marl
+
+set-mappo:
+  base:
+    action_type: discrete
+    # the K of the stages: hyperparams.stage_agents (a list; default [--agents])
+    hyperparams: {stage_steps: 50000}

@@ -3,17 +3,8 @@ to recognise and describe a team-size-invariant set model; loading it is
 :func:`relay_gym.evaluation.set_models.load_set_policy` (which imports torch, and this module:
 so the registry imports that one lazily, as it does for the other formats).
 
-Registering the format in :data:`relay_gym.evaluation.model_formats.FORMATS` is one entry,
-placed **before** the torch-actor entry (whose suffix ``.pt`` also ends ``.set.pt``), with a
-lazy loader beside the others::
-
-    def _set_load(path, config, deterministic, seed):
-        from relay_gym.evaluation.set_models import load_set_policy
-
-        return load_set_policy(path, config, deterministic=deterministic, seed=seed)
-
-    ModelFormat("set model", set_format.SUFFIX, set_format.meta_path,
-                set_format.read_metadata, _set_load, set_format.describe),
+Its entry in :data:`relay_gym.evaluation.model_formats.FORMATS` comes **before** the
+torch-actor entry (whose suffix ``.pt`` also ends ``.set.pt``).
 """
 
 from __future__ import annotations

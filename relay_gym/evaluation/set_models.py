@@ -37,8 +37,9 @@ and its architecture, loaded with ``weights_only=True``) and ``<stem>.set.meta.j
      "extra": {...}}
 
 :func:`load_set_policy` plays such a file at any K of its scenario (:class:`SetModelPolicy`, a
-:class:`~relay_gym.core.policy.BatchPolicy`). Until the harness's model-format registry knows
-the format, relay-eval plays it through the entry point :func:`from_env`::
+:class:`~relay_gym.core.policy.BatchPolicy`). relay-eval plays it through the model-format
+registry (``relay-eval --policy RUN_DIR_or_FILE.set.pt --agents 7 9 12``: format "set model",
+:mod:`relay_gym.evaluation.set_format`), or through the entry point :func:`from_env`::
 
     RELAY_SET_MODEL=RUN_DIR relay-eval \\
         --policy relay_gym.evaluation.set_models:from_env --agents 7 9 12 ...

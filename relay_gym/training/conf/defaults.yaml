@@ -31,6 +31,14 @@ sac:
     n_games: 16
     hyperparams: {learning_starts: 1000, batch_size: 256, train_freq: 1, gradient_steps: 1,
                   buffer_size: 300000}
+  scenarios:
+    iso:
+      # issue 17: a fixed entropy coefficient (auto stands still), 8 gradient steps per vector
+      # step, 64 x 64 networks; train/defaults/sac_iso_K1.yaml; docs/probes.md, S3 and S4
+      1:
+        hyperparams: {gradient_steps: 8, ent_coef: 0.005, policy_kwargs: {net_arch: [64, 64]}}
+        eval: {every: 10000}
+        checkpoint_every: 10000
 
 td3:
   base: *off_policy
@@ -47,6 +55,15 @@ mappo:
                    on_policy_minibatch_size: 1000}
       algorithm: {entropy_coef: 0.01}
       model: {num_cells: [128, 128]}
+  scenarios:
+    iso:
+      # issue 17: the base with the aids (the shipped mappo_iso_K3.pt's recipe);
+      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1
+      3:
+        aids:
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 120000}
 
 ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view

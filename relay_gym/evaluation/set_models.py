@@ -1,5 +1,5 @@
 """Team-size-invariant drone policies on the set observation: the networks, their files, and
-the harness policy that plays them at any K (issue 19; needs torch).
+the harness policy that plays them at any K (needs torch).
 
 Networks
 --------

@@ -1,4 +1,4 @@
-"""Training of learned policies for the relay game (issue 10: SB3; issue 11: TorchRL/BenchMARL).
+"""Training of learned policies for the relay game (SB3; TorchRL/BenchMARL).
 
 Modules:
 

@@ -1,4 +1,4 @@
-"""Training one team-size-invariant policy across several K (issue 19): MAPPO-style PPO with the
+"""Training one team-size-invariant policy across several K: MAPPO-style PPO with the
 set actor and the pooled critic of :mod:`relay_gym.evaluation.set_models`, in stages cycling K.
 
     python -m relay_gym.training.set_train --scenario iso --agents 1 3 5 --steps 3000000 \\

@@ -8,8 +8,7 @@
 #       SCENARIO | "*":             iso, iso-jam, dir, dir-jam, or any
 #         K | "A-B" | "A+" | "*": {settings}
 #
-# The entries below are the per-algorithm defaults of the first training round (issues 10 and
-# 11); tuned (algorithm, scenario, K) entries go under "scenarios".
+# The base entries are the per-algorithm defaults of the first training round; tuned (algorithm, scenario, K) entries go under "scenarios".
 
 ppo:
   base:
@@ -33,7 +32,7 @@ sac:
                   buffer_size: 300000}
   scenarios:
     iso:
-      # issue 17: a fixed entropy coefficient (auto stands still), 8 gradient steps per vector
+      # tuned: a fixed entropy coefficient (auto stands still), 8 gradient steps per vector
       # step, 64 x 64 networks; train/defaults/sac_iso_K1.yaml; docs/probes.md, S3 and S4
       1:
         hyperparams: {gradient_steps: 8, ent_coef: 0.005, policy_kwargs: {net_arch: [64, 64]}}
@@ -57,7 +56,7 @@ mappo:
       model: {num_cells: [128, 128]}
   scenarios:
     iso:
-      # issue 17: the base with the aids (the shipped mappo_iso_K3.pt's recipe);
+      # tuned: the base with the aids (the shipped mappo_iso_K3.pt's recipe);
       # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1
       3:
         aids:

@@ -27,3 +27,26 @@ def play(env, actions) -> tuple[list[float], list[np.ndarray], dict]:
         if terminated or truncated:
             break
     return rewards, holders, info
+
+
+def scattered_engine(cfg, n: int, seed: int):  # noqa: ANN001, ANN201 - RelayConfig -> RelayEngine
+    """An engine of ``n`` games of ``cfg`` reset to seeded states scattered wider than the start
+    disc (drones anywhere in [-1, K + 4]^2, a jammer anywhere), each drone holding the message
+    with probability 1/2: inputs for layout and permutation tests, not training states."""
+    from relay_gym.core.engine import RelayEngine
+    from relay_gym.core.initial_states import InitialStates
+
+    rng = np.random.default_rng(seed)
+    K = cfg.n_agents
+    engine = RelayEngine(cfg, n)
+    engine.reset(
+        InitialStates(
+            R=rng.uniform(K, K + 4, n),
+            agent_pos=rng.uniform(-1, K + 4, (n, K, 2)),
+            agent_phi=rng.uniform(0, 2 * np.pi, (n, K)),
+            jammer_pos=rng.uniform(0, K, (n, 2)),
+            jammer_vel=rng.uniform(-0.1, 0.1, (n, 2)),
+        )
+    )
+    engine.holds[:] = rng.uniform(size=(n, K)) < 0.5
+    return engine

@@ -13,7 +13,6 @@ torch = pytest.importorskip("torch")
 
 from relay_gym.core.config import RelayConfig  # noqa: E402
 from relay_gym.core.engine import RelayEngine  # noqa: E402
-from relay_gym.core.initial_states import InitialStates  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.evaluation.set_models import (  # noqa: E402
     SetActor,
@@ -28,23 +27,7 @@ from relay_gym.evaluation.set_models import (  # noqa: E402
     save_set_model,
 )
 from relay_gym.evaluation.states import sample_states  # noqa: E402
-
-
-def _engine(cfg: RelayConfig, n: int, seed: int) -> RelayEngine:
-    rng = np.random.default_rng(seed)
-    K = cfg.n_agents
-    engine = RelayEngine(cfg, n)
-    engine.reset(
-        InitialStates(
-            R=rng.uniform(K, K + 4, n),
-            agent_pos=rng.uniform(-1, K + 4, (n, K, 2)),
-            agent_phi=rng.uniform(0, 2 * np.pi, (n, K)),
-            jammer_pos=rng.uniform(0, K, (n, 2)),
-            jammer_vel=rng.uniform(-0.1, 0.1, (n, 2)),
-        )
-    )
-    engine.holds[:] = rng.uniform(size=(n, K)) < 0.5
-    return engine
+from tests.helpers import scattered_engine  # noqa: E402
 
 
 def test_squash_and_pool_by_hand() -> None:
@@ -71,7 +54,7 @@ def test_one_state_dict_runs_at_every_k(scenario: str) -> None:
     n_actions = 27 if cfg1.directional else 9
     for K in (1, 3, 9, 20):
         cfg = RelayConfig.for_scenario(scenario, n_agents=K)
-        own, ents = observe(_engine(cfg, 5, seed=K))
+        own, ents = observe(scattered_engine(cfg, 5, seed=K))
         with torch.no_grad():
             logits = actor(own, ents)
             value = critic(own, ents)
@@ -88,7 +71,7 @@ def test_outputs_invariant_to_renumbering_drones(scenario: str) -> None:
     cfg = RelayConfig.for_scenario(scenario, n_agents=K)
     arch = SetArch(jammer=cfg.jammer, directional=cfg.directional, hidden=16, embed=16)
     actor, critic = SetActor(arch), SetCritic(arch)
-    a, b = _engine(cfg, 4, seed=3), _engine(cfg, 4, seed=3)
+    a, b = scattered_engine(cfg, 4, seed=3), scattered_engine(cfg, 4, seed=3)
     perm = np.array([0, 4, 2, 5, 1, 3])  # new drone j is old drone perm[j]; drone 0 kept
     b.pos[:] = a.pos[:, perm]
     b.phi[:] = a.phi[:, perm]
@@ -141,7 +124,7 @@ def test_stochastic_actions_are_seeded() -> None:
     torch.manual_seed(4)
     cfg = RelayConfig(n_agents=4)
     actor = SetActor(SetArch(jammer=False, directional=False, hidden=8, embed=8))
-    engine = _engine(cfg, 50, seed=9)
+    engine = scattered_engine(cfg, 50, seed=9)
     a = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
     b = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
     c = SetModelPolicy(actor, cfg, deterministic=False, seed=2).act_batch(engine)

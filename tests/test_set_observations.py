@@ -30,6 +30,7 @@ from relay_gym.core.observations import (
     set_state,
     split_set_rows,
 )
+from tests.helpers import scattered_engine
 
 
 def engine_at(config: RelayConfig, states: list[dict], holds: list[list[bool]]) -> RelayEngine:
@@ -106,29 +107,12 @@ def test_jammer_makes_links_one_way() -> None:
     np.testing.assert_allclose(ents[0, 1, 0], [-0.5, 0, 0, 0.5, 0, 1], atol=1e-6)
 
 
-def _random_engine(cfg: RelayConfig, n: int, seed: int) -> RelayEngine:
-    rng = np.random.default_rng(seed)
-    K = cfg.n_agents
-    engine = RelayEngine(cfg, n)
-    engine.reset(
-        InitialStates(
-            R=rng.uniform(K, K + 4, n),
-            agent_pos=rng.uniform(-1, K + 4, (n, K, 2)),
-            agent_phi=rng.uniform(0, 2 * np.pi, (n, K)),
-            jammer_pos=rng.uniform(0, K, (n, 2)),
-            jammer_vel=rng.uniform(-0.1, 0.1, (n, 2)),
-        )
-    )
-    engine.holds[:] = rng.uniform(size=(n, K)) < 0.5
-    return engine
-
-
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_permuting_other_drones_permutes_entities_only(scenario: str) -> None:
     K = 5
     cfg = RelayConfig.for_scenario(scenario, n_agents=K)
-    a = _random_engine(cfg, 4, seed=1)
-    b = _random_engine(cfg, 4, seed=1)
+    a = scattered_engine(cfg, 4, seed=1)
+    b = scattered_engine(cfg, 4, seed=1)
     perm = np.array([0, 3, 1, 4, 2])  # drone 0 kept; new drone j is old drone perm[j]
     b.pos[:] = a.pos[:, perm]
     b.phi[:] = a.phi[:, perm]
@@ -156,7 +140,7 @@ def test_sizes_do_not_depend_on_k(scenario: str) -> None:
         ent_dim = 6 + 2 * cfg.directional
         assert (set_own_size(cfg), set_entity_size(cfg)) == (own_dim, ent_dim)
         assert observation_size(cfg, "set") == own_dim + (K - 1) * ent_dim
-        engine = _random_engine(cfg, 3, seed=K)
+        engine = scattered_engine(cfg, 3, seed=K)
         own, ents = set_observations(engine)
         assert own.shape == (3, K, own_dim) and ents.shape == (3, K, K - 1, ent_dim)
         rows = agent_observations(engine, "set")
@@ -181,7 +165,7 @@ def test_names_and_subset() -> None:
     assert names[21:23] == ["drone_2.dx", "drone_2.dy"]
     assert names[-1] == "drone_2.link_from_self"
     assert "set" in ALL_OBSERVATION_KINDS
-    engine = _random_engine(cfg, 3, seed=7)
+    engine = scattered_engine(cfg, 3, seed=7)
     sub = set_observation_rows(engine, np.array([2]))
     np.testing.assert_array_equal(sub[0], set_observation_rows(engine)[2])
 

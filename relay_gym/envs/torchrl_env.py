@@ -8,8 +8,8 @@ no rule of the game lives here. One agent group, ``"agents"``, holds the K drone
 ## Specs (batch size ``[n_games]``; ``n`` = n_games, K drones)
 Keys, shapes and dtypes::
 
-    ("agents", "observation")   (n, K, D) float32   drone k's ``observation``: "local" or "maddpg"
-                                                    (relay_gym.core.observations)
+    ("agents", "observation")   (n, K, D) float32   drone k's ``observation``: "local", "maddpg"
+                                                    or "set" (relay_gym.core.observations)
     "state"                     (n, G) float32      the global state (centralized critics)
     ("agents", "action")        (n, K) int64        discrete: index 0..8 (0..26 directional)
                                 (n, K, 2 or 3)      continuous: a in [-1, 1], float32
@@ -19,6 +19,23 @@ Keys, shapes and dtypes::
     "truncated"                                     without delivery (truncated)
     ("episode", name)           (n,) float32        success, V, T_del, D_tot, budget of the
                                                     game's current episode
+
+## The set observation (``observation="set"``, team-size invariant)
+``("agents", "observation")`` is the flat set row of the PettingZoo and SB3 views (own features,
+then the K - 1 entity blocks, as ``observation_names`` of :mod:`relay_gym.core.observations`
+names them), and the same numbers come split, with widths that do not depend on K::
+
+    ("agents", "own")           (n, K, own_dim) float32          drone k's own features
+    ("agents", "entities")      (n, K, K - 1, entity_dim) float32   the other drones, ascending
+                                                                 index (a per-agent set, e.g.
+                                                                 for BenchMARL's Deepsets)
+    ("set_state", "globals")    (n, 1 [+ 4]) float32             R, [jammer x, y, dx, dy]
+    ("set_state", "drones")     (n, K, 3 [+ 2]) float32          x_k, y_k, [cos, sin phi_k], b_k
+
+own_dim = 7 + 4 jammer + 2 directional, entity_dim = 6 + 2 directional (the set table of
+:mod:`relay_gym.core.observations`); ``set_state`` is the set state for centralized critics
+(:func:`relay_gym.core.observations.set_state`), next to the K-shaped ``state``. At K = 1 the
+entity set is empty (K - 1 = 0).
 
 ## Rewards
 r_t = -cost_t + gamma budget(R; K) [delivered at this step] (SPEC.md), the team reward, given to
@@ -74,6 +91,12 @@ from relay_gym.core.observations import (
     global_state,
     global_state_size,
     observation_size,
+    set_entity_size,
+    set_own_size,
+    set_state,
+    set_state_drone_size,
+    set_state_globals_size,
+    split_set_rows,
 )
 from relay_gym.envs.seeding import GameGenerators
 from relay_gym.envs.view_config import agent_names, config_from_kwargs
@@ -81,7 +104,7 @@ from relay_gym.envs.view_config import agent_names, config_from_kwargs
 #: The agent group of the env (BenchMARL's group map: ``{GROUP: ["drone_0", ...]}``).
 GROUP = "agents"
 #: The observation kinds a TorchRL agent may see (the global state is the separate ``state``).
-AGENT_OBSERVATIONS = ("local", "maddpg")
+AGENT_OBSERVATIONS = ("local", "maddpg", "set")
 
 
 class RelayTorchEnv(EnvBase):
@@ -105,10 +128,11 @@ class RelayTorchEnv(EnvBase):
         kind = check_observation_kind(observation)
         if kind not in AGENT_OBSERVATIONS:
             raise ValueError(
-                f"RelayTorchEnv.observation: got {observation!r}; allowed: 'local' or 'maddpg' "
-                "(the global state is always given as 'state')"
+                f"RelayTorchEnv.observation: got {observation!r}; allowed: 'local', 'maddpg' or "
+                "'set' (the global state is always given as 'state')"
             )
         self.observation_kind = kind
+        self._set_dims = (set_own_size(self.config), set_entity_size(self.config))
         self.action_type = check_action_type(action_type)
         self.n_games = int(n_games)
         self.n_agents = self.config.n_agents
@@ -137,14 +161,15 @@ class RelayTorchEnv(EnvBase):
             shape=(n,),
             device=dev,
         )
+        agent = {"observation": Unbounded((n, K, D), dtype=torch.float32, device=dev)}
+        observed = {"state": Unbounded((n, G), dtype=torch.float32, device=dev)}
+        if self.observation_kind == "set":
+            agent.update(self._set_agent_specs())
+            observed["set_state"] = self._set_state_spec()
         self.observation_spec = Composite(
             {
-                GROUP: Composite(
-                    observation=Unbounded((n, K, D), dtype=torch.float32, device=dev),
-                    shape=(n, K),
-                    device=dev,
-                ),
-                "state": Unbounded((n, G), dtype=torch.float32, device=dev),
+                GROUP: Composite(agent, shape=(n, K), device=dev),
+                **observed,
                 "episode": episode,
             },
             shape=(n,),
@@ -175,6 +200,25 @@ class RelayTorchEnv(EnvBase):
             done=flag.clone(),
             terminated=flag.clone(),
             truncated=flag.clone(),
+            shape=(n,),
+            device=dev,
+        )
+
+    def _set_agent_specs(self) -> dict[str, Unbounded]:
+        """Specs of ("agents", "own") and ("agents", "entities") (the set observation, split)."""
+        n, K, dev = self.n_games, self.n_agents, self.device
+        own, ent = self._set_dims
+        return {
+            "own": Unbounded((n, K, own), dtype=torch.float32, device=dev),
+            "entities": Unbounded((n, K, K - 1, ent), dtype=torch.float32, device=dev),
+        }
+
+    def _set_state_spec(self) -> Composite:
+        """Spec of "set_state": the game's globals and one entity per drone."""
+        n, K, cfg, dev = self.n_games, self.n_agents, self.config, self.device
+        return Composite(
+            globals=Unbounded((n, set_state_globals_size(cfg)), dtype=torch.float32, device=dev),
+            drones=Unbounded((n, K, set_state_drone_size(cfg)), dtype=torch.float32, device=dev),
             shape=(n,),
             device=dev,
         )
@@ -264,11 +308,22 @@ class RelayTorchEnv(EnvBase):
             name: torch.from_numpy(np.asarray(metrics[name], dtype=np.float32))
             for name in METRIC_NAMES
         }
-        return {
+        out = {
             GROUP: {"observation": torch.from_numpy(obs)},
             "state": torch.from_numpy(global_state(engine)),
             "episode": episode,
         }
+        if self.observation_kind == "set":
+            own, entities = split_set_rows(obs, *self._set_dims)  # the flat rows, split
+            out[GROUP]["own"] = torch.from_numpy(own.copy())  # own storage, not obs's
+            out[GROUP]["entities"] = torch.from_numpy(entities.copy())
+            glob, drones = set_state(engine)
+            out["set_state"] = TensorDict(
+                {"globals": torch.from_numpy(glob), "drones": torch.from_numpy(drones)},
+                batch_size=self.batch_size,
+                device=self.device,
+            )
+        return out
 
     def _tensordict(self, out: dict[str, Any]) -> TensorDictBase:
         n, K = self.n_games, self.n_agents

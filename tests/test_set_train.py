@@ -40,8 +40,8 @@ def test_stages_cycle_k_and_resume_continues(tmp_path) -> None:
     assert meta["extra"]["game_steps"] == 64
     status = json.loads((out / "status.json").read_text())
     assert status["state"] == "finished" and status["stage"] == 4
-    ckpts = sorted(p.name for p in (out / "checkpoints").glob("*.ckpt"))
-    assert ckpts == [f"step_{n:012d}.ckpt" for n in (16, 32, 48, 64)]
+    ckpts = sorted(p.name for p in (out / "checkpoints").glob("checkpoint_*.pt"))
+    assert ckpts == [f"checkpoint_{n:012d}.pt" for n in (16, 32, 48, 64)]
     assert {p.name for p in (out / "tb").iterdir()} == {"K_1", "K_2", "K_4", "all"}
     assert (out / "best_model.set.pt").exists()
     # the one model plays a K it never saw

@@ -6,8 +6,8 @@ A run folder (:mod:`relay_gym.training.run`) is played by the first of
 2. ``best_model.<suffix>`` (the best by held-out V so far: an interrupted or unfinished run),
 3. the newest checkpoint ``checkpoints/step_<N>.<suffix>`` that has its ``.meta.json``,
 
-for the suffixes of the model formats (``.pt``, ``.zip``). When it is not the final model,
-:func:`run_folder_model` says which file on stderr, once per folder and process
+for the suffixes of the model formats (``.set.pt``, ``.pt``, ``.zip``). When it is not the final
+model, :func:`run_folder_model` says which file on stderr, once per folder and process
 (``relay-eval: RUN: no final model (run interrupted at N game steps); playing best_model.zip``).
 The trainers write these names (:data:`RUN_MODEL_STEMS`, :func:`checkpoint_name`). This module
 imports no model format; :mod:`relay_gym.evaluation.model_formats` builds on it.
@@ -24,7 +24,7 @@ from pathlib import Path
 RUN_MODEL_STEMS = ("final_model", "best_model")
 #: Suffixes of the model formats' files (relay_gym.evaluation.model_formats.FORMATS).
 MODEL_SUFFIXES = (".pt", ".zip")
-_STEP = re.compile(r"^step_(\d+)(\.zip|\.pt)$")
+_STEP = re.compile(r"^step_(\d+)(\..+)$")  # the suffix (.zip, .pt, .set.pt) is checked below
 _ANNOUNCED: set[str] = set()
 
 

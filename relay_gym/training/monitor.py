@@ -48,8 +48,12 @@ class RunMonitor:
         self.settings = settings
         self.total = settings.steps
         self.t0 = time.time()
-        best = run.status().get("best_eval_V") if start > 0 else None
+        status = run.status() if start > 0 else {}
+        best, score = status.get("best_eval_V"), status.get("best_eval_score")
         self.best_v: float | None = float(best) if isinstance(best, (int, float)) else None
+        #: The best evaluation's score when a trainer judges "best" by its own score
+        #: (:meth:`record_eval`'s ``score``), else None; kept in status.json as best_eval_score.
+        self.best_score: float | None = float(score) if isinstance(score, (int, float)) else None
         self.game_steps = int(start)
         self.next_checkpoint = next_multiple(start, settings.checkpoint_every)
         self.next_eval = next_multiple(start, settings.eval.every)
@@ -96,13 +100,21 @@ class RunMonitor:
         """Whether a held-out evaluation is due (never when ``eval.n_states`` is 0)."""
         return self.settings.eval.n_states > 0 and game_steps >= self.next_eval
 
-    def record_eval(self, game_steps: int, v_mean: float) -> bool:
-        """Note an evaluation's mean V; true when it is the best so far (save best_model)."""
+    def record_eval(self, game_steps: int, v_mean: float, score: float | None = None) -> bool:
+        """Note an evaluation's mean V; true when it is the best so far (save best_model).
+
+        "Best" is the highest mean V, or with ``score`` the highest score (a trainer's own
+        criterion, e.g. the set trainer's mean V / baseline V over several K); best_eval_V is
+        then the mean V of the best-scored evaluation."""
         self.next_eval = next_multiple(game_steps, self.settings.eval.every)
-        if not math.isfinite(v_mean):
+        judged = v_mean if score is None else score
+        if not math.isfinite(judged):
             return False
-        if self.best_v is None or v_mean > self.best_v:
+        best = self.best_v if score is None else self.best_score
+        if best is None or judged > best:
             self.best_v = float(v_mean)
+            if score is not None:
+                self.best_score = float(score)
             return True
         return False
 
@@ -113,7 +125,14 @@ class RunMonitor:
                 "algo": self.settings.algo, "run_dir": str(self.run.path),
                 "wall_s": round(time.time() - self.t0, 1)}  # fmt: skip
 
+    def status_extra(self) -> dict[str, Any]:
+        """Keys a trainer adds to every status.json it writes (none here; a subclass's)."""
+        return {}
+
     def _status(self, state: str, game_steps: int, **extra: Any) -> None:
+        if self.best_score is not None:
+            extra = {"best_eval_score": self.best_score, **extra}
+        extra = {**self.status_extra(), **extra}
         self.run.set_status(state, game_steps, best_eval_V=self.best_v, **extra)
 
     def set_running(self, game_steps: int) -> None:

@@ -56,12 +56,15 @@ from relay_gym.evaluation.run_models import checkpoint_name
 
 LOCK_NAME = "relay-train.lock"
 #: Checkpoint file names: ``step_<N>.zip`` (SB3), ``step_<N>.pt`` (exported actors),
-#: ``checkpoint_<N>.pt`` (BenchMARL's experiment state).
-CHECKPOINT_NAMES = re.compile(r"^(step|checkpoint)_(\d+)\.(zip|pt)$")
+#: ``step_<N>.set.pt`` (set actors), ``checkpoint_<N>.pt`` (BenchMARL's experiment state, the
+#: set trainer's training state).
+CHECKPOINT_NAMES = re.compile(r"^(step|checkpoint)_(\d+)\.(zip|pt|set\.pt)$")
 #: The files and folders of a run (what a new run removes from a folder it replaces).
 RUN_FILES = ("config.yaml", "status.json", "tb", "checkpoints", "best_model.zip",
              "best_model.pt", "best_model.meta.json", "final_model.zip", "final_model.pt",
-             "final_model.meta.json", LOCK_NAME)  # fmt: skip
+             "final_model.meta.json", "best_model.set.pt", "best_model.set.meta.json",
+             "final_model.set.pt", "final_model.set.meta.json", "set_config.yaml",
+             LOCK_NAME)  # fmt: skip
 STATES = ("running", "interrupted", "failed", "finished")
 
 #: Packages whose versions config.yaml records (missing ones are left out).

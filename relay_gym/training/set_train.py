@@ -23,20 +23,25 @@ episode metrics are always the true game's.
 Settings (``--set key=value``, YAML values; recorded in ``config.yaml``): the fields of
 :class:`SetTrainSettings`.
 
-Run folder::
+Run folder (relay-train's layout, :mod:`relay_gym.training.run`; through relay-train the set
+trainer's settings are in ``set_config.yaml`` beside relay-train's ``config.yaml``)::
 
     config.yaml                  settings, command, versions
-    status.json                  state (running, finished, interrupted), game steps, stage
+    status.json                  relay-train's status (relay_gym.training.monitor.RunMonitor):
+                                 state (running, interrupted, failed, finished), game_steps,
+                                 best_eval_V (the best model's mean held-out V over the trained K),
+                                 best_eval_score (its eval/score), stage, frames_per_k
     tb/K_<k>/                    TensorBoard per K: rollout/success_rate, rollout/V_mean,
                                  rollout/T_del_mean, rollout/ep_rew_mean (learner's scaled return),
                                  train/policy_loss, train/value_loss, train/entropy,
                                  train/shaping_on, eval/success_rate, eval/V_mean,
                                  eval/V_over_baseline (held-out states, C_time 1.5)
     tb/all/                      time/fps, train/stage_K, eval/score (mean V / baseline V over the
-                                 trained K)
-    checkpoints/step_<N>.ckpt    training state at stage ends (and on SIGINT / SIGTERM): actor,
-                                 critic and optimizer state dicts, counters, generators
-    checkpoints/step_<N>.set.pt  the actor then (+ .set.meta.json)
+                                 trained K), eval/V_mean (mean V over the trained K)
+    checkpoints/checkpoint_<N>.pt  training state at stage ends (and on SIGINT / SIGTERM):
+                                 actor, critic and optimizer state dicts, counters, generators
+    checkpoints/step_<N>.set.pt  the actor then (+ .set.meta.json): what relay-eval plays in a
+                                 run folder without a best or final model
     best_model.set.pt            the best actor by eval/score; final_model.set.pt the last
 
 ``--resume`` takes the saved settings (only a longer ``--steps`` is read from the command line)
@@ -46,16 +51,19 @@ from new states. The evaluation at the end of every stage plays the actor determ
 ``eval_states`` held-out states per K (seed ``heldout_seed``, not the evaluation sets' seed) with
 the harness's rollout (:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K
 and at ``eval_agents`` (K never trained on, to watch zero-shot play).
+
+Stopping: the first SIGINT / SIGTERM ends the current iteration, writes a checkpoint and status
+``interrupted`` (exit status 130); a second one stops at once (status ``interrupted`` at the
+newest checkpoint), as every relay-train trainer does
+(:class:`relay_gym.training.run.GracefulStop`).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import re
-import signal
 import sys
 import time
 from collections import deque
@@ -81,12 +89,16 @@ from relay_gym.evaluation.set_models import (
 )
 from relay_gym.training.aids import AidedEngine, TrainingAids
 from relay_gym.training.heldout import HeldoutEvaluation
+from relay_gym.training.monitor import EXIT_INTERRUPTED, RunMonitor
+from relay_gym.training.run import GracefulStop, RunFolder, StopNow, iter_loadable, partial_path
+from relay_gym.training.settings import RunSettings
 
 #: Held-out seed of the stage evaluations (the value relay-train uses; not EVAL_BASE_SEED).
 HELDOUT_SEED = 31_415
-#: Exit status of an interrupted run.
-INTERRUPTED = 130
-_CKPT = re.compile(r"^step_(\d+)\.ckpt$")
+#: Exit status of an interrupted run (relay-train's).
+INTERRUPTED = EXIT_INTERRUPTED
+#: The training state's checkpoint name (the actor's is relay-train's step_<N>.set.pt).
+_CKPT = re.compile(r"^checkpoint_(\d+)\.pt$")
 
 
 @dataclasses.dataclass
@@ -187,14 +199,49 @@ class _Logger:
             w.close()
 
 
+# ------------------------------------------------------------------------------ the status
+class SetRunMonitor(RunMonitor):
+    """relay-train's :class:`RunMonitor` with the set trainer's status keys: ``stage`` (stages
+    done) and ``frames_per_k`` (game steps trained per K)."""
+
+    def __init__(self, run: RunFolder, settings: RunSettings, trainer: SetTrainer) -> None:
+        super().__init__(run, settings, start=trainer.game_steps)
+        self._trainer = trainer
+
+    def status_extra(self) -> dict[str, Any]:
+        t = self._trainer
+        frames = {str(k): int(v) for k, v in sorted(t.frames_per_k.items())}
+        return {"stage": int(t.stage), "frames_per_k": frames}
+
+
+def standalone_run_settings(s: SetTrainSettings) -> RunSettings:
+    """The relay-train settings that stand for a run of ``python -m ...set_train`` (what its
+    :class:`SetRunMonitor` reads: the length, seed, algorithm name and aids)."""
+    return RunSettings.from_dict({
+        "algo": "set-mappo", "scenario": s.scenario, "agents": int(s.agents[0]),
+        "steps": s.steps, "seed": s.seed, "n_games": s.n_games,
+        "horizon_factor": s.horizon_factor, "aids": s.aids,
+        "eval": {"n_states": s.eval_states, "seed": s.heldout_seed},
+    })  # fmt: skip
+
+
 # ------------------------------------------------------------------------------ the trainer
 class SetTrainer:
-    """A set-training run in ``out`` (module docstring)."""
+    """A set-training run in ``out`` (module docstring). ``run_settings``: the relay-train
+    settings of the run (status and model metadata); default :func:`standalone_run_settings`."""
 
-    def __init__(self, settings: SetTrainSettings, out: str | os.PathLike) -> None:
+    def __init__(
+        self,
+        settings: SetTrainSettings,
+        out: str | os.PathLike,
+        run_settings: RunSettings | None = None,
+    ) -> None:
         settings.check()
         self.s = settings
         self.out = Path(out)
+        self.folder = RunFolder(self.out)
+        self.run_settings = run_settings or standalone_run_settings(settings)
+        self.monitor: SetRunMonitor | None = None
         cfg1 = RelayConfig.for_scenario(settings.scenario, n_agents=1)
         self.arch = SetArch(cfg1.jammer, cfg1.directional, settings.hidden, settings.embed)
         torch.manual_seed(settings.seed)
@@ -207,35 +254,41 @@ class SetTrainer:
         self.stage = 0
         self.stage_done = 0
         self.frames_per_k: dict[int, int] = {}
-        self.best_score = -np.inf
-        self._stop = False
+        self._restored_best: tuple[float | None, float | None] | None = None
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._recent: dict[int, deque] = {}
 
     # -------------------------------------------------------------- folder
-    def _write_status(self, state: str) -> None:
-        status = {"state": state, "game_steps": self.game_steps, "stage": self.stage,
-                  "frames_per_k": {str(k): v for k, v in sorted(self.frames_per_k.items())},
-                  "time": time.time()}  # fmt: skip
-        (self.out / "status.json").write_text(json.dumps(status, indent=2) + "\n")
-
-    def prepare(self, resume: bool, command: str, config_name: str = "config.yaml") -> None:
-        """Create the run folder (refusing a used one without ``resume``), or reload the newest
-        checkpoint with ``resume``. The settings go to ``config_name`` (relay-train writes its
-        own ``config.yaml``, so its adapter :func:`train` names another file)."""
+    def prepare(
+        self,
+        resume: bool,
+        command: str,
+        config_name: str = "config.yaml",
+        replace: bool = False,
+    ) -> None:
+        """Create the run folder (refusing a used one without ``resume``, unless ``replace``:
+        relay-train has decided that itself), or reload the newest checkpoint with ``resume``;
+        then the run's monitor. The settings go to ``config_name`` (relay-train writes its own
+        ``config.yaml``, so its adapter :func:`train` names another file)."""
         ckpts = self._checkpoints()
         if resume:
             if not ckpts:
                 raise ValueError(f"--resume: no checkpoint in {str(self.out / 'checkpoints')!r}")
-            self._load(ckpts[-1][1])
-            return
-        if (self.out / config_name).exists() or ckpts:
-            raise ValueError(f"--out: {str(self.out)!r} holds a run; use --resume or a new folder")
-        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
-        config = {"settings": dataclasses.asdict(self.s), "command": command,
-                  "versions": {"torch": str(torch.__version__),
-                               "numpy": str(np.__version__)}}  # fmt: skip
-        (self.out / config_name).write_text(yaml.safe_dump(config, sort_keys=False))
+            self._resume(ckpts)
+        else:
+            if not replace and ((self.out / config_name).exists() or ckpts):
+                raise ValueError(
+                    f"--out: {str(self.out)!r} holds a run; use --resume or a new folder"
+                )
+            (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+            config = {"settings": dataclasses.asdict(self.s), "command": command,
+                      "versions": {"torch": str(torch.__version__),
+                                   "numpy": str(np.__version__)}}  # fmt: skip
+            (self.out / config_name).write_text(yaml.safe_dump(config, sort_keys=False))
+        self.monitor = SetRunMonitor(self.folder, self.run_settings, self)
+        if self._restored_best is not None:
+            # the checkpoint's own record (a failed run's status.json lacks best_eval_score)
+            self.monitor.best_v, self.monitor.best_score = self._restored_best
 
     def _checkpoints(self) -> list[tuple[int, Path]]:
         folder = self.out / "checkpoints"
@@ -245,7 +298,9 @@ class SetTrainer:
         return sorted(found)
 
     def _save_checkpoint(self) -> Path:
-        path = self.out / "checkpoints" / f"step_{self.game_steps:012d}.ckpt"
+        """The training state as ``checkpoint_<N>.pt`` and the actor as ``step_<N>.set.pt``."""
+        assert self.monitor is not None
+        path = self.out / "checkpoints" / f"checkpoint_{self.game_steps:012d}.pt"
         data = {
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
@@ -254,17 +309,27 @@ class SetTrainer:
             "stage": self.stage,
             "stage_done": self.stage_done,
             "frames_per_k": self.frames_per_k,
-            "best_score": self.best_score,
+            "best_score": self.monitor.best_score,
+            "best_v": self.monitor.best_v,
             "torch_rng": torch.get_rng_state(),
         }
-        tmp = path.with_name(path.name + ".tmp")
+        tmp = partial_path(path)
         torch.save(data, tmp)
         os.replace(tmp, path)
-        self._save_model(self.out / "checkpoints" / f"step_{self.game_steps:012d}")
+        self._save_model(self.folder.checkpoint_path(self.game_steps, ".set.pt"))
         return path
 
-    def _load(self, path: Path) -> None:
-        data = torch.load(path, map_location="cpu", weights_only=True)
+    def _resume(self, ckpts: list[tuple[int, Path]]) -> None:
+        """Load the newest checkpoint that loads (one that does not is set aside as
+        ``.broken``, as relay-train does) and drop the TensorBoard events logged after it."""
+        read = lambda path: torch.load(path, map_location="cpu", weights_only=True)  # noqa: E731
+        for _, _, data in iter_loadable(ckpts[::-1], read, self.folder):
+            self._load(data)
+            self.folder.purge_events_after(self.game_steps)
+            return
+        raise ValueError(f"--resume: no checkpoint in {str(self.out / 'checkpoints')!r} loads")
+
+    def _load(self, data: dict[str, Any]) -> None:
         self.actor.load_state_dict(data["actor"])
         self.critic.load_state_dict(data["critic"])
         self.optim.load_state_dict(data["optim"])
@@ -272,10 +337,16 @@ class SetTrainer:
         self.stage = int(data["stage"])
         self.stage_done = int(data["stage_done"])
         self.frames_per_k = {int(k): int(v) for k, v in data["frames_per_k"].items()}
-        self.best_score = float(data["best_score"])
+        best_v, best_score = data.get("best_v"), data.get("best_score")
+        self._restored_best = (
+            None if best_v is None else float(best_v),
+            None if best_score is None else float(best_score),
+        )
         torch.set_rng_state(data["torch_rng"])
 
     def _save_model(self, stem: Path) -> Path:
+        assert self.monitor is not None
+        self.monitor.advance(self.game_steps)
         K = self.s.agents[0]
         config = RelayConfig.for_scenario(
             self.s.scenario, n_agents=K, horizon_factor=self.s.horizon_factor
@@ -283,14 +354,14 @@ class SetTrainer:
         return save_set_model(
             self.actor, stem, config=config, n_agents_seen=sorted(self.frames_per_k) or [K],
             frames_per_k=self.frames_per_k,
-            extra={"game_steps": self.game_steps, "settings": dataclasses.asdict(self.s)},
+            extra={**self.monitor.extra(), "settings": dataclasses.asdict(self.s)},
         )  # fmt: skip
 
     # -------------------------------------------------------------- evaluation
-    def evaluate(self, log: _Logger) -> float:
-        """Held-out evaluation at every trained K and ``eval_agents``; returns the score (mean
-        over the trained K of V / baseline V)."""
-        scores = []
+    def evaluate(self, log: _Logger) -> tuple[float, float]:
+        """Held-out evaluation at every trained K and ``eval_agents``; returns (score, V): the
+        means over the trained K of V / baseline V and of V (best_eval_V's unit)."""
+        scores, values = [], []
         for K in sorted(set(self.s.agents) | set(self.s.eval_agents)):
             if K not in self._heldout:
                 cfg = RelayConfig.for_scenario(self.s.scenario, n_agents=K)
@@ -305,9 +376,11 @@ class SetTrainer:
                   f"V/baseline {m['V_over_baseline']:.3f}", flush=True)  # fmt: skip
             if K in self.s.agents:
                 scores.append(m["V_over_baseline"])
-        score = float(np.mean(scores))
+                values.append(m["V_mean"])
+        score, value = float(np.mean(scores)), float(np.mean(values))
         log.scalar("all", "eval/score", score, self.game_steps)
-        return score
+        log.scalar("all", "eval/V_mean", value, self.game_steps)
+        return score, value
 
     # -------------------------------------------------------------- PPO
     def _iteration(self, st: _Stage, log: _Logger) -> dict[str, float]:
@@ -404,59 +477,61 @@ class SetTrainer:
         return {k: v / count for k, v in sums.items()}
 
     # -------------------------------------------------------------- the run
-    def _on_signal(self, signum: int, frame: object) -> None:
-        self._stop = True
-
     def run(self) -> int:
-        """Train to ``steps`` game steps; returns 0, or 130 when SIGINT / SIGTERM stopped it."""
-        s = self.s
+        """Train to ``steps`` game steps (after :meth:`prepare`); returns relay-train's exit
+        status: 0 finished, 130 stopped by SIGINT / SIGTERM (module docstring)."""
+        monitor = self.monitor
+        if monitor is None:
+            raise RuntimeError("SetTrainer.run: call prepare() first")
         log = _Logger(self.out / "tb")
-        old = {sig: signal.signal(sig, self._on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-        per_iter = s.n_games * s.n_steps
-        state = "finished"
         try:
-            self._write_status("running")
-            while self.game_steps < s.steps:
-                K = s.agents[self.stage % len(s.agents)]
-                st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
-                print(f"stage {self.stage}: K={K} from {self.game_steps} game steps", flush=True)
-                t0, s0 = time.time(), self.game_steps
-                while self.stage_done < s.stage_steps and self.game_steps < s.steps:
-                    stats = self._iteration(st, log)
-                    self.stage_done += per_iter
-                    self.frames_per_k[K] = self.frames_per_k.get(K, 0) + per_iter
-                    for name, value in stats.items():
-                        group = "train" if name in ("policy_loss", "value_loss", "entropy") else (
-                            "rollout")  # fmt: skip
-                        log.scalar(f"K_{K}", f"{group}/{name}", value, self.game_steps)
-                    bonus = self.aids.bonus
-                    on = bonus is not None and bonus.active(st.engine.progress)
-                    log.scalar(f"K_{K}", "train/shaping_on", float(on), self.game_steps)
-                    if self._stop:
-                        break
-                fps = (self.game_steps - s0) / max(time.time() - t0, 1e-9)
-                log.scalar("all", "time/fps", fps, self.game_steps)
-                log.scalar("all", "train/stage_K", K, self.game_steps)
-                if self._stop:
-                    state = "interrupted"
-                    self._save_checkpoint()
-                    break
-                print(f"stage {self.stage} done: {fps:.0f} game steps/s", flush=True)
-                self.stage += 1
-                self.stage_done = 0
-                score = self.evaluate(log)
-                if score > self.best_score:
-                    self.best_score = score
-                    self._save_model(self.out / "best_model")
-                self._save_checkpoint()
-            if state == "finished":
-                self._save_model(self.out / "final_model")
-            self._write_status(state)
+            with GracefulStop() as stop:
+                return self._train(monitor, log, stop)
+        except StopNow:
+            steps = max((n for n, _ in self._checkpoints()), default=0)
+            return monitor.interrupted(steps)
         finally:
             log.close()
-            for sig, handler in old.items():
-                signal.signal(sig, handler)
-        return 0 if state == "finished" else INTERRUPTED
+
+    def _train(self, monitor: SetRunMonitor, log: _Logger, stop: GracefulStop) -> int:
+        s = self.s
+        per_iter = s.n_games * s.n_steps
+        monitor.set_running(self.game_steps)
+        while self.game_steps < s.steps:
+            K = s.agents[self.stage % len(s.agents)]
+            st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
+            print(f"stage {self.stage}: K={K} from {self.game_steps} game steps", flush=True)
+            t0, s0 = time.time(), self.game_steps
+            while self.stage_done < s.stage_steps and self.game_steps < s.steps:
+                stats = self._iteration(st, log)
+                self.stage_done += per_iter
+                self.frames_per_k[K] = self.frames_per_k.get(K, 0) + per_iter
+                for name, value in stats.items():
+                    group = "train" if name in ("policy_loss", "value_loss", "entropy") else (
+                        "rollout")  # fmt: skip
+                    log.scalar(f"K_{K}", f"{group}/{name}", value, self.game_steps)
+                bonus = self.aids.bonus
+                on = bonus is not None and bonus.active(st.engine.progress)
+                log.scalar(f"K_{K}", "train/shaping_on", float(on), self.game_steps)
+                if stop.requested:
+                    break
+            fps = (self.game_steps - s0) / max(time.time() - t0, 1e-9)
+            log.scalar("all", "time/fps", fps, self.game_steps)
+            log.scalar("all", "train/stage_K", K, self.game_steps)
+            if stop.requested:
+                self._save_checkpoint()
+                return monitor.interrupted(self.game_steps)
+            print(f"stage {self.stage} done: {fps:.0f} game steps/s", flush=True)
+            self.stage += 1
+            self.stage_done = 0
+            score, value = self.evaluate(log)
+            if monitor.record_eval(self.game_steps, value, score=score):
+                self._save_model(self.out / "best_model")
+            self._save_checkpoint()
+            monitor.checkpoint_done(self.game_steps)
+        final = self._save_model(self.out / "final_model")
+        return monitor.finished(self.game_steps, f"finished {self.game_steps} game steps; "
+                                f"final model {final}")  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ relay-train
@@ -504,8 +579,9 @@ def train(settings: Any, run: Any, options: Any) -> int:
     """relay-train's trainer: the set run of ``settings`` in ``run`` (a RunFolder: its
     ``path``), resuming with ``options.resume``; the settings of the set trainer go to
     ``set_config.yaml`` beside relay-train's ``config.yaml``. Returns the exit status."""
-    trainer = SetTrainer(settings_from_run(settings), run.path)
-    trainer.prepare(bool(options.resume), "relay-train", config_name="set_config.yaml")
+    trainer = SetTrainer(settings_from_run(settings), run.path, run_settings=settings)
+    trainer.prepare(bool(options.resume), "relay-train", config_name="set_config.yaml",
+                    replace=True)  # fmt: skip
     return trainer.run()
 
 

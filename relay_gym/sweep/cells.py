@@ -33,8 +33,9 @@ from relay_gym.sweep.grid import Algorithm, Grid
 
 #: The relay-eval summary whose presence means the evaluation finished.
 EVAL_SUMMARY = "summary.csv"
-#: A finished relay-train checkpoint (not a ``step_<n>.partial.zip`` still being written).
-CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt)$")
+#: A finished relay-train checkpoint (not a ``step_<n>.partial.zip`` still being written):
+#: an SB3 model, a BenchMARL actor or a set actor (``step_<n>.set.pt``).
+CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt|set\.pt)$")
 #: What :func:`progress` returns.
 PROGRESS = ("finished", "evaluate", "resume", "restart", "new")
 
@@ -57,6 +58,8 @@ class Cell:
     action_type: str | None = None
     eval_n_states: int = 10_000
     eval_seed: int = 0
+    eval_agents: tuple[int, ...] = ()
+    """K the evaluation plays the model at (empty: ``agents``)."""
 
     @property
     def key(self) -> tuple[str, str, int, int]:
@@ -91,6 +94,7 @@ class Cell:
     def as_dict(self) -> dict:
         d = asdict(self)
         d["overrides"] = list(self.overrides)
+        d["eval_agents"] = list(self.eval_agents)
         return d
 
 
@@ -110,6 +114,7 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
         action_type=a.action_type,
         eval_n_states=grid.eval_n_states,
         eval_seed=grid.eval_seed,
+        eval_agents=a.eval_agents,
     )
 
 
@@ -146,9 +151,11 @@ def train_command(cell: Cell, resume: bool = False) -> list[str]:
 
 def eval_command(cell: Cell, workers: int = 1) -> list[str]:
     """The ``relay-eval`` command line of the cell, run in ``cell.out``: the final model of its
-    run folder and the baseline on the grid's first ``eval_n_states`` fixed states of K."""
+    run folder and the baseline on the grid's first ``eval_n_states`` fixed states of K (of
+    every K of ``eval_agents`` when given)."""
+    agents = [str(k) for k in (cell.eval_agents or (cell.agents,))]
     return ["relay-eval", "--policy", cell.rel, "--scenario", cell.scenario,
-            "--agents", str(cell.agents), "--n-states", str(cell.eval_n_states),
+            "--agents", *agents, "--n-states", str(cell.eval_n_states),
             "--seed", str(cell.eval_seed), "--out", f"{cell.rel}/eval", "--workers",
             str(max(1, workers)), "--no-progress"]  # fmt: skip
 

@@ -14,8 +14,13 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
-``set``, ``steps``, ``view``, ``critic``, ``action_type``: so one algorithm can appear twice with
-different settings (``{name: ppo_game, algo: ppo, view: game}``). The top-level ``steps``,
+``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``: so one algorithm can
+appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
+``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
+cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
+``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
+report's rows stay those of the cell's K; the other K's rows are in each cell's
+``eval/results.csv`` (``relay-eval plot scaling --results`` draws them). The top-level ``steps``,
 ``hyperparams`` and ``set`` mappings are keyed by that name; an entry's own keys win.
 Hyperparameter files are read relative to the grid file's folder. Anything else (an unknown key,
 a wrong type, an unknown scenario or algorithm, a duplicate, a missing file) is a
@@ -37,7 +42,7 @@ from relay_gym.evaluation.states import EVAL_BASE_SEED
 
 #: relay-train's --algo names (relay_gym.training.cli.TRAINERS; kept here so that reading a grid
 #: imports no training framework).
-ALGORITHMS = ("a2c", "ippo", "maddpg", "mappo", "masac", "ppo", "sac", "td3")
+ALGORITHMS = ("a2c", "ippo", "maddpg", "mappo", "masac", "ppo", "sac", "set-mappo", "td3")
 #: Keys of a grid file.
 GRID_KEYS = (
     "out",
@@ -54,7 +59,8 @@ GRID_KEYS = (
 )
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
-ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type")
+ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
+                  "eval_agents")  # fmt: skip
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -77,6 +83,8 @@ class Algorithm:
     view: str | None = None
     critic: str | None = None
     action_type: str | None = None
+    eval_agents: tuple[int, ...] = ()
+    """K at which relay-eval plays the cells' models (empty: each cell's own K)."""
 
 
 @dataclass(frozen=True)
@@ -232,6 +240,11 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
                 ),
                 action_type=_choice(
                     path, f"algorithms[{n}].action_type", e.get("action_type"), tuple(ACTION_TYPES)
+                ),
+                eval_agents=(
+                    _int_list(path, f"algorithms[{n}].eval_agents", e["eval_agents"], 1)
+                    if e.get("eval_agents") is not None
+                    else ()
                 ),
             )
         )

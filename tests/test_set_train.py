@@ -66,11 +66,15 @@ def test_relay_train_adapter(tmp_path) -> None:
     from relay_gym.training.settings import RunSettings
 
     hp = {"stage_agents": [2, 1], "stage_steps": 16, "n_steps": 4, "minibatches": 2,
-          "epochs": 1, "hidden": 8, "embed": 8, "eval_states": 4}  # fmt: skip
+          "epochs": 1, "hidden": 8, "embed": 8}  # fmt: skip
     rs = RunSettings.from_dict({"algo": "set-ppo", "agents": 2, "steps": 32, "n_games": 4,
-                                "seed": 3, "hyperparams": hp})  # fmt: skip
+                                "seed": 3, "hyperparams": hp,
+                                "eval": {"n_states": 4, "seed": 9}})  # fmt: skip
     s = settings_from_run(rs)
     assert (s.agents, s.steps, s.n_games, s.seed, s.stage_steps) == ([2, 1], 32, 4, 3, 16)
+    assert (s.eval_states, s.heldout_seed) == (4, 9)  # relay-train's eval.n_states, eval.seed
+    with pytest.raises(ValueError, match=r"hyperparams.eval_states: set by relay-train's eval"):
+        check(rs.replace(hyperparams={**hp, "eval_states": 4}))
     with pytest.raises(ValueError, match="unknown keys"):
         check(rs.replace(hyperparams={"nope": 1}))
     with pytest.raises(ValueError, match="discrete"):
@@ -86,7 +90,7 @@ def test_relay_train_and_relay_eval_through_the_registries(tmp_path) -> None:
     run = tmp_path / "r"
     hp = ["hyperparams.stage_agents=[2,1]", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",
           "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
-          "hyperparams.embed=8", "hyperparams.eval_states=4"]  # fmt: skip
+          "hyperparams.embed=8", "eval.n_states=4"]  # fmt: skip
     argv = ["--algo", "set-mappo", "--scenario", "iso", "--agents", "2", "--steps", "32",
             "--out", str(run), "--no-progress", "--set", "n_games=4", *hp]  # fmt: skip
     assert train_main(argv) == 0

@@ -19,10 +19,11 @@ from relay_gym.training.run import RunFolder  # noqa: E402
 from relay_gym.training.settings import RunSettings  # noqa: E402
 
 # 4 games x 4 steps = 16 game steps per iteration; stages of 32 game steps (two iterations)
-# cycling K = 1, 2; 96 game steps in all: stages 0 (K=1), 1 (K=2), 2 (K=1)
+# cycling K = 1, 2; 96 game steps in all: stages 0 (K=1), 1 (K=2), 2 (K=1); an evaluation on 4
+# held-out states and a checkpoint every 32 game steps (relay-train's cadences)
 HP = ["hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=32", "hyperparams.n_steps=4",
       "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
-      "hyperparams.embed=8", "hyperparams.eval_states=4"]  # fmt: skip
+      "hyperparams.embed=8", "eval.n_states=4", "eval.every=32", "checkpoint_every=32"]  # fmt: skip
 STATUS_KEYS = {"state", "game_steps", "best_eval_V", "best_eval_score", "stage", "frames_per_k"}
 
 
@@ -67,7 +68,7 @@ def test_set_mappo_status_sigint_resume_and_eval(tmp_path, relay_train, monkeypa
     assert set(status) == STATUS_KEYS
     assert status["state"] == "interrupted" and status["game_steps"] == 48
     assert status["stage"] == 1 and status["frames_per_k"] == {"1": 32, "2": 16}
-    # one held-out evaluation so far (end of stage 0, at K = 1 and 2): best_eval_V is its mean
+    # one held-out evaluation so far (at 32 game steps, K = 1 and 2): best_eval_V is its mean
     # V over the two K; replaying best_model on the same held-out states gives it again
     replayed = []
     for K in (1, 2):

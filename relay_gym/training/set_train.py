@@ -45,12 +45,24 @@ trainer's settings are in ``set_config.yaml`` beside relay-train's ``config.yaml
     best_model.set.pt            the best actor by eval/score; final_model.set.pt the last
 
 ``--resume`` takes the saved settings (only a longer ``--steps`` is read from the command line)
-and continues from the newest ``.ckpt`` (the stage and its remaining steps, the step
+and continues from the newest ``checkpoint_<N>.pt`` (the stage and its remaining steps, the step
 counter, the aids' schedules, the TensorBoard runs); the games of the interrupted stage start
-from new states. The evaluation at the end of every stage plays the actor deterministically on
-``eval_states`` held-out states per K (seed ``heldout_seed``, not the evaluation sets' seed) with
-the harness's rollout (:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K
-and at ``eval_agents`` (K never trained on, to watch zero-shot play).
+from new states.
+
+Evaluations and checkpoints follow relay-train's cadences (:class:`RunMonitor`'s
+``eval_due`` / ``checkpoint_due``, checked after every iteration) and the last game step: an
+evaluation when the game steps reach the next multiple of ``eval.every`` after the last one, a
+checkpoint likewise with ``checkpoint_every``, and both at the end of the run. An evaluation plays the actor
+deterministically on ``eval.n_states`` held-out states per K (seed ``eval.seed``, not the
+evaluation sets' seed; none when ``eval.n_states`` is 0) with the harness's rollout
+(:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K and at
+``eval_agents`` (K never trained on, to watch zero-shot play). The stages need no evaluation of
+their own: a stage ends by its game-step count alone, and a checkpoint records the stage and
+the steps done in it, so one written in the middle of a stage resumes it exactly. Through
+relay-train those are relay-train's settings (:func:`settings_from_run`); run as
+``python -m relay_gym.training.set_train`` they are ``eval_states`` and ``heldout_seed``, with
+both cadences one stage (``stage_steps`` rounded up to whole iterations), so that its
+evaluations and checkpoints fall at the stage ends (:func:`standalone_run_settings`).
 
 Stopping: the first SIGINT / SIGTERM ends the current iteration, writes a checkpoint and status
 ``interrupted`` (exit status 130); a second one stops at once (status ``interrupted`` at the
@@ -133,7 +145,9 @@ class SetTrainSettings:
     )
     """The training aids (relay_gym.training.aids.TrainingAids.from_dict)."""
     eval_states: int = 200
+    """Held-out states per K of an evaluation (0: none); relay-train's ``eval.n_states``."""
     heldout_seed: int = HELDOUT_SEED
+    """Seed of the held-out states; relay-train's ``eval.seed``."""
     eval_agents: list[int] = dataclasses.field(default_factory=list)
     """K evaluated at every stage end besides the trained ones (zero-shot)."""
 
@@ -145,9 +159,9 @@ class SetTrainSettings:
             raise ValueError(f"agents: got {self.agents!r}; allowed: a list of integers >= 1")
         for name in ("steps", "stage_steps", "n_games", "n_steps", "epochs", "minibatches",
                      "hidden", "embed", "eval_states"):  # fmt: skip
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= 1")
+            value, low = getattr(self, name), 0 if name == "eval_states" else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name}: got {value!r}; allowed: an integer >= {low}")
         if self.n_games * self.n_steps < self.minibatches:
             raise ValueError("minibatches: more minibatches than game steps per iteration")
         TrainingAids.from_dict(self.aids)
@@ -214,14 +228,22 @@ class SetRunMonitor(RunMonitor):
         return {"stage": int(t.stage), "frames_per_k": frames}
 
 
+def stage_length(s: SetTrainSettings) -> int:
+    """Game steps of a whole stage: ``stage_steps`` rounded up to whole iterations."""
+    per_iter = s.n_games * s.n_steps
+    return -(-s.stage_steps // per_iter) * per_iter
+
+
 def standalone_run_settings(s: SetTrainSettings) -> RunSettings:
     """The relay-train settings that stand for a run of ``python -m ...set_train`` (what its
-    :class:`SetRunMonitor` reads: the length, seed, algorithm name and aids)."""
+    :class:`SetRunMonitor` reads: the length, seed, algorithm name, aids and cadences): an
+    evaluation and a checkpoint every :func:`stage_length` game steps, i.e. at the stage ends."""
+    every = stage_length(s)
     return RunSettings.from_dict({
         "algo": "set-mappo", "scenario": s.scenario, "agents": int(s.agents[0]),
         "steps": s.steps, "seed": s.seed, "n_games": s.n_games,
-        "horizon_factor": s.horizon_factor, "aids": s.aids,
-        "eval": {"n_states": s.eval_states, "seed": s.heldout_seed},
+        "horizon_factor": s.horizon_factor, "aids": s.aids, "checkpoint_every": every,
+        "eval": {"every": every, "n_states": s.eval_states, "seed": s.heldout_seed},
     })  # fmt: skip
 
 
@@ -502,7 +524,8 @@ class SetTrainer:
             st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
             print(f"stage {self.stage}: K={K} from {self.game_steps} game steps", flush=True)
             t0, s0 = time.time(), self.game_steps
-            while self.stage_done < s.stage_steps and self.game_steps < s.steps:
+            stage_over = False
+            while not stage_over and self.game_steps < s.steps:
                 stats = self._iteration(st, log)
                 self.stage_done += per_iter
                 self.frames_per_k[K] = self.frames_per_k.get(K, 0) + per_iter
@@ -513,41 +536,69 @@ class SetTrainer:
                 bonus = self.aids.bonus
                 on = bonus is not None and bonus.active(st.engine.progress)
                 log.scalar(f"K_{K}", "train/shaping_on", float(on), self.game_steps)
+                stage_over = self.stage_done >= s.stage_steps
+                if stage_over:  # counted before any checkpoint of this step: it resumes after
+                    self._end_stage(K, log, (self.game_steps - s0) / max(time.time() - t0, 1e-9))
                 if stop.requested:
-                    break
-            fps = (self.game_steps - s0) / max(time.time() - t0, 1e-9)
-            log.scalar("all", "time/fps", fps, self.game_steps)
-            log.scalar("all", "train/stage_K", K, self.game_steps)
-            if stop.requested:
-                self._save_checkpoint()
-                return monitor.interrupted(self.game_steps)
-            print(f"stage {self.stage} done: {fps:.0f} game steps/s", flush=True)
-            self.stage += 1
-            self.stage_done = 0
-            score, value = self.evaluate(log)
-            if monitor.record_eval(self.game_steps, value, score=score):
-                self._save_model(self.out / "best_model")
-            self._save_checkpoint()
-            monitor.checkpoint_done(self.game_steps)
+                    self._save_checkpoint()
+                    return monitor.interrupted(self.game_steps)
+                self._on_schedule(monitor, log)
         final = self._save_model(self.out / "final_model")
         return monitor.finished(self.game_steps, f"finished {self.game_steps} game steps; "
                                 f"final model {final}")  # fmt: skip
+
+    def _end_stage(self, K: int, log: _Logger, fps: float) -> None:
+        log.scalar("all", "time/fps", fps, self.game_steps)
+        log.scalar("all", "train/stage_K", K, self.game_steps)
+        print(f"stage {self.stage} done: {fps:.0f} game steps/s", flush=True)
+        self.stage += 1
+        self.stage_done = 0
+
+    def _on_schedule(self, monitor: SetRunMonitor, log: _Logger) -> None:
+        """The evaluation, then the checkpoint, when relay-train's cadences say so, and both
+        after the last game step (module docstring)."""
+        g, last = self.game_steps, self.game_steps >= self.s.steps
+        if self.s.eval_states > 0 and (monitor.eval_due(g) or last):
+            score, value = self.evaluate(log)
+            if monitor.record_eval(g, value, score=score):
+                self._save_model(self.out / "best_model")
+        if monitor.checkpoint_due(g) or last:
+            self._save_checkpoint()
+            monitor.checkpoint_done(g)
 
 
 # ------------------------------------------------------------------------------ relay-train
 #: ``hyperparams`` keys of a relay-train run that the adapter passes to SetTrainSettings.
 ADAPTER_KEYS = ("stage_agents", "stage_steps", "n_steps", "epochs", "minibatches", "lr",
                 "gae_lambda", "clip", "ent_coef", "vf_coef", "max_grad_norm", "hidden", "embed",
-                "eval_states", "eval_agents")  # fmt: skip
+                "eval_agents")  # fmt: skip
+#: SetTrainSettings fields that relay-train sets itself: ``hyperparams`` key -> relay-train's.
+RELAY_TRAIN_KEYS = {"eval_states": "eval.n_states", "heldout_seed": "eval.seed"}
 
 
 def settings_from_run(settings: Any) -> SetTrainSettings:
     """SetTrainSettings of a relay-train ``RunSettings`` (relay_gym.training.settings): its
-    scenario, steps, seed, n_games, horizon_factor, aids and eval seed; the stage K from
-    ``hyperparams.stage_agents`` (default: ``[agents]``) and the PPO settings from the other
-    :data:`ADAPTER_KEYS` of ``hyperparams``. ``ValueError`` for an unknown key, continuous
-    actions or a bad value."""
+    scenario, steps, seed, n_games, horizon_factor and aids; the held-out states from
+    ``eval.n_states`` and ``eval.seed`` (the cadences ``eval.every`` and ``checkpoint_every``
+    are read by the run's :class:`SetRunMonitor`); the stage K from ``hyperparams.stage_agents``
+    (default: ``[agents]``) and the PPO settings from the other :data:`ADAPTER_KEYS` of
+    ``hyperparams``. ``ValueError`` for an unknown key, continuous actions or a bad value.
+
+    ``hyperparams.eval_states`` and ``hyperparams.heldout_seed`` (:data:`RELAY_TRAIN_KEYS`) are
+    refused with the name of relay-train's setting, not mapped onto it: a mapped alias would be a
+    second key for one number, with a rule for which of the two wins when both are given
+    (``eval.n_states`` always has a value, its default 200, so "given" could not even be told
+    from the settings), and ``config.yaml`` would record a value that the run did not use.
+    A refusal costs one edit of a command line. It comes from relay-train's framework check,
+    before the run folder is touched; a run folder whose saved settings hold such a key is
+    refused by ``--resume`` too (train it in a new folder)."""
     hp = dict(settings.hyperparams)
+    for key, instead in RELAY_TRAIN_KEYS.items():
+        if key in hp:
+            raise ValueError(
+                f"hyperparams.{key}: set by relay-train's {instead} for --algo set-mappo "
+                f"(e.g. --set {instead}={hp[key]!r}); remove hyperparams.{key}"
+            )
     unknown = sorted(set(hp) - set(ADAPTER_KEYS))
     if unknown:
         raise ValueError(f"hyperparams: unknown keys {unknown}; allowed: {', '.join(ADAPTER_KEYS)}")
@@ -562,7 +613,8 @@ def settings_from_run(settings: Any) -> SetTrainSettings:
         n_games=int(settings.n_games),
         horizon_factor=float(settings.horizon_factor),
         aids=settings.aids.as_dict(),
-        heldout_seed=int(getattr(settings.eval, "seed", HELDOUT_SEED)),
+        eval_states=int(settings.eval.n_states),
+        heldout_seed=int(settings.eval.seed),
     )
     for key, value in hp.items():
         setattr(s, key, value)

@@ -52,10 +52,10 @@ from new states.
 Evaluations and checkpoints follow relay-train's cadences (:class:`RunMonitor`'s
 ``eval_due`` / ``checkpoint_due``, checked after every iteration) and the last game step: an
 evaluation when the game steps reach the next multiple of ``eval.every`` after the last one, a
-checkpoint likewise with ``checkpoint_every``, and both at the end of the run. An evaluation plays the actor
-deterministically on ``eval.n_states`` held-out states per K (seed ``eval.seed``, not the
-evaluation sets' seed; none when ``eval.n_states`` is 0) with the harness's rollout
-(:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K and at
+checkpoint likewise with ``checkpoint_every``, and both at the end of the run. An evaluation
+plays the actor deterministically on ``eval.n_states`` held-out states per K (seed
+``eval.seed``, not the evaluation sets' seed; none when ``eval.n_states`` is 0) with the
+harness's rollout (:class:`relay_gym.training.heldout.HeldoutEvaluation`), at the trained K and at
 ``eval_agents`` (K never trained on, to watch zero-shot play). The stages need no evaluation of
 their own: a stage ends by its game-step count alone, and a checkpoint records the stage and
 the steps done in it, so one written in the middle of a stage resumes it exactly. Through

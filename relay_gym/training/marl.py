@@ -246,6 +246,21 @@ def make_task(settings: RunSettings) -> Any:
     return task_enum.get_task(config=config)
 
 
+def experiment_parts(settings: RunSettings, run_dir: Path) -> dict[str, Any]:
+    """The keyword arguments of the BenchMARL ``Experiment`` of a run (task, algorithm, actor
+    and critic models, seed, experiment config with its folder ``run_dir``)."""
+    hp = settings.hyperparams_copy()
+    model_cfg = _model_config(hp.get("model") or {})
+    return {
+        "task": make_task(settings),
+        "algorithm_config": _algorithm_config(settings.algo, hp.get("algorithm") or {}),
+        "model_config": model_cfg,
+        "critic_model_config": copy.deepcopy(model_cfg),
+        "seed": settings.seed,
+        "config": experiment_config(settings, run_dir),
+    }
+
+
 def check(settings: RunSettings) -> None:
     """``ValueError`` for settings a BenchMARL run cannot take (the configs are built, so bad
     names and types fail here, before the run folder is touched)."""
@@ -281,14 +296,43 @@ def check(settings: RunSettings) -> None:
 
 
 # ---------------------------------------------------------------------------- the run
+#: Keys of a collected batch that the on-policy updates never read: once GAE has written
+#: ``advantage`` and ``value_target`` (BenchMARL's ``process_batch``, before the batch enters the
+#: buffer), the PPO losses read only root keys; ``episode`` (the true game's metrics) and
+#: ``collector`` (trajectory ids) are for logging.
+UNREAD_BY_ON_POLICY_UPDATES = ("next", "episode", "collector")
+
+
 class RunExperiment(Experiment):
     """A BenchMARL Experiment that lives in a relay-train run folder (no name of its own),
-    writes its checkpoints atomically and exports the actor at each."""
+    writes its checkpoints atomically and exports the actor at each.
+
+    Two changes of speed that leave every number of the run as BenchMARL's would be: the
+    collector's env gets its specs locked (TorchRL then caches its step bookkeeping instead of
+    rebuilding it every step; a ``TransformedEnv`` is created unlocked), and the on-policy
+    buffers store only what the updates read (:data:`UNREAD_BY_ON_POLICY_UPDATES` is dropped on
+    the way in, so each minibatch gathers fewer tensors).
+    """
 
     def __init__(self, *args: Any, run_dir: Path, on_checkpoint: Any, **kwargs: Any) -> None:
         self._run_dir = Path(run_dir)
         self._on_checkpoint = on_checkpoint
         super().__init__(*args, **kwargs)
+
+    def _setup_algorithm(self) -> None:
+        from torchrl.envs import ExcludeTransform
+
+        super()._setup_algorithm()
+        if self.on_policy:
+            for buffer in self.replay_buffers.values():
+                buffer.append_transform(
+                    ExcludeTransform(*UNREAD_BY_ON_POLICY_UPDATES, inverse=True)
+                )
+
+    def _setup_collector(self) -> None:
+        super()._setup_collector()
+        if not self.config.collect_with_grad:
+            self.collector.env.set_spec_lock_(True)
 
     def _setup_name(self) -> None:
         self.algorithm_name = self.algorithm_config.associated_class().__name__.lower()
@@ -459,13 +503,11 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
         run.purge_events_after(start)
     monitor = RunMonitor(run, settings, start=start)
 
-    task = make_task(settings)
-    hp = settings.hyperparams_copy()
-    algo_cfg = _algorithm_config(settings.algo, hp.get("algorithm") or {})
-    exp_cfg = experiment_config(settings, run.path)
+    parts = experiment_parts(settings, run.path)
     if restore is not None:
-        exp_cfg = dataclasses.replace(exp_cfg, restore_file=str(restore))
-    model_cfg = _model_config(hp.get("model") or {})
+        parts["config"] = dataclasses.replace(parts["config"], restore_file=str(restore))
+    task = parts["task"]
+    hp = settings.hyperparams_copy()
     game, observation, _ = task_game(task.name, dict(task.config))
     ev = settings.eval
     heldout = HeldoutEvaluation(game, ev.n_states, ev.seed) if ev.n_states > 0 else None
@@ -486,11 +528,8 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
     stop = GracefulStop()
     entropy = entropy_schedule(settings.algo, hp.get("algorithm"))
     callback = RelayCallback(run, settings, monitor, heldout, export, stop, game, entropy)
-    experiment = RunExperiment(
-        task=task, algorithm_config=algo_cfg, model_config=model_cfg,
-        critic_model_config=copy.deepcopy(model_cfg), seed=settings.seed, config=exp_cfg,
-        callbacks=[callback], run_dir=run.path, on_checkpoint=on_checkpoint,
-    )  # fmt: skip
+    experiment = RunExperiment(**parts, callbacks=[callback], run_dir=run.path,
+                               on_checkpoint=on_checkpoint)  # fmt: skip
     callback.start(experiment, enabled_bar=options.progress_bar)
     monitor.set_running(int(experiment.total_frames))
     interrupted = False

@@ -68,3 +68,22 @@ def test_off_policy_buffer_keeps_the_next_step(tmp_path):
                 on_checkpoint=lambda experiment: None)  # fmt: skip
     stored = ours.replay_buffers["agents"].storage[:4]
     assert ("next", "agents", "observation") in stored.keys(True, True)
+
+
+def test_threads_setting_reaches_torch_and_config_yaml(tmp_path, relay_train, marl_tiny):
+    import yaml
+
+    before = torch.get_num_threads()
+    out = tmp_path / "run"
+    try:
+        status = relay_train("--algo", "mappo", "--agents", "2", "--steps", "400", "--out",
+                             str(out), "--set", *marl_tiny, "threads=2")  # fmt: skip
+        assert status == 0
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+    saved = yaml.safe_load((out / "config.yaml").read_text())
+    assert saved["settings"]["threads"] == 2
+    assert relay_train("--algo", "mappo", "--out", str(tmp_path / "bad"), "--set",
+                       "threads=0") == 2  # fmt: skip
+    assert not (tmp_path / "bad").exists()

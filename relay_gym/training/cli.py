@@ -243,6 +243,7 @@ def execute(plan: Plan, run: RunFolder, progress_bar: bool) -> int:
         run.write_config(plan.config)
         options = TrainOptions(resume=plan.resume and not plan.restart, progress_bar=progress_bar)
         trainer = trainer_of(plan.settings.algo)
+        _set_torch_threads(plan.settings.threads)
         try:
             return int(trainer(plan.settings, run, options))
         except KeyboardInterrupt:
@@ -269,6 +270,14 @@ def execute(plan: Plan, run: RunFolder, progress_bar: bool) -> int:
             return EXIT_FAILED
     finally:
         run.unlock()
+
+
+def _set_torch_threads(threads: int) -> None:
+    """Torch's intra-op threads for the trainer (the ``threads`` setting), whatever the
+    framework."""
+    import torch
+
+    torch.set_num_threads(threads)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,6 +10,8 @@ A run's settings (what ``RUN_DIR/config.yaml`` records under ``settings``)::
     n_games         games played in parallel
     horizon_factor  C_time of the training game's T_max (default 1.0; evaluation uses 1.5)
     checkpoint_every  game steps between checkpoints
+    threads         torch threads of the trainer (default 1; the small networks of the
+                    defaults gain from 2 only on cores that nothing else uses)
     hyperparams     the algorithm's own keyword arguments, a mapping its framework checks
                     (SB3: the class's arguments and policy_kwargs; BenchMARL: frames_per_batch,
                     experiment, algorithm, model)
@@ -215,6 +217,7 @@ class RunSettings:
     n_games: int = 64
     horizon_factor: float = 1.0
     checkpoint_every: int = 100_000
+    threads: int = 1
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
     eval: EvalSettings = field(default_factory=EvalSettings)
     aids: TrainingAids = field(default_factory=TrainingAids)
@@ -252,6 +255,7 @@ class RunSettings:
             n_games=as_int(_where(p, "n_games"), d["n_games"], 1),
             horizon_factor=_positive_float(_where(p, "horizon_factor"), d["horizon_factor"]),
             checkpoint_every=as_int(_where(p, "checkpoint_every"), d["checkpoint_every"], 1),
+            threads=as_int(_where(p, "threads"), d["threads"], 1),
             hyperparams=copy.deepcopy(hp),
             eval=EvalSettings.from_dict(d.get("eval", {}), _where(p, "eval")),
             aids=aids_from_dict(d.get("aids"), _where(p, "aids")),
@@ -265,7 +269,7 @@ class RunSettings:
             "steps": self.steps, "seed": self.seed, "view": self.view, "critic": self.critic,
             "action_type": self.action_type, "observation": self.observation,
             "n_games": self.n_games, "horizon_factor": self.horizon_factor,
-            "checkpoint_every": self.checkpoint_every,
+            "checkpoint_every": self.checkpoint_every, "threads": self.threads,
             "hyperparams": copy.deepcopy(dict(self.hyperparams)),
             "eval": dataclasses.asdict(self.eval),
             "aids": self.aids.as_dict(),

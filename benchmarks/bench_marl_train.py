@@ -1,12 +1,19 @@
 """Training throughput of BenchMARL on the relay game, learner included (issue 11).
 
     .venv/bin/python benchmarks/bench_marl_train.py [--algos mappo maddpg] [--agents 3 5 9]
-        [--iters 3] [--pettingzoo] [--threads 1]
+        [--iters 3] [--repeats 1] [--threads 1] [--plain-experiment] [--pettingzoo]
 
 For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
 (``relay_gym/training/conf/defaults.yaml``: 6,000 frames per iteration, from 120 games for
 MAPPO and 60 for MADDPG, and the algorithm's updates), on the native batched TorchRL env
-(:class:`RelayTorchEnv`), scenario iso.
+(:class:`RelayTorchEnv`), scenario iso, built as relay-train builds it
+(:func:`relay_gym.training.marl.experiment_parts`, :class:`~relay_gym.training.marl.RunExperiment`);
+``--plain-experiment`` runs BenchMARL's own ``Experiment`` on the same parts instead (the same
+numbers learned, without relay-train's changes of speed). ``--threads N`` is relay-train's
+``threads`` setting (torch's intra-op threads; relay-train's default is 1); the frames per
+CPU-second of a run with N > 1 count every thread's time, so its wall-clock columns, on an idle
+machine, are the ones to read. ``--repeats R`` measures each row R times (a new experiment each
+time) and gives the medians, with the range of the frames per CPU-second and of the mean frames/s.
 A BenchMARL callback stamps the end of every iteration (collection + training); the first
 iteration (warm-up) is dropped and the table gives frames/s (game steps/s: one step of one game,
 all K drones) and agent-steps/s (frames x K) over the others, with both medians per iteration
@@ -22,7 +29,7 @@ Prints a Markdown table.
 from __future__ import annotations
 
 import argparse
-import copy
+import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -105,24 +112,23 @@ class PettingZooRouteTask(RelayTaskClass):
         return {}
 
 
-def measure(algo: str, K: int, iters: int, pettingzoo: bool) -> dict[str, float]:
+def measure(algo: str, K: int, iters: int, pettingzoo: bool,
+            plain: bool = False) -> dict[str, float]:  # fmt: skip
     """Frames/s of ``iters`` timed iterations (after one warm-up) of ``algo`` at K drones."""
     defaults = resolve_settings(TrainArgs(algo=algo, agents=K))
     batch = marl.frames_per_batch(defaults)
     settings = defaults.replace(steps=batch * (iters + 1), checkpoint_every=10**12)
-    task = marl.make_task(settings)
-    if pettingzoo:
-        task = PettingZooRouteTask(task.name, task.config)
-    algo_cfg = marl._algorithm_config(algo, settings.hyperparams.get("algorithm") or {})
     with tempfile.TemporaryDirectory() as tmp:
-        exp_cfg = marl.experiment_config(settings, Path(tmp))
-        exp_cfg.checkpoint_at_end = False
-        exp_cfg.save_folder = tmp
-        model_cfg = marl._model_config(settings.hyperparams.get("model") or {})
+        parts = marl.experiment_parts(settings, Path(tmp))
+        parts["config"] = dataclasses.replace(parts["config"], checkpoint_at_end=False)
+        if pettingzoo:
+            parts["task"] = PettingZooRouteTask(parts["task"].name, parts["task"].config)
         stamps = Stamps()
-        exp = Experiment(task=task, algorithm_config=algo_cfg, model_config=model_cfg,
-                         critic_model_config=copy.deepcopy(model_cfg), seed=0, config=exp_cfg,
-                         callbacks=[stamps])  # fmt: skip
+        if plain:
+            exp = Experiment(**parts, callbacks=[stamps])
+        else:
+            exp = marl.RunExperiment(**parts, callbacks=[stamps], run_dir=Path(tmp),
+                                     on_checkpoint=lambda experiment: None)  # fmt: skip
         with marl._quiet_benchmarl_bar():
             exp.run()
     dt = np.diff(np.asarray(stamps.t))  # seconds of iterations 2 .. iters + 1
@@ -134,33 +140,59 @@ def measure(algo: str, K: int, iters: int, pettingzoo: bool) -> dict[str, float]
     }
 
 
+def repeated(runs: list[dict[str, float]]) -> dict[str, float]:
+    """Medians over ``runs`` of each figure, with the range of ``cpu_fps`` and ``mean_fps``."""
+    out = {key: float(np.median([r[key] for r in runs])) for key in runs[0]}
+    for key in ("cpu_fps", "mean_fps"):
+        out[f"{key}_min"] = min(r[key] for r in runs)
+        out[f"{key}_max"] = max(r[key] for r in runs)
+    return out
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--algos", nargs="+", default=["mappo", "maddpg"], choices=marl.MARL_ALGOS)
     p.add_argument("--agents", nargs="+", type=int, default=[3, 5, 9])
     p.add_argument("--iters", type=int, default=3, help="timed iterations (after one warm-up)")
+    p.add_argument("--repeats", type=int, default=1, help="experiments per row (medians)")
     p.add_argument("--pettingzoo", action="store_true", help="add the PettingZoo route rows")
     p.add_argument("--pettingzoo-agents", nargs="+", type=int, default=[3])
-    p.add_argument("--threads", type=int, default=1, help="torch threads (relay-train uses 1)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads: relay-train's threads setting (default 1)")  # fmt: skip
+    p.add_argument("--plain-experiment", action="store_true",
+                   help="BenchMARL's own Experiment instead of relay-train's")  # fmt: skip
     args = p.parse_args()
     torch.set_num_threads(args.threads)
+    plain = args.plain_experiment
     rows = []
     for algo in args.algos:
         for K in args.agents:
-            rows.append(("native", algo, K, measure(algo, K, args.iters, pettingzoo=False)))
+            runs = [measure(algo, K, args.iters, pettingzoo=False, plain=plain)
+                    for _ in range(args.repeats)]  # fmt: skip
+            rows.append(("native", algo, K, repeated(runs)))
     if args.pettingzoo:
         for K in args.pettingzoo_agents:
-            rows.append(("pettingzoo", "mappo", K, measure("mappo", K, 1, pettingzoo=True)))
+            runs = [measure("mappo", K, 1, pettingzoo=True, plain=plain)
+                    for _ in range(args.repeats)]  # fmt: skip
+            rows.append(("pettingzoo", "mappo", K, repeated(runs)))
     games = {algo: resolve_settings(TrainArgs(algo=algo)).n_games for algo in args.algos}
-    print(f"torch threads: {args.threads}; frames per iteration: 6,000; games: {games}; "
-          f"timed iterations: {args.iters} (PettingZoo: 1) after one warm-up")  # fmt: skip
+    experiment = "BenchMARL's Experiment" if plain else "relay-train's RunExperiment"
+    print(f"torch threads: {args.threads}; {experiment}; frames per iteration: 6,000; "
+          f"games: {games}; timed iterations: {args.iters} (PettingZoo: 1) after one warm-up; "
+          f"repeats: {args.repeats} (medians)")  # fmt: skip
     print()
+    spread = args.repeats > 1
+    extra = " | frames/s (mean), range | frames per CPU-second, range" if spread else ""
     print("| route | algorithm | K | frames/s (median it.) | frames/s (mean) | agent-steps/s "
-          "| frames per CPU-second |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
+          f"| frames per CPU-second{extra} |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|" + ("---|---|" if spread else ""))
     for route, algo, K, m in rows:
-        print(f"| {route} | {algo} | {K} | {m['median_fps']:,.0f} | {m['mean_fps']:,.0f} | "
-              f"{m['mean_fps'] * K:,.0f} | {m['cpu_fps']:,.0f} |")  # fmt: skip
+        cells = (f"| {route} | {algo} | {K} | {m['median_fps']:,.0f} | {m['mean_fps']:,.0f} | "
+                 f"{m['mean_fps'] * K:,.0f} | {m['cpu_fps']:,.0f} |")  # fmt: skip
+        if spread:
+            cells += (f" {m['mean_fps_min']:,.0f} - {m['mean_fps_max']:,.0f} | "
+                      f"{m['cpu_fps_min']:,.0f} - {m['cpu_fps_max']:,.0f} |")  # fmt: skip
+        print(cells)
 
 
 if __name__ == "__main__":

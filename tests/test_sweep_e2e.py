@@ -92,7 +92,7 @@ def test_report_matches_the_evaluation_rows(local_tree, tmp_path):
     for key in ("V_mean", "success", "V_ratio"):
         assert float(row[f"{key}_lo"]) <= float(row[key]) <= float(row[f"{key}_hi"])
     md = (tmp_path / "report.md").read_text()
-    assert "| ppo | iso | 1 | 2 | 20 |" in md
+    assert "| ppo | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states
     assert (tmp_path / "v_ratio_vs_K.png").stat().st_size > 0
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
 

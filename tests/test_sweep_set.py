@@ -68,10 +68,17 @@ def test_local_sweep_trains_set_mappo_and_evaluates_it_at_several_k(tmp_path) ->
     for K in (1, 2, 3):  # the model at every K of eval_agents, the baseline beside it
         assert (mine & (table["K"] == K)).sum() == N_STATES
         assert ((table["policy"] == "baseline") & (table["K"] == K)).sum() == N_STATES
-    # the report's row is the cell's K
+    # the report has a row per evaluated K, the K of the stages (1, 2) marked as trained on
     report = tmp_path / "report"
     assert sweep_main(["report", str(grid.out), "--report-dir", str(report),
                        "--bootstrap", "50"]) == 0  # fmt: skip
     with open(report / "report.csv") as fh:
-        (row,) = list(csv.DictReader(fh))
-    assert (row["algorithm"], row["K"], row["n_states"]) == ("set-mappo", "2", str(N_STATES))
+        rows = list(csv.DictReader(fh))
+    keys = ("algorithm", "cell_K", "K", "trained_K", "zero_shot", "n_states")
+    assert [tuple(r[k] for k in keys) for r in rows] == [
+        ("set-mappo", "2", "1", "1 2", "no", str(N_STATES)),
+        ("set-mappo", "2", "2", "1 2", "no", str(N_STATES)),
+        ("set-mappo", "2", "3", "1 2", "yes", str(N_STATES)),
+    ]
+    # the zero-shot row's V mean is the model's mean V at K = 3 in the cell's results
+    assert float(rows[2]["V_mean"]) == pytest.approx(table["V"][mine & (table["K"] == 3)].mean())

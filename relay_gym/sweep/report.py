@@ -9,17 +9,26 @@ two-way stratified bootstrap interval over seeds and states; strata: the R-bins 
 :func:`relay_gym.evaluation.stats.r_bins`). Cells without an evaluation are left out (and
 counted).
 
+A group is (algorithm, scenario, the cell's K, the evaluated K): a cell's model played at
+several K (a grid's ``eval_agents``, for a team-size-invariant learner such as set-mappo) gives
+a group per K its ``results.csv`` holds, every other cell one, at its own K. Each row says
+which K the models were trained on (``trained_K``: the K of ``status.json``'s
+``frames_per_k`` where the trainer records them, else the cell's K) and whether the evaluated K
+is one of them (``zero_shot``: ``yes`` when it is not).
+
 Written to ``OUT/report/`` (or ``--report-dir``): ``report.csv`` (one row per group, the columns
 of :data:`REPORT_COLUMNS`), ``report.md`` (the same as a Markdown table), ``v_ratio_vs_K.png``
-(V / baseline V against K, one panel per scenario, a line and 95% band per algorithm, and the
-paper's MAPPO and MADDPG as points, :mod:`relay_gym.sweep.reference`) and
+(V / baseline V against the evaluated K, one panel per scenario, a line and 95% band per
+algorithm and trained K, filled markers at trained K, open ones at zero-shot K, and the paper's
+MAPPO and MADDPG as black open squares and triangles, :mod:`relay_gym.sweep.reference`) and
 ``learning_curves.png`` (``eval/V_over_baseline`` of relay-train's periodic evaluation against
-game steps: the mean over seeds and a 95% bootstrap band, one panel per scenario and K).
+game steps: the mean over seeds and a 95% bootstrap band, one panel per scenario and cell K).
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 from dataclasses import dataclass
@@ -39,9 +48,12 @@ from relay_gym.evaluation.stats import (
 )
 from relay_gym.sweep.reference import REFERENCE_LEARNERS, reference_ratios
 
-REPORT_COLUMNS = ["algorithm", "scenario", "K", "n_seeds", "n_states", "V_base"] + [
+#: report.csv's columns: a group's key (the cell's K, the K played, the K trained on, whether K
+#: is zero-shot), its counts, the baseline's mean V, and each statistic with its interval.
+REPORT_COLUMNS = ["algorithm", "scenario", "cell_K", "K", "trained_K", "zero_shot", "n_seeds",
+                  "n_states", "V_base"] + [
     f"{name}{suffix}" for name in RUN_STATE_STATISTICS for suffix in ("", "_lo", "_hi")
-]
+]  # fmt: skip
 BASELINE = "baseline"
 #: The learning curve's scalar (relay-train's periodic evaluation, paired with the baseline).
 CURVE_TAG = "eval/V_over_baseline"
@@ -49,11 +61,17 @@ CURVE_TAG = "eval/V_over_baseline"
 
 @dataclass
 class Group:
-    """The evaluations of one (algorithm, scenario, K): seeds x common states."""
+    """The evaluations of one (algorithm, scenario, cell K, evaluated K): seeds x common
+    states."""
 
     name: str
     scenario: str
     K: int
+    """The evaluated K."""
+    cell_K: int
+    """The K of the cells' folder (relay-train's ``--agents``)."""
+    trained_K: tuple[int, ...]
+    """The K the cells' models were trained on (:func:`trained_agents`, over the seeds)."""
     seeds: list[int]
     runs: list[Path]
     idx: np.ndarray  # (N,)
@@ -78,45 +96,73 @@ def _rows(table: dict, scenario: str, K: int, policy: str) -> dict[int, tuple[fl
                 strict=True)}  # fmt: skip
 
 
+def trained_agents(run: Path, cell_K: int) -> tuple[int, ...]:
+    """The K a cell's model was trained on: the keys of ``status.json``'s ``frames_per_k``
+    (the set trainer's game steps per stage K), else the cell's K."""
+    try:
+        frames = json.loads((run / "status.json").read_text()).get("frames_per_k")
+    except (OSError, ValueError, AttributeError):
+        frames = None
+    if isinstance(frames, dict) and frames:
+        return tuple(sorted(int(k) for k in frames))
+    return (cell_K,)
+
+
+def _cell_groups(name: str, scenario: str, cell_K: int, k_dir: Path) -> tuple[list[Group], int]:
+    """The groups of one cell folder ``<name>/<scenario>/<K>`` (one per evaluated K) and the
+    number of its seeds without an evaluation."""
+    per_k: dict[int, tuple[list[int], list[Path], list[dict], dict]] = {}
+    trained: set[int] = set()
+    missing = 0
+    for seed, run in _int_dirs(k_dir):
+        results = run / "eval" / "results.csv"
+        if not (run / "eval" / "summary.csv").is_file() or not results.is_file():
+            missing += 1
+            continue
+        table = read_results(results)
+        label = f"{name}/{scenario}/{cell_K}/{seed}"
+        mine = (table["scenario"] == scenario) & (table["policy"] == label)
+        evaluated = sorted({int(k) for k in table["K"][mine]})
+        if not evaluated:
+            missing += 1
+            continue
+        trained.update(trained_agents(run, cell_K))
+        for K in evaluated:
+            seeds, runs, per_seed, base = per_k.setdefault(K, ([], [], [], {}))
+            seeds.append(seed)
+            runs.append(run)
+            per_seed.append(_rows(table, scenario, K, label))
+            if not base:
+                base.update(_rows(table, scenario, K, BASELINE))
+    groups = []
+    for K, (seeds, runs, per_seed, base) in sorted(per_k.items()):
+        common = set(base)
+        for rows in per_seed:
+            common &= set(rows)
+        idx = np.array(sorted(common), dtype=np.int64)
+        if idx.size == 0:
+            continue
+        groups.append(Group(
+            name=name, scenario=scenario, K=K, cell_K=cell_K, trained_K=tuple(sorted(trained)),
+            seeds=seeds, runs=runs, idx=idx,
+            R=np.array([base[i][0] for i in idx]),
+            V=np.array([[rows[i][1] for i in idx] for rows in per_seed]),
+            success=np.array([[rows[i][2] for i in idx] for rows in per_seed], float),
+            V_base=np.array([base[i][1] for i in idx]),
+        ))  # fmt: skip
+    return groups, missing
+
+
 def collect(out: str | os.PathLike) -> tuple[list[Group], int]:
     """The groups of the results tree ``out`` and the number of cells without an evaluation."""
     out = Path(out)
     groups, missing = [], 0
     for name_dir in sorted(p for p in out.iterdir() if p.is_dir() and p.name != "report"):
         for scenario in SCENARIOS:
-            for K, k_dir in _int_dirs(name_dir / scenario):
-                seeds, runs, per_seed, base = [], [], [], None
-                for seed, run in _int_dirs(k_dir):
-                    results = run / "eval" / "results.csv"
-                    if not (run / "eval" / "summary.csv").is_file() or not results.is_file():
-                        missing += 1
-                        continue
-                    table = read_results(results)
-                    label = f"{name_dir.name}/{scenario}/{K}/{seed}"
-                    rows = _rows(table, scenario, K, label)
-                    if not rows:
-                        missing += 1
-                        continue
-                    seeds.append(seed)
-                    runs.append(run)
-                    per_seed.append(rows)
-                    if base is None:
-                        base = _rows(table, scenario, K, BASELINE)
-                if not per_seed or not base:
-                    continue
-                common = set(base)
-                for rows in per_seed:
-                    common &= set(rows)
-                idx = np.array(sorted(common), dtype=np.int64)
-                if idx.size == 0:
-                    continue
-                groups.append(Group(
-                    name=name_dir.name, scenario=scenario, K=K, seeds=seeds, runs=runs, idx=idx,
-                    R=np.array([base[i][0] for i in idx]),
-                    V=np.array([[rows[i][1] for i in idx] for rows in per_seed]),
-                    success=np.array([[rows[i][2] for i in idx] for rows in per_seed], float),
-                    V_base=np.array([base[i][1] for i in idx]),
-                ))  # fmt: skip
+            for cell_K, k_dir in _int_dirs(name_dir / scenario):
+                found, lost = _cell_groups(name_dir.name, scenario, cell_K, k_dir)
+                groups += found
+                missing += lost
     return groups, missing
 
 
@@ -128,7 +174,9 @@ def summarize(
     for g in groups:
         s = runs_states_summary(g.V, g.success, g.V_base, r_bins(g.R, g.K), n_resamples,
                                 seed=seed)  # fmt: skip
-        row = {"algorithm": g.name, "scenario": g.scenario, "K": g.K,
+        row = {"algorithm": g.name, "scenario": g.scenario, "cell_K": g.cell_K, "K": g.K,
+               "trained_K": " ".join(map(str, g.trained_K)),
+               "zero_shot": "no" if g.K in g.trained_K else "yes",
                "n_seeds": s.pop("n_runs"), **s}  # fmt: skip
         rows.append({c: row[c] for c in REPORT_COLUMNS})
     return rows
@@ -151,13 +199,14 @@ def _ci(row: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
 def format_markdown(rows: list[dict], missing: int = 0) -> str:
     """The report table in Markdown, with what its columns mean."""
     lines = [
-        "| algorithm | scenario | K | seeds | states | success % | V mean | V IQM (seeds) | "
-        "baseline V | V / baseline V | P(V > baseline V) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| algorithm | scenario | K | trained K | zero-shot | seeds | states | success % | "
+        "V mean | V IQM (seeds) | baseline V | V / baseline V | P(V > baseline V) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['algorithm']} | {r['scenario']} | {r['K']} | {r['n_seeds']} | "
+            f"| {r['algorithm']} | {r['scenario']} | {r['K']} | {r['trained_K']} | "
+            f"{r['zero_shot']} | {r['n_seeds']} | "
             f"{r['n_states']} | {_ci(r, 'success', 100.0, 1)} | {_ci(r, 'V_mean')} | "
             f"{_ci(r, 'V_iqm')} | {r['V_base']:.3f} | {_ci(r, 'V_ratio')} | "
             f"{_ci(r, 'prob_improvement')} |"
@@ -167,7 +216,8 @@ def format_markdown(rows: list[dict], missing: int = 0) -> str:
         "Estimates with 95% intervals of a stratified bootstrap over seeds and states (seeds "
         "and states drawn independently, states within their R-bin). V IQM: interquartile mean "
         "over seeds of each seed's mean V. P(V > baseline V): probability that a seed's V in a "
-        "state beats the baseline's in the same state (ties count 1/2).",
+        "state beats the baseline's in the same state (ties count 1/2). K: the K played; "
+        "trained K: the K the models were trained on; zero-shot: K is not one of them.",
     ]
     if missing:
         lines.append(f"{missing} cell(s) without a finished evaluation are not included.")
@@ -203,8 +253,27 @@ def mean_curve(
     return steps, mean, lo, hi
 
 
+def ratio_series(rows: list[dict], scenario: str) -> list[tuple[str, list[dict]]]:
+    """The lines of :func:`plot_ratio_vs_k` in one scenario: (label, rows by K). An algorithm
+    whose every row was played at its cell's K is one line over its cells; one whose cells were
+    played at other K too (``eval_agents``) is a line per cell K, labelled with its trained K."""
+    lines = []
+    mine = [r for r in rows if r["scenario"] == scenario]
+    for name in dict.fromkeys(r["algorithm"] for r in mine):
+        sel = [r for r in mine if r["algorithm"] == name]
+        if all(r["K"] == r["cell_K"] for r in sel):
+            lines.append((name, sorted(sel, key=lambda r: r["K"])))
+            continue
+        for cell_K in sorted({r["cell_K"] for r in sel}):
+            part = sorted((r for r in sel if r["cell_K"] == cell_K), key=lambda r: r["K"])
+            lines.append((f"{name} (trained K {part[0]['trained_K']})", part))
+    return lines
+
+
 def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
-    """V / baseline V against K: a panel per scenario, a band per algorithm, paper points."""
+    """V / baseline V against K: a panel per scenario, a line and band per
+    :func:`ratio_series` (filled markers at trained K, open ones at zero-shot K), paper
+    points."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -213,22 +282,27 @@ def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
     scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in rows)]
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6),
                              squeeze=False, sharey=True)  # fmt: skip
-    names = list(dict.fromkeys(r["algorithm"] for r in rows))
     for ax, scenario in zip(axes[0], scenarios, strict=True):
-        for name in names:
-            sel = sorted((r for r in rows if r["algorithm"] == name and r["scenario"] == scenario),
-                         key=lambda r: r["K"])  # fmt: skip
-            if not sel:
-                continue
+        for label, sel in ratio_series(rows, scenario):
             K = [r["K"] for r in sel]
-            line = ax.plot(K, [r["V_ratio"] for r in sel], marker="o", label=name)[0]
+            line = ax.plot(K, [r["V_ratio"] for r in sel], label=label)[0]
+            color = line.get_color()
             ax.fill_between(K, [r["V_ratio_lo"] for r in sel], [r["V_ratio_hi"] for r in sel],
-                            color=line.get_color(), alpha=0.2, linewidth=0)  # fmt: skip
+                            color=color, alpha=0.2, linewidth=0)  # fmt: skip
+            for zero_shot in (False, True):
+                pts = [r for r in sel if (r["zero_shot"] == "yes") == zero_shot]
+                if pts:
+                    ax.scatter([r["K"] for r in pts], [r["V_ratio"] for r in pts], marker="o",
+                               facecolors="white" if zero_shot else color, edgecolors=color,
+                               zorder=3)  # fmt: skip
         for learner, marker in zip(REFERENCE_LEARNERS, ("s", "^"), strict=True):
             pts = reference_ratios(learner, scenario)
             if pts:
                 ax.scatter([k for k, _ in pts], [v for _, v in pts], marker=marker,
                            facecolors="none", edgecolors="k", label=f"paper {learner}")  # fmt: skip
+        if any(r["scenario"] == scenario and r["zero_shot"] == "yes" for r in rows):
+            ax.scatter([], [], marker="o", facecolors="white", edgecolors="grey",
+                       label="zero-shot K (open)")  # fmt: skip
         ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
         ax.set_title(scenario)
         ax.set_xlabel("K (drones)")
@@ -249,6 +323,7 @@ def plot_learning_curves(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    groups = [g for g in groups if g.K == g.cell_K]  # a cell's curve once, at its own K
     panels = list(dict.fromkeys((g.scenario, g.K) for g in groups))
     data = []
     for g in groups:

@@ -1,0 +1,137 @@
+"""relay-sweep report on a hand-made results tree: a set-mappo cell evaluated at several K
+(``eval_agents``) gives a row per evaluated K, marked with the K it was trained on and whether
+the K is zero-shot; a per-K learner's cell its one row. Every figure is worked out by hand from
+the per-state values written below."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from relay_gym.evaluation.results import RESULT_COLUMNS
+from relay_gym.sweep import report
+
+# per evaluated K: the states' R, the baseline's V, and per seed {idx: (V, success)}
+SET_CELL = {
+    1: ([1.2, 2.5], [1.0, 0.5], [{0: (1.0, 1), 1: (1.0, 1)}, {0: (0.5, 1), 1: (1.5, 1)}]),
+    2: ([2.2, 3.5], [2.5, 1.0], [{0: (2.0, 0), 1: (9.0, 1)}, {0: (3.0, 1)}]),  # seed 1: idx 0
+    3: ([3.2, 4.5], [2.0, 2.0], [{0: (1.0, 1), 1: (3.0, 1)}, {0: (2.0, 1), 1: (0.0, 0)}]),
+}
+PPO_CELL = {1: ([1.2, 2.5], [1.0, 0.5], [{0: (0.5, 1), 1: (0.7, 1)}])}
+
+
+def _line(idx: int, K: int, policy: str, R: float, V: float, success: int) -> str:
+    row = {"idx": idx, "K": K, "scenario": "iso", "policy": policy, "R": repr(R),
+           "success": success, "T_del": 10, "D_tot": repr(1.5), "V": repr(V),
+           "budget": repr(4.0)}  # fmt: skip
+    return ",".join(str(row[c]) for c in RESULT_COLUMNS)
+
+
+def _cell(out, name: str, cell_K: int, data: dict, frames_per_k: dict | None) -> None:  # noqa: ANN001
+    n_seeds = len(next(iter(data.values()))[2])
+    for seed in range(n_seeds):
+        run = out / name / "iso" / str(cell_K) / str(seed)
+        (run / "eval").mkdir(parents=True)
+        status = {"state": "finished", "game_steps": 32}
+        if frames_per_k is not None:
+            status["frames_per_k"] = frames_per_k
+        (run / "status.json").write_text(json.dumps(status))
+        lines = [",".join(RESULT_COLUMNS)]
+        for K, (R, base, per_seed) in data.items():
+            for i, (r, v) in enumerate(zip(R, base, strict=True)):
+                lines.append(_line(i, K, "baseline", r, v, 1))
+            for i, (v, ok) in per_seed[seed].items():
+                lines.append(_line(i, K, f"{name}/iso/{cell_K}/{seed}", R[i], v, ok))
+        (run / "eval" / "results.csv").write_text("\n".join(lines) + "\n")
+        (run / "eval" / "summary.csv").write_text("scenario,K,policy\n")
+
+
+@pytest.fixture
+def tree(tmp_path):
+    out = tmp_path / "out"
+    _cell(out, "set_12", 2, SET_CELL, {"1": 16, "2": 16})  # trained on K = 1, 2
+    _cell(out, "ppo", 1, PPO_CELL, None)  # a per-K learner: trained on its cell's K
+    (out / "ppo" / "iso" / "1" / "1").mkdir()  # a seed without an evaluation
+    return out
+
+
+# (algorithm, cell K, K, trained K, zero-shot, seeds, common states, success, V mean, V IQM,
+#  baseline V, V / baseline V, P(V > baseline V)), from the values above:
+EXPECTED = [
+    # ppo K = 1: V 0.5, 0.7 against 1.0, 0.5: one win in two states
+    ("ppo", 1, 1, "1", "no", 1, 2, 1.0, 0.6, 0.6, 0.75, 0.8, 0.5),
+    # K = 1: V (1 + 1 + 0.5 + 1.5) / 4 = 1; seed means 1 and 1; wins 0.5 + 1 + 0 + 1 of 4
+    ("set_12", 2, 1, "1 2", "no", 2, 2, 1.0, 1.0, 1.0, 0.75, 1.0 / 0.75, 2.5 / 4),
+    # K = 2: only idx 0 is common; V (2 + 3) / 2 against 2.5; success (0 + 1) / 2; one win
+    ("set_12", 2, 2, "1 2", "no", 2, 1, 0.5, 2.5, 2.5, 2.5, 1.0, 0.5),
+    # K = 3 (zero-shot): V (1 + 3 + 2 + 0) / 4 = 1.5 against 2; seed means 2 and 1 (IQM of two:
+    # their mean); wins 0 + 1 + 0.5 + 0 of 4
+    ("set_12", 2, 3, "1 2", "yes", 2, 2, 0.75, 1.5, 1.5, 2.0, 0.75, 1.5 / 4),
+]
+
+
+def test_a_row_per_evaluated_k_with_trained_k_and_zero_shot(tree, tmp_path):
+    groups, missing = report.collect(tree)
+    assert missing == 1
+    rows = report.summarize(groups, n_resamples=200)
+    keys = ("algorithm", "cell_K", "K", "trained_K", "zero_shot", "n_seeds", "n_states",
+            "success", "V_mean", "V_iqm", "V_base", "V_ratio", "prob_improvement")  # fmt: skip
+    assert len(rows) == len(EXPECTED)
+    for row, expected in zip(rows, EXPECTED, strict=True):
+        got = tuple(row[k] for k in keys)
+        assert got[:7] == expected[:7]
+        assert got[7:] == pytest.approx(expected[7:], abs=1e-12)
+        for key in ("success", "V_mean", "V_ratio", "prob_improvement"):
+            assert row[f"{key}_lo"] - 1e-12 <= row[key] <= row[f"{key}_hi"] + 1e-12
+
+
+def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PathCollection
+
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)  # keep the figures to look at them
+    dest = tmp_path / "report"
+    written = report.write_report(tree, dest, n_resamples=100)
+    assert {p.name for p in written} == {"report.csv", "report.md", "v_ratio_vs_K.png"}
+    text = (dest / "report.csv").read_text().splitlines()
+    assert text[0].startswith("algorithm,scenario,cell_K,K,trained_K,zero_shot,n_seeds,n_states")
+    assert [line.split(",")[:6] for line in text[1:]] == [
+        ["ppo", "iso", "1", "1", "1", "no"], ["set_12", "iso", "2", "1", "1 2", "no"],
+        ["set_12", "iso", "2", "2", "1 2", "no"], ["set_12", "iso", "2", "3", "1 2", "yes"],
+    ]  # fmt: skip
+    md = (dest / "report.md").read_text()
+    assert "| set_12 | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
+    assert "| ppo | iso | 1 | 1 | no | 1 | 2 | 100.0 [" in md
+    assert "1 cell(s) without a finished evaluation" in md
+    # the figure: one line per series; filled markers at trained K, open (white) at zero-shot
+    (fig,) = figures
+    ax = fig.axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines() if not line.get_label()[0] == "_"}
+    assert set(lines) == {"ppo", "set_12 (trained K 1 2)"}
+    np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_xdata(), [1, 2, 3])
+    np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_ydata(),
+                               [1.0 / 0.75, 1.0, 0.75])  # fmt: skip
+    white = np.array([1.0, 1.0, 1.0, 1.0])
+    open_pts, filled_pts = [], []
+    for coll in ax.collections:  # the scatter markers (not the bands, the paper's points)
+        faces = coll.get_facecolors()
+        if not isinstance(coll, PathCollection) or coll.get_label().startswith("paper"):
+            continue
+        for xy in coll.get_offsets():
+            (open_pts if np.allclose(faces[0], white) else filled_pts).append(tuple(xy))
+    np.testing.assert_allclose(open_pts, [(3.0, 0.75)])
+    np.testing.assert_allclose(sorted(filled_pts), [(1.0, 0.8), (1.0, 1.0 / 0.75), (2.0, 1.0)])
+
+
+def test_ratio_series_keeps_a_per_k_learner_on_one_line():
+    rows = [{"algorithm": "mappo", "scenario": "iso", "cell_K": k, "K": k, "trained_K": str(k),
+             "zero_shot": "no"} for k in (3, 1, 5)]  # fmt: skip
+    ((label, sel),) = report.ratio_series(rows, "iso")
+    assert label == "mappo" and [r["K"] for r in sel] == [1, 3, 5]
+    assert report.ratio_series(rows, "dir") == []

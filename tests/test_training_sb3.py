@@ -194,6 +194,32 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
             ["--algo", "ppo", "--view", "game", "--set", "warm_start={n_states: 5}"],
             "warm_start: only on the slot view",
         ),
+        (
+            [
+                "--algo",
+                "ppo",
+                "--set",
+                "hyperparams.noise_type=normal",
+                "hyperparams.noise_std=0.1",
+            ],
+            "only for sac and td3",
+        ),  # fmt: skip
+        (
+            [
+                "--algo",
+                "td3",
+                "--set",
+                "hyperparams.noise_type=uniform",
+                "hyperparams.noise_std=0.1",
+            ],
+            "noise_type: got 'uniform'",
+        ),  # fmt: skip
+        (["--algo", "td3", "--set", "hyperparams.noise_type=normal"], "noise_std: got None"),
+        (
+            ["--algo", "td3", "--set", "hyperparams.noise_type=normal", "hyperparams.noise_std=-1"],
+            "expected a number > 0",
+        ),  # fmt: skip
+        (["--algo", "sac", "--set", "hyperparams.action_noise=0.1"], "noise_type"),
     ],
 )
 def test_bad_arguments_get_clear_errors_and_leave_no_folder(tmp_path, capsys, args, message):
@@ -217,6 +243,34 @@ def test_shipped_hyperparameter_file_turns_the_aids_on():
     assert cur is not None and (cur.share, cur.start, cur.end) == (0.5, 0.5, 2.0)
     assert s.view == "slot" and s.action_type == "discrete"
     assert np.isclose(s.hyperparams["gamma"], 0.99)
+
+
+def test_noise_keys_give_td3_zero_mean_noise_of_that_std_per_action_component():
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.sb3_train import _construct, _make_env, sb3_hyperparams, training_config
+    from relay_gym.training.settings import TrainArgs
+
+    for kind, cls in (("normal", NormalActionNoise),
+                      ("ornstein-uhlenbeck", OrnsteinUhlenbeckActionNoise)):  # fmt: skip
+        for scenario, dim in (("iso", 2), ("dir", 3)):  # dir adds the antenna turn (SPEC.md)
+            args = TrainArgs(
+                algo="td3",
+                scenario=scenario,
+                agents=2,
+                overrides=[
+                    *OFF_POLICY_TINY,
+                    f"hyperparams.noise_type={kind}",
+                    "hyperparams.noise_std=0.3",
+                ],
+            )
+            s = resolve_settings(args)
+            env = _make_env(s, training_config(s), n_games=1, seed=0)
+            noise = _construct(s, env, sb3_hyperparams(s), tensorboard_log=None).action_noise
+            assert isinstance(noise, cls)
+            assert np.array_equal(noise._mu, np.zeros(dim))
+            assert np.array_equal(noise._sigma, np.full(dim, 0.3))
 
 
 # ------------------------------------------------------------------------- resume

@@ -60,6 +60,11 @@ SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
 #: Offset of the warm start's demonstration states from the run's seed (they are training
 #: states: neither the fixed evaluation sets nor the held-out evaluation states).
 WARM_START_SEED_OFFSET = 1_000_003
+#: rl-zoo3's exploration-noise keys of the off-policy learners: ``noise_type`` (one of
+#: :data:`NOISE_TYPES`) and ``noise_std`` (the noise's standard deviation per action component,
+#: in the action units of SPEC.md, "Actions": [-1, 1]); they become SB3's ``action_noise``.
+NOISE_KEYS = ("noise_type", "noise_std")
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 
 
 def sb3_class(algo: str) -> Any:
@@ -118,7 +123,16 @@ def sb3_hyperparams(settings: RunSettings) -> dict[str, Any]:
                 "_init_setup_model")  # fmt: skip
     allowed = sorted(n for n in params if n not in set_here)
     out: dict[str, Any] = {}
-    for name, value in settings.hyperparams_copy().items():
+    hyperparams = settings.hyperparams_copy()
+    noise = {k: hyperparams.pop(k) for k in NOISE_KEYS if k in hyperparams}
+    if noise:
+        out["action_noise"] = _noise_spec(settings.algo, noise)
+    for name, value in hyperparams.items():
+        if name == "action_noise":
+            raise ValueError(
+                "hyperparams.action_noise: give hyperparams.noise_type and "
+                "hyperparams.noise_std instead (rl-zoo3's keys)"
+            )
         if name not in allowed:
             raise ValueError(
                 f"hyperparams.{name}: not an argument of SB3's {cls.__name__} (hyperparams for "
@@ -144,6 +158,31 @@ def sb3_hyperparams(settings: RunSettings) -> dict[str, Any]:
     return out
 
 
+def _noise_spec(algo: str, noise: dict[str, Any]) -> tuple[str, float]:
+    """(type, std) of rl-zoo3's ``noise_type`` / ``noise_std``; ``ValueError`` when they are
+    incomplete, malformed, or given to an algorithm without exploration noise."""
+    if algo in ON_POLICY:
+        raise ValueError(f"hyperparams.noise_type / noise_std: only for sac and td3, not {algo}")
+    kind, std = noise.get("noise_type"), noise.get("noise_std")
+    if kind not in NOISE_TYPES:
+        raise ValueError(
+            f"hyperparams.noise_type: got {kind!r}; allowed: {', '.join(NOISE_TYPES)} "
+            "(with hyperparams.noise_std)"
+        )
+    if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
+        raise ValueError(f"hyperparams.noise_std: got {std!r}; expected a number > 0")
+    return str(kind), float(std)
+
+
+def action_noise_of(spec: tuple[str, float], action_dim: int) -> Any:
+    """SB3's action noise for ``(type, std)``: zero-mean, ``std`` in every action component."""
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    kind, std = spec
+    cls = NormalActionNoise if kind == "normal" else OrnsteinUhlenbeckActionNoise
+    return cls(mean=np.zeros(action_dim), sigma=np.full(action_dim, std))
+
+
 def check(settings: RunSettings) -> None:
     """``ValueError`` for settings SB3 cannot train; builds the model once on a one-game env
     (no files written), so bad hyperparameter names and values fail here, before the run
@@ -163,7 +202,10 @@ def check(settings: RunSettings) -> None:
                 "the global state)"
             )
     if settings.warm_start is not None and settings.view != "slot":
-        raise ValueError("warm_start: only on the slot view")
+        raise ValueError(
+            "warm_start: only on the slot view (with --view game, add --set warm_start=null; "
+            "config.yaml's sources name the layer that set it)"
+        )
     hp = sb3_hyperparams(settings)
     if "buffer_size" in hp and isinstance(hp["buffer_size"], int) and hp["buffer_size"] > 1000:
         hp["buffer_size"] = 1000  # the check need not allocate the real buffer
@@ -194,6 +236,8 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], tensorboard_
     from relay_gym.training.policies import GlobalCriticPolicy
 
     hp = dict(hp)
+    if isinstance(hp.get("action_noise"), tuple):
+        hp["action_noise"] = action_noise_of(hp["action_noise"], int(env.action_space.shape[0]))
     policy_kwargs = dict(hp.pop("policy_kwargs", None) or {})
     policy: Any = "MlpPolicy"
     if settings.critic == "global":

@@ -1,19 +1,26 @@
 """Training throughput of BenchMARL on the relay game, learner included (issue 11).
 
     .venv/bin/python benchmarks/bench_marl_train.py [--algos mappo maddpg] [--agents 3 5 9]
-        [--iters 3] [--repeats 1] [--threads 1] [--plain-experiment] [--pettingzoo]
+        [--iters 3] [--repeats 1] [--threads 1 [2 ...]] [--plain-experiment] [--pettingzoo]
 
 For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
 (``relay_gym/training/conf/defaults.yaml``: 6,000 frames per iteration, from 120 games for
 MAPPO and 60 for MADDPG, and the algorithm's updates), on the native batched TorchRL env
 (:class:`RelayTorchEnv`), scenario iso, built as relay-train builds it
-(:func:`relay_gym.training.marl.experiment_parts`, :class:`~relay_gym.training.marl.RunExperiment`);
+(:func:`relay_gym.training.marl.experiment_parts` and its ``RunExperiment``);
 ``--plain-experiment`` runs BenchMARL's own ``Experiment`` on the same parts instead (the same
-numbers learned, without relay-train's changes of speed). ``--threads N`` is relay-train's
-``threads`` setting (torch's intra-op threads; relay-train's default is 1); the frames per
-CPU-second of a run with N > 1 count every thread's time, so its wall-clock columns, on an idle
-machine, are the ones to read. ``--repeats R`` measures each row R times (a new experiment each
-time) and gives the medians, with the range of the frames per CPU-second and of the mean frames/s.
+numbers learned, without relay-train's changes of speed).
+
+``--threads`` is relay-train's ``threads`` setting (torch's intra-op threads; relay-train's
+default is 1); several values give one row each, measured in turn. The frames per CPU-second
+of a row with more than one thread count every thread's time, so there the wall-clock columns
+of an idle machine are the figures to read. ``--repeats R`` measures each row R times (a new
+experiment each time) and gives the medians, with the range of the frames per CPU-second and of
+the mean frames/s. Two cores of an idle machine (``taskset`` pins a larger one to two)::
+
+    taskset -c 0,1 .venv/bin/python benchmarks/bench_marl_train.py --algos mappo --agents 3 9
+        --iters 5 --repeats 3 --threads 1 2    (one command line)
+
 A BenchMARL callback stamps the end of every iteration (collection + training); the first
 iteration (warm-up) is dropped and the table gives frames/s (game steps/s: one step of one game,
 all K drones) and agent-steps/s (frames x K) over the others, with both medians per iteration
@@ -157,27 +164,32 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=1, help="experiments per row (medians)")
     p.add_argument("--pettingzoo", action="store_true", help="add the PettingZoo route rows")
     p.add_argument("--pettingzoo-agents", nargs="+", type=int, default=[3])
-    p.add_argument("--threads", type=int, default=1,
-                   help="torch threads: relay-train's threads setting (default 1)")  # fmt: skip
+    p.add_argument("--threads", nargs="+", type=int, default=[1],
+                   help="torch threads: relay-train's threads setting (default 1); several "
+                        "give one row each, measured in turn")  # fmt: skip
     p.add_argument("--plain-experiment", action="store_true",
                    help="BenchMARL's own Experiment instead of relay-train's")  # fmt: skip
     args = p.parse_args()
-    torch.set_num_threads(args.threads)
+    args.threads = list(dict.fromkeys(args.threads))  # each thread count once
     plain = args.plain_experiment
-    rows = []
-    for algo in args.algos:
-        for K in args.agents:
-            runs = [measure(algo, K, args.iters, pettingzoo=False, plain=plain)
-                    for _ in range(args.repeats)]  # fmt: skip
-            rows.append(("native", algo, K, repeated(runs)))
+    cases = [("native", algo, K) for algo in args.algos for K in args.agents]
     if args.pettingzoo:
-        for K in args.pettingzoo_agents:
-            runs = [measure("mappo", K, 1, pettingzoo=True, plain=plain)
-                    for _ in range(args.repeats)]  # fmt: skip
-            rows.append(("pettingzoo", "mappo", K, repeated(runs)))
+        cases += [("pettingzoo", "mappo", K) for K in args.pettingzoo_agents]
+    rows = []
+    for route, algo, K in cases:
+        runs: dict[int, list[dict[str, float]]] = {t: [] for t in args.threads}
+        for _ in range(args.repeats):  # the thread counts in turn, so drifts in load hit all
+            for t in args.threads:
+                torch.set_num_threads(t)
+                iters = 1 if route == "pettingzoo" else args.iters
+                runs[t].append(measure(algo, K, iters, route == "pettingzoo", plain=plain))
+        for t in args.threads:
+            label = f"{route}, {t} thread{'s' * (t > 1)}" if len(args.threads) > 1 else route
+            rows.append((label, algo, K, repeated(runs[t])))
     games = {algo: resolve_settings(TrainArgs(algo=algo)).n_games for algo in args.algos}
     experiment = "BenchMARL's Experiment" if plain else "relay-train's RunExperiment"
-    print(f"torch threads: {args.threads}; {experiment}; frames per iteration: 6,000; "
+    threads = ", ".join(map(str, args.threads))
+    print(f"torch threads: {threads}; {experiment}; frames per iteration: 6,000; "
           f"games: {games}; timed iterations: {args.iters} (PettingZoo: 1) after one warm-up; "
           f"repeats: {args.repeats} (medians)")  # fmt: skip
     print()

@@ -38,10 +38,10 @@ def _eval_rows(run: Path, out: Path, K: int) -> list[dict]:
 
 CASES = [
     ("ppo", "slot", "local", ON_POLICY_TINY),
-    ("ppo", "game", "local", ON_POLICY_TINY),
-    ("ppo", "slot", "global", ON_POLICY_TINY),
+    ("ppo", "game", "local", [*ON_POLICY_TINY, "action_type=discrete"]),
+    ("ppo", "slot", "global", [*ON_POLICY_TINY, "action_type=discrete"]),
     ("a2c", "slot", "local", ["hyperparams.n_steps=8"]),
-    ("a2c", "game", "local", ["hyperparams.n_steps=8"]),
+    ("a2c", "game", "local", ["hyperparams.n_steps=8", "action_type=discrete"]),
     ("sac", "slot", "local", OFF_POLICY_TINY),
     ("sac", "game", "local", OFF_POLICY_TINY),
     ("td3", "slot", "local", OFF_POLICY_TINY),
@@ -63,7 +63,9 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
     meta = json.loads((run / "final_model.meta.json").read_text())
     assert meta["view"] == view and meta["n_agents"] == K
     assert meta["with_global_state"] == (critic == "global")
-    assert meta["action_type"] == ("discrete" if algo in ("ppo", "a2c") else "continuous")
+    # the defaults table gives every algorithm continuous actions (PPO and A2C: the planner
+    # warm start's); the discrete cases ask for them
+    assert meta["action_type"] == ("discrete" if "action_type=discrete" in extra else "continuous")
     assert (run / "best_model.zip").exists()
     assert sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == "step_000000000200.zip"
     cfg = yaml.safe_load((run / "config.yaml").read_text())
@@ -107,7 +109,7 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
     run = tmp_path / "run"
     rc = train_main(["--algo", "ppo", "--agents", "2", "--steps", "600", "--out", str(run),
                      "--no-progress", "--set", *TINY, *ON_POLICY_TINY, "aids.bonus.share=0.5",
-                     "aids.curriculum.share=0.5"])  # fmt: skip
+                     "aids.curriculum.share=0.5", "action_type=discrete"])  # fmt: skip
     assert rc == 0
     s = _scalars(run)
     for tag in ("rollout/success_rate", "rollout/V_mean", "rollout/T_del_mean",

@@ -130,7 +130,7 @@ def test_horizon_factor_is_a_setting_both_frameworks_train_at(tmp_path) -> None:
 
 
 def test_settings_are_frozen_and_round_trip() -> None:
-    s = _load("aids.bonus=true", "warm_start={n_states: 5}")
+    s = _load("aids.bonus=true", "warm_start={n_states: 5}", algo="td3")
     with pytest.raises(AttributeError):
         s.n_games = 3  # type: ignore[misc]
     assert RunSettings.from_dict(s.to_dict()) == s
@@ -143,12 +143,31 @@ def test_settings_are_frozen_and_round_trip() -> None:
 # ------------------------------------------------------------------------- the table
 def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
     # the values of the first training round (issues 10, 11: settings.DEFAULTS, conf/marl)
-    ppo, sources = load_settings(TrainArgs(algo="ppo", agents=3))
-    assert ppo.action_type == "discrete" and ppo.n_games == 64
-    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 1024,
-                               "policy_kwargs": {"net_arch": [64, 64]}}  # fmt: skip
-    assert sources["defaults"] == ["defaults.yaml ppo.base"]
-    assert sources["set_by"]["hyperparams.n_steps"] == "defaults.yaml ppo.base"
+    td3, sources = load_settings(TrainArgs(algo="td3", agents=3))
+    assert td3.action_type == "continuous" and td3.n_games == 16
+    assert td3.hyperparams == {"learning_starts": 1000, "batch_size": 256, "train_freq": 1,
+                               "gradient_steps": 1, "buffer_size": 300000}  # fmt: skip
+    assert sources["defaults"] == ["defaults.yaml td3.base"]
+    assert sources["set_by"]["hyperparams.batch_size"] == "defaults.yaml td3.base"
+    # PPO: the base, then the tuned entry for every scenario and K (the planner warm start of
+    # train/ppo_bc_slot.yaml), each key named by the layer that set it last
+    ppo, sources = load_settings(TrainArgs(algo="ppo", scenario="dir-jam", agents=7))
+    assert sources["defaults"] == ["defaults.yaml ppo.base", "defaults.yaml ppo.*.*"]
+    assert ppo.action_type == "continuous" and ppo.n_games == 64
+    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 2048,
+                               "learning_rate": 5e-5, "gae_lambda": 0.95, "clip_range": 0.1,
+                               "ent_coef": 0.0,
+                               "policy_kwargs": {"net_arch": [128, 128]}}  # fmt: skip
+    assert ppo.warm_start is not None and ppo.warm_start.expert == "planner"
+    assert ppo.warm_start.n_states == 4000
+    assert sources["set_by"]["hyperparams.n_epochs"] == "defaults.yaml ppo.*.*"
+    assert sources["set_by"]["hyperparams.learning_rate"] == "defaults.yaml ppo.*.*"
+    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
+    assert a2c.hyperparams["learning_rate"] == 1e-5 and a2c.hyperparams["n_steps"] == 16
+    assert a2c.warm_start == ppo.warm_start
+    # --set wins over the table
+    off = resolve_settings(TrainArgs(algo="ppo", overrides=["warm_start=null"]))
+    assert off.warm_start is None
     sac = resolve_settings(TrainArgs(algo="sac"))
     assert (sac.action_type, sac.n_games, sac.hyperparams["buffer_size"]) == (
         "continuous", 16, 300_000)  # fmt: skip

@@ -22,10 +22,11 @@ def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys)
     args = ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
             "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
             "eval.n_states=0", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
-            "warm_start={n_states: 5, epochs: 2}"]  # fmt: skip
+            "warm_start={expert: baseline, n_states: 5, epochs: 2}"]  # fmt: skip
     assert train_main(args) == 0
     settings = yaml.safe_load((run / "config.yaml").read_text())["settings"]
-    # the given fields, the rest at their documented defaults (settings.WarmStartSettings)
+    # the given fields over the defaults table's ppo entry (expert planner, 4,000 states,
+    # 10 epochs; its other fields are settings.WarmStartSettings' documented defaults)
     assert settings["warm_start"] == {"expert": "baseline", "n_states": 5, "epochs": 2,
                                       "batch_size": 4096, "learning_rate": 0.001,
                                       "log_std": -1.0}  # fmt: skip

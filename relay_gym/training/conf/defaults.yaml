@@ -18,11 +18,47 @@ ppo:
       n_epochs: 4
       batch_size: 1024
       policy_kwargs: {net_arch: [64, 64]}
+  scenarios:
+    # tuned: warm-started by imitating the planner's training episodes, then a cautious
+    # fine-tune (train/ppo_bc_slot.yaml with warm_start.expert=planner: the shipped ppo_pl_*
+    # models); from scratch PPO stands still (docs/probes.md, P1-P5). Slot view only: with
+    # --view game add --set warm_start=null.
+    "*":
+      "*": &planner_warm_start
+        action_type: continuous
+        critic: local
+        observation: local
+        n_games: 64
+        hyperparams:
+          n_steps: 64
+          batch_size: 2048
+          n_epochs: 4
+          learning_rate: 0.00005
+          gae_lambda: 0.95
+          clip_range: 0.1
+          ent_coef: 0.0
+          policy_kwargs: {net_arch: [128, 128]}
+        warm_start: {expert: planner, n_states: 4000, epochs: 10, batch_size: 4096,
+                     learning_rate: 0.001, log_std: -1.0}
+        eval: {every: 50000}
+        checkpoint_every: 50000
 
 a2c:
   base:
     action_type: discrete
     hyperparams: {n_steps: 8}
+  scenarios:
+    # tuned: the planner warm start of ppo's entry, fine-tuned by A2C with a smaller learning
+    # rate (5e-5 lost V over 300k game steps, 1e-5 kept it; docs/probes.md, A1-A2)
+    "*":
+      "*":
+        <<: *planner_warm_start
+        hyperparams:
+          n_steps: 16
+          learning_rate: 0.00001
+          gae_lambda: 0.95
+          ent_coef: 0.0
+          policy_kwargs: {net_arch: [128, 128]}
 
 sac:
   base: &off_policy
@@ -41,6 +77,15 @@ sac:
 
 td3:
   base: *off_policy
+  scenarios:
+    iso:
+      # tuned: SAC's K = 1 entry with Gaussian exploration noise of std 0.2 (0.1: 95 % at
+      # 30k game steps; 0.2: 100 % at 40k); docs/probes.md, T1-T2
+      1:
+        hyperparams: {gradient_steps: 8, noise_type: normal, noise_std: 0.2,
+                      policy_kwargs: {net_arch: [64, 64]}}
+        eval: {every: 10000}
+        checkpoint_every: 10000
 
 mappo:
   # BenchMARL MAPPO: shared actor on the local view, centralized critic on the global state

@@ -102,8 +102,9 @@ mappo:
   scenarios:
     iso:
       # tuned: the base with the aids (the shipped mappo_iso_K3.pt's recipe);
-      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1
-      3:
+      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1; the reduced sweep's MAPPO cells
+      # (K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver with it
+      "1-5": &paper_aids
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
           curriculum: {share: 0.5, start: 0.5, end: 2.0}
@@ -112,6 +113,10 @@ mappo:
 ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view
   base: *on_policy_marl
+  scenarios:
+    iso:
+      # tuned: MAPPO's aids; docs/probes.md, I1 (99 % held-out at 1.2M frames, K = 3)
+      3: *paper_aids
 
 maddpg:
   # BenchMARL MADDPG on the paper's MADDPG view, centralized critic on the state and all actions

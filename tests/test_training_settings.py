@@ -5,6 +5,7 @@ refused in one line at every level; the defaults table's lookup; the framework r
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 import yaml
@@ -263,3 +264,17 @@ def test_any_yaml_value_loads_or_is_one_clear_error(pairs) -> None:
     assert RunSettings.from_dict(s.to_dict()) == s
     assert s.n_games >= 1 and s.checkpoint_every >= 1 and s.eval.every >= 1
     assert math.isfinite(s.horizon_factor) and s.horizon_factor > 0
+
+
+@pytest.mark.parametrize("name,expert", [
+    ("ppo_slot_iso_K3.yaml", None), ("ppo_slot_iso_K3_big.yaml", None),
+    ("ppo_slot_iso_K3_lr_decay.yaml", None), ("defaults/ppo_iso_K3.yaml", None),
+    ("ppo_bc_slot.yaml", "baseline"),
+])  # fmt: skip
+def test_shipped_ppo_files_keep_their_warm_start_under_the_table(name, expert) -> None:
+    # the table's ppo.*.* entry warm-starts from the planner; a --hyperparams file is merged
+    # over it key by key, so each shipped recipe must say its own warm start
+    path = Path(__file__).resolve().parents[1] / "train" / name
+    s, sources = load_settings(TrainArgs(algo="ppo", hyperparams=str(path)))
+    assert (None if s.warm_start is None else s.warm_start.expert) == expert
+    assert not any("ppo.*.*" in layer for layer in sources["set_by"].values())

@@ -30,6 +30,11 @@ steps:
   a2c: 9000000
   sac: 1000000
   td3: 1000000
+set:
+  # from scratch, as the paper's table asks: the defaults table warm-starts PPO and A2C from
+  # the planner (relay_gym/training/conf/defaults.yaml)
+  ppo: [warm_start=null]
+  a2c: [warm_start=null]
 hyperparams:
   mappo: ../aids_paper.yaml
   maddpg: ../aids_paper.yaml

@@ -79,6 +79,7 @@ nav:
       - relay-eval: evaluation.md
       - Sweeps: sweep.md
       - A sweep's report: sweep_demo/report.md
+      - The reduced study: sweep_reduced_iso/report.md
       - Clusters: cluster.md
   - Policies:
       - Baseline: baseline.md

@@ -15,6 +15,7 @@ OPTIONAL = {
     "install.md",
     "scaling.md",
     "sweep_demo/report.md",
+    "sweep_reduced_iso/report.md",
 }
 
 

@@ -10,11 +10,9 @@ description: >-
   (train/ppo_bc_slot.yaml, warm_start.expert=planner; the best shipped PPO, ppo_pl_iso_K*) for
   300,000 game steps; MADDPG with the aids for 500,000 frames (the shipped maddpg_iso_K3/K5).
 cost: >-
-  From models/models.csv's training minutes on the 2-core machine: MAPPO 1.5M about 4 to 5 min,
-  PPO 300k about 0.5 to 3 min, MADDPG 500k about 3 to 4 min per run, plus about 1 to 2 min of
-  evaluation per cell: about 15 minutes of wall clock per (K, seed) for the three algorithms,
-  2 to 3 hours for the 27 cells with 1 to 2 cells at a time on 2 idle cores (more when the
-  machine is shared).
+  Measured (docs/sweep.md): 75 minutes of wall clock for the 27 cells with 2 at a time on a
+  shared 2-core machine, 2.5 hours of commands: training MAPPO 3.7 to 9.2 min, MADDPG 5.0 to
+  7.7 min, PPO 1.0 to 3.6 min per run (K = 1 to 5), plus 19 to 47 s of evaluation per cell.
 out: runs/reduced_iso
 algorithms:
   - mappo

@@ -203,8 +203,8 @@ def check(settings: RunSettings) -> None:
             )
     if settings.warm_start is not None and settings.view != "slot":
         raise ValueError(
-            "warm_start: only on the slot view (with --view game, add --set warm_start=null; "
-            "config.yaml's sources name the layer that set it)"
+            "warm_start: only on the slot view (the defaults table's PPO and A2C entries set "
+            "it: with --view game, add --set warm_start=null)"
         )
     hp = sb3_hyperparams(settings)
     if "buffer_size" in hp and isinstance(hp["buffer_size"], int) and hp["buffer_size"] > 1000:

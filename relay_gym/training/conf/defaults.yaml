@@ -137,6 +137,17 @@ masac:
     observation: local
     n_games: 60
     hyperparams: *off_policy_marl
+  scenarios:
+    iso:
+      # tuned: a fixed entropy coefficient (the learned one from 1.0 stands still) and the
+      # curriculum without the exchange bonus (the bonus era's peak falls after it ends);
+      # docs/probes.md, Q1-Q7
+      1:
+        hyperparams: {algorithm: {fixed_alpha: true, alpha_init: 0.005}}
+        aids:
+          bonus: null
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 50000}
 
 set-mappo:
   base:

@@ -129,6 +129,16 @@ maddpg:
       experiment: {lr: 0.0003, gamma: 0.99, off_policy_n_optimizer_steps: 100,
                    off_policy_train_batch_size: 512, off_policy_memory_size: 300000}
       model: {num_cells: [128, 128]}
+  scenarios:
+    iso:
+      # tuned: 250 updates of batch 512 per batch and the curriculum without the exchange bonus
+      # (with it, success collapses after the bonus ends); docs/probes.md, D4, D8, D9
+      1:
+        hyperparams: {experiment: {off_policy_n_optimizer_steps: 250}}
+        aids:
+          bonus: null
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 48000}
 
 masac:
   # BenchMARL MASAC on the local view, centralized critics on the global state

@@ -50,3 +50,17 @@ def scattered_engine(cfg, n: int, seed: int):  # noqa: ANN001, ANN201 - RelayCon
     )
     engine.holds[:] = rng.uniform(size=(n, K)) < 0.5
     return engine
+
+
+def replayed_set_v(model, ks: tuple[int, ...], n_states: int, seed: int) -> float:  # noqa: ANN001
+    """Mean over ``ks`` of a set model's mean V replayed on ``n_states`` held-out states of
+    ``seed`` per K (iso): what a set run's ``best_eval_V`` records for that model."""
+    from relay_gym.core.config import RelayConfig
+    from relay_gym.evaluation.set_models import load_set_policy
+    from relay_gym.training.heldout import HeldoutEvaluation
+
+    values = []
+    for K in ks:
+        ev = HeldoutEvaluation(RelayConfig(n_agents=K), n_states, seed)
+        values.append(ev.evaluate(load_set_policy(model, ev.config))["V_mean"])
+    return sum(values) / len(values)

@@ -10,6 +10,8 @@ import json
 
 import pytest
 
+from tests.helpers import replayed_set_v
+
 pytest.importorskip("torch")
 pytest.importorskip("tensorboard")
 
@@ -38,10 +40,6 @@ def _checkpoint_steps(run) -> tuple[list[int], list[int]]:  # noqa: ANN001 - a P
 
 
 def test_evaluations_and_checkpoints_follow_relay_trains_cadences(tmp_path, relay_train):
-    from relay_gym.core.config import RelayConfig
-    from relay_gym.evaluation.set_models import load_set_policy
-    from relay_gym.training.heldout import HeldoutEvaluation
-
     out = tmp_path / "run"
     settings = ["eval.every=56", "eval.n_states=3", "eval.seed=5", "checkpoint_every=64"]
     assert relay_train(*_argv(out, 160, *settings)) == 0
@@ -58,13 +56,8 @@ def test_evaluations_and_checkpoints_follow_relay_trains_cadences(tmp_path, rela
     assert status["frames_per_k"] == {"1": 96, "2": 64}  # 48 + 48 at K = 1, 48 + 16 at K = 2
     # the evaluations were on eval.n_states = 3 held-out states of eval.seed = 5 per K: the
     # best model re-played on exactly those states gives best_eval_V (its mean V over K = 1, 2)
-    replayed = []
-    for K in (1, 2):
-        ev = HeldoutEvaluation(RelayConfig(n_agents=K), 3, 5)
-        replayed.append(
-            ev.evaluate(load_set_policy(out / "best_model.set.pt", ev.config))["V_mean"]
-        )
-    assert status["best_eval_V"] == pytest.approx(sum(replayed) / 2, abs=1e-9)
+    replayed = replayed_set_v(out / "best_model.set.pt", (1, 2), 3, 5)
+    assert status["best_eval_V"] == pytest.approx(replayed, abs=1e-9)
     saved = (out / "set_config.yaml").read_text()
     assert "eval_states: 3" in saved and "heldout_seed: 5" in saved
 

@@ -17,6 +17,7 @@ pytest.importorskip("tensorboard")
 from relay_gym.training.monitor import RunMonitor  # noqa: E402
 from relay_gym.training.run import RunFolder  # noqa: E402
 from relay_gym.training.settings import RunSettings  # noqa: E402
+from tests.helpers import replayed_set_v  # noqa: E402
 
 # 4 games x 4 steps = 16 game steps per iteration; stages of 32 game steps (two iterations)
 # cycling K = 1, 2; 96 game steps in all: stages 0 (K=1), 1 (K=2), 2 (K=1); an evaluation on 4
@@ -49,10 +50,7 @@ def _sigint_during_iteration(monkeypatch, n: int) -> None:  # noqa: ANN001 - pyt
 
 
 def test_set_mappo_status_sigint_resume_and_eval(tmp_path, relay_train, monkeypatch, capsys):
-    from relay_gym.core.config import RelayConfig
     from relay_gym.evaluation.model_formats import run_folder_model
-    from relay_gym.evaluation.set_models import load_set_policy
-    from relay_gym.training.heldout import HeldoutEvaluation
 
     out = tmp_path / "run"
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -70,13 +68,8 @@ def test_set_mappo_status_sigint_resume_and_eval(tmp_path, relay_train, monkeypa
     assert status["stage"] == 1 and status["frames_per_k"] == {"1": 32, "2": 16}
     # one held-out evaluation so far (at 32 game steps, K = 1 and 2): best_eval_V is its mean
     # V over the two K; replaying best_model on the same held-out states gives it again
-    replayed = []
-    for K in (1, 2):
-        ev = HeldoutEvaluation(RelayConfig(n_agents=K), 4, 31_415)
-        replayed.append(
-            ev.evaluate(load_set_policy(out / "best_model.set.pt", ev.config))["V_mean"]
-        )
-    assert status["best_eval_V"] == pytest.approx(sum(replayed) / 2, abs=1e-9)
+    replayed = replayed_set_v(out / "best_model.set.pt", (1, 2), 4, 31_415)
+    assert status["best_eval_V"] == pytest.approx(replayed, abs=1e-9)
     # relay-train finds the checkpoint (a started run: only --resume), relay-eval the models
     assert RunFolder(out).has_checkpoint()
     assert run_folder_model(out, announce=False).path.name == "best_model.set.pt"

@@ -273,8 +273,8 @@ def execute(plan: Plan, run: RunFolder, progress_bar: bool) -> int:
 
 
 def _set_torch_threads(threads: int) -> None:
-    """Torch's intra-op threads for the trainer (the ``threads`` setting), whatever the
-    framework."""
+    """Torch's intra-op threads for the trainer (the ``threads`` setting, default 1: small
+    networks), whatever the framework: the one place relay-train sets them."""
     import torch
 
     torch.set_num_threads(threads)

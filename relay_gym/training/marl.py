@@ -489,7 +489,6 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
     from relay_gym.training.heldout import HeldoutEvaluation
 
     check(settings)
-    torch.set_num_threads(settings.threads)  # default 1: small networks
     restore, start = None, 0
     if options.resume:
         candidates = run.checkpoint_files("checkpoint", ".pt")

@@ -398,9 +398,6 @@ class SB3Run:
         )
 
     def train(self, resume: bool) -> int:
-        import torch
-
-        torch.set_num_threads(self.settings.threads)  # default 1: small networks
         s = self.settings
         model = self.load_newest() if resume else None
         start = self.game_steps(model) if model is not None else 0

@@ -75,7 +75,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import re
 import sys
 import time
 from collections import deque
@@ -110,7 +109,6 @@ HELDOUT_SEED = 31_415
 #: Exit status of an interrupted run (relay-train's).
 INTERRUPTED = EXIT_INTERRUPTED
 #: The training state's checkpoint name (the actor's is relay-train's step_<N>.set.pt).
-_CKPT = re.compile(r"^checkpoint_(\d+)\.pt$")
 
 
 @dataclasses.dataclass
@@ -313,11 +311,8 @@ class SetTrainer:
             self.monitor.best_v, self.monitor.best_score = self._restored_best
 
     def _checkpoints(self) -> list[tuple[int, Path]]:
-        folder = self.out / "checkpoints"
-        if not folder.is_dir():
-            return []
-        found = [(int(m.group(1)), f) for f in folder.iterdir() if (m := _CKPT.match(f.name))]
-        return sorted(found)
+        """(game steps, path) of the training-state checkpoints, oldest first."""
+        return sorted(self.folder.checkpoint_files("checkpoint", ".pt"))
 
     def _save_checkpoint(self) -> Path:
         """The training state as ``checkpoint_<N>.pt`` and the actor as ``step_<N>.set.pt``."""

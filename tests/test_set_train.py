@@ -77,8 +77,12 @@ def test_relay_train_adapter(tmp_path) -> None:
         check(rs.replace(hyperparams={**hp, "eval_states": 4}))
     with pytest.raises(ValueError, match="unknown keys"):
         check(rs.replace(hyperparams={"nope": 1}))
-    with pytest.raises(ValueError, match="discrete"):
-        check(rs.replace(action_type="continuous"))
+    warm = {"expert": "planner", "n_states": 5}
+    cont = settings_from_run(rs.replace(action_type="continuous", warm_start=warm))
+    assert cont.action_type == "continuous"
+    assert (cont.warm_start["expert"], cont.warm_start["n_states"]) == ("planner", 5)
+    with pytest.raises(ValueError, match="warm_start.expert"):
+        check(rs.replace(warm_start={"expert": "oracle"}))
     assert train  # relay-train's trainer, called below through the framework registry
 
 

@@ -15,8 +15,10 @@ the range of inputs seen at small K: every 2-D offset p (dp_s, dp_r, dp_jam, dp_
 (p / (1 + |p|), log(1 + |p|)) and the entity distance |dp_i| becomes log(1 + |dp_i|); every other
 field is passed as it is.
 
-* :class:`SetActor`: the shared per-drone policy, logits over the discrete actions of SPEC.md
-  (9 isotropic, 27 directional) for every drone: (..., K, A).
+* :class:`SetActor`: the shared per-drone policy for every drone, (..., K, A): with discrete
+  actions the logits over SPEC.md's discrete actions (9 isotropic, 27 directional); with
+  continuous ones the mean of a Gaussian over SPEC.md's continuous action (A = 2, or 3 when
+  directional; the engine clips it), with one learned log standard deviation per component.
 * :class:`SetCritic`: a centralized critic that pools the drones: each drone's own encoder
   embedding, mean- and max-pooled over the K drones, then an MLP: one value per game (...,).
 
@@ -56,8 +58,9 @@ from typing import Any
 import numpy as np
 import torch
 from torch import nn
+from torch.distributions import Categorical, Distribution, Independent, Normal
 
-from relay_gym.core.actions import blank_actions, n_discrete_actions
+from relay_gym.core.actions import blank_actions, check_action_type, n_discrete_actions
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.observations import (
@@ -140,6 +143,9 @@ class SetArch:
     """Width of phi's and rho's hidden layers and of the pooled embedding."""
     embed: int = 64
     """Width of the encoder's output."""
+    action_type: str = "discrete"
+    """``discrete`` (logits) or ``continuous`` (a Gaussian's mean); files written before
+    continuous set actors existed have no such field and are discrete."""
 
     @property
     def config(self) -> RelayConfig:
@@ -150,6 +156,14 @@ class SetArch:
     def n_actions(self) -> int:
         """Discrete actions per drone: 9, or 27 when directional."""
         return n_discrete_actions(self.config)
+
+    @property
+    def n_outputs(self) -> int:
+        """The actor head's width per drone: :attr:`n_actions` logits, or the continuous
+        action's 2 (3 when directional) components."""
+        if self.action_type == "discrete":
+            return self.n_actions
+        return 3 if self.directional else 2
 
     def as_dict(self) -> dict[str, Any]:
         """The fields, as saved in a model file."""
@@ -178,17 +192,38 @@ class SetEncoder(nn.Module):
 
 
 class SetActor(nn.Module):
-    """Shared per-drone policy: logits (..., K, n_actions) from own (..., K, own_dim) and
-    entities (..., K, K - 1, entity_dim)."""
+    """Shared per-drone policy: its head (..., K, n_outputs) from own (..., K, own_dim) and
+    entities (..., K, K - 1, entity_dim): logits (discrete) or a Gaussian's mean (continuous,
+    with the state-independent ``log_std``)."""
 
-    def __init__(self, arch: SetArch) -> None:
+    def __init__(self, arch: SetArch, log_std: float = 0.0) -> None:
         super().__init__()
+        check_action_type(arch.action_type)
         self.arch = arch
         self.encoder = SetEncoder(arch)
-        self.head = nn.Linear(arch.embed, arch.n_actions)
+        self.head = nn.Linear(arch.embed, arch.n_outputs)
+        if self.continuous:
+            self.log_std = nn.Parameter(torch.full((arch.n_outputs,), float(log_std)))
+
+    @property
+    def continuous(self) -> bool:
+        return self.arch.action_type == "continuous"
 
     def forward(self, own: torch.Tensor, entities: torch.Tensor) -> torch.Tensor:
         return self.head(self.encoder(own, entities))
+
+    def distribution(self, own: torch.Tensor, entities: torch.Tensor) -> Distribution:
+        """The action distribution of every drone; ``log_prob`` and ``entropy`` are (..., K)."""
+        out = self(own, entities)
+        if self.continuous:
+            return Independent(Normal(out, self.log_std.exp().expand_as(out)), 1)
+        return Categorical(logits=out)
+
+    def deterministic(self, own: torch.Tensor, entities: torch.Tensor) -> torch.Tensor:
+        """The most likely action: the arg max index (..., K), or the mean clipped to
+        [-1, 1] (..., K, n_outputs)."""
+        out = self(own, entities)
+        return out.clamp(-1.0, 1.0) if self.continuous else out.argmax(dim=-1)
 
 
 class SetCritic(nn.Module):
@@ -241,7 +276,7 @@ def save_set_model(
         "framework": "relay-gym-set",
         "scenario": config.scenario,
         "observation": "set",
-        "action_type": "discrete",
+        "action_type": actor.arch.action_type,
         "n_agents_seen": sorted({int(k) for k in n_agents_seen}),
         "frames_per_k": {str(k): int(v) for k, v in sorted(frames_per_k.items())},
         "arch": actor.arch.as_dict(),
@@ -273,9 +308,8 @@ def load_set_actor(path: str | os.PathLike) -> tuple[SetActor, dict[str, Any]]:
 
 class SetModelPolicy:
     """A set actor playing batches of games at any K of its scenario (a BatchPolicy):
-    deterministic (the most likely action) by default, else sampled from its own generator."""
-
-    action_type = "discrete"
+    deterministic (:meth:`SetActor.deterministic`) by default, else sampled from its own
+    generator (continuous samples clipped to [-1, 1])."""
 
     def __init__(
         self,
@@ -294,6 +328,7 @@ class SetModelPolicy:
         self.actor = actor
         self.config = config
         self.meta = meta or {}
+        self.action_type = arch.action_type
         self.deterministic = bool(deterministic)
         self._gen = torch.Generator().manual_seed(int(seed or 0))
 
@@ -301,16 +336,22 @@ class SetModelPolicy:
         """Nothing to do: the policy is memoryless."""
 
     def act_batch(self, engine: RelayEngine) -> np.ndarray:
-        """(n, K) action indices; ended games get 0."""
-        out = blank_actions(self.config, "discrete", engine.n_envs)
+        """(n, K) action indices, or (n, K, 2 or 3) continuous actions; ended games get the
+        blank action (index 0, or zeros)."""
+        out = blank_actions(self.config, self.action_type, engine.n_envs)
         active = np.flatnonzero(engine.active)
         if active.size == 0:
             return out
+        own, ents = observe(engine, active)
         with torch.no_grad():
-            logits = self.actor(*observe(engine, active))
             if self.deterministic:
-                actions = logits.argmax(dim=-1)
+                actions = self.actor.deterministic(own, ents)
+            elif self.actor.continuous:
+                mean = self.actor(own, ents)
+                noise = torch.randn(mean.shape, generator=self._gen)
+                actions = (mean + self.actor.log_std.exp() * noise).clamp(-1.0, 1.0)
             else:
+                logits = self.actor(own, ents)
                 probs = torch.softmax(logits, dim=-1).reshape(-1, logits.shape[-1])
                 actions = torch.multinomial(probs, 1, generator=self._gen).reshape(
                     logits.shape[:-1]

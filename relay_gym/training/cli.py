@@ -1,7 +1,8 @@
 """``relay-train``: train a policy for the relay game into a run folder.
 
     relay-train --algo ALGO [--view slot|game] [--critic local|global] [--scenario S]
-        [--agents K] [--action-type discrete|continuous] [--steps N] [--seed SEED] --out RUN_DIR
+        [--agents K [K ...] | A-B] [--action-type discrete|continuous] [--steps N]
+        [--seed SEED] --out RUN_DIR
         [--hyperparams FILE] [--set key=value ...] [--resume] [--no-progress]
 
 The algorithm picks the framework in the registry (:mod:`relay_gym.training.frameworks`);
@@ -104,10 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--agents",
-        type=int,
+        nargs="+",
         default=None,
         metavar="K",
-        help="drones K (default: 3; --resume: the run's)",
+        help="drones K (default: 3; --resume: the run's); several K, as a list or a range "
+        "A-B (e.g. 1 3 5 or 1-9), train one team-size-invariant policy on all of them "
+        "(--algo set-mappo: its stages cycle the K in this order)",
     )
     p.add_argument(
         "--action-type",
@@ -280,13 +283,49 @@ def _set_torch_threads(threads: int) -> None:
     torch.set_num_threads(threads)
 
 
+#: The algorithms that train one policy on several K (``--agents`` with more than one K).
+MULTI_K_ALGOS = ("set-mappo",)
+
+
+def parse_agents(values: list[str] | None) -> list[int] | None:
+    """The K of ``--agents``: integers >= 1 and ranges ``A-B`` (A <= B, both ends included),
+    in the order given; None when not given. ``ValueError`` for anything else or a K twice."""
+    if values is None:
+        return None
+    ks: list[int] = []
+    for text in values:
+        low, sep, high = text.partition("-")
+        try:
+            ends = (int(low), int(high)) if sep else (int(text), int(text))
+        except ValueError:
+            raise ValueError(
+                f"--agents: got {text!r}; allowed: an integer >= 1 or a range A-B"
+            ) from None
+        if ends[0] < 1 or ends[1] < ends[0]:
+            raise ValueError(f"--agents: got {text!r}; allowed: K >= 1, a range A-B with A <= B")
+        ks += range(ends[0], ends[1] + 1)
+    if len(set(ks)) != len(ks):
+        raise ValueError(f"--agents: K given twice in {' '.join(values)!r}")
+    return ks
+
+
 def main(argv: list[str] | None = None) -> int:
     """relay-train; returns the exit status (usage errors exit 2 through ``SystemExit``)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     ns = parser.parse_args(argv)
+    try:
+        ks = parse_agents(ns.agents)
+    except ValueError as exc:
+        parser.exit(EXIT_USAGE, f"relay-train: error: {exc}\n")
+    if ks is not None and len(ks) > 1 and ns.algo not in MULTI_K_ALGOS:
+        several, algos = " ".join(ns.agents), "/".join(MULTI_K_ALGOS)
+        parser.exit(EXIT_USAGE, f"relay-train: error: --agents: several K ({several}) train one "
+                    f"policy across team sizes: only --algo {algos}\n")  # fmt: skip
     args = TrainArgs(
-        algo=ns.algo, scenario=ns.scenario, agents=ns.agents, steps=ns.steps, seed=ns.seed,
+        algo=ns.algo, scenario=ns.scenario, agents=None if ks is None else ks[0],
+        stage_agents=ks if ks is not None and len(ks) > 1 else None,
+        steps=ns.steps, seed=ns.seed,
         out=Path(ns.out), view=ns.view, critic=ns.critic, action_type=ns.action_type,
         hyperparams=ns.hyperparams, overrides=list(ns.overrides), resume=ns.resume,
         progress_bar=not ns.no_progress, argv=argv,

@@ -25,6 +25,7 @@ training run): never the fixed evaluation states.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,6 +81,56 @@ def make_expert(name: str, config: RelayConfig) -> Any:
     raise ValueError(f"expert: got {name!r}; allowed: {', '.join(map(repr, EXPERTS))}")
 
 
+@dataclass(frozen=True)
+class ExpertPlay:
+    """What :func:`play_expert` recorded, one entry per step t of the batch: ``records[t]``
+    (what its ``record`` returned for the games active at t), ``actions[t]`` (m, K, d) the
+    expert's continuous actions in [-1, 1] there, ``games[t]`` the indices of those games and
+    ``returns[t]`` (m,) the team's discounted return from t on in each of them."""
+
+    records: list[Any]
+    actions: list[np.ndarray]
+    games: list[np.ndarray]
+    returns: list[np.ndarray]
+
+
+def play_expert(
+    config: RelayConfig,
+    n_states: int,
+    seed: int | Sequence[int],
+    expert: str,
+    record: Any,
+) -> ExpertPlay:
+    """Play the ``expert`` (:data:`EXPERTS`) from ``n_states`` states drawn with ``seed``,
+    calling ``record(engine, active)`` before every step (the learner's observation of the
+    active games) and keeping the expert's actions and the team's returns to go
+    (G_t = r_t + gamma G_{t+1} over each game)."""
+    if n_states < 1:
+        raise ValueError(f"expert demonstrations: n_states {n_states}; allowed: >= 1")
+    policy = make_expert(expert, config)
+    engine = RelayEngine(config, n_states)
+    engine.reset(sample_initial_states(config, n_states, np.random.default_rng(seed)))
+    policy.reset_batch(engine, np.arange(n_states))
+    records, acts, rewards, games = [], [], [], []
+    decoder = ActionDecoder(config, "continuous", name="expert actions")
+    while engine.active.any():
+        active = np.flatnonzero(engine.active)
+        raw = np.asarray(policy.act_batch(engine), dtype=np.float64)  # (n, K, d) in [-1, 1]
+        records.append(record(engine, active))
+        acts.append(np.clip(raw[active], -1.0, 1.0))
+        rewards.append(engine.step(*decoder.decode(raw, n_states)).reward[active])
+        games.append(active)
+    steps = len(rewards)
+    reward_table = np.zeros((steps, n_states))
+    for t in range(steps):
+        reward_table[t, games[t]] = rewards[t]
+    to_go = np.zeros((steps + 1, n_states))
+    for t in range(steps - 1, -1, -1):
+        to_go[t] = reward_table[t] + config.gamma * to_go[t + 1]
+    returns = [to_go[t, games[t]] for t in range(steps)]
+    return ExpertPlay(records, acts, games, returns)
+
+
 def baseline_demonstrations(
     config: RelayConfig,
     spec: ObservationSpec,
@@ -94,36 +145,16 @@ def baseline_demonstrations(
         raise ValueError(f"baseline_demonstrations: view {spec.view!r}; allowed: 'slot'")
     if n_states < 1:
         raise ValueError(f"baseline_demonstrations: n_states {n_states}; allowed: >= 1")
-    policy = make_expert(expert, config)
-    engine = RelayEngine(config, n_states)
-    engine.reset(sample_initial_states(config, n_states, np.random.default_rng(seed)))
-    policy.reset_batch(engine, np.arange(n_states))
-    obs, acts, rewards, games = [], [], [], []
+    play = play_expert(config, n_states, seed, expert, spec.observe)  # (m, K, D) per step
     K = config.n_agents
-    decoder = ActionDecoder(config, "continuous", name="baseline actions")
-    while engine.active.any():
-        active = np.flatnonzero(engine.active)
-        raw = np.asarray(policy.act_batch(engine), dtype=np.float64)  # (n, K, d) in [-1, 1]
-        obs.append(spec.observe(engine, active))  # (m, K, D)
-        acts.append(raw[active])
-        rewards.append(engine.step(*decoder.decode(raw, n_states)).reward[active])
-        games.append(active)
-    # team return to go per (game, step): G_t = r_t + gamma G_{t+1}, backwards over each game
-    steps = len(rewards)
-    reward_table = np.zeros((steps, n_states))
-    for t in range(steps):
-        reward_table[t, games[t]] = rewards[t]
-    to_go = np.zeros((steps + 1, n_states))
-    for t in range(steps - 1, -1, -1):
-        to_go[t] = reward_table[t] + config.gamma * to_go[t + 1]
-    returns = np.concatenate([np.repeat(to_go[t, games[t]], K) for t in range(steps)])
-    all_obs = np.concatenate([o.reshape(-1, o.shape[-1]) for o in obs]).astype(np.float32)
-    cont = np.concatenate([a.reshape(-1, a.shape[-1]) for a in acts])
+    returns = np.concatenate([np.repeat(g, K) for g in play.returns])
+    all_obs = np.concatenate([o.reshape(-1, o.shape[-1]) for o in play.records])
+    cont = np.concatenate([a.reshape(-1, a.shape[-1]) for a in play.actions])
     if spec.action_type == "discrete":
         actions = discrete_actions(config, cont[:, None, :])[:, 0].astype(np.int64)
     else:
-        actions = np.clip(cont, -1.0, 1.0).astype(np.float32)
-    return Demonstrations(all_obs, actions, returns.astype(np.float32))
+        actions = cont.astype(np.float32)
+    return Demonstrations(all_obs.astype(np.float32), actions, returns.astype(np.float32))
 
 
 def _tensors(demos: Demonstrations, device: Any) -> tuple[Any, Any, Any]:

@@ -20,6 +20,16 @@ loss and an entropy bonus, clipping the gradient norm. Rewards are divided by bu
 during training only, so that the value targets of different K have similar scales; V and the
 episode metrics are always the true game's.
 
+Actions: discrete (the actor's logits over SPEC.md's 9 or 27 actions) or continuous
+(``action_type: continuous``: a Gaussian with a learned state-independent standard deviation,
+its samples decoded as SPEC.md's continuous actions, which the engine clips).
+
+Warm start (``warm_start``, null by default): before the first stage the actor and the critic
+imitate an expert (the baseline or the planner) on its episodes at every stage K
+(:mod:`relay_gym.training.set_warm_start`); the imitated actor is evaluated at game step 0, so
+that the best model is never worse on the held-out states than imitation alone, and a
+checkpoint at game step 0 keeps it for ``--resume``.
+
 Settings (``--set key=value``, YAML values; recorded in ``config.yaml``): the fields of
 :class:`SetTrainSettings`.
 
@@ -86,7 +96,7 @@ import numpy as np
 import torch
 import yaml
 
-from relay_gym.core.actions import ActionDecoder
+from relay_gym.core.actions import ActionDecoder, check_action_type
 from relay_gym.core.budget import budget_values
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.initial_states import sample_initial_states
@@ -102,7 +112,8 @@ from relay_gym.training.aids import AidedEngine, TrainingAids
 from relay_gym.training.heldout import HeldoutEvaluation
 from relay_gym.training.monitor import EXIT_INTERRUPTED, RunMonitor
 from relay_gym.training.run import GracefulStop, RunFolder, StopNow, iter_loadable, partial_path
-from relay_gym.training.settings import RunSettings
+from relay_gym.training.set_warm_start import pretrain_set_actor_critic, set_demonstrations
+from relay_gym.training.settings import RunSettings, WarmStartSettings
 
 #: Held-out seed of the stage evaluations (the value relay-train uses; not EVAL_BASE_SEED).
 HELDOUT_SEED = 31_415
@@ -148,6 +159,12 @@ class SetTrainSettings:
     """Seed of the held-out states; relay-train's ``eval.seed``."""
     eval_agents: list[int] = dataclasses.field(default_factory=list)
     """K evaluated at every stage end besides the trained ones (zero-shot)."""
+    action_type: str = "discrete"
+    """The actor's actions: ``discrete`` (SPEC.md's 9 or 27) or ``continuous`` (a Gaussian)."""
+    warm_start: dict[str, Any] | None = None
+    """Imitation of an expert before the first stage (null: none), the fields of
+    :class:`relay_gym.training.settings.WarmStartSettings` (expert, n_states per K, epochs,
+    batch_size, learning_rate, log_std): :mod:`relay_gym.training.set_warm_start`."""
 
     def check(self) -> None:
         """``ValueError`` naming the first bad field."""
@@ -163,6 +180,8 @@ class SetTrainSettings:
         if self.n_games * self.n_steps < self.minibatches:
             raise ValueError("minibatches: more minibatches than game steps per iteration")
         TrainingAids.from_dict(self.aids)
+        check_action_type(self.action_type)
+        WarmStartSettings.from_dict(self.warm_start)
 
 
 def _parse_set(items: Sequence[str], settings: SetTrainSettings) -> None:
@@ -185,10 +204,15 @@ class _Stage:
         )
         self.engine = AidedEngine(self.config, s.n_games, aids, seed=seed)
         self.rng = np.random.default_rng([seed, K])
-        self.decoder = ActionDecoder(self.config, "discrete", name="set actor")
-        self.scale = float(budget_values(self.config, K + 2.0))
+        self.decoder = ActionDecoder(self.config, s.action_type, name="set actor")
+        self.scale = reward_scale(self.config)
         self.engine.reset(sample_initial_states(self.config, s.n_games, self.rng))
         self.episode_return = np.zeros(s.n_games)
+
+
+def reward_scale(config: RelayConfig) -> float:
+    """What the training rewards of ``config``'s game are divided by: budget(K + 2; K)."""
+    return float(budget_values(config, config.n_agents + 2.0))
 
 
 class _Logger:
@@ -263,7 +287,8 @@ class SetTrainer:
         self.run_settings = run_settings or standalone_run_settings(settings)
         self.monitor: SetRunMonitor | None = None
         cfg1 = RelayConfig.for_scenario(settings.scenario, n_agents=1)
-        self.arch = SetArch(cfg1.jammer, cfg1.directional, settings.hidden, settings.embed)
+        self.arch = SetArch(cfg1.jammer, cfg1.directional, settings.hidden, settings.embed,
+                            settings.action_type)  # fmt: skip
         torch.manual_seed(settings.seed)
         self.actor = SetActor(self.arch)
         self.critic = SetCritic(self.arch)
@@ -277,6 +302,7 @@ class SetTrainer:
         self._restored_best: tuple[float | None, float | None] | None = None
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._recent: dict[int, deque] = {}
+        self._warm_history: list[dict[str, float]] = []
 
     # -------------------------------------------------------------- folder
     def prepare(
@@ -306,9 +332,34 @@ class SetTrainer:
                                    "numpy": str(np.__version__)}}  # fmt: skip
             (self.out / config_name).write_text(yaml.safe_dump(config, sort_keys=False))
         self.monitor = SetRunMonitor(self.folder, self.run_settings, self)
+        if not resume and self.s.warm_start is not None:
+            self._warm_start()
+            self._save_checkpoint()  # a resume after this starts from the warm-started state
         if self._restored_best is not None:
             # the checkpoint's own record (a failed run's status.json lacks best_eval_score)
             self.monitor.best_v, self.monitor.best_score = self._restored_best
+
+    def _warm_start(self) -> None:
+        """Imitate the expert at every stage K (:mod:`relay_gym.training.set_warm_start`)."""
+        ws = WarmStartSettings.from_dict(self.s.warm_start)
+        assert ws is not None
+        t0 = time.time()
+        demos = {}
+        for K in sorted(set(self.s.agents)):
+            cfg = RelayConfig.for_scenario(self.s.scenario, n_agents=K,
+                                           horizon_factor=self.s.horizon_factor)  # fmt: skip
+            demos[K] = set_demonstrations(cfg, ws.n_states, [self.s.seed, K, 2], ws.expert,
+                                          self.s.action_type, reward_scale(cfg))  # fmt: skip
+        rows = sum(len(d) for d in demos.values())
+        print(f"warm start: {ws.expert} on {ws.n_states} states per K, {rows} game steps "
+              f"({time.time() - t0:.0f} s)", flush=True)  # fmt: skip
+        self._warm_history = pretrain_set_actor_critic(
+            self.actor, self.critic, demos, ws.epochs, ws.batch_size, ws.learning_rate,
+            ws.log_std, self.s.seed,
+        )  # fmt: skip
+        last = self._warm_history[-1]
+        print(f"warm start: {ws.epochs} epochs, actor loss {last['actor']:.4f}, critic loss "
+              f"{last['critic']:.4f} ({time.time() - t0:.0f} s)", flush=True)  # fmt: skip
 
     def _checkpoints(self) -> list[tuple[int, Path]]:
         """(game steps, path) of the training-state checkpoints, oldest first."""
@@ -411,7 +462,7 @@ class SetTrainer:
         for t in range(T):
             own, ents = observe(eng)
             with torch.no_grad():
-                dist = torch.distributions.Categorical(logits=self.actor(own, ents))
+                dist = self.actor.distribution(own, ents)
                 action = dist.sample()
                 value = self.critic(own, ents)
             own_buf.append(own)
@@ -474,7 +525,7 @@ class SetTrainer:
         for _ in range(s.epochs):
             perm = torch.randperm(n)
             for mb in perm.chunk(s.minibatches):
-                dist = torch.distributions.Categorical(logits=self.actor(own[mb], ents[mb]))
+                dist = self.actor.distribution(own[mb], ents[mb])
                 logp = dist.log_prob(actions[mb])  # (b, K)
                 ratio = torch.exp(logp - logp_old[mb])
                 a = adv[mb][:, None]
@@ -514,6 +565,13 @@ class SetTrainer:
         s = self.s
         per_iter = s.n_games * s.n_steps
         monitor.set_running(self.game_steps)
+        for epoch, losses in enumerate(self._warm_history):
+            for name, value in losses.items():
+                log.scalar("all", f"warm_start/{name}_loss", value, epoch)
+        if self.game_steps == 0 and s.warm_start is not None and s.eval_states > 0:
+            score, value = self.evaluate(log)  # what imitation alone gives
+            if monitor.record_eval(0, value, score=score):
+                self._save_model(self.out / "best_model")
         while self.game_steps < s.steps:
             K = s.agents[self.stage % len(s.agents)]
             st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
@@ -577,7 +635,8 @@ def settings_from_run(settings: Any) -> SetTrainSettings:
     ``eval.n_states`` and ``eval.seed`` (the cadences ``eval.every`` and ``checkpoint_every``
     are read by the run's :class:`SetRunMonitor`); the stage K from ``hyperparams.stage_agents``
     (default: ``[agents]``) and the PPO settings from the other :data:`ADAPTER_KEYS` of
-    ``hyperparams``. ``ValueError`` for an unknown key, continuous actions or a bad value.
+    ``hyperparams``; the action type and the warm start from relay-train's ``action_type``
+    and ``warm_start``. ``ValueError`` for an unknown key or a bad value.
 
     ``hyperparams.eval_states`` and ``hyperparams.heldout_seed`` (:data:`RELAY_TRAIN_KEYS`) are
     refused with the name of relay-train's setting, not mapped onto it: a mapped alias would be a
@@ -597,8 +656,6 @@ def settings_from_run(settings: Any) -> SetTrainSettings:
     unknown = sorted(set(hp) - set(ADAPTER_KEYS))
     if unknown:
         raise ValueError(f"hyperparams: unknown keys {unknown}; allowed: {', '.join(ADAPTER_KEYS)}")
-    if settings.action_type != "discrete":
-        raise ValueError("--action-type: the set trainer has discrete actions only")
     stage_agents = hp.pop("stage_agents", None)
     s = SetTrainSettings(
         scenario=settings.scenario,
@@ -610,6 +667,8 @@ def settings_from_run(settings: Any) -> SetTrainSettings:
         aids=settings.aids.as_dict(),
         eval_states=int(settings.eval.n_states),
         heldout_seed=int(settings.eval.seed),
+        action_type=str(settings.action_type),
+        warm_start=None if settings.warm_start is None else dataclasses.asdict(settings.warm_start),
     )
     for key, value in hp.items():
         setattr(s, key, value)

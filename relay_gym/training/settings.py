@@ -376,6 +376,8 @@ class TrainArgs:
     algo: str
     scenario: str | None = None
     agents: int | None = None
+    stage_agents: list[int] | None = None
+    """Several K of ``--agents`` (one policy across team sizes): ``hyperparams.stage_agents``."""
     steps: int | None = None
     """Training length in game steps (one step of one game, all K drones)."""
     seed: int | None = None
@@ -414,6 +416,9 @@ def command_layers(args: TrainArgs) -> list[Layer]:
                if getattr(args, n) is not None}  # fmt: skip
     if options:
         layers.append(Layer("command line", options))
+    if args.stage_agents:
+        ks = [int(k) for k in args.stage_agents]
+        layers.append(Layer("--agents", {"hyperparams": {"stage_agents": ks}}))
     for text in args.overrides:
         path, value = parse_override(text)
         layers.append(Layer(f"--set {text}", override_layer(path, value)))

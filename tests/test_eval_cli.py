@@ -335,3 +335,25 @@ def test_results_file_refusals(tmp_path):
     broken.write_text("idx,K,scenario,policy,R,success,T_del,D_tot,V,budget\n0,1,iso\n")
     with pytest.raises(ValueError, match="line 2: 3 fields"):
         ResultsFile(broken)
+
+
+def test_k_beyond_the_budget_table_with_the_derived_budget(tmp_path, capsys):
+    # the budget table covers K <= 20 (SPEC.md); with --budget derived K = 21 is played, and its
+    # states are the evaluation sequence of K = 21 (what the states of K alone depend on)
+    from relay_gym.core.config import RelayConfig
+    from relay_gym.evaluation.states import evaluation_states
+
+    def argv(budget: str, out) -> list[str]:  # noqa: ANN001 - a Path
+        return ["--policy", "passive", "--no-baseline", "--scenario", "iso", "--agents", "21",
+                "--n-states", "2", "--budget", budget, "--out", str(out),
+                "--no-progress"]  # fmt: skip
+
+    assert eval_cli.main(argv("derived", tmp_path / "k21")) == 0
+    rows = list(csv.DictReader(open(tmp_path / "k21" / "results.csv")))
+    assert [int(r["K"]) for r in rows] == [21, 21]
+    _, states = evaluation_states(RelayConfig(n_agents=21, budget="derived"), 2)
+    # passive: nobody moves, so the sender's distance to the receiver is the state's R
+    np.testing.assert_allclose([float(r["R"]) for r in rows], states.R, rtol=1e-9)
+    with pytest.raises(SystemExit):
+        eval_cli.main(argv("table", tmp_path / "t"))
+    assert "use budget='derived'" in capsys.readouterr().err

@@ -127,7 +127,10 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         agents = _unique(args.agents if args.agents is not None else [3])
         n_states = args.n_states if args.n_states is not None else DEFAULT_N_STATES
         extra = {}
-        sets = {K: evaluation_states(RelayConfig(n_agents=K), n_states, args.seed) for K in agents}
+        sets = {  # the states depend on K alone; the budget only has to allow that K
+            K: evaluation_states(RelayConfig(n_agents=K, budget=args.budget), n_states, args.seed)
+            for K in agents
+        }
         source = {"source": "evaluation sequence", "seed": args.seed}
     jobs = []
     for K in agents:

@@ -4,8 +4,9 @@
 
 For each row: ``relay-eval --policy models/<file> --agents K --scenario S --n-states N
 --fallback baseline --out OUT/<seed>/<file stem> --no-progress`` (the baseline is added for the
-pairing; a folder already complete is read, not played again), then one Markdown table with, per
-model, success, V (mean and IQM with 95 % intervals), T_del, D_tot, the paired difference to the
+pairing; a folder already complete is read, not played again; a team-size-invariant model is
+played at every K of its ``eval_K`` column), then one Markdown table with, per model and K,
+success, V (mean and IQM with 95 % intervals), T_del, D_tot, the paired difference to the
 baseline, the share of states where it beats the baseline, and the same with the baseline
 fallback; and the baseline's own row per (scenario, K). A folder whose summary already holds the
 model is read as it is (delete it after retraining a model). The default seed is the fixed
@@ -24,9 +25,16 @@ REPO = Path(__file__).resolve().parents[1]
 FIXED_SEED = 20250101
 
 
-def _read_summary(folder: Path) -> dict[str, dict[str, str]]:
+def _read_summary(folder: Path) -> dict[tuple[str, str], dict[str, str]]:
+    """The summary rows of a relay-eval folder by (K, policy)."""
     with open(folder / "summary.csv", newline="") as fh:
-        return {row["policy"]: row for row in csv.DictReader(fh)}
+        return {(row["K"], row["policy"]): row for row in csv.DictReader(fh)}
+
+
+def eval_agents(model: dict[str, str]) -> list[str]:
+    """The K a models.csv row is evaluated at: its ``eval_K`` (space-separated; a
+    team-size-invariant model, whose ``K`` is the K it was trained on), else its ``K``."""
+    return (model.get("eval_K") or "").split() or [model["K"]]
 
 
 def _ci(row: dict[str, str], col: str, digits: int, scale: float = 1.0, sign: bool = False) -> str:
@@ -51,25 +59,27 @@ def main(argv: list[str] | None = None) -> int:
     for m in models:
         label = f"models/{m['file']}"
         folder = args.out / str(args.seed) / Path(m["file"]).stem
+        ks = eval_agents(m)
         cmd = [sys.executable, "-m", "relay_gym.evaluation.cli", "--policy", label,
-               "--agents", m["K"], "--scenario", m["scenario"], "--n-states", str(args.n_states),
+               "--agents", *ks, "--scenario", m["scenario"], "--n-states", str(args.n_states),
                "--seed", str(args.seed), "--fallback", "baseline", "--out", str(folder),
                "--no-progress"]  # fmt: skip
         rows = _read_summary(folder) if (folder / "summary.csv").exists() else {}
-        if f"{label}+fallback" not in rows:  # a finished folder is read as it is
+        if any((K, f"{label}+fallback") not in rows for K in ks):  # a finished folder is read
             print("$ relay-eval " + " ".join(cmd[3:]), file=sys.stderr, flush=True)
             subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL)
             rows = _read_summary(folder)
-        own, fb = rows[label], rows[f"{label}+fallback"]
-        baselines[(m["scenario"], m["K"])] = rows["baseline"]
-        lines.append(
-            f"| `{m['file']}` ({m['algorithm']}) | {m['scenario']} | {m['K']} "
-            f"| {_ci(own, 'success_rate', 1, 100.0)} | {_ci(own, 'V_mean', 3)} "
-            f"| {_ci(own, 'V_iqm', 3)} | {float(own['T_del_mean']):.1f} "
-            f"| {float(own['D_tot_mean']):.2f} | {_ci(own, 'dV_mean', 3, sign=True)} "
-            f"| {100 * float(own['win_share']):.1f} | {100 * float(fb['success_rate']):.1f} "
-            f"| {float(fb['V_mean']):.3f} | {_ci(fb, 'dV_mean', 3, sign=True)} |"
-        )
+        for K in ks:
+            own, fb = rows[(K, label)], rows[(K, f"{label}+fallback")]
+            baselines[(m["scenario"], K)] = rows[(K, "baseline")]
+            lines.append(
+                f"| `{m['file']}` ({m['algorithm']}) | {m['scenario']} | {K} "
+                f"| {_ci(own, 'success_rate', 1, 100.0)} | {_ci(own, 'V_mean', 3)} "
+                f"| {_ci(own, 'V_iqm', 3)} | {float(own['T_del_mean']):.1f} "
+                f"| {float(own['D_tot_mean']):.2f} | {_ci(own, 'dV_mean', 3, sign=True)} "
+                f"| {100 * float(own['win_share']):.1f} | {100 * float(fb['success_rate']):.1f} "
+                f"| {float(fb['V_mean']):.3f} | {_ci(fb, 'dV_mean', 3, sign=True)} |"
+            )
     for (scenario, K), b in sorted(baselines.items(), key=lambda kv: (kv[0][0], int(kv[0][1]))):
         lines.append(
             f"| baseline | {scenario} | {K} | {_ci(b, 'success_rate', 1, 100.0)} "

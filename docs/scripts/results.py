@@ -167,19 +167,26 @@ def render_eval(name: str) -> str:
     )
 
 
-def _model_summaries(seed: int) -> dict[str, dict[str, dict]]:
+def model_agents(m: dict[str, str]) -> list[int]:
+    """The K a models.csv row is evaluated at (train/models_table.py's ``eval_agents``)."""
+    return [int(k) for k in ((m.get("eval_K") or "").split() or [m["K"]])]
+
+
+def _model_summaries(seed: int) -> dict[str, dict[tuple[int, str], dict]]:
+    """Per model file, its summary rows by (K, policy)."""
     out = {}
     for m in read_models():
         path = DATA / "models" / str(seed) / (Path(m["file"]).stem + ".csv")
         if path.exists():
-            out[m["file"]] = {r["policy"]: r for r in read_summary(path)}
+            out[m["file"]] = {(int(r["K"]), r["policy"]): r for r in read_summary(path)}
     if not out:
         raise FileNotFoundError(2, "no model summaries", str(DATA / "models" / str(seed)))
     return out
 
 
 def render_models(seed: int) -> str:
-    """Every shipped model against the baseline (models_table.py's columns)."""
+    """Every shipped model against the baseline (models_table.py's columns), one row per K it
+    is played at."""
     head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "V IQM [95% CI]",
             "T_del (succ.)", "D_tot", "dV vs baseline [95% CI]", "beats baseline %",
             "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
@@ -190,15 +197,17 @@ def render_models(seed: int) -> str:
             continue
         s = summaries[m["file"]]
         label = f"models/{m['file']}"
-        own, fb = s[label], s[f"{label}+fallback"]
-        baselines[(m["scenario"], int(m["K"]))] = s["baseline"]
-        rows.append([
-            f"`{m['file']}` ({m['algorithm']})", m["scenario"], m["K"],
-            _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3), _ci(own, "V_iqm", 3),
-            _f(own["T_del_mean"], 1), _f(own["D_tot_mean"], 2), _ci(own, "dV_mean", 3, sign=True),
-            _f(100 * own["win_share"], 1), _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
-            _ci(fb, "dV_mean", 3, sign=True),
-        ])  # fmt: skip
+        for K in model_agents(m):
+            own, fb = s[(K, label)], s[(K, f"{label}+fallback")]
+            baselines[(m["scenario"], K)] = s[(K, "baseline")]
+            rows.append([
+                f"`{m['file']}` ({m['algorithm']})", m["scenario"], str(K),
+                _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3),
+                _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1), _f(own["D_tot_mean"], 2),
+                _ci(own, "dV_mean", 3, sign=True), _f(100 * own["win_share"], 1),
+                _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
+                _ci(fb, "dV_mean", 3, sign=True),
+            ])  # fmt: skip
     for (scenario, K), b in sorted(baselines.items()):
         rows.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
                      _ci(b, "V_mean", 3), _ci(b, "V_iqm", 3), _f(b["T_del_mean"], 1),
@@ -216,11 +225,11 @@ def render_paper_side_by_side() -> str:
         f = next((f for f in s if f.startswith(f"{prefix}iso_K{K}.")), None)
         if f is None:
             return "-"
-        r = s[f][f"models/{f}"]
+        r = s[f][(K, f"models/{f}")]
         return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
 
     def base(K: int) -> str:
-        r = next((v["baseline"] for f, v in s.items() if f.endswith(f"iso_K{K}.pt")), None)
+        r = next((v[(K, "baseline")] for f, v in s.items() if f.endswith(f"iso_K{K}.pt")), None)
         if r is None:
             return "-"
         return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"

@@ -94,7 +94,7 @@ def test_relay_train_and_relay_eval_through_the_registries(tmp_path) -> None:
     run = tmp_path / "r"
     hp = ["hyperparams.stage_agents=[2,1]", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",
           "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
-          "hyperparams.embed=8", "eval.n_states=4"]  # fmt: skip
+          "hyperparams.embed=8", "eval.n_states=4", "warm_start=null"]  # fmt: skip
     argv = ["--algo", "set-mappo", "--scenario", "iso", "--agents", "2", "--steps", "32",
             "--out", str(run), "--no-progress", "--set", "n_games=4", *hp]  # fmt: skip
     assert train_main(argv) == 0

@@ -19,7 +19,7 @@ pytest.importorskip("tensorboard")
 # K = 1, 2: stage ends at 48, 96 and 144, then a last stage (K = 2) cut at 160 after 16 steps
 HP = ["hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=48", "hyperparams.n_steps=4",
       "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
-      "hyperparams.embed=8"]  # fmt: skip
+      "hyperparams.embed=8", "warm_start=null"]  # fmt: skip
 
 
 def _argv(out, steps: int, *settings: str) -> list[str]:  # noqa: ANN001 - a Path

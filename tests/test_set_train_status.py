@@ -24,7 +24,8 @@ from tests.helpers import replayed_set_v  # noqa: E402
 # held-out states and a checkpoint every 32 game steps (relay-train's cadences)
 HP = ["hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=32", "hyperparams.n_steps=4",
       "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
-      "hyperparams.embed=8", "eval.n_states=4", "eval.every=32", "checkpoint_every=32"]  # fmt: skip
+      "hyperparams.embed=8", "eval.n_states=4", "eval.every=32", "checkpoint_every=32",
+      "warm_start=null"]  # fmt: skip
 STATUS_KEYS = {"state", "game_steps", "best_eval_V", "best_eval_score", "stage", "frames_per_k"}
 
 

@@ -18,7 +18,8 @@ from relay_gym.sweep.run import run_sweep
 # 4 games x 4 steps = 16 game steps per iteration, stages of 16 (K = 1, then 2): 32 in all
 TINY = ["n_games=4", "hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=16",
         "hyperparams.n_steps=4", "hyperparams.minibatches=2", "hyperparams.epochs=1",
-        "hyperparams.hidden=8", "hyperparams.embed=8", "eval.n_states=4"]  # fmt: skip
+        "hyperparams.hidden=8", "hyperparams.embed=8", "eval.n_states=4",
+        "warm_start=null"]  # fmt: skip
 N_STATES = 5
 
 

@@ -161,6 +161,12 @@ masac:
 
 set-mappo:
   base:
-    action_type: discrete
-    # the K of the stages: hyperparams.stage_agents (a list; default [--agents])
-    hyperparams: {stage_steps: 50000}
+    # the K of the stages: --agents 1-9 (a list or a range; hyperparams.stage_agents)
+    # tuned: a continuous actor warm-started by imitating the planner at every stage K, then a
+    # cautious PPO fine-tune (docs/scaling.md, S1 to S4: the discrete actions nearest to the
+    # planner's deliver in 15 % of iso K = 3 states; from scratch the set actor's V stays near
+    # half the baseline's)
+    action_type: continuous
+    warm_start: {expert: planner, n_states: 1500, epochs: 4, batch_size: 512}
+    hyperparams: {stage_steps: 50000, lr: 0.00003, clip: 0.1, ent_coef: 0.0}
+    eval: {every: 225000, n_states: 100}

@@ -86,6 +86,8 @@ EVAL_TABLES: dict[str, EvalTable] = {
     ),  # fmt: skip
 }
 
+#: The iso team-size-invariant model (models/models.csv), a column of the headline table.
+SET_ISO = "set_iso.set.pt"
 MODELS_COMMANDS = {
     FIXED_SEED: ["python train/models_table.py"],
     HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
@@ -234,14 +236,21 @@ def render_paper_side_by_side() -> str:
             return "-"
         return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
 
+    def one_for_all(K: int) -> str:  # the team-size-invariant model, one file for every K
+        r = s.get(SET_ISO, {}).get((K, f"models/{SET_ISO}"))
+        if r is None:
+            return "-"
+        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+
     head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
-            "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start"]  # fmt: skip
+            "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start",
+            "ours: one set model for every K"]  # fmt: skip
     rows = []
     for K in (1, 3, 5, 7, 9):
         v, succ = PAPER["mappo"][K]
         rows.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
                      f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
-                     ours("maddpg_", K), ours("ppo_pl_", K)])  # fmt: skip
+                     ours("maddpg_", K), ours("ppo_pl_", K), one_for_all(K)])  # fmt: skip
     note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
             "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
             "states per K, its baseline figures being its planner's bookkeeping.")  # fmt: skip

@@ -173,3 +173,27 @@ def test_relay_train_agents_list_trains_one_warm_started_policy(tmp_path, relay_
     assert meta["action_type"] == "continuous" and meta["frames_per_k"] == {"1": 16, "2": 16}
     # the warm-started state is a checkpoint of its own, at game step 0
     assert (run / "checkpoints" / "checkpoint_000000000000.pt").exists()
+
+
+def test_the_best_model_reaches_the_success_floor_first(tmp_path) -> None:
+    from relay_gym.training.set_train import SetTrainer, SetTrainSettings
+
+    s = SetTrainSettings(agents=[1], steps=10, n_games=2, n_steps=2, minibatches=1, hidden=8,
+                         embed=8, eval_states=0, best_min_success=0.98)  # fmt: skip
+    trainer = SetTrainer(s, tmp_path / "r")
+    trainer.prepare(False, "test")
+    saved = []
+    trainer._save_model = lambda stem: saved.append(trainer.game_steps)  # noqa: SLF001
+    # (score, mean V, lowest success over the trained K) of five evaluations, by hand:
+    # 0: none reached 98 % yet -> best by score; 1: the first at 98 % beats it though lower;
+    # 2: higher score but 96 % -> not best; 3: at 99 % and above 1.02 -> best; 4: lower -> not
+    for g, (score, v, success) in enumerate(
+        [(1.04, 1.0, 0.97), (1.02, 1.0, 0.98), (1.03, 1.0, 0.96), (1.025, 1.0, 0.99),
+         (1.021, 1.0, 0.99)]
+    ):  # fmt: skip
+        trainer.game_steps = g
+        trainer._record(trainer.monitor, None, score, v, success)  # noqa: SLF001
+    assert saved == [0, 1, 3]
+    assert trainer.monitor.best_score == pytest.approx(1.025)
+    with pytest.raises(ValueError, match="best_min_success"):
+        SetTrainSettings(best_min_success=1.5).check()

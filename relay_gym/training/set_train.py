@@ -159,6 +159,9 @@ class SetTrainSettings:
     """Seed of the held-out states; relay-train's ``eval.seed``."""
     eval_agents: list[int] = dataclasses.field(default_factory=list)
     """K evaluated at every stage end besides the trained ones (zero-shot)."""
+    best_min_success: float = 0.98
+    """The best model is the best ``eval/score`` among the evaluations at which every trained K
+    reached this success rate; while none has, the best score of all."""
     action_type: str = "discrete"
     """The actor's actions: ``discrete`` (SPEC.md's 9 or 27) or ``continuous`` (a Gaussian)."""
     warm_start: dict[str, Any] | None = None
@@ -181,6 +184,14 @@ class SetTrainSettings:
             raise ValueError("minibatches: more minibatches than game steps per iteration")
         TrainingAids.from_dict(self.aids)
         check_action_type(self.action_type)
+        if (
+            isinstance(self.best_min_success, bool)
+            or not isinstance(self.best_min_success, (int, float))
+            or not 0.0 <= self.best_min_success <= 1.0
+        ):
+            raise ValueError(
+                f"best_min_success: got {self.best_min_success!r}; allowed: a number in [0, 1]"
+            )
         WarmStartSettings.from_dict(self.warm_start)
 
 
@@ -303,6 +314,8 @@ class SetTrainer:
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._recent: dict[int, deque] = {}
         self._warm_history: list[dict[str, float]] = []
+        self._best_met_floor = False
+        """Whether the best model so far reached ``best_min_success`` at every trained K."""
 
     # -------------------------------------------------------------- folder
     def prepare(
@@ -379,6 +392,7 @@ class SetTrainer:
             "frames_per_k": self.frames_per_k,
             "best_score": self.monitor.best_score,
             "best_v": self.monitor.best_v,
+            "best_met_floor": self._best_met_floor,
             "torch_rng": torch.get_rng_state(),
         }
         tmp = partial_path(path)
@@ -405,6 +419,7 @@ class SetTrainer:
         self.stage = int(data["stage"])
         self.stage_done = int(data["stage_done"])
         self.frames_per_k = {int(k): int(v) for k, v in data["frames_per_k"].items()}
+        self._best_met_floor = bool(data.get("best_met_floor", False))
         best_v, best_score = data.get("best_v"), data.get("best_score")
         self._restored_best = (
             None if best_v is None else float(best_v),
@@ -426,10 +441,11 @@ class SetTrainer:
         )  # fmt: skip
 
     # -------------------------------------------------------------- evaluation
-    def evaluate(self, log: _Logger) -> tuple[float, float]:
-        """Held-out evaluation at every trained K and ``eval_agents``; returns (score, V): the
-        means over the trained K of V / baseline V and of V (best_eval_V's unit)."""
-        scores, values = [], []
+    def evaluate(self, log: _Logger) -> tuple[float, float, float]:
+        """Held-out evaluation at every trained K and ``eval_agents``; returns (score, V,
+        success): the means over the trained K of V / baseline V and of V (best_eval_V's unit),
+        and the lowest success rate over the trained K."""
+        scores, values, successes = [], [], []
         for K in sorted(set(self.s.agents) | set(self.s.eval_agents)):
             if K not in self._heldout:
                 cfg = RelayConfig.for_scenario(self.s.scenario, n_agents=K)
@@ -445,10 +461,26 @@ class SetTrainer:
             if K in self.s.agents:
                 scores.append(m["V_over_baseline"])
                 values.append(m["V_mean"])
+                successes.append(m["success_rate"])
         score, value = float(np.mean(scores)), float(np.mean(values))
         log.scalar("all", "eval/score", score, self.game_steps)
         log.scalar("all", "eval/V_mean", value, self.game_steps)
-        return score, value
+        log.scalar("all", "eval/min_success_rate", min(successes), self.game_steps)
+        return score, value, float(min(successes))
+
+    def _record(self, monitor: SetRunMonitor, log: _Logger, score: float, value: float,
+                success: float) -> None:  # fmt: skip
+        """Keep the best model (``best_min_success``'s rule): an evaluation that reaches the
+        floor at every trained K beats every one that does not."""
+        met = success >= self.s.best_min_success
+        if self._best_met_floor and not met:
+            monitor.record_eval(self.game_steps, float("nan"))  # the cadence only
+            return
+        if met and not self._best_met_floor:
+            monitor.best_score = None  # the first to reach the floor is the best so far
+        if monitor.record_eval(self.game_steps, value, score=score):
+            self._best_met_floor = met
+            self._save_model(self.out / "best_model")
 
     # -------------------------------------------------------------- PPO
     def _iteration(self, st: _Stage, log: _Logger) -> dict[str, float]:
@@ -569,9 +601,7 @@ class SetTrainer:
             for name, value in losses.items():
                 log.scalar("all", f"warm_start/{name}_loss", value, epoch)
         if self.game_steps == 0 and s.warm_start is not None and s.eval_states > 0:
-            score, value = self.evaluate(log)  # what imitation alone gives
-            if monitor.record_eval(0, value, score=score):
-                self._save_model(self.out / "best_model")
+            self._record(monitor, log, *self.evaluate(log))  # what imitation alone gives
         while self.game_steps < s.steps:
             K = s.agents[self.stage % len(s.agents)]
             st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
@@ -612,9 +642,7 @@ class SetTrainer:
         after the last game step (module docstring)."""
         g, last = self.game_steps, self.game_steps >= self.s.steps
         if self.s.eval_states > 0 and (monitor.eval_due(g) or last):
-            score, value = self.evaluate(log)
-            if monitor.record_eval(g, value, score=score):
-                self._save_model(self.out / "best_model")
+            self._record(monitor, log, *self.evaluate(log))
         if monitor.checkpoint_due(g) or last:
             self._save_checkpoint()
             monitor.checkpoint_done(g)
@@ -624,7 +652,7 @@ class SetTrainer:
 #: ``hyperparams`` keys of a relay-train run that the adapter passes to SetTrainSettings.
 ADAPTER_KEYS = ("stage_agents", "stage_steps", "n_steps", "epochs", "minibatches", "lr",
                 "gae_lambda", "clip", "ent_coef", "vf_coef", "max_grad_norm", "hidden", "embed",
-                "eval_agents")  # fmt: skip
+                "eval_agents", "best_min_success")  # fmt: skip
 #: SetTrainSettings fields that relay-train sets itself: ``hyperparams`` key -> relay-train's.
 RELAY_TRAIN_KEYS = {"eval_states": "eval.n_states", "heldout_seed": "eval.seed"}
 

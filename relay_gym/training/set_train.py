@@ -47,12 +47,16 @@ trainer's settings are in ``set_config.yaml`` beside relay-train's ``config.yaml
                                  train/shaping_on, eval/success_rate, eval/V_mean,
                                  eval/V_over_baseline (held-out states, C_time 1.5)
     tb/all/                      time/fps, train/stage_K, eval/score (mean V / baseline V over the
-                                 trained K), eval/V_mean (mean V over the trained K)
+                                 trained K), eval/V_mean (mean V over the trained K),
+                                 eval/min_success_rate (the lowest over the trained K),
+                                 warm_start/actor_loss and critic_loss (per imitation epoch)
     checkpoints/checkpoint_<N>.pt  training state at stage ends (and on SIGINT / SIGTERM):
                                  actor, critic and optimizer state dicts, counters, generators
     checkpoints/step_<N>.set.pt  the actor then (+ .set.meta.json): what relay-eval plays in a
                                  run folder without a best or final model
-    best_model.set.pt            the best actor by eval/score; final_model.set.pt the last
+    best_model.set.pt            the best actor by eval/score among the evaluations at which
+                                 every trained K reached best_min_success (while none has:
+                                 among all); final_model.set.pt the last
 
 ``--resume`` takes the saved settings (only a longer ``--steps`` is read from the command line)
 and continues from the newest ``checkpoint_<N>.pt`` (the stage and its remaining steps, the step

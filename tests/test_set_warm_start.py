@@ -197,3 +197,21 @@ def test_the_best_model_reaches_the_success_floor_first(tmp_path) -> None:
     assert trainer.monitor.best_score == pytest.approx(1.025)
     with pytest.raises(ValueError, match="best_min_success"):
         SetTrainSettings(best_min_success=1.5).check()
+
+
+def test_resume_keeps_the_agents_list(tmp_path, relay_train) -> None:
+    run = str(tmp_path / "r")
+    tiny = ["--set", "n_games=4", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",
+            "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
+            "hyperparams.embed=8", "eval.n_states=2", "warm_start=null"]  # fmt: skip
+    assert relay_train("--algo", "set-mappo", "--agents", "2", "1", "--steps", "32",
+                       "--out", run, *tiny) == 0  # fmt: skip
+    # the same list (or none) and a longer --steps continue the run: stages K = 2, 1, 2, 1
+    assert relay_train("--algo", "set-mappo", "--agents", "2", "1", "--steps", "48",
+                       "--out", run, "--resume") == 0  # fmt: skip
+    assert relay_train("--algo", "set-mappo", "--steps", "64", "--out", run, "--resume") == 0
+    status = json.loads((tmp_path / "r" / "status.json").read_text())
+    assert status["frames_per_k"] == {"1": 32, "2": 32}
+    # another list is a changed setting: refused
+    assert relay_train("--algo", "set-mappo", "--agents", "1", "2", "--steps", "80",
+                       "--out", run, "--resume") == 2  # fmt: skip

@@ -192,7 +192,7 @@ def test_the_best_model_reaches_the_success_floor_first(tmp_path) -> None:
          (1.021, 1.0, 0.99)]
     ):  # fmt: skip
         trainer.game_steps = g
-        trainer._record(trainer.monitor, None, score, v, success)  # noqa: SLF001
+        trainer._record(trainer.monitor, score, v, success)  # noqa: SLF001
     assert saved == [0, 1, 3]
     assert trainer.monitor.best_score == pytest.approx(1.025)
     with pytest.raises(ValueError, match="best_min_success"):

@@ -54,6 +54,9 @@ class RunMonitor:
         #: The best evaluation's score when a trainer judges "best" by its own score
         #: (:meth:`record_eval`'s ``score``), else None; kept in status.json as best_eval_score.
         self.best_score: float | None = float(score) if isinstance(score, (int, float)) else None
+        #: The best evaluation's tier (:meth:`record_eval`); a trainer that uses tiers restores
+        #: it from its own checkpoint.
+        self.best_tier = 0
         self.game_steps = int(start)
         self.next_checkpoint = next_multiple(start, settings.checkpoint_every)
         self.next_eval = next_multiple(start, settings.eval.every)
@@ -100,21 +103,25 @@ class RunMonitor:
         """Whether a held-out evaluation is due (never when ``eval.n_states`` is 0)."""
         return self.settings.eval.n_states > 0 and game_steps >= self.next_eval
 
-    def record_eval(self, game_steps: int, v_mean: float, score: float | None = None) -> bool:
+    def record_eval(
+        self, game_steps: int, v_mean: float, score: float | None = None, tier: int = 0
+    ) -> bool:
         """Note an evaluation's mean V; true when it is the best so far (save best_model).
 
         "Best" is the highest mean V, or with ``score`` the highest score (a trainer's own
         criterion, e.g. the set trainer's mean V / baseline V over several K); best_eval_V is
-        then the mean V of the best-scored evaluation."""
+        then the mean V of the best-scored evaluation. An evaluation of a higher ``tier`` beats
+        every one of a lower tier whatever their scores (the set trainer's success floor)."""
         self.next_eval = next_multiple(game_steps, self.settings.eval.every)
         judged = v_mean if score is None else score
         if not math.isfinite(judged):
             return False
         best = self.best_v if score is None else self.best_score
-        if best is None or judged > best:
+        if best is None or (tier, judged) > (self.best_tier, best):
             self.best_v = float(v_mean)
             if score is not None:
                 self.best_score = float(score)
+            self.best_tier = int(tier)
             return True
         return False
 

@@ -314,12 +314,10 @@ class SetTrainer:
         self.stage = 0
         self.stage_done = 0
         self.frames_per_k: dict[int, int] = {}
-        self._restored_best: tuple[float | None, float | None] | None = None
+        self._restored_best: tuple[float | None, float | None, int] | None = None
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._recent: dict[int, deque] = {}
         self._warm_history: list[dict[str, float]] = []
-        self._best_met_floor = False
-        """Whether the best model so far reached ``best_min_success`` at every trained K."""
 
     # -------------------------------------------------------------- folder
     def prepare(
@@ -354,7 +352,9 @@ class SetTrainer:
             self._save_checkpoint()  # a resume after this starts from the warm-started state
         if self._restored_best is not None:
             # the checkpoint's own record (a failed run's status.json lacks best_eval_score)
-            self.monitor.best_v, self.monitor.best_score = self._restored_best
+            self.monitor.best_v, self.monitor.best_score, self.monitor.best_tier = (
+                self._restored_best
+            )
 
     def _warm_start(self) -> None:
         """Imitate the expert at every stage K (:mod:`relay_gym.training.set_warm_start`)."""
@@ -396,7 +396,7 @@ class SetTrainer:
             "frames_per_k": self.frames_per_k,
             "best_score": self.monitor.best_score,
             "best_v": self.monitor.best_v,
-            "best_met_floor": self._best_met_floor,
+            "best_tier": self.monitor.best_tier,
             "torch_rng": torch.get_rng_state(),
         }
         tmp = partial_path(path)
@@ -423,11 +423,11 @@ class SetTrainer:
         self.stage = int(data["stage"])
         self.stage_done = int(data["stage_done"])
         self.frames_per_k = {int(k): int(v) for k, v in data["frames_per_k"].items()}
-        self._best_met_floor = bool(data.get("best_met_floor", False))
         best_v, best_score = data.get("best_v"), data.get("best_score")
         self._restored_best = (
             None if best_v is None else float(best_v),
             None if best_score is None else float(best_score),
+            int(data.get("best_tier", 0)),
         )
         torch.set_rng_state(data["torch_rng"])
 
@@ -472,18 +472,11 @@ class SetTrainer:
         log.scalar("all", "eval/min_success_rate", min(successes), self.game_steps)
         return score, value, float(min(successes))
 
-    def _record(self, monitor: SetRunMonitor, log: _Logger, score: float, value: float,
-                success: float) -> None:  # fmt: skip
+    def _record(self, monitor: SetRunMonitor, score: float, value: float, success: float) -> None:
         """Keep the best model (``best_min_success``'s rule): an evaluation that reaches the
-        floor at every trained K beats every one that does not."""
-        met = success >= self.s.best_min_success
-        if self._best_met_floor and not met:
-            monitor.record_eval(self.game_steps, float("nan"))  # the cadence only
-            return
-        if met and not self._best_met_floor:
-            monitor.best_score = None  # the first to reach the floor is the best so far
-        if monitor.record_eval(self.game_steps, value, score=score):
-            self._best_met_floor = met
+        floor at every trained K is of a higher tier than every one that does not."""
+        tier = int(success >= self.s.best_min_success)
+        if monitor.record_eval(self.game_steps, value, score=score, tier=tier):
             self._save_model(self.out / "best_model")
 
     # -------------------------------------------------------------- PPO
@@ -605,7 +598,7 @@ class SetTrainer:
             for name, value in losses.items():
                 log.scalar("all", f"warm_start/{name}_loss", value, epoch)
         if self.game_steps == 0 and s.warm_start is not None and s.eval_states > 0:
-            self._record(monitor, log, *self.evaluate(log))  # what imitation alone gives
+            self._record(monitor, *self.evaluate(log))  # what imitation alone gives
         while self.game_steps < s.steps:
             K = s.agents[self.stage % len(s.agents)]
             st = _Stage(s, K, s.seed * 1000 + self.stage, self.aids)
@@ -646,7 +639,7 @@ class SetTrainer:
         after the last game step (module docstring)."""
         g, last = self.game_steps, self.game_steps >= self.s.steps
         if self.s.eval_states > 0 and (monitor.eval_due(g) or last):
-            self._record(monitor, log, *self.evaluate(log))
+            self._record(monitor, *self.evaluate(log))
         if monitor.checkpoint_due(g) or last:
             self._save_checkpoint()
             monitor.checkpoint_done(g)

@@ -143,8 +143,6 @@ def baseline_demonstrations(
     active game."""
     if spec.view != "slot":
         raise ValueError(f"baseline_demonstrations: view {spec.view!r}; allowed: 'slot'")
-    if n_states < 1:
-        raise ValueError(f"baseline_demonstrations: n_states {n_states}; allowed: >= 1")
     play = play_expert(config, n_states, seed, expert, spec.observe)  # (m, K, D) per step
     K = config.n_agents
     returns = np.concatenate([np.repeat(g, K) for g in play.returns])

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from relay_gym.baseline.policy import BaselinePolicy
+from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.planner import PlannerPolicy
@@ -28,21 +29,18 @@ class Discretized:
 
     def __init__(self, config: RelayConfig, expert: Any) -> None:
         self.config, self.expert = config, expert
-        angles = 2 * np.pi * np.arange(8) / 8
-        self.moves = np.zeros((9, 2))
-        self.moves[1:] = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        self.decoder = ActionDecoder(config, "discrete")
 
     def reset_batch(self, engine: RelayEngine, index: np.ndarray) -> None:
         self.expert.reset_batch(engine, index)
 
     def act_batch(self, engine: RelayEngine) -> np.ndarray:
         raw = np.asarray(self.expert.act_batch(engine), dtype=np.float64)
-        index = discrete_actions(self.config, raw)
-        out = np.zeros_like(raw)
-        motion = index // 3 if self.config.directional else index
-        out[..., :2] = self.moves[motion]
-        if self.config.directional:
-            out[..., 2] = index % 3 - 1.0  # antenna index 0, 1, 2: turn -1, 0, +1
+        dp, dphi = self.decoder.decode(discrete_actions(self.config, raw), engine.n_envs)
+        out = np.zeros_like(raw)  # the continuous action of that displacement and turn
+        out[..., :2] = dp / self.config.sigma_p
+        if dphi is not None:
+            out[..., 2] = dphi / self.config.sigma_phi
         return out
 
 

@@ -173,6 +173,11 @@ class SetTrainSettings:
     :class:`relay_gym.training.settings.WarmStartSettings` (expert, n_states per K, epochs,
     batch_size, learning_rate, log_std): :mod:`relay_gym.training.set_warm_start`."""
 
+    def training_config(self, K: int) -> RelayConfig:
+        """The training game at K drones (this run's scenario and C_time)."""
+        return RelayConfig.for_scenario(self.scenario, n_agents=K,
+                                        horizon_factor=self.horizon_factor)  # fmt: skip
+
     def check(self) -> None:
         """``ValueError`` naming the first bad field."""
         if self.scenario not in SCENARIOS:
@@ -214,9 +219,7 @@ class _Stage:
 
     def __init__(self, s: SetTrainSettings, K: int, seed: int, aids: TrainingAids) -> None:
         self.K = K
-        self.config = RelayConfig.for_scenario(
-            s.scenario, n_agents=K, horizon_factor=s.horizon_factor
-        )
+        self.config = s.training_config(K)
         self.engine = AidedEngine(self.config, s.n_games, aids, seed=seed)
         self.rng = np.random.default_rng([seed, K])
         self.decoder = ActionDecoder(self.config, s.action_type, name="set actor")
@@ -363,8 +366,7 @@ class SetTrainer:
         t0 = time.time()
         demos = {}
         for K in sorted(set(self.s.agents)):
-            cfg = RelayConfig.for_scenario(self.s.scenario, n_agents=K,
-                                           horizon_factor=self.s.horizon_factor)  # fmt: skip
+            cfg = self.s.training_config(K)
             demos[K] = set_demonstrations(cfg, ws.n_states, [self.s.seed, K, 2], ws.expert,
                                           self.s.action_type, reward_scale(cfg))  # fmt: skip
         rows = sum(len(d) for d in demos.values())
@@ -435,9 +437,7 @@ class SetTrainer:
         assert self.monitor is not None
         self.monitor.advance(self.game_steps)
         K = self.s.agents[0]
-        config = RelayConfig.for_scenario(
-            self.s.scenario, n_agents=K, horizon_factor=self.s.horizon_factor
-        )
+        config = self.s.training_config(K)
         return save_set_model(
             self.actor, stem, config=config, n_agents_seen=sorted(self.frames_per_k) or [K],
             frames_per_k=self.frames_per_k,

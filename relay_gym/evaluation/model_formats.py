@@ -74,9 +74,12 @@ def _set_load(path: Path, config: Any, deterministic: bool, seed: int | None) ->
 def _describe(meta: dict[str, Any]) -> str:
     steps = (meta.get("extra") or {}).get("game_steps", (meta.get("extra") or {}).get("frames"))
     at = f", {steps} game steps" if steps is not None else ""
+    k = f"K={meta.get('n_agents')}"
+    if meta.get("team_size_invariant"):
+        k = f"team-size invariant, trained at {k}"
     return (f"{meta.get('algorithm')} ({meta.get('view', 'agent')} view, "
             f"{meta.get('observation')} observation, {meta.get('action_type')} actions), "
-            f"K={meta.get('n_agents')} {meta.get('scenario')}{at}")  # fmt: skip
+            f"{k} {meta.get('scenario')}{at}")  # fmt: skip
 
 
 @dataclass(frozen=True)

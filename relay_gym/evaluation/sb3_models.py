@@ -12,7 +12,8 @@ the observation layout (:class:`~relay_gym.core.observation_spec.ObservationSpec
        "view": "slot" | "game", "scenario": "iso", "n_agents": 3,
        "observation": "local" | "maddpg" | "global", "with_global_state": false,
        "action_type": "continuous" | "discrete", "horizon_factor": 1.0,
-       "obs_dim": 19, "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {}}
+       "obs_dim": 19, "team_size_invariant": false, "n_agents_seen": [3],
+       "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {}}
 
 ``view`` "slot" is :func:`relay_gym.envs.sb3_vec_env.slot_vec_env` (one slot per drone, one policy
 shared by all drones; the slot's observation is the drone's ``observation``, followed by the
@@ -34,12 +35,16 @@ the whole batch.
 
 K and scenario
 --------------
-Every observation layout of this project has a size fixed by K and the scenario (the local view
-has K - 1 neighbour blocks, the MADDPG view K + 1 offsets, the global state K drone blocks, and
-jammer and antenna fields come and go with the scenario), and the joint action of the game view
-has K rows. So no layout transfers to another K or scenario, and :func:`load_sb3_policy` refuses
-such a config with a ``ValueError`` naming the trained and the requested K or scenario. Other
-game parameters (horizon factor, sigma_p, budget, ...) do not change the layout and are accepted.
+The local view has K - 1 neighbour blocks, the MADDPG view K + 1 offsets, the global state K
+drone blocks, jammer and antenna fields come and go with the scenario, and the joint action of
+the game view has K rows. So these layouts do not transfer to another K or scenario, and
+:func:`load_sb3_policy` refuses such a config with a ``ValueError`` naming the trained and the
+requested K or scenario. The exception is a **team-size-invariant** model (metadata
+``"team_size_invariant": true``, with ``"n_agents_seen"``, the K it was trained at): a slot-view
+model on the ``"set"`` observation whose features extractor is
+:class:`relay_gym.training.set_sb3.SetFeaturesExtractor` (:func:`team_size_invariant`). It plays
+any K of its scenario. Other game parameters (horizon factor, sigma_p, budget, ...) do not change
+the layout and are accepted.
 
 Actions are deterministic by default; ``deterministic=False`` samples from the model's
 distribution with torch's generator forked and seeded from the policy's own seed at each step, so
@@ -131,6 +136,21 @@ def env_description(env: Any) -> tuple[RelayConfig, ObservationSpec]:
     )
 
 
+def team_size_invariant(model: Any, spec: ObservationSpec) -> bool:
+    """Whether ``model`` plays at any K: it reads the set observation without the global state
+    and every features extractor of its policy is the set extractor
+    (:class:`relay_gym.training.set_sb3.SetFeaturesExtractor`, whose weights do not depend on
+    K). A set observation read by SB3's flattening MLP is K-shaped."""
+    if not spec.team_size_invariant:
+        return False
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    from relay_gym.training.set_sb3 import SetFeaturesExtractor
+
+    found = [m for m in model.policy.modules() if isinstance(m, BaseFeaturesExtractor)]
+    return bool(found) and all(isinstance(m, SetFeaturesExtractor) for m in found)
+
+
 def save_sb3_model(
     model: Any,
     path: str | os.PathLike,
@@ -188,6 +208,8 @@ def save_sb3_model(
         "n_agents": config.n_agents,
         "horizon_factor": float(config.horizon_factor),
         "obs_dim": dim,
+        "team_size_invariant": team_size_invariant(model, spec),
+        "n_agents_seen": [config.n_agents],
         "game": dataclasses.asdict(config),
         "sb3_version": stable_baselines3.__version__,
         "extra": extra or {},

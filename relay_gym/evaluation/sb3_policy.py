@@ -20,8 +20,9 @@ from relay_gym.core.observation_spec import ObservationSpec
 
 
 def check_compatible(meta: dict[str, Any], config: RelayConfig, name: str = "model") -> None:
-    """``ValueError`` unless ``config`` has the model's K and scenario (module docstring)."""
-    if config.n_agents != meta["n_agents"]:
+    """``ValueError`` unless ``config`` has the model's scenario, and its K unless the model
+    is team-size invariant (:mod:`relay_gym.evaluation.sb3_models`, "K and scenario")."""
+    if config.n_agents != meta["n_agents"] and not meta.get("team_size_invariant", False):
         raise ValueError(
             f"{name}: trained for K={meta['n_agents']}, requested K={config.n_agents}; its "
             f"{meta['view']} view with observation {meta['observation']!r} has a size fixed by K, "
@@ -32,6 +33,14 @@ def check_compatible(meta: dict[str, Any], config: RelayConfig, name: str = "mod
             f"{name}: trained on scenario {meta['scenario']!r}, requested {config.scenario!r}; "
             "the observation's jammer and antenna fields depend on the scenario"
         )
+
+
+def widen_observation_space(model: Any, space: Any) -> None:
+    """Give a team-size-invariant ``model`` (and its policy) the observation space ``space`` of
+    the K it is to play: SB3's ``predict`` checks observations against it, while the set
+    features extractor reads rows of any K. ``model`` is changed in place."""
+    model.observation_space = space
+    model.policy.observation_space = space
 
 
 class SB3Policy:
@@ -61,6 +70,8 @@ class SB3Policy:
         self.deterministic = bool(deterministic)
         self._rng = np.random.default_rng(seed)
         dim = self.spec.size(config)
+        if meta.get("team_size_invariant", False) and config.n_agents != meta["n_agents"]:
+            widen_observation_space(model, self.spec.observation_space(config))
         if tuple(model.observation_space.shape) != (dim,):
             raise ValueError(
                 f"model: observes shape {tuple(model.observation_space.shape)}, but its metadata "

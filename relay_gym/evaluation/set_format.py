@@ -55,6 +55,7 @@ def describe(meta: dict[str, Any]) -> str:
     frames = sum(int(v) for v in (meta.get("frames_per_k") or {}).values())
     seen = ",".join(str(k) for k in meta.get("n_agents_seen", []))
     return (
-        f"{meta.get('algorithm')} (set observation, discrete actions, team-size invariant), "
+        f"{meta.get('algorithm')} (set observation, {meta.get('action_type')} actions, "
+        "team-size invariant), "
         f"{meta.get('scenario')}, trained on K={seen}, {frames} game steps"
     )

@@ -10,6 +10,12 @@ Views (``settings.view``):
 * ``game``: :class:`~relay_gym.training.envs.TrainingGameVecEnv`, one slot per game, the global
   state in and the joint action out (a centralized policy).
 
+``observation: set`` (slot view, ``critic: local``) trains a team-size-invariant model: the
+policy reads each slot's set row through :class:`~relay_gym.training.set_sb3.
+SetFeaturesExtractor` (shared by actor and critic; ``hyperparams.policy_kwargs.
+features_extractor_kwargs`` sets its ``hidden``, ``embed`` and ``nearest``), and its files say
+``team_size_invariant: true``, so relay-eval plays them at any K of the scenario.
+
 ``steps`` counts game steps: SB3's ``total_timesteps`` is ``steps * K`` in the slot view (SB3
 counts slots) and ``steps`` in the game view. The training progress given to the aids is game
 steps done / ``steps``. The training game is the scenario with K drones at C_time =
@@ -201,6 +207,11 @@ def check(settings: RunSettings) -> None:
                 "--critic global: only for --view slot (the game view's critic already sees "
                 "the global state)"
             )
+    if settings.observation == "set" and (settings.view != "slot" or settings.critic != "local"):
+        raise ValueError(
+            "observation: 'set' needs --view slot and --critic local (the global state's "
+            "length depends on K; the set encoder is shared by the actor and the critic)"
+        )
     if settings.warm_start is not None and settings.view != "slot":
         raise ValueError(
             "warm_start: only on the slot view (the defaults table's PPO and A2C entries set "
@@ -243,12 +254,37 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], tensorboard_
     if settings.critic == "global":
         policy = GlobalCriticPolicy
         policy_kwargs["agent_obs_size"] = int(env.agent_obs_size)
+    if settings.observation == "set":
+        policy_kwargs = set_extractor_kwargs(policy_kwargs, env.config)
     try:
         return sb3_class(settings.algo)(policy, env, seed=settings.seed, device="cpu", verbose=0,
                                         tensorboard_log=tensorboard_log,
                                         policy_kwargs=policy_kwargs, **hp)  # fmt: skip
     except TypeError as exc:
         raise ValueError(f"hyperparams for {SB3_ALGOS[settings.algo]}: {exc}") from None
+
+
+def set_extractor_kwargs(policy_kwargs: dict[str, Any], config: RelayConfig) -> dict[str, Any]:
+    """``policy_kwargs`` with the set features extractor
+    (:class:`~relay_gym.training.set_sb3.SetFeaturesExtractor`) for ``config``'s scenario; the
+    given ``features_extractor_kwargs`` (``hidden``, ``embed``, ``nearest``) override its
+    defaults. ``ValueError`` for another extractor class or an unknown extractor key."""
+    from relay_gym.training.set_sb3 import SetFeaturesExtractor, set_policy_kwargs
+
+    if policy_kwargs.get("features_extractor_class", SetFeaturesExtractor) is not (
+        SetFeaturesExtractor
+    ):
+        raise ValueError("hyperparams.policy_kwargs.features_extractor_class: observation 'set' "
+                         "uses the set features extractor")  # fmt: skip
+    given = dict(policy_kwargs.get("features_extractor_kwargs") or {})
+    allowed = ("hidden", "embed", "nearest")
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        raise ValueError(f"hyperparams.policy_kwargs.features_extractor_kwargs: unknown keys "
+                         f"{unknown}; allowed: {', '.join(allowed)}")  # fmt: skip
+    out = {**policy_kwargs, **set_policy_kwargs(config)}
+    out["features_extractor_kwargs"] = {**out["features_extractor_kwargs"], **given}
+    return out
 
 
 def build_model(settings: RunSettings, env: Any, run: RunFolder) -> Any:

@@ -62,7 +62,7 @@ COMMAND_LINE_DEFAULTS: dict[str, Any] = {"scenario": "iso", "agents": 3, "steps"
                                          "seed": 0}  # fmt: skip
 VIEWS = ("slot", "game")
 CRITICS = ("local", "global")
-OBSERVATIONS = ("local", "maddpg", "global")
+OBSERVATIONS = ("local", "maddpg", "global", "set")
 EXPERTS = ("baseline", "planner")
 
 

@@ -278,3 +278,15 @@ def test_shipped_ppo_files_keep_their_warm_start_under_the_table(name, expert) -
     s, sources = load_settings(TrainArgs(algo="ppo", hyperparams=str(path)))
     assert (None if s.warm_start is None else s.warm_start.expert) == expert
     assert not any("ppo.*.*" in layer for layer in sources["set_by"].values())
+
+
+def test_repeated_set_options_all_count_and_later_ones_win():
+    from relay_gym.training.cli import build_parser
+    from relay_gym.training.settings import TrainArgs
+
+    args = build_parser().parse_args(["--algo", "ppo", "--out", "r", "--set", "n_games=8",
+                                      "seed_x=1", "--set", "n_games=16"])  # fmt: skip
+    assert args.overrides == ["n_games=8", "seed_x=1", "n_games=16"]
+    s = resolve_settings(TrainArgs(algo="ppo", overrides=["n_games=8", "threads=2",
+                                                          "n_games=16"]))  # fmt: skip
+    assert (s.n_games, s.threads) == (16, 2)

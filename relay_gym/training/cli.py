@@ -137,11 +137,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--set",
         dest="overrides",
+        action="extend",
         nargs="+",
         default=[],
         metavar="KEY=VALUE",
         help="override settings, dotted keys, YAML values "
-        "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32)",
+        "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32); may be repeated, "
+        "later ones win",
     )
     p.add_argument(
         "--resume",

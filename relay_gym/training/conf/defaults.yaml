@@ -139,6 +139,14 @@ maddpg:
           bonus: null
           curriculum: {share: 0.5, start: 0.5, end: 2.0}
         eval: {every: 48000}
+      # tuned: K = 1's settings; 100 % and V 1.505 on held-out states after 1.44M frames
+      # (docs/probes.md, D10, D11)
+      3:
+        hyperparams: {experiment: {off_policy_n_optimizer_steps: 250}}
+        aids:
+          bonus: null
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 96000}
 
 masac:
   # BenchMARL MASAC on the local view, centralized critics on the global state

@@ -277,7 +277,9 @@ def set_extractor_kwargs(policy_kwargs: dict[str, Any], config: RelayConfig) -> 
         raise ValueError("hyperparams.policy_kwargs.features_extractor_class: observation 'set' "
                          "uses the set features extractor")  # fmt: skip
     given = dict(policy_kwargs.get("features_extractor_kwargs") or {})
-    allowed = ("hidden", "embed", "nearest")
+    fixed = ("self", "observation_space", "jammer", "directional")  # from the space and config
+    allowed = [n for n in inspect.signature(SetFeaturesExtractor.__init__).parameters
+               if n not in fixed]  # fmt: skip
     unknown = sorted(set(given) - set(allowed))
     if unknown:
         raise ValueError(f"hyperparams.policy_kwargs.features_extractor_kwargs: unknown keys "

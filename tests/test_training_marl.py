@@ -199,7 +199,7 @@ def test_task_configs_log_info_and_bad_values():
     (["--algo", "mappo", "--set", "hyperparams.experiment.max_n_frames=5"], "set by relay-train"),
     (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_cof=0.1"], "entropy_cof"),
     (["--algo", "mappo", "--set", "hyperparams.model.num_cells=[0]"], "positive integers"),
-    (["--algo", "ippo", "--set", "warm_start=true"], "warm_start: SB3 only"),
+    (["--algo", "ippo", "--set", "warm_start=true"], "ippo with discrete actions cannot"),
     (["--algo", "maddpg", "--set", "hyperparams.algorithm.entropy_decay=0.9"], "no entropy"),
     (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_decay=1.5"], "entropy_decay"),
 ])  # fmt: skip

@@ -14,7 +14,7 @@ from relay_gym.core.config import RelayConfig  # noqa: E402
 from relay_gym.core.initial_states import sample_initial_states  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.training.cli import main as train_main  # noqa: E402
-from relay_gym.training.sb3_train import WARM_START_SEED_OFFSET  # noqa: E402
+from relay_gym.training.imitation import WARM_START_SEED_OFFSET  # noqa: E402
 
 
 def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys) -> None:

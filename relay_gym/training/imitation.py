@@ -66,6 +66,10 @@ def discrete_actions(config: RelayConfig, actions: np.ndarray) -> np.ndarray:
     return 3 * motion + antenna
 
 
+#: Offset of a warm start's demonstration states from the run's seed (they are training
+#: states: neither the fixed evaluation sets nor the held-out evaluation states).
+WARM_START_SEED_OFFSET = 1_000_003
+
 #: The experts a warm start can imitate (both deterministic, continuous actions).
 EXPERTS = ("baseline", "planner")
 

@@ -13,6 +13,11 @@ Settings (:class:`relay_gym.training.settings.RunSettings`; defaults in the ship
     n_games          games in the collector's batched env (BenchMARL's n_envs_per_worker)
     observation      local | maddpg (the paper's MADDPG view; MADDPG's default)
     action_type      discrete | continuous (MADDPG: continuous only)
+    warm_start       null, or {expert, n_states, epochs, batch_size, learning_rate, log_std}:
+                     MAPPO and IPPO with continuous actions only. Before the first batch of a
+                     new run the actor and critic imitate the expert's training episodes
+                     (:mod:`relay_gym.training.marl_warm_start`; the actor's scale goes to
+                     exp(log_std)), the imitated actor is evaluated at frame 0 and checkpointed
     hyperparams:
       frames_per_batch   frames collected per iteration
       experiment: {...}  BenchMARL ExperimentConfig fields (lr, gamma, on_policy_n_minibatch_iters,
@@ -35,14 +40,16 @@ Run folder (:class:`relay_gym.training.run.RunFolder`)::
 TensorBoard scalars (x axis: frames): ``rollout/success_rate``, ``rollout/V_mean``,
 ``rollout/T_del_mean``, ``rollout/D_tot_mean``, ``rollout/ep_rew_mean`` (the learner's team
 return, bonus included), ``train/<loss>``, ``train/shaping_on``, ``train/curriculum_progress``,
-``time/fps``, and every ``eval.every`` frames ``eval/success_rate``, ``eval/V_mean``,
-``eval/V_over_baseline``, ``eval/T_del_mean``, ``eval/D_tot_mean`` on the held-out states, with
-the actor's ``actor/entropy``, ``actor/p_stay_mean``, ``actor/p_stay_std`` and
-``actor/state_dependence`` there (:mod:`relay_gym.training.actor_diagnostics`: a collapsed or
-state-independent actor shows as P(stay) with no spread). With ``hyperparams.algorithm``
-``entropy_decay: f`` (and optionally ``entropy_floor``), MAPPO's and IPPO's entropy coefficient
-is multiplied by f after every collected batch (:mod:`relay_gym.training.entropy_schedule`; the
-paper's 0.2 x 0.995), logged as ``train/entropy_coef``; the checkpoints carry it.
+``time/fps``, ``warm_start/actor_loss``, ``warm_start/scale_loss`` and
+``warm_start/critic_loss`` (per imitation epoch), and every ``eval.every`` frames
+``eval/success_rate``, ``eval/V_mean``, ``eval/V_over_baseline``, ``eval/T_del_mean``,
+``eval/D_tot_mean`` on the held-out states, with the actor's ``actor/entropy``,
+``actor/p_stay_mean``, ``actor/p_stay_std`` and ``actor/state_dependence`` there
+(:mod:`relay_gym.training.actor_diagnostics`: a collapsed or state-independent actor shows as
+P(stay) with no spread). With ``hyperparams.algorithm`` ``entropy_decay: f`` (and optionally
+``entropy_floor``), MAPPO's and IPPO's entropy coefficient is multiplied by f after every
+collected batch (:mod:`relay_gym.training.entropy_schedule`; the paper's 0.2 x 0.995), logged
+as ``train/entropy_coef``; the checkpoints carry it.
 
 ``--resume`` reloads the newest BenchMARL checkpoint that loads (losses, optimizers, collector,
 frame and iteration counters; broken ones are set aside and named), purges the TensorBoard
@@ -261,6 +268,10 @@ def experiment_parts(settings: RunSettings, run_dir: Path) -> dict[str, Any]:
     }
 
 
+#: The BenchMARL learners a warm start can start (a PPO loss with a Gaussian actor).
+WARM_START_ALGOS = ("mappo", "ippo")
+
+
 def check(settings: RunSettings) -> None:
     """``ValueError`` for settings a BenchMARL run cannot take (the configs are built, so bad
     names and types fail here, before the run folder is touched)."""
@@ -279,8 +290,13 @@ def check(settings: RunSettings) -> None:
             f"--view / --critic are SB3 options; {algo} has its own critic "
             "(centralized for mappo, maddpg, masac; local for ippo)"
         )
-    if settings.warm_start is not None:
-        raise ValueError(f"warm_start: SB3 only (slot view), not {algo}")
+    if settings.warm_start is not None and (
+        algo not in WARM_START_ALGOS or settings.action_type != "continuous"
+    ):
+        raise ValueError(
+            f"warm_start: {algo} with {settings.action_type} actions cannot take it; allowed: "
+            f"{' or '.join(WARM_START_ALGOS)} with continuous actions (or --set warm_start=null)"
+        )
     unknown = sorted(set(settings.hyperparams) - set(HYPERPARAM_KEYS))
     if unknown:
         raise ValueError(f"hyperparams: unknown keys {unknown} for {algo}; allowed: "
@@ -531,6 +547,8 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
                                on_checkpoint=on_checkpoint)  # fmt: skip
     callback.start(experiment, enabled_bar=options.progress_bar)
     monitor.set_running(int(experiment.total_frames))
+    if restore is None and settings.warm_start is not None:
+        warm_start(experiment, settings, game, observation, callback)
     interrupted = False
     try:
         with stop, _quiet_benchmarl_bar(), warnings.catch_warnings():
@@ -549,6 +567,35 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
     if monitor.best_v is None and not run.model_file("best", ".pt").exists():
         export(experiment, run.model_file("best", ".pt"))  # no evaluation: the final actor
     return monitor.finished(frames, f"finished {frames} frames; final actor {final}")
+
+
+def warm_start(experiment: Any, settings: RunSettings, game: Any, observation: str,
+               callback: RelayCallback) -> None:  # fmt: skip
+    """Imitate ``settings.warm_start``'s expert (:mod:`relay_gym.training.marl_warm_start`) on
+    training states of the run's seed, log the losses, evaluate the imitated actor at frame 0
+    and checkpoint it (a resume then starts from it)."""
+    from relay_gym.envs.torchrl_env import GROUP
+    from relay_gym.training.imitation import WARM_START_SEED_OFFSET
+    from relay_gym.training.marl_warm_start import marl_demonstrations, pretrain_benchmarl_ppo
+
+    ws = settings.warm_start
+    t0 = time.perf_counter()
+    demos = marl_demonstrations(game, observation, ws.n_states,
+                                settings.seed + WARM_START_SEED_OFFSET, ws.expert)  # fmt: skip
+    history = pretrain_benchmarl_ppo(
+        experiment.losses[GROUP], GROUP, demos, epochs=ws.epochs, batch_size=ws.batch_size,
+        learning_rate=ws.learning_rate, log_std=ws.log_std, seed=settings.seed,
+    )  # fmt: skip
+    for epoch, losses in enumerate(history):
+        for name, value in losses.items():
+            callback.writer.add_scalar(f"warm_start/{name}_loss", value, epoch)
+    last = history[-1]
+    print(f"relay-train: warm start on {len(demos)} {ws.expert} (game, step) rows in "
+          f"{time.perf_counter() - t0:.0f} s; actor loss {last['actor']:.4f}, critic loss "
+          f"{last['critic']:.4f}", file=sys.stderr)  # fmt: skip
+    if callback.heldout is not None:
+        callback.evaluate(experiment, 0)
+    experiment._save_experiment()
 
 
 @contextlib.contextmanager

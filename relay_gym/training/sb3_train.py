@@ -63,9 +63,6 @@ ON_POLICY = ("ppo", "a2c")
 #: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
 #: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
-#: Offset of the warm start's demonstration states from the run's seed (they are training
-#: states: neither the fixed evaluation sets nor the held-out evaluation states).
-WARM_START_SEED_OFFSET = 1_000_003
 #: rl-zoo3's exploration-noise keys of the off-policy learners: ``noise_type`` (one of
 #: :data:`NOISE_TYPES`) and ``noise_std`` (the noise's standard deviation per action component,
 #: in the action units of SPEC.md, "Actions": [-1, 1]); they become SB3's ``action_noise``.
@@ -307,6 +304,7 @@ def warm_start(model: Any, env: Any, config: RelayConfig, settings: RunSettings)
     regression and Q heads) on an expert's demonstrations
     (:mod:`relay_gym.training.imitation`), as ``settings.warm_start`` says."""
     from relay_gym.training.imitation import (
+        WARM_START_SEED_OFFSET,
         baseline_demonstrations,
         pretrain_actor_critic,
         pretrain_off_policy,

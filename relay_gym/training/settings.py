@@ -154,7 +154,9 @@ class EvalSettings:
 
 @dataclass(frozen=True)
 class WarmStartSettings:
-    """The warm start of a new SB3 slot-view model (:mod:`relay_gym.training.imitation`)."""
+    """The warm start of a new model: SB3 on the slot view (:mod:`relay_gym.training.imitation`),
+    BenchMARL MAPPO and IPPO (:mod:`relay_gym.training.marl_warm_start`), the set trainer
+    (:mod:`relay_gym.training.set_warm_start`)."""
 
     expert: str = "baseline"
     """Whose actions are imitated: baseline | planner."""
@@ -164,7 +166,8 @@ class WarmStartSettings:
     batch_size: int = 4096
     learning_rate: float = 1e-3
     log_std: float = -1.0
-    """Initial log standard deviation of a continuous PPO / A2C actor after the warm start."""
+    """Log standard deviation of a continuous actor after the warm start (PPO, A2C, the set
+    trainer; MAPPO and IPPO: the log of the TanhNormal scale it is fitted to)."""
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "warm_start") -> WarmStartSettings | None:
@@ -387,6 +390,9 @@ class TrainArgs:
     action_type: str | None = None
     hyperparams: str | None = None
     overrides: list[str] = field(default_factory=list)
+    defaults: str = "tuned"
+    """Which entries of the defaults table a new run takes: ``"tuned"`` (every entry that
+    matches) or ``"base"`` (the algorithm's base entry only: the first round's defaults)."""
     resume: bool = False
     progress_bar: bool = True
     argv: list[str] = field(default_factory=list)

@@ -68,7 +68,10 @@ def test_grid_expands_to_every_cell_with_its_commands(tmp_path):
     grid = parse_grid(
         {
             "out": str(tmp_path / "o"),
-            "algorithms": ["mappo", {"name": "ppo_game", "algo": "ppo", "view": "game"}],
+            "algorithms": [
+                {"algo": "mappo", "defaults": "base"},
+                {"name": "ppo_game", "algo": "ppo", "view": "game"},
+            ],
             "scenarios": ["iso", "dir"],
             "agents": [1, 3],
             "seeds": [0, 1, 2],
@@ -90,12 +93,15 @@ def test_grid_expands_to_every_cell_with_its_commands(tmp_path):
     assert flags["--view"] == "game" and flags["--hyperparams"] == str(hp.resolve())
     assert cmd[cmd.index("--set") + 1] == "hyperparams.gamma=0.9"
     assert "--resume" not in cmd and "--resume" in train_command(cell, resume=True)
+    assert "--defaults" not in cmd  # not given: relay-train's own default (the tuned table)
     ev = eval_command(cell)
     assert ev[ev.index("--policy") + 1] == "ppo_game/dir/3/2"
     assert ev[ev.index("--n-states") + 1] == "50" and ev[ev.index("--seed") + 1] == "7"
     assert ev[ev.index("--out") + 1] == "ppo_game/dir/3/2/eval"
     mappo = next(c for c in cells if c.name == "mappo")
     assert mappo.steps == 100 and mappo.overrides == ("n_games=8",)
+    mappo_cmd = train_command(mappo)
+    assert mappo_cmd[mappo_cmd.index("--defaults") + 1] == "base"
 
 
 @pytest.mark.parametrize(
@@ -112,6 +118,7 @@ def test_grid_expands_to_every_cell_with_its_commands(tmp_path):
         ({"set": {"ppo": ["no_equals_sign"]}}, "an override is 'key=value'"),
         ({"eval": {"n_states": 10, "episodes": 3}}, "eval: got"),
         ({"seedz": [0]}, "unknown keys ['seedz']"),
+        ({"algorithms": [{"algo": "ppo", "defaults": "old"}]}, "defaults: got 'old'"),
     ],
 )
 def test_grid_errors_name_the_key(tmp_path, change, message):
@@ -150,6 +157,9 @@ def test_shipped_grids_parse():
     reduced = load_grid(root / "reduced_iso.yaml")
     assert reduced.scenarios == ("iso",) and reduced.agents == (1, 3, 5)
     assert len(reduced.seeds) == 3 and len(reduced.algorithms) == 3
+    # both ran (or are to run) with the first round's defaults: MAPPO from scratch with the aids
+    assert all(a.defaults == "base" for a in reduced.algorithms)
+    assert next(a for a in full.algorithms if a.algo == "mappo").defaults == "base"
 
 
 # ---------------------------------------------------------------------- scheduler (stubs)

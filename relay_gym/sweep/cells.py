@@ -60,6 +60,8 @@ class Cell:
     eval_seed: int = 0
     eval_agents: tuple[int, ...] = ()
     """K the evaluation plays the model at (empty: ``agents``)."""
+    defaults: str | None = None
+    """relay-train's ``--defaults`` (None: not given)."""
 
     @property
     def key(self) -> tuple[str, str, int, int]:
@@ -115,6 +117,7 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
         eval_n_states=grid.eval_n_states,
         eval_seed=grid.eval_seed,
         eval_agents=a.eval_agents,
+        defaults=a.defaults,
     )
 
 
@@ -138,7 +141,8 @@ def train_command(cell: Cell, resume: bool = False) -> list[str]:
            "--out", str(cell.run_dir)]  # fmt: skip
     for flag, value in (("--view", cell.view), ("--critic", cell.critic),
                         ("--action-type", cell.action_type),
-                        ("--hyperparams", cell.hyperparams)):  # fmt: skip
+                        ("--hyperparams", cell.hyperparams),
+                        ("--defaults", cell.defaults)):  # fmt: skip
         if value:
             cmd += [flag, value]
     if cell.overrides:

@@ -14,8 +14,10 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
-``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``: so one algorithm can
-appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
+``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``: so one
+algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
+``defaults: base`` trains the cells with relay-train's ``--defaults base`` (the algorithm's base
+entry of the defaults table alone, the first round's defaults; default ``tuned``).
 ``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
 cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
 ``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
@@ -60,7 +62,9 @@ GRID_KEYS = (
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
-                  "eval_agents")  # fmt: skip
+                  "eval_agents", "defaults")  # fmt: skip
+#: relay-train's ``--defaults`` choices (relay_gym.training.loader.DEFAULTS_CHOICES).
+DEFAULTS = ("tuned", "base")
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -85,6 +89,8 @@ class Algorithm:
     action_type: str | None = None
     eval_agents: tuple[int, ...] = ()
     """K at which relay-eval plays the cells' models (empty: each cell's own K)."""
+    defaults: str | None = None
+    """relay-train's ``--defaults`` (None: not given, the tuned table)."""
 
 
 @dataclass(frozen=True)
@@ -246,6 +252,7 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
                     if e.get("eval_agents") is not None
                     else ()
                 ),
+                defaults=_choice(path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS),
             )
         )
     return tuple(out)

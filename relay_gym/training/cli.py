@@ -3,7 +3,8 @@
     relay-train --algo ALGO [--view slot|game] [--critic local|global] [--scenario S]
         [--agents K [K ...] | A-B] [--action-type discrete|continuous] [--steps N]
         [--seed SEED] --out RUN_DIR
-        [--hyperparams FILE] [--set key=value ...] [--resume] [--no-progress]
+        [--hyperparams FILE] [--set key=value ...] [--defaults tuned|base] [--resume]
+        [--no-progress]
 
 The algorithm picks the framework in the registry (:mod:`relay_gym.training.frameworks`);
 everything else is shared and happens here, in this order:
@@ -37,7 +38,7 @@ from relay_gym.training.frameworks import (
     framework_of,
     trainer_of,
 )
-from relay_gym.training.loader import load_settings
+from relay_gym.training.loader import DEFAULTS_CHOICES, load_settings
 from relay_gym.training.monitor import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from relay_gym.training.run import CHECKPOINT_NAMES, RunFolder
 from relay_gym.training.settings import (
@@ -144,6 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="override settings, dotted keys, YAML values "
         "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32); may be repeated, "
         "later ones win",
+    )
+    p.add_argument(
+        "--defaults",
+        choices=DEFAULTS_CHOICES,
+        default="tuned",
+        help="the defaults table's entries a new run takes: tuned (every entry for the "
+        "algorithm, scenario and K) or base (the algorithm's base entry alone: the first "
+        "round's defaults, what the models of models/models.csv marked so were trained with)",
     )
     p.add_argument(
         "--resume",
@@ -329,7 +338,8 @@ def main(argv: list[str] | None = None) -> int:
         stage_agents=ks if ks is not None and len(ks) > 1 else None,
         steps=ns.steps, seed=ns.seed,
         out=Path(ns.out), view=ns.view, critic=ns.critic, action_type=ns.action_type,
-        hyperparams=ns.hyperparams, overrides=list(ns.overrides), resume=ns.resume,
+        hyperparams=ns.hyperparams, overrides=list(ns.overrides), defaults=ns.defaults,
+        resume=ns.resume,
         progress_bar=not ns.no_progress, argv=argv,
     )  # fmt: skip
     run = RunFolder(args.out)

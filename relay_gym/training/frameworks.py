@@ -197,11 +197,12 @@ def _read_table(path: str) -> dict[str, Any]:
 
 
 def table_defaults(
-    algo: str, scenario: str, k: int, table: str | Path | None = None
+    algo: str, scenario: str, k: int, table: str | Path | None = None, base_only: bool = False
 ) -> list[Layer]:
     """The entries of the defaults table (:data:`DEFAULTS_TABLE` unless ``table``) that apply
     to (``algo``, ``scenario``, ``k``), most general first (module docstring), as settings
-    layers named ``"<file> <algo>.<scenario>.<K key>"``; ``ValueError`` for a bad table."""
+    layers named ``"<file> <algo>.<scenario>.<K key>"``; with ``base_only`` the algorithm's
+    ``base`` entry alone. ``ValueError`` for a bad table."""
     from relay_gym.training.settings import Layer
 
     path = Path(table) if table is not None else DEFAULTS_TABLE
@@ -211,7 +212,7 @@ def table_defaults(
     layers = []
     if entry.get("base"):
         layers.append(Layer(f"{name} {algo}.base", entry["base"]))
-    scenarios = entry.get("scenarios") or {}
+    scenarios = {} if base_only else entry.get("scenarios") or {}
     for sc in ("*", scenario):
         by_k = scenarios.get(sc) or {}
         ranked = []

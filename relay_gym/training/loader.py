@@ -19,6 +19,9 @@ from relay_gym.training.settings import (
     merge_layers,
 )
 
+#: ``--defaults``: every matching entry of the defaults table, or the algorithm's base alone.
+DEFAULTS_CHOICES = ("tuned", "base")
+
 
 def load_settings(args: TrainArgs) -> tuple[RunSettings, dict[str, Any]]:
     """The settings of a new run for ``args`` and where they came from (``sources``: the
@@ -35,7 +38,11 @@ def load_settings(args: TrainArgs) -> tuple[RunSettings, dict[str, Any]]:
     # the table is keyed by scenario and K: check those before looking them up
     as_choice("--scenario", cli["scenario"], SCENARIOS)
     as_int("--agents", cli["agents"], 1)
-    table_layers = table_defaults(args.algo, cli["scenario"], cli["agents"])
+    if args.defaults not in DEFAULTS_CHOICES:
+        raise ValueError(f"--defaults: got {args.defaults!r}; allowed: "
+                         f"{', '.join(DEFAULTS_CHOICES)}")  # fmt: skip
+    table_layers = table_defaults(args.algo, cli["scenario"], cli["agents"],
+                                  base_only=args.defaults == "base")  # fmt: skip
     layers = [*table_layers, *command_layers(args)]
     merged, origin = merge_layers(layers)
     merged.update(algo=args.algo, **cli)

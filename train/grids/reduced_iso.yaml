@@ -14,14 +14,17 @@ cost: >-
   shared 2-core machine, 2.5 hours of commands: training MAPPO 3.7 to 9.2 min, MADDPG 5.0 to
   7.7 min, PPO 1.0 to 3.6 min per run (K = 1 to 5), plus 19 to 47 s of evaluation per cell.
 out: runs/reduced_iso
+# defaults: base: the cells ran before relay-train's defaults table had tuned entries for these
+# algorithms; with the tuned ones (e.g. MAPPO's planner warm start) they would train otherwise.
 algorithms:
-  - mappo
+  - {algo: mappo, defaults: base}
   - name: ppo_slot
     algo: ppo
     view: slot
     hyperparams: ../ppo_bc_slot.yaml
     set: [warm_start.expert=planner]
-  - maddpg
+    defaults: base
+  - {algo: maddpg, defaults: base}
 scenarios: [iso]
 agents: [1, 3, 5]
 seeds: [0, 1, 2]

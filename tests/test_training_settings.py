@@ -176,6 +176,29 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
     assert mappo.n_games == 7 and mappo.hyperparams["frames_per_batch"] == 6000
     assert mappo.hyperparams["experiment"]["gamma"] == 0.99
     assert sources["set_by"]["n_games"] == "--set n_games=7"
+    # MAPPO: the base (discrete, lr 3e-4, entropy 0.01), then the planner warm start for every
+    # scenario and K: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1
+    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.*"]
+    assert mappo.action_type == "continuous" and mappo.aids.bonus is None
+    assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
+    assert mappo.hyperparams["experiment"]["lr"] == 3e-5
+    assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000
+    assert mappo.hyperparams["algorithm"] == {"entropy_coef": 0.0, "clip_epsilon": 0.1}
+    # at iso K = 9 one pass over each batch (its own entry); in dir the four of the base
+    k9, sources = load_settings(TrainArgs(algo="mappo", agents=9))
+    assert sources["defaults"][-1] == "defaults.yaml mappo.iso.9"
+    assert k9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 1
+    assert k9.hyperparams["experiment"]["lr"] == 3e-5 and k9.warm_start == mappo.warm_start
+    dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9))
+    assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    # --defaults base: the base entry alone, the first round's MAPPO
+    first, sources = load_settings(TrainArgs(algo="mappo", agents=3, defaults="base"))
+    assert sources["defaults"] == ["defaults.yaml mappo.base"]
+    assert (first.action_type, first.warm_start, first.aids.bonus) == ("discrete", None, None)
+    assert first.hyperparams["experiment"]["lr"] == 3e-4
+    assert first.hyperparams["algorithm"] == {"entropy_coef": 0.01}
+    with pytest.raises(ValueError, match="--defaults: got 'none'"):
+        load_settings(TrainArgs(algo="mappo", defaults="none"))
     maddpg = resolve_settings(TrainArgs(algo="maddpg"))
     assert (maddpg.observation, maddpg.action_type, maddpg.n_games) == (
         "maddpg", "continuous", 60)  # fmt: skip
@@ -290,3 +313,42 @@ def test_repeated_set_options_all_count_and_later_ones_win():
     s = resolve_settings(TrainArgs(algo="ppo", overrides=["n_games=8", "threads=2",
                                                           "n_games=16"]))  # fmt: skip
     assert (s.n_games, s.threads) == (16, 2)
+
+
+# ------------------------------------------------------------------------- shipped recipes
+TRAIN = Path(__file__).resolve().parent.parent / "train"
+
+
+@pytest.mark.parametrize("name", ["paper_mappo.yaml", "defaults/mappo_iso_K3.yaml"])
+def test_mappo_recipe_files_train_from_scratch_whatever_the_table_says(name) -> None:
+    # the table's MAPPO entry warm-starts from the planner on continuous actions at lr 3e-5;
+    # a recipe file that names its own values keeps them over the table at any K
+    for k in (1, 3, 9):
+        s, sources = load_settings(TrainArgs(algo="mappo", agents=k,
+                                             hyperparams=str(TRAIN / name)))  # fmt: skip
+        frameworks.check_settings(s)
+        assert s.warm_start is None and s.action_type == "discrete"
+        assert sources["set_by"]["warm_start"] == f"--hyperparams {TRAIN / name}"
+        assert s.aids.bonus is not None and s.aids.curriculum is not None
+    paper = resolve_settings(TrainArgs(algo="mappo", hyperparams=str(TRAIN / "paper_mappo.yaml")))
+    # SPEC.md, "The published figures": lr 5e-5, 15 passes of 400, entropy 0.2 x 0.995 per
+    # batch, lambda 0.9, clip 0.2, 10 environments, the aids for 5,000 episodes per game with
+    # each drone paid its own bonus
+    exp, alg = paper.hyperparams["experiment"], paper.hyperparams["algorithm"]
+    assert (exp["lr"], exp["on_policy_n_minibatch_iters"], exp["on_policy_minibatch_size"]) == (
+        5e-5, 15, 400)  # fmt: skip
+    assert (alg["entropy_coef"], alg["entropy_decay"], alg["lmbda"], alg["clip_epsilon"]) == (
+        0.2, 0.995, 0.9, 0.2)  # fmt: skip
+    assert paper.n_games == 10
+    assert (paper.aids.bonus.episodes, paper.aids.bonus.credit) == (5000, "drone")
+    assert paper.aids.curriculum.episodes == 5000
+
+
+def test_every_shipped_recipe_file_passes_its_frameworks_checks() -> None:
+    files = sorted([*TRAIN.glob("*.yaml"), *(TRAIN / "defaults").glob("*.yaml")])
+    assert len(files) >= 10
+    for path in files:
+        algo = yaml.safe_load(path.read_text()).get("algo")
+        for a in [algo] if algo else ["mappo", "ippo", "maddpg", "ppo"]:
+            settings = resolve_settings(TrainArgs(algo=a, agents=3, hyperparams=str(path)))
+            frameworks.check_settings(settings)

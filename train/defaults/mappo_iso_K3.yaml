@@ -9,10 +9,12 @@ comment: >-
   states, its final model 85.3 % (the last iteration's policy had slipped). The V target
   (1.650) needs more frames than 1.2M:
   relay-train --algo mappo --scenario iso --agents 3 --steps 5000000 --seed 0 --out RUN
-  --hyperparams train/defaults/mappo_iso_K3.yaml
+  --hyperparams train/defaults/mappo_iso_K3.yaml. relay-train's MAPPO defaults are now the
+  planner warm start (docs/probes.md, W1 to W5); this file names every setting it changes.
 algo: mappo
 action_type: discrete
 observation: local
+warm_start: null
 n_games: 120
 hyperparams:
   frames_per_batch: 6000
@@ -22,6 +24,7 @@ hyperparams:
     on_policy_minibatch_size: 1000
   algorithm:
     entropy_coef: 0.01
+    clip_epsilon: 0.2
   model:
     num_cells: [128, 128]
 aids:

@@ -100,23 +100,41 @@ mappo:
       algorithm: {entropy_coef: 0.01}
       model: {num_cells: [128, 128]}
   scenarios:
-    iso:
-      # tuned: the base with the aids (the shipped mappo_iso_K3.pt's recipe);
-      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1; the reduced sweep's MAPPO cells
-      # (K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver with it
-      "1-5": &paper_aids
-        aids:
-          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
-          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+    # tuned: a continuous actor warm-started by imitating the planner, then a cautious PPO
+    # fine-tune, no aids (docs/probes.md, W1 to W5: iso K = 3 at 100 % and V 1.72 on held-out
+    # states within 600,000 frames; K = 9 and dir K = 5, where the base stands still, deliver).
+    # The base with the aids (train/aids_paper.yaml, --defaults base) is the recipe of the
+    # shipped mappo_*.pt models.
+    "*":
+      "*":
+        action_type: continuous
+        aids: null
+        warm_start: {expert: planner, n_states: 4000, epochs: 10, batch_size: 512,
+                     learning_rate: 0.001, log_std: -1.0}
+        hyperparams:
+          experiment: {lr: 0.00003}
+          algorithm: {entropy_coef: 0.0, clip_epsilon: 0.1}
         eval: {every: 120000}
+    iso:
+      # tuned: one pass over each batch instead of four, 2.2 times the frames/s at K = 9 with
+      # the same held-out V after 600,000 frames and a higher one after the same minutes
+      # (docs/probes.md, W2, W9, W12); in dir at K = 5 one pass cost 1.8 % of V (W3, W10)
+      9:
+        hyperparams:
+          experiment: {on_policy_n_minibatch_iters: 1}
 
 ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view
   base: *on_policy_marl
   scenarios:
     iso:
-      # tuned: MAPPO's aids; docs/probes.md, I1 (99 % held-out at 1.2M frames, K = 3)
-      3: *paper_aids
+      # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (99 % held-out at
+      # 1.2M frames, K = 3)
+      3:
+        aids:
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 120000}
 
 maddpg:
   # BenchMARL MADDPG on the paper's MADDPG view, centralized critic on the state and all actions

@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/bench_marl_train.py [--algos mappo maddpg] [--agents 3 5 9]
         [--iters 3] [--repeats 1] [--threads 1 [2 ...]] [--plain-experiment] [--pettingzoo]
+        [--set KEY=VALUE ...]
 
 For each algorithm and K: one BenchMARL experiment with relay-train's shipped defaults
 (``relay_gym/training/conf/defaults.yaml``: 6,000 frames per iteration, from 120 games for
@@ -9,7 +10,8 @@ MAPPO and 60 for MADDPG, and the algorithm's updates), on the native batched Tor
 (:class:`RelayTorchEnv`), scenario iso, built as relay-train builds it
 (:func:`relay_gym.training.marl.experiment_parts` and its ``RunExperiment``);
 ``--plain-experiment`` runs BenchMARL's own ``Experiment`` on the same parts instead (the same
-numbers learned, without relay-train's changes of speed).
+numbers learned, without relay-train's changes of speed); ``--set`` changes the measured settings
+as relay-train's ``--set`` does.
 
 ``--threads`` is relay-train's ``threads`` setting (torch's intra-op threads; relay-train's
 default is 1); several values give one row each, measured in turn. The frames per CPU-second
@@ -119,10 +121,11 @@ class PettingZooRouteTask(RelayTaskClass):
         return {}
 
 
-def measure(algo: str, K: int, iters: int, pettingzoo: bool,
-            plain: bool = False) -> dict[str, float]:  # fmt: skip
-    """Frames/s of ``iters`` timed iterations (after one warm-up) of ``algo`` at K drones."""
-    defaults = resolve_settings(TrainArgs(algo=algo, agents=K))
+def measure(algo: str, K: int, iters: int, pettingzoo: bool, plain: bool = False,
+            overrides: tuple[str, ...] = ()) -> dict[str, float]:  # fmt: skip
+    """Frames/s of ``iters`` timed iterations (after one warm-up) of ``algo`` at K drones, with
+    relay-train's settings for (algo, iso, K) and ``overrides`` (its ``--set``)."""
+    defaults = resolve_settings(TrainArgs(algo=algo, agents=K, overrides=list(overrides)))
     batch = marl.frames_per_batch(defaults)
     settings = defaults.replace(steps=batch * (iters + 1), checkpoint_every=10**12)
     with tempfile.TemporaryDirectory() as tmp:
@@ -169,6 +172,10 @@ def main() -> None:
                         "give one row each, measured in turn")  # fmt: skip
     p.add_argument("--plain-experiment", action="store_true",
                    help="BenchMARL's own Experiment instead of relay-train's")  # fmt: skip
+    p.add_argument("--set", dest="overrides", nargs="+", action="extend", default=[],
+                   metavar="KEY=VALUE",
+                   help="relay-train --set overrides of the measured settings, e.g. "
+                        "hyperparams.experiment.on_policy_n_minibatch_iters=2")  # fmt: skip
     args = p.parse_args()
     args.threads = list(dict.fromkeys(args.threads))  # each thread count once
     plain = args.plain_experiment
@@ -182,7 +189,8 @@ def main() -> None:
             for t in args.threads:
                 torch.set_num_threads(t)
                 iters = 1 if route == "pettingzoo" else args.iters
-                runs[t].append(measure(algo, K, iters, route == "pettingzoo", plain=plain))
+                runs[t].append(measure(algo, K, iters, route == "pettingzoo", plain=plain,
+                                       overrides=tuple(args.overrides)))  # fmt: skip
         for t in args.threads:
             label = f"{route}, {t} thread{'s' * (t > 1)}" if len(args.threads) > 1 else route
             rows.append((label, algo, K, repeated(runs[t])))
@@ -191,7 +199,8 @@ def main() -> None:
     threads = ", ".join(map(str, args.threads))
     print(f"torch threads: {threads}; {experiment}; frames per iteration: 6,000; "
           f"games: {games}; timed iterations: {args.iters} (PettingZoo: 1) after one warm-up; "
-          f"repeats: {args.repeats} (medians)")  # fmt: skip
+          f"repeats: {args.repeats} (medians)"
+          + (f"; --set {' '.join(args.overrides)}" if args.overrides else ""))  # fmt: skip
     print()
     spread = args.repeats > 1
     extra = " | frames/s (mean), range | frames per CPU-second, range" if spread else ""

@@ -152,7 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="tuned",
         help="the defaults table's entries a new run takes: tuned (every entry for the "
         "algorithm, scenario and K) or base (the algorithm's base entry alone: the first "
-        "round's defaults, what the models of models/models.csv marked so were trained with)",
+        "round's defaults, what the models of models/models.csv marked so were trained with); "
+        "a new run only: --resume continues with the run's saved settings",
     )
     p.add_argument(
         "--resume",

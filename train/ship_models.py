@@ -9,13 +9,16 @@ run folder's name unless given after a colon), and
 models/<file>`` plays), ``algorithm``, ``framework``, ``scenario``, ``K``, ``observation``,
 ``action_type``, ``train_steps`` (game steps = frames), ``train_minutes`` (wall clock of the run
 as the queue log of ``train/run_queue.sh`` recorded it, else the SB3 trainer's ``wall_s``),
-``seed`` and ``command`` (the relay-train command of ``config.yaml``). Unfinished runs are refused.
+``seed`` and ``command`` (the relay-train command of ``config.yaml``); ``eval_K`` stays empty
+(the K of a set model's evaluation, filled by hand). Unfinished runs are refused; the table is
+written whole and then moved into place.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import os
 import shlex
 import shutil
 import sys
@@ -27,7 +30,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
 COLUMNS = ("file", "algorithm", "framework", "scenario", "K", "observation", "action_type",
-           "train_steps", "train_minutes", "seed", "command")  # fmt: skip
+           "train_steps", "train_minutes", "seed", "command", "eval_K")  # fmt: skip
 
 
 def queue_minutes(run: Path) -> str:
@@ -98,11 +101,13 @@ def main(argv: list[str]) -> int:
         row = ship(Path(folder), name or Path(folder).name)
         rows[row["file"]] = row
         print(f"ship_models: {folder} -> models/{row['file']}")
-    with open(table, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n")
+    tmp = table.with_name(table.name + ".partial")
+    with open(tmp, "w", newline="") as fh:  # written whole, then moved over the table
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n", restval="")
         writer.writeheader()
         for key in sorted(rows):
             writer.writerow(rows[key])
+    os.replace(tmp, table)
     return 0
 
 

@@ -244,13 +244,14 @@ def render_paper_side_by_side() -> str:
 
     head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
             "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start",
-            "ours: one set model for every K"]  # fmt: skip
+            "ours: MAPPO, planner warm start", "ours: one set model for every K"]  # fmt: skip
     rows = []
     for K in (1, 3, 5, 7, 9):
         v, succ = PAPER["mappo"][K]
         rows.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
                      f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
-                     ours("maddpg_", K), ours("ppo_pl_", K), one_for_all(K)])  # fmt: skip
+                     ours("maddpg_", K), ours("ppo_pl_", K), ours("mappo_pl_", K),
+                     one_for_all(K)])  # fmt: skip
     note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
             "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
             "states per K, its baseline figures being its planner's bookkeeping.")  # fmt: skip

@@ -23,7 +23,9 @@ from .conftest import MARL_OFF_POLICY, MARL_TINY  # noqa: E402
 
 def _settings(algo):
     extra = MARL_OFF_POLICY if algo in ("maddpg", "masac") else []
-    args = TrainArgs(algo=algo, agents=3, seed=2, overrides=[*MARL_TINY, *extra])
+    args = TrainArgs(
+        algo=algo, agents=3, seed=2, overrides=[*MARL_TINY, *extra], defaults="base"
+    )  # MAPPO's tuned entry imitates the planner first
     return resolve_settings(args).replace(steps=800, checkpoint_every=10**9)
 
 
@@ -76,8 +78,9 @@ def test_threads_setting_reaches_torch_and_config_yaml(tmp_path, relay_train, ma
     before = torch.get_num_threads()
     out = tmp_path / "run"
     try:
-        status = relay_train("--algo", "mappo", "--agents", "2", "--steps", "400", "--out",
-                             str(out), "--set", *marl_tiny, "threads=2")  # fmt: skip
+        status = relay_train("--algo", "mappo", "--defaults", "base", "--agents", "2",
+                             "--steps", "400", "--out", str(out), "--set", *marl_tiny,
+                             "threads=2")  # fmt: skip
         assert status == 0
         assert torch.get_num_threads() == 2
     finally:

@@ -159,7 +159,7 @@ def test_shipped_grids_parse():
     assert len(reduced.seeds) == 3 and len(reduced.algorithms) == 3
     # both ran (or are to run) with the first round's defaults: MAPPO from scratch with the aids
     assert all(a.defaults == "base" for a in reduced.algorithms)
-    assert next(a for a in full.algorithms if a.algo == "mappo").defaults == "base"
+    assert {a.algo for a in full.algorithms if a.defaults == "base"} == {"mappo", "ippo"}
 
 
 # ---------------------------------------------------------------------- scheduler (stubs)

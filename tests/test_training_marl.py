@@ -57,8 +57,9 @@ def _eval(tmp_path, policy, *extra):
 def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
     # the entropy coefficient 0.2 halved after each of the two collected batches of 400 frames
     decay = ["hyperparams.algorithm.entropy_coef=0.2", "hyperparams.algorithm.entropy_decay=0.5"]
-    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY,
-                         *decay)  # fmt: skip
+    # --defaults base: the discrete, from-scratch MAPPO (the table's tuned entry warm-starts)
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--defaults", "base", "--steps",
+                         "800", "--set", *TINY, *decay)  # fmt: skip
     assert status == 0
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
                  "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
@@ -131,15 +132,16 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # a stop request (what SIGINT / SIGTERM set) ends the run after its first iteration
     monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
     aids = ["aids.bonus={share: 0.5}", "aids.curriculum={share: 1.0}"]
-    out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY,
-                         *aids)  # fmt: skip
+    out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--defaults", "base", "--steps",
+                         "800", "--set", *TINY, *aids)  # fmt: skip
     assert status == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
     assert (out / "checkpoints" / "checkpoint_400.pt").exists()
     assert not (out / "final_model.pt").exists()
     monkeypatch.undo()
     with pytest.raises(SystemExit):  # a started run is not overwritten without --resume
-        _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--set", *TINY)
+        _train(tmp_path, "ippo", "--algo", "ippo", "--defaults", "base", "--steps", "800",
+               "--set", *TINY)  # fmt: skip
     _, status = _train(tmp_path, "ippo", "--algo", "ippo", "--steps", "800", "--resume")
     assert status == 0
     status = json.loads((out / "status.json").read_text())
@@ -199,7 +201,8 @@ def test_task_configs_log_info_and_bad_values():
     (["--algo", "mappo", "--set", "hyperparams.experiment.max_n_frames=5"], "set by relay-train"),
     (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_cof=0.1"], "entropy_cof"),
     (["--algo", "mappo", "--set", "hyperparams.model.num_cells=[0]"], "positive integers"),
-    (["--algo", "ippo", "--set", "warm_start=true"], "ippo with discrete actions cannot"),
+    (["--algo", "ippo", "--action-type", "discrete", "--set", "warm_start=true"],
+     "ippo with discrete actions cannot"),
     (["--algo", "maddpg", "--set", "hyperparams.algorithm.entropy_decay=0.9"], "no entropy"),
     (["--algo", "mappo", "--set", "hyperparams.algorithm.entropy_decay=1.5"], "entropy_decay"),
 ])  # fmt: skip
@@ -228,8 +231,9 @@ def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
 def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, capsys):
     # the entropy coefficient 0.2 halved after each of the two collected batches of 400 frames
     decay = ["hyperparams.algorithm.entropy_coef=0.2", "hyperparams.algorithm.entropy_decay=0.5"]
-    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--steps", "800", "--set", *TINY,
-                         *decay)  # fmt: skip
+    # --defaults base: the discrete, from-scratch MAPPO (the table's tuned entry warm-starts)
+    out, status = _train(tmp_path, "mappo", "--algo", "mappo", "--defaults", "base", "--steps",
+                         "800", "--set", *TINY, *decay)  # fmt: skip
     assert status == 0
     ckpt = out / "checkpoints"
     names = sorted(p.name for p in ckpt.glob("checkpoint_*.pt"))

@@ -191,6 +191,11 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
     assert k9.hyperparams["experiment"]["lr"] == 3e-5 and k9.warm_start == mappo.warm_start
     dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9))
     assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    # IPPO: the same warm start, four passes at every K
+    ippo, sources = load_settings(TrainArgs(algo="ippo", agents=9))
+    assert sources["defaults"] == ["defaults.yaml ippo.base", "defaults.yaml ippo.*.*"]
+    assert ippo.warm_start == mappo.warm_start and ippo.action_type == "continuous"
+    assert ippo.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
     # --defaults base: the base entry alone, the first round's MAPPO
     first, sources = load_settings(TrainArgs(algo="mappo", agents=3, defaults="base"))
     assert sources["defaults"] == ["defaults.yaml mappo.base"]

@@ -17,8 +17,9 @@ cost: >-
   + 150 + 150 + 90 + 90 + 72 + 72 + 36 (evaluation) = 770 CPU-hours in all, about 12 hours on
   64 cores. The K = 9 cells are the slowest (2 to 3 times the K = 3 ones). Not run here.
 out: runs/paper_full
-# MAPPO from scratch: --defaults base (its tuned defaults warm-start from the planner)
-algorithms: [{algo: mappo, defaults: base}, maddpg, ippo, masac, ppo, a2c, sac, td3]
+# MAPPO and IPPO from scratch: --defaults base (their tuned defaults warm-start from the planner)
+algorithms: [{algo: mappo, defaults: base}, maddpg, {algo: ippo, defaults: base}, masac, ppo, a2c,
+             sac, td3]
 scenarios: [iso, iso-jam, dir, dir-jam]
 agents: [1, 2, 3, 4, 5, 6, 7, 8, 9]
 seeds: [0, 1, 2, 3, 4]

@@ -106,7 +106,7 @@ mappo:
     # The base with the aids (train/aids_paper.yaml, --defaults base) is the recipe of the
     # shipped mappo_*.pt models.
     "*":
-      "*":
+      "*": &marl_warm_start
         action_type: continuous
         aids: null
         warm_start: {expert: planner, n_states: 4000, epochs: 10, batch_size: 512,
@@ -127,14 +127,11 @@ ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view
   base: *on_policy_marl
   scenarios:
-    iso:
-      # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (99 % held-out at
-      # 1.2M frames, K = 3)
-      3:
-        aids:
-          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
-          curriculum: {share: 0.5, start: 0.5, end: 2.0}
-        eval: {every: 120000}
+    # tuned: MAPPO's planner warm start (docs/probes.md, IW1, IW2: iso K = 9 at 100 % and V 0.99
+    # x the baseline's on held-out states after 600,000 frames, K = 3 above the baseline); it
+    # replaces the aids entry at iso K = 3 (I1: 99.7 %, V 0.89 x after 1.5M frames)
+    "*":
+      "*": *marl_warm_start
 
 maddpg:
   # BenchMARL MADDPG on the paper's MADDPG view, centralized critic on the state and all actions

@@ -5,6 +5,7 @@ imitation on resume)."""
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -120,6 +121,24 @@ def test_a_run_starts_from_the_imitated_actor_and_resumes_without_imitating_agai
     assert train_cli.main([*argv, "--resume"]) == 0
     assert "warm start on" not in capsys.readouterr().err
     assert [step for step, _ in read_scalars(out)["eval/V_mean"]] == [0, 400, 800]
+
+
+def test_a_stop_during_the_imitation_keeps_its_checkpoint(tmp_path, monkeypatch) -> None:
+    from relay_gym.training import run as run_module
+
+    # a stop request (what SIGINT / SIGTERM set) already at the start: the imitation finishes,
+    # is checkpointed at frame 0, and the run ends "interrupted" before its first batch
+    monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
+    out = tmp_path / "run"
+    argv = ["--algo", "mappo", "--scenario", "iso", "--agents", "2", "--seed", "0", "--out",
+            str(out), "--no-progress", "--steps", "400", "--set", *TINY,
+            "warm_start={expert: baseline, n_states: 5, epochs: 1, batch_size: 64}"]  # fmt: skip
+    assert train_cli.main(argv) == 130
+    assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
+    assert (out / "checkpoints" / "checkpoint_0.pt").exists()
+    monkeypatch.undo()
+    assert train_cli.main([*argv, "--resume"]) == 0
+    assert json.loads((out / "status.json").read_text())["game_steps"] == 400
 
 
 @pytest.mark.parametrize("args,message", [

@@ -56,7 +56,8 @@ frame and iteration counters; broken ones are set aside and named), purges the T
 events logged after it and continues to ``--steps`` frames; the aids' schedules follow the
 frame count. Off-policy replay buffers are left out of checkpoints, so a resumed MADDPG / MASAC
 run starts with an empty buffer. SIGINT / SIGTERM: the iteration in progress finishes its
-training, a checkpoint is written, and the run exits with status "interrupted".
+training, a checkpoint is written, and the run exits with status "interrupted"; during the warm
+start, the imitation finishes and the run stops at its frame-0 checkpoint.
 """
 
 from __future__ import annotations
@@ -547,21 +548,24 @@ def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
                                on_checkpoint=on_checkpoint)  # fmt: skip
     callback.start(experiment, enabled_bar=options.progress_bar)
     monitor.set_running(int(experiment.total_frames))
-    if restore is None and settings.warm_start is not None:
-        warm_start(experiment, settings, game, observation, callback)
     interrupted = False
     try:
         with stop, _quiet_benchmarl_bar(), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="SyncDataCollector has been deprecated")
             warnings.filterwarnings("ignore", message="No episode terminated this iteration")
+            imitated = restore is None and settings.warm_start is not None
+            if imitated:
+                warm_start(experiment, settings, game, observation, callback)  # checkpointed
             try:
+                if imitated and stop.requested:  # asked during the imitation: stop at its
+                    raise StopRequested  # checkpoint, before the first batch
                 experiment.run()
             except StopRequested:
                 interrupted = True
     finally:
         callback.close()
     frames = int(experiment.total_frames)
-    if interrupted:  # the callback wrote the checkpoint before BenchMARL closed its collector
+    if interrupted:  # the callback (or the warm start) wrote the checkpoint
         return monitor.interrupted(frames)
     final = export(experiment, run.model_file("final", ".pt"))
     if monitor.best_v is None and not run.model_file("best", ".pt").exists():

@@ -127,9 +127,10 @@ ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view
   base: *on_policy_marl
   scenarios:
-    # tuned: MAPPO's planner warm start (docs/probes.md, IW1, IW2: iso K = 9 at 100 % and V 0.99
-    # x the baseline's on held-out states after 600,000 frames, K = 3 above the baseline); it
-    # replaces the aids entry at iso K = 3 (I1: 99.7 %, V 0.89 x after 1.5M frames)
+    # tuned: MAPPO's planner warm start (docs/probes.md, IW1 to IW4: iso K = 9 at 100 % and V
+    # 0.99 x the baseline's on held-out states after 600,000 frames; iso K = 3, dir and dir-jam
+    # K = 5 above the baseline); it replaces the aids entry at iso K = 3 (I1: 99.7 %, V 0.89 x
+    # after 1.5M frames)
     "*":
       "*": *marl_warm_start
 

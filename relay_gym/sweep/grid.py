@@ -41,6 +41,7 @@ import yaml
 
 from relay_gym.core.config import ACTION_TYPES, SCENARIOS
 from relay_gym.evaluation.states import EVAL_BASE_SEED
+from relay_gym.training.settings import DEFAULTS_CHOICES
 
 #: relay-train's --algo names (relay_gym.training.cli.TRAINERS; kept here so that reading a grid
 #: imports no training framework).
@@ -63,8 +64,6 @@ REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
                   "eval_agents", "defaults")  # fmt: skip
-#: relay-train's ``--defaults`` choices (relay_gym.training.loader.DEFAULTS_CHOICES).
-DEFAULTS = ("tuned", "base")
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -252,7 +251,9 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
                     if e.get("eval_agents") is not None
                     else ()
                 ),
-                defaults=_choice(path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS),
+                defaults=_choice(
+                    path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS_CHOICES
+                ),
             )
         )
     return tuple(out)

@@ -38,11 +38,12 @@ from relay_gym.training.frameworks import (
     framework_of,
     trainer_of,
 )
-from relay_gym.training.loader import DEFAULTS_CHOICES, load_settings
+from relay_gym.training.loader import load_settings
 from relay_gym.training.monitor import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from relay_gym.training.run import CHECKPOINT_NAMES, RunFolder
 from relay_gym.training.settings import (
     COMMAND_LINE_KEYS,
+    DEFAULTS_CHOICES,
     RunSettings,
     TrainArgs,
     command_layers,

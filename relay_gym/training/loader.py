@@ -11,6 +11,7 @@ from relay_gym.training.frameworks import algorithm_names, table_defaults
 from relay_gym.training.settings import (
     COMMAND_LINE_DEFAULTS,
     COMMAND_LINE_KEYS,
+    DEFAULTS_CHOICES,
     RunSettings,
     TrainArgs,
     as_choice,
@@ -18,9 +19,6 @@ from relay_gym.training.settings import (
     command_layers,
     merge_layers,
 )
-
-#: ``--defaults``: every matching entry of the defaults table, or the algorithm's base alone.
-DEFAULTS_CHOICES = ("tuned", "base")
 
 
 def load_settings(args: TrainArgs) -> tuple[RunSettings, dict[str, Any]]:

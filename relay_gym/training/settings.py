@@ -370,6 +370,10 @@ def read_settings_file(path: str | Path, what: str = "--hyperparams") -> dict[st
     return data
 
 
+#: ``--defaults``: every matching entry of the defaults table, or the algorithm's base alone.
+DEFAULTS_CHOICES = ("tuned", "base")
+
+
 @dataclass
 class TrainArgs:
     """The ``relay-train`` command line. ``None`` means "not given": a new run takes the

@@ -257,7 +257,12 @@ def test_workers_end_when_relay_eval_is_killed(tmp_path):
     try:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
-        _wait_for(lambda: not _alive(workers), 15, f"the workers {workers} to end")
+        assert proc.returncode == -signal.SIGKILL
+        assert workers  # the pool's processes were seen before the kill
+        deadline = time.monotonic() + 15
+        while _alive(workers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not _alive(workers), f"workers {sorted(_alive(workers))} outlived relay-eval"
     finally:
         for pid in _alive(workers):
             os.kill(pid, signal.SIGKILL)

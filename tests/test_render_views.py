@@ -67,7 +67,14 @@ def test_pettingzoo_render_test() -> None:
     def env_fn(render_mode: str | None = None):  # noqa: ANN202
         return parallel_to_aec(parallel_env(n_agents=2, jammer=True, render_mode=render_mode))
 
-    render_test(env_fn)
+    checked: list[tuple[int, ...]] = []
+
+    def is_a_picture(frame: np.ndarray) -> bool:
+        checked.append(frame.shape)
+        return frame.ndim == 3 and int(frame.reshape(-1, 3).std(axis=0).max()) > 0  # not blank
+
+    render_test(env_fn, custom_tests={"rgb_array": is_a_picture})
+    assert checked  # the rgb_array frames reached the check, and each one drew something
 
 
 def test_game_vec_env_images_are_relay_envs_frames() -> None:

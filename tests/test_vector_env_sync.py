@@ -87,9 +87,20 @@ def test_native_vector_env_equals_sync_vector_env(mode, game):
 
 
 def test_noise_without_a_seed_steps():
-    venv = RelayVectorEnv(num_envs=2, n_agents=2, noise_pos=0.05)
-    venv.reset()
-    venv.step(np.zeros(venv.action_space.shape))
+    """Unseeded, the noise still draws: each game's drones leave the noise-free positions of the
+    same state and actions, by a displacement whose size is that of N(0, 0.05) per axis."""
+    noisy = RelayVectorEnv(num_envs=2, n_agents=2, noise_pos=0.05)
+    clean = RelayVectorEnv(num_envs=2, n_agents=2)
+    noisy.reset()
+    clean.reset()
+    clean.engine.pos[:] = noisy.engine.pos
+    clean.engine.phi[:] = noisy.engine.phi
+    actions = np.zeros(noisy.action_space.shape)
+    noisy.step(actions)
+    clean.step(actions)
+    shift = noisy.engine.pos - clean.engine.pos  # (2 games, 2 drones, 2 axes)
+    assert np.all(shift != 0.0)
+    assert np.all(np.abs(shift) < 6 * 0.05)  # a draw beyond 6 sigma has probability 2e-9
 
 
 @pytest.mark.parametrize(

@@ -141,7 +141,9 @@ def torch_actor_distribution(actor: Any, obs: np.ndarray) -> ActionDistribution:
 def policy_diagnostics(policy: Any, config: RelayConfig, states: InitialStates) -> dict[str, float]:
     """The module docstring's scalars for a harness policy (:class:`SB3Policy` with ``model``
     and ``spec``, or :class:`TorchActorPolicy` with ``actor`` and ``observation``) on the
-    initial states ``states`` of ``config``."""
+    initial states ``states`` of ``config``; empty for a set actor's policy."""
+    if hasattr(policy, "actor") and not hasattr(policy, "observation"):
+        return {}  # a set actor: not measured here
     engine = initial_engine(config, states)
     if hasattr(policy, "model") and hasattr(policy, "spec"):
         if policy.spec.view == "game":

@@ -67,21 +67,20 @@ import copy
 import dataclasses
 import functools
 import os
-import sys
-import time
 import warnings
 from collections import deque
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from benchmarl.experiment import Experiment
 from benchmarl.experiment.callback import Callback
 
 from relay_gym.training.entropy_schedule import EntropyDecay, decay_entropy
-from relay_gym.training.monitor import RunMonitor
-from relay_gym.training.run import GracefulStop, RunFolder, StepBar, iter_loadable
+from relay_gym.evaluation.run_models import checkpoint_name
+from relay_gym.training.run import RunFolder, partial_path
 from relay_gym.training.settings import RunSettings
 
 #: The BenchMARL algorithms relay-train offers.
@@ -97,11 +96,6 @@ FORCED_EXPERIMENT = ("loggers", "create_json", "evaluation", "render", "save_fol
                      "off_policy_n_envs_per_worker", "exclude_buffer_from_checkpoint",
                      "sampling_device", "train_device", "buffer_device",
                      "restore_file")  # fmt: skip
-
-
-class StopRequested(KeyboardInterrupt):
-    """Raised inside the BenchMARL loop when SIGINT / SIGTERM asked the run to stop (a
-    KeyboardInterrupt, so BenchMARL closes as it does on Ctrl-C)."""
 
 
 # ---------------------------------------------------------------------------- configs
@@ -215,18 +209,16 @@ def frames_per_batch(settings: RunSettings) -> int:
                   settings.hyperparams.get("frames_per_batch", 6000), 1)  # fmt: skip
 
 
-def experiment_config(settings: RunSettings, run_dir: Path) -> Any:
+def experiment_config(settings: RunSettings, run_dir: Path, device: str = "cpu") -> Any:
     """BenchMARL's ExperimentConfig for a run's settings (frames, batch, checkpoints, folder;
     ``hyperparams.experiment`` for the rest, ``gamma`` included)."""
     from benchmarl.experiment import ExperimentConfig
 
     batch = frames_per_batch(settings)
-    every = settings.checkpoint_every
-    every = max(batch, -(-every // batch) * batch)  # a multiple of the batch (BenchMARL's rule)
     forced = {
         "loggers": [], "create_json": False, "evaluation": False, "render": False,
         "save_folder": str(run_dir), "max_n_frames": settings.steps, "max_n_iters": None,
-        "checkpoint_interval": every, "checkpoint_at_end": True, "keep_checkpoints_num": 2,
+        "checkpoint_interval": 0, "checkpoint_at_end": True, "keep_checkpoints_num": 2,
         "evaluation_episodes": 1,
         "prefer_continuous_actions": settings.action_type == "continuous",
         "on_policy_collected_frames_per_batch": batch,
@@ -234,7 +226,7 @@ def experiment_config(settings: RunSettings, run_dir: Path) -> Any:
         "on_policy_n_envs_per_worker": settings.n_games,
         "off_policy_n_envs_per_worker": settings.n_games,
         "exclude_buffer_from_checkpoint": True,
-        "sampling_device": "cpu", "train_device": "cpu", "buffer_device": "cpu",
+        "sampling_device": device, "train_device": device, "buffer_device": device,
     }  # fmt: skip
     cfg = dataclasses.replace(ExperimentConfig.get_from_yaml(), **forced)
     cfg = _replace(cfg, settings.hyperparams.get("experiment") or {}, "hyperparams.experiment",
@@ -254,7 +246,7 @@ def make_task(settings: RunSettings) -> Any:
     return task_enum.get_task(config=config)
 
 
-def experiment_parts(settings: RunSettings, run_dir: Path) -> dict[str, Any]:
+def experiment_parts(settings: RunSettings, run_dir: Path, device: str = "cpu") -> dict[str, Any]:
     """The keyword arguments of the BenchMARL ``Experiment`` of a run (task, algorithm, actor
     and critic models, seed, experiment config with its folder ``run_dir``)."""
     hp = settings.hyperparams_copy()
@@ -265,7 +257,7 @@ def experiment_parts(settings: RunSettings, run_dir: Path) -> dict[str, Any]:
         "model_config": model_cfg,
         "critic_model_config": copy.deepcopy(model_cfg),
         "seed": settings.seed,
-        "config": experiment_config(settings, run_dir),
+        "config": experiment_config(settings, run_dir, device),
     }
 
 
@@ -365,14 +357,14 @@ class RunExperiment(Experiment):
     def _save_experiment(self) -> None:
         folder = self.folder_name / "checkpoints"
         folder.mkdir(parents=False, exist_ok=True)
-        path = folder / f"checkpoint_{self.total_frames}.pt"
+        path = folder / f"checkpoint_{int(self.total_frames):012d}.pt"
         keep = self.config.keep_checkpoints_num
         if path in self._checkpointed_files:  # saved again at the same count (at the end)
             self._checkpointed_files.remove(path)
         elif keep is not None:
             while len(self._checkpointed_files) >= keep:
                 self._checkpointed_files.popleft().unlink(missing_ok=True)
-        tmp = folder / f"checkpoint_{self.total_frames}.partial.pt"
+        tmp = partial_path(path)
         try:
             torch.save(self.state_dict(), tmp)
             os.replace(tmp, path)
@@ -388,228 +380,224 @@ def _group_actor(experiment: Any) -> Any:
     return experiment.group_policies[GROUP]
 
 
-def _load_checkpoint(path: Path) -> int:
-    state = torch.load(path, map_location="cpu", weights_only=False)
-    return int(state["state"]["total_frames"])
+class StopRequested(KeyboardInterrupt):
+    """Raised inside the BenchMARL loop when the lifecycle asks the run to stop (a
+    KeyboardInterrupt, so BenchMARL closes as it does on Ctrl-C)."""
 
 
 class RelayCallback(Callback):
-    """The run's BenchMARL Callback: TensorBoard scalars, training progress for the aids,
-    held-out evaluation, progress bar and the stop request; bookkeeping in the monitor."""
+    """The BenchMARL side of the lifecycle: rollout and loss scalars, the aids' progress and
+    the entropy schedule after every collected batch, and
+    :meth:`relay_gym.training.lifecycle.Lifecycle.after_iteration` after every update."""
 
-    def __init__(self, run: RunFolder, settings: RunSettings, monitor: RunMonitor, heldout: Any,
-                 export: Any, stop: GracefulStop, game: Any,
-                 entropy: EntropyDecay | None = None) -> None:  # fmt: skip
+    def __init__(self, adapter: BenchMARLAdapter, lifecycle: Any) -> None:
         super().__init__()
-        self.run, self.settings, self.monitor, self.heldout = run, settings, monitor, heldout
-        self.export, self.stop, self.game = export, stop, game
-        self.entropy = entropy
-        self.steps = settings.steps
-        self.writer: Any = None
-        self.bar: StepBar | None = None
-        self._t = time.perf_counter()
-        self._frames_at_t = 0
-        self.progress = 0.0
-        self._collected_at = 0
+        self.a, self.lifecycle = adapter, lifecycle
 
-    # ---------------------------------------------------------- life cycle
-    def start(self, experiment: Any, enabled_bar: bool) -> None:
-        from torch.utils.tensorboard import SummaryWriter
-
-        frames = int(experiment.total_frames)
-        self.writer = SummaryWriter(str(self.run.tb))
-        self.bar = StepBar(self.steps, frames, enabled_bar)
-        self._frames_at_t = frames
-        self._set_progress(experiment, frames)
-
-    def close(self) -> None:
-        if self.writer is not None:
-            self.writer.close()
-        if self.bar is not None:
-            self.bar.close()
-
-    def _set_progress(self, experiment: Any, frames: int) -> None:
-        self._collected_at = frames
-        self.progress = self.monitor.progress(frames)
-        for env in experiment.task.envs():
-            env.progress = self.progress
-
-    # ---------------------------------------------------------- BenchMARL hooks
     def on_batch_collected(self, batch: Any) -> None:
         from relay_gym.envs.torchrl_env import GROUP, episode_metrics_of
         from relay_gym.training.benchmarl_task import LOGGED
 
-        exp = self.experiment
+        exp, log = self.experiment, self.lifecycle.log
         frames = int(exp.total_frames)
-        w = self.writer
         metrics = episode_metrics_of(batch)
         if metrics["V"].numel():
             for name, label in LOGGED.items():
-                w.add_scalar(f"rollout/{label}", metrics[name].float().mean().item(), frames)
+                log(f"rollout/{label}", metrics[name].float().mean().item(), frames)
             key = ("next", GROUP, "episode_reward")
             if key in batch.keys(True, True):
                 done = batch.get(("next", "done")).squeeze(-1)
-                w.add_scalar("rollout/ep_rew_mean", batch.get(key)[done].mean().item(), frames)
-        # the aids' state while this batch was collected (the progress it was collected at)
-        for tag, value in self.monitor.aid_scalars(self._collected_at).items():
-            w.add_scalar(tag, value, frames)
-        self._set_progress(exp, frames)  # the next batch is collected at the new progress
-        if self.entropy is not None:  # the batch's updates ran at the old coefficient
-            for value in decay_entropy(exp.losses, self.entropy).values():
-                w.add_scalar("train/entropy_coef", value, frames)
+                log("rollout/ep_rew_mean", batch.get(key)[done].mean().item(), frames)
+        self.a.set_progress(self.lifecycle.progress(frames))  # the next batch's progress
+        if self.a.entropy is not None:  # the batch's updates ran at the old coefficient
+            for value in decay_entropy(exp.losses, self.a.entropy).values():
+                log("train/entropy_coef", value, frames)
 
     def on_train_end(self, training_td: Any, group: str) -> None:
         exp = self.experiment
         frames = int(exp.total_frames)
-        self.monitor.advance(frames)
-        w = self.writer
         for key in training_td.keys():
             if key.startswith("loss") or key in ("entropy", "alpha", "grad_norm"):
-                w.add_scalar(f"train/{key}", training_td.get(key).float().mean().item(), frames)
-        now = time.perf_counter()
-        fps = (frames - self._frames_at_t) / max(now - self._t, 1e-9)
-        self._t, self._frames_at_t = now, frames
-        w.add_scalar("time/fps", fps, frames)
-        if self.heldout is not None and (self.monitor.eval_due(frames) or frames >= self.steps):
-            self.evaluate(exp, frames)
-        self.bar.update_to(frames)
-        if self.stop.requested:
-            # this iteration has trained in full: checkpoint it as BenchMARL would at its end
-            # (its iteration counter is bumped only after this hook)
-            exp.n_iters_performed += 1
-            exp._save_experiment()
+                value = training_td.get(key).float().mean().item()
+                self.lifecycle.log(f"train/{key}", value, frames)
+        self.a.in_iteration = True  # a checkpoint now counts this iteration as done
+        try:
+            go_on = self.lifecycle.after_iteration(frames)
+        finally:
+            self.a.in_iteration = False
+        if not go_on:
             raise StopRequested
 
-    def evaluate(self, exp: Any, frames: int) -> None:
+
+@contextlib.contextmanager
+def quiet_benchmarl() -> Iterator[None]:
+    """BenchMARL's own tqdm bar (in iterations) off, and neither TorchRL's deprecation
+    warnings nor its coloured INFO lines printed: relay-train reports the run itself."""
+    import logging
+
+    import benchmarl.experiment.experiment as module
+
+    old, torchrl_logger = module.tqdm, logging.getLogger("torchrl")
+    level = torchrl_logger.level
+    module.tqdm = functools.partial(old, disable=True)
+    torchrl_logger.setLevel(logging.WARNING)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*SyncDataCollector.*deprecated")
+            warnings.filterwarnings("ignore", category=DeprecationWarning, module="torchrl")
+            warnings.filterwarnings("ignore", message="No episode terminated this iteration")
+            yield
+    finally:
+        module.tqdm = old
+        torchrl_logger.setLevel(level)
+
+
+def _imitation_loss(loss_module: Any, group: str, log_std: float) -> Any:
+    """MAPPO's and IPPO's imitation loss on (game, step) rows: the actor's deterministic action
+    (the TanhNormal's, what every evaluation plays) by its squared error to the expert's, its
+    scale towards exp(log_std) (PPO still explores, near the expert), every drone's value by
+    its squared error to the team's return."""
+    from tensordict import TensorDict
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    actor, critic = loss_module.actor_network, loss_module.critic_network
+    target_scale = float(np.exp(log_std))
+
+    def loss(d: Any) -> tuple[Any, dict[str, Any]]:
+        obs = d.inputs["obs"]
+        agents = TensorDict({"observation": obs}, batch_size=obs.shape[:2])
+        td = TensorDict({group: agents, "state": d.inputs["state"]}, batch_size=obs.shape[:1])
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            out = actor(td)
+        action = ((out.get((group, "action")) - d.actions) ** 2).mean()
+        scale = ((out.get((group, "scale")) - target_scale) ** 2).mean()
+        value = critic(td).get((group, "state_value")).squeeze(-1)  # (m, K)
+        value_loss = ((value - d.returns[:, None]) ** 2).mean()
+        return action + scale + value_loss, {"actor": action, "scale": scale,
+                                             "critic": value_loss}  # fmt: skip
+
+    return loss
+
+
+class BenchMARLAdapter:
+    """A BenchMARL ``Experiment`` in the run lifecycle
+    (:class:`relay_gym.training.lifecycle.TrainerAdapter`)."""
+
+    model_suffix = ".pt"
+
+    def __init__(self, settings: RunSettings) -> None:
+        from relay_gym.training.benchmarl_task import task_game
+        from relay_gym.training.lifecycle import run_device
+
+        self.settings = settings
+        self.device = run_device(settings)
+        task = make_task(settings)
+        self.game, self.observation, _ = task_game(task.name, dict(task.config))
+        self.entropy = entropy_schedule(settings.algo, settings.hyperparams.get("algorithm"))
+        self.restore: Path | None = None
+        self.experiment: Any = None
+        self.in_iteration = False
+        self._extra: Any = None
+
+    def state_files(self, run: RunFolder) -> list[tuple[int, Path]]:
+        return run.checkpoint_files("checkpoint", ".pt")
+
+    def load_state(self, path: Path) -> int:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        self.restore = path
+        return int(state["state"]["total_frames"])
+
+    def build(self, lifecycle: Any) -> None:
+        parts = experiment_parts(self.settings, lifecycle.run.path, self.device)
+        if self.restore is not None:
+            parts["config"] = dataclasses.replace(parts["config"], restore_file=str(self.restore))
+        self._extra = lifecycle.extra
+        with quiet_benchmarl():
+            self.experiment = RunExperiment(**parts, callbacks=[RelayCallback(self, lifecycle)],
+                                            run_dir=lifecycle.run.path,
+                                            on_checkpoint=self._export_checkpoint)  # fmt: skip
+        self.set_progress(lifecycle.progress(self.game_steps()))
+
+    def set_progress(self, progress: float) -> None:
+        """The aids' training progress of the collector's games."""
+        for env in self.experiment.task.envs():
+            env.progress = progress
+
+    def iteration_steps(self) -> int:
+        return int(self.experiment.config.collected_frames_per_batch(self.experiment.on_policy))
+
+    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
+        """MAPPO and IPPO: fit the actor and critic to the expert's (game, step) rows in place,
+        so BenchMARL's collector and optimisers see the imitated weights."""
+        from relay_gym.core.observations import agent_observations, global_state
+        from relay_gym.envs.torchrl_env import GROUP
+        from relay_gym.training.warm_start import demonstrations, fit
+
+        def record(engine: Any, active: np.ndarray) -> dict[str, np.ndarray]:
+            return {"obs": agent_observations(engine, self.observation)[active],
+                    "state": global_state(engine)[active]}  # fmt: skip
+
+        demos = demonstrations(self.game, ws.n_states, seed, ws.expert, record, "continuous")
+        loss_module = self.experiment.losses[GROUP]
+        params = [p for p in (*loss_module.actor_network.parameters(),
+                              *loss_module.critic_network.parameters()) if p.requires_grad]  # fmt: skip
+        loss = _imitation_loss(loss_module, GROUP, ws.log_std)
+        return fit([demos.to(self.device)], loss, params, ws.epochs, ws.batch_size,
+                   ws.learning_rate, self.settings.seed)  # fmt: skip
+
+    def learn(self, lifecycle: Any) -> None:
+        try:
+            with quiet_benchmarl():
+                self.experiment.run()
+        except StopRequested:
+            pass
+
+    def game_steps(self) -> int:
+        return int(self.experiment.total_frames)
+
+    def save_state(self, run: RunFolder, game_steps: int, extra: dict[str, Any]) -> None:
+        """BenchMARL's experiment state (``checkpoint_<N>.pt``) and the actor (``step_<N>.pt``);
+        inside an iteration's hook the iteration counts as done, as BenchMARL's own saves at
+        its end would count it."""
+        exp = self.experiment
+        exp.n_iters_performed += int(self.in_iteration)
+        try:
+            exp._save_experiment()
+        finally:
+            exp.n_iters_performed -= int(self.in_iteration)
+
+    def _export_checkpoint(self, experiment: Any) -> None:
+        path = experiment.folder_name / "checkpoints"
+        self.export(path / checkpoint_name(int(experiment.total_frames), ".pt"), self._extra())
+
+    def eval_agents(self) -> tuple[list[int], list[int]]:
+        return [self.game.n_agents], []
+
+    def policy(self, config: Any) -> Any:
         from relay_gym.evaluation.torch_models import TorchActorPolicy
 
         meta = {"n_agents": self.game.n_agents, "scenario": self.game.scenario,
                 "observation": self.settings.observation, "view": "agent",
                 "action_type": self.settings.action_type}  # fmt: skip
-        policy = TorchActorPolicy(_group_actor(exp), meta, self.heldout.config)
-        result = self.heldout.evaluate(policy)
-        for name, value in result.items():
-            self.writer.add_scalar(f"eval/{name}", value, frames)
-        for name, value in self.heldout.actor_scalars(policy).items():
-            self.writer.add_scalar(f"actor/{name}", value, frames)
-        self.writer.flush()
-        if self.monitor.record_eval(frames, result["V_mean"]):
-            self.export(exp, self.run.model_file("best", ".pt"), eval_V_mean=result["V_mean"],
-                        eval_success_rate=result["success_rate"])  # fmt: skip
+        return TorchActorPolicy(_group_actor(self.experiment), meta, config)
+
+    def export(self, path: Path, extra: dict[str, Any]) -> Path:
+        from relay_gym.evaluation.torch_models import save_torch_actor
+
+        actor = _group_actor(self.experiment)
+        if self.device != "cpu":
+            actor = copy.deepcopy(actor).to("cpu")  # device-free files
+        return save_torch_actor(actor, path, config=self.game, algorithm=self.settings.algo,
+                                observation=self.observation,
+                                action_type=self.settings.action_type, extra=extra)  # fmt: skip
+
+    def status_extra(self) -> dict[str, Any]:
+        return {}
 
 
 def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
-    """relay-train's trainer for mappo, maddpg, ippo, masac (BenchMARL): train (or resume with
-    ``options.resume``) the run of ``settings`` in the locked ``run``; the exit status."""
-    from relay_gym.evaluation.torch_models import save_torch_actor
-    from relay_gym.training.benchmarl_task import task_game
-    from relay_gym.training.heldout import HeldoutEvaluation
+    """relay-train's trainer for mappo, maddpg, ippo, masac: the run lifecycle
+    (:mod:`relay_gym.training.lifecycle`) over a :class:`BenchMARLAdapter`; the exit status."""
+    from relay_gym.training.lifecycle import run_lifecycle
 
-    check(settings)
-    restore, start = None, 0
-    if options.resume:
-        candidates = run.checkpoint_files("checkpoint", ".pt")
-        for frames, path, _ in iter_loadable(candidates, _load_checkpoint, run):
-            restore, start = path, frames
-        if restore is None:
-            raise ValueError(f"--resume: no BenchMARL checkpoint in {str(run.checkpoints)!r} "
-                             f"loads ({len(candidates)} tried)")  # fmt: skip
-        print(f"relay-train: resuming {run.path} from {restore.name} ({start} frames)",
-              file=sys.stderr)  # fmt: skip
-        run.purge_events_after(start)
-    monitor = RunMonitor(run, settings, start=start)
-
-    parts = experiment_parts(settings, run.path)
-    if restore is not None:
-        parts["config"] = dataclasses.replace(parts["config"], restore_file=str(restore))
-    task = parts["task"]
-    hp = settings.hyperparams_copy()
-    game, observation, _ = task_game(task.name, dict(task.config))
-    ev = settings.eval
-    heldout = HeldoutEvaluation(game, ev.n_states, ev.seed) if ev.n_states > 0 else None
-
-    def export(experiment: Any, path: Path, **extra: Any) -> Path:
-        return save_torch_actor(
-            _group_actor(experiment), path, config=game, algorithm=settings.algo,
-            observation=observation, action_type=settings.action_type,
-            extra={"frames": int(experiment.total_frames), "seed": settings.seed,
-                   "run": str(run.path), **extra},
-        )  # fmt: skip
-
-    def on_checkpoint(experiment: Any) -> None:
-        frames = int(experiment.total_frames)
-        export(experiment, run.checkpoint_path(frames, ".pt"))
-        monitor.checkpoint_done(frames)
-
-    stop = GracefulStop()
-    entropy = entropy_schedule(settings.algo, hp.get("algorithm"))
-    callback = RelayCallback(run, settings, monitor, heldout, export, stop, game, entropy)
-    experiment = RunExperiment(**parts, callbacks=[callback], run_dir=run.path,
-                               on_checkpoint=on_checkpoint)  # fmt: skip
-    callback.start(experiment, enabled_bar=options.progress_bar)
-    monitor.set_running(int(experiment.total_frames))
-    interrupted = False
-    try:
-        with stop, _quiet_benchmarl_bar(), warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="SyncDataCollector has been deprecated")
-            warnings.filterwarnings("ignore", message="No episode terminated this iteration")
-            imitated = restore is None and settings.warm_start is not None
-            if imitated:
-                warm_start(experiment, settings, game, observation, callback)  # checkpointed
-            try:
-                if imitated and stop.requested:  # asked during the imitation: stop at its
-                    raise StopRequested  # checkpoint, before the first batch
-                experiment.run()
-            except StopRequested:
-                interrupted = True
-    finally:
-        callback.close()
-    frames = int(experiment.total_frames)
-    if interrupted:  # the callback (or the warm start) wrote the checkpoint
-        return monitor.interrupted(frames)
-    final = export(experiment, run.model_file("final", ".pt"))
-    if monitor.best_v is None and not run.model_file("best", ".pt").exists():
-        export(experiment, run.model_file("best", ".pt"))  # no evaluation: the final actor
-    return monitor.finished(frames, f"finished {frames} frames; final actor {final}")
-
-
-def warm_start(experiment: Any, settings: RunSettings, game: Any, observation: str,
-               callback: RelayCallback) -> None:  # fmt: skip
-    """Imitate ``settings.warm_start``'s expert (:mod:`relay_gym.training.marl_warm_start`) on
-    training states of the run's seed, log the losses, evaluate the imitated actor at frame 0
-    and checkpoint it (a resume then starts from it)."""
-    from relay_gym.envs.torchrl_env import GROUP
-    from relay_gym.training.imitation import WARM_START_SEED_OFFSET
-    from relay_gym.training.marl_warm_start import marl_demonstrations, pretrain_benchmarl_ppo
-
-    ws = settings.warm_start
-    t0 = time.perf_counter()
-    demos = marl_demonstrations(game, observation, ws.n_states,
-                                settings.seed + WARM_START_SEED_OFFSET, ws.expert)  # fmt: skip
-    history = pretrain_benchmarl_ppo(
-        experiment.losses[GROUP], GROUP, demos, epochs=ws.epochs, batch_size=ws.batch_size,
-        learning_rate=ws.learning_rate, log_std=ws.log_std, seed=settings.seed,
-    )  # fmt: skip
-    for epoch, losses in enumerate(history):
-        for name, value in losses.items():
-            callback.writer.add_scalar(f"warm_start/{name}_loss", value, epoch)
-    last = history[-1]
-    print(f"relay-train: warm start on {len(demos)} {ws.expert} (game, step) rows in "
-          f"{time.perf_counter() - t0:.0f} s; actor loss {last['actor']:.4f}, critic loss "
-          f"{last['critic']:.4f}", file=sys.stderr)  # fmt: skip
-    if callback.heldout is not None:
-        callback.evaluate(experiment, 0)
-    experiment._save_experiment()
-
-
-@contextlib.contextmanager
-def _quiet_benchmarl_bar() -> Iterator[None]:
-    """BenchMARL's own tqdm bar (in iterations) off: relay-train shows its bar in frames."""
-    import benchmarl.experiment.experiment as module
-
-    old = module.tqdm
-    module.tqdm = functools.partial(old, disable=True)
-    try:
-        yield
-    finally:
-        module.tqdm = old
+    return run_lifecycle(BenchMARLAdapter(settings), settings, run, options)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 from relay_gym.training.run import RunFolder
@@ -43,8 +44,10 @@ class RunMonitor:
         start: game steps already done (the resumed checkpoint's, or 0).
     """
 
-    def __init__(self, run: RunFolder, settings: RunSettings, start: int = 0) -> None:
+    def __init__(self, run: RunFolder, settings: RunSettings, start: int = 0,
+                 extra_status: Callable[[], dict[str, Any]] | None = None) -> None:  # fmt: skip
         self.run = run
+        self._extra_status = extra_status
         self.settings = settings
         self.total = settings.steps
         self.t0 = time.time()
@@ -133,8 +136,8 @@ class RunMonitor:
                 "wall_s": round(time.time() - self.t0, 1)}  # fmt: skip
 
     def status_extra(self) -> dict[str, Any]:
-        """Keys a trainer adds to every status.json it writes (none here; a subclass's)."""
-        return {}
+        """Keys a trainer adds to every status.json it writes (``extra_status``'s)."""
+        return {} if self._extra_status is None else self._extra_status()
 
     def _status(self, state: str, game_steps: int, **extra: Any) -> None:
         if self.best_score is not None:
@@ -156,7 +159,7 @@ class RunMonitor:
     def interrupted(self, game_steps: int) -> int:
         """Status ``interrupted`` at the checkpoint's ``game_steps``; returns 130."""
         self._status("interrupted", game_steps)
-        _say(f"interrupted at {game_steps} game steps; continue with --resume")
+        _say(f"interrupted at {game_steps:,} game steps; continue with --resume")
         return EXIT_INTERRUPTED
 
 

@@ -350,8 +350,12 @@ def iter_loadable(
         return
 
 
+#: The signals that ask a run to stop at its next checkpoint.
+STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
 class GracefulStop:
-    """Context manager: the first SIGINT / SIGTERM sets :attr:`signal` (the training loop
+    """Context manager: the first SIGINT / SIGTERM / SIGHUP sets :attr:`signal` (the training loop
     writes a checkpoint and exits); a second one raises :class:`StopNow` at once (relay-train
     then records the run as interrupted at its newest checkpoint). After a stop request, the
     context's exit leaves SIGINT and SIGTERM ignored: the process is exiting."""
@@ -372,7 +376,7 @@ class GracefulStop:
         return self.signal is not None
 
     def __enter__(self) -> GracefulStop:
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in STOP_SIGNALS:
             try:
                 self._old[sig] = signal.signal(sig, self._handle)
             except ValueError:  # not the main thread: no handlers

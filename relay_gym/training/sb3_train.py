@@ -17,32 +17,29 @@ features_extractor_kwargs`` sets its ``hidden``, ``embed`` and ``nearest``), and
 ``team_size_invariant: true``, so relay-eval plays them at any K of the scenario.
 
 ``steps`` counts game steps: SB3's ``total_timesteps`` is ``steps * K`` in the slot view (SB3
-counts slots) and ``steps`` in the game view. The training progress given to the aids is game
-steps done / ``steps``. The training game is the scenario with K drones at C_time =
-``settings.horizon_factor`` (default 1.0).
+counts slots) and ``steps`` in the game view; on-policy runs train whole rollouts (the rounding
+is printed at the start). The training progress given to the aids is game steps done /
+``steps``. The training game is the scenario with K drones at C_time = ``settings.horizon_factor``
+(default 1.0). The model trains on the run's device
+(:func:`relay_gym.training.lifecycle.run_device`).
 
-TensorBoard (``RUN_DIR/tb``): SB3's own scalars, ``rollout/success_rate`` (SB3, from
-``info["is_success"]``), ``rollout/V_mean``, ``rollout/T_del_mean``, ``rollout/D_tot_mean`` (the
-last 100 episodes' true game metrics), ``train/shaping_on``, ``train/curriculum_progress``
-(:meth:`relay_gym.training.monitor.RunMonitor.aid_scalars`), ``train/game_steps``, and every
-``eval.every`` game steps ``eval/success_rate``, ``eval/V_mean``, ``eval/V_over_baseline``
-(:mod:`relay_gym.training.heldout`) with the actor's ``actor/entropy``, ``actor/p_stay_mean``,
-``actor/p_stay_std`` and ``actor/state_dependence`` on the same states
-(:mod:`relay_gym.training.actor_diagnostics`); the best of these by ``eval/V_mean`` is
-``RUN_DIR/best_model.zip``.
+The run lifecycle (:mod:`relay_gym.training.lifecycle`: resume, warm start, evaluation,
+checkpoints, best and final model, TensorBoard in game steps) drives an :class:`SB3Adapter`:
+its checkpoints are the models ``checkpoints/step_<N>.zip`` (SB3 restores its step counter and
+schedules from them), written, like the evaluations, at the start of a rollout, when the model
+has trained on the previous one. SB3's own scalars go through its logger to the lifecycle's
+writer (:class:`GameStepOutput`), with ``rollout/success_rate`` (from ``info["is_success"]``),
+``rollout/V_mean``, ``rollout/T_del_mean`` and ``rollout/D_tot_mean`` (the last 100 episodes'
+true game metrics). Off-policy replay buffers are not checkpointed: a resumed SAC/TD3 run
+refills its buffer.
 
-Resume: the newest checkpoint that loads (broken ones are set aside and named) is loaded with
-its step counter (``num_timesteps``); TensorBoard events logged after it are purged, SB3
-continues the same TensorBoard run (``reset_num_timesteps=False``) and the schedules continue
-from the step counter. A checkpoint at ``steps`` already finishes the run without training.
-Off-policy replay buffers are not checkpointed: a resumed SAC/TD3 run refills its buffer.
+Warm start (:func:`imitate`): PPO and A2C fit the actions' likelihood and the critic, SAC and TD3
+the actor's action and the Q heads, to the expert's (drone, step) rows.
 """
 
 from __future__ import annotations
 
 import inspect
-import sys
-import time
 import warnings
 from collections import deque
 from pathlib import Path
@@ -50,11 +47,11 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import KVWriter
 
 from relay_gym.core.config import RelayConfig
 from relay_gym.training.envs import training_vec_env
-from relay_gym.training.monitor import RunMonitor
-from relay_gym.training.run import GracefulStop, RunFolder, StepBar, iter_loadable
+from relay_gym.training.run import RunFolder
 from relay_gym.training.settings import RunSettings
 
 #: relay-train algorithm name -> SB3 class name.
@@ -222,7 +219,7 @@ def check(settings: RunSettings) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # e.g. batch sizes that suit n_games, not one game
             env = _make_env(settings, config, n_games=1, seed=0)
-            _construct(settings, env, hp, tensorboard_log=None)
+            _construct(settings, env, hp)
     except ValueError:
         raise
     except Exception as exc:  # noqa: BLE001 - SB3's asserts and type errors, in one line
@@ -239,8 +236,7 @@ def _make_env(settings: RunSettings, config: RelayConfig, n_games: int, seed: in
     )  # fmt: skip
 
 
-def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], tensorboard_log: str | None
-               ) -> Any:  # fmt: skip
+def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], device: str = "cpu") -> Any:
     from relay_gym.training.policies import GlobalCriticPolicy
 
     hp = dict(hp)
@@ -254,8 +250,7 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], tensorboard_
     if settings.observation == "set":
         policy_kwargs = set_extractor_kwargs(policy_kwargs, env.config)
     try:
-        return sb3_class(settings.algo)(policy, env, seed=settings.seed, device="cpu", verbose=0,
-                                        tensorboard_log=tensorboard_log,
+        return sb3_class(settings.algo)(policy, env, seed=settings.seed, device=device, verbose=0,
                                         policy_kwargs=policy_kwargs, **hp)  # fmt: skip
     except TypeError as exc:
         raise ValueError(f"hyperparams for {SB3_ALGOS[settings.algo]}: {exc}") from None
@@ -286,11 +281,6 @@ def set_extractor_kwargs(policy_kwargs: dict[str, Any], config: RelayConfig) -> 
     return out
 
 
-def build_model(settings: RunSettings, env: Any, run: RunFolder) -> Any:
-    """A new SB3 model for ``settings`` on ``env`` (TensorBoard under ``run.tb``)."""
-    return _construct(settings, env, sb3_hyperparams(settings), str(run.tb))
-
-
 def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
     """Save ``model`` with the harness metadata, read from its training ``env``, atomically
     (:func:`relay_gym.evaluation.sb3_models.save_sb3_model`)."""
@@ -299,180 +289,211 @@ def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
     return save_sb3_model(model, path, env, extra=extra)
 
 
-def warm_start(model: Any, env: Any, config: RelayConfig, settings: RunSettings) -> None:
-    """Pretrain a new slot-view model (PPO, A2C: actor likelihood and critic; SAC, TD3: actor
-    regression and Q heads) on an expert's demonstrations
-    (:mod:`relay_gym.training.imitation`), as ``settings.warm_start`` says."""
-    from relay_gym.training.imitation import (
-        WARM_START_SEED_OFFSET,
-        baseline_demonstrations,
-        pretrain_actor_critic,
-        pretrain_off_policy,
-    )
+# ---------------------------------------------------------------------------- warm start
+def _on_policy_loss(policy: Any) -> Any:
+    """PPO's and A2C's imitation loss: -log pi(a | o) + 0.5 (V(o) - G)^2."""
+    import torch as th
 
-    ws = settings.warm_start
-    if ws is None:
-        return
+    def loss(d: Any) -> tuple[Any, dict[str, Any]]:
+        values, log_prob, _ = policy.evaluate_actions(d.inputs["obs"], d.actions)
+        actor = -log_prob.mean()
+        critic = th.nn.functional.mse_loss(values.flatten(), d.returns)
+        return actor + 0.5 * critic, {"actor": actor, "critic": critic}
+
+    return loss
+
+
+def _off_policy_loss(model: Any) -> Any:
+    """SAC's and TD3's imitation loss: the actor's deterministic action to the expert's (mean
+    squared error) plus every critic head to the expert's return from that (observation,
+    action) on (the expert's Q); the critic loss is reported per head."""
+    import torch as th
+
+    stochastic = type(model).__name__ == "SAC"
+
+    def loss(d: Any) -> tuple[Any, dict[str, Any]]:
+        obs = d.inputs["obs"]
+        pred = model.actor(obs, deterministic=True) if stochastic else model.actor(obs)
+        actor = th.nn.functional.mse_loss(pred, d.actions)
+        qs = model.critic(obs, d.actions)
+        critic = sum(th.nn.functional.mse_loss(q.flatten(), d.returns) for q in qs)
+        return actor + critic, {"actor": actor, "critic": critic / len(qs)}
+
+    return loss
+
+
+def imitate(model: Any, env: Any, config: RelayConfig, settings: RunSettings, ws: Any,
+            seed: int) -> list[dict[str, float]]:  # fmt: skip
+    """Fit a new slot-view model to the expert's (drone, step) rows
+    (:mod:`relay_gym.training.warm_start`): PPO and A2C by the actions' likelihood and the
+    critic, then the Gaussian's log std set to ``ws.log_std``; SAC and TD3 by actor regression
+    and Q heads, then the targets copied."""
+    from relay_gym.training.warm_start import demonstrations, fit
+
     if settings.view != "slot":
         raise ValueError("warm_start: only on the slot view")
-    t0 = time.perf_counter()
-    seed = settings.seed + WARM_START_SEED_OFFSET
-    demos = baseline_demonstrations(config, env.observation_spec, ws.n_states, seed,
-                                    expert=ws.expert)  # fmt: skip
-    fit = {"epochs": ws.epochs, "batch_size": ws.batch_size,
-           "learning_rate": ws.learning_rate, "seed": settings.seed}  # fmt: skip
-    if settings.algo in ON_POLICY:
-        losses = pretrain_actor_critic(model.policy, demos, log_std=ws.log_std, **fit)
-    else:
-        losses = pretrain_off_policy(model, demos, **fit)
-    print(f"relay-train: warm start on {len(demos)} {ws.expert} (drone, step) rows in "
-          f"{time.perf_counter() - t0:.0f} s; actor loss {losses['actor']:.3f}, critic loss "
-          f"{losses['critic']:.4f}", file=sys.stderr)  # fmt: skip
+    spec = env.observation_spec
+    demos = demonstrations(config, ws.n_states, seed, ws.expert, lambda e, a: {"obs": spec.observe(e, a)},
+                           spec.action_type, per_drone=True).to(model.device)  # fmt: skip
+    on_policy = settings.algo in ON_POLICY
+    if not on_policy and demos.actions.ndim != 2:
+        raise ValueError("warm_start: SAC and TD3 need continuous actions")
+    policy = model.policy
+    loss = _on_policy_loss(policy) if on_policy else _off_policy_loss(model)
+    params = (policy.parameters() if on_policy else
+              [*model.actor.parameters(), *model.critic.parameters()])  # fmt: skip
+    policy.set_training_mode(True)
+    history = fit([demos], loss, list(params), ws.epochs, ws.batch_size, ws.learning_rate,
+                  settings.seed)  # fmt: skip
+    import torch as th
+
+    if on_policy and ws.log_std is not None and hasattr(policy, "log_std"):
+        with th.no_grad():
+            policy.log_std.fill_(ws.log_std)
+    if not on_policy:
+        model.critic_target.load_state_dict(model.critic.state_dict())
+        if hasattr(model, "actor_target"):
+            model.actor_target.load_state_dict(model.actor.state_dict())
+    policy.set_training_mode(False)
+    return history
 
 
-# ---------------------------------------------------------------------------- the run
+# ---------------------------------------------------------------------------- the adapter
+class GameStepOutput(KVWriter):
+    """SB3's logger output to the lifecycle's TensorBoard writer, SB3's step (drone slots in
+    the slot view) turned into game steps."""
+
+    def __init__(self, lifecycle: Any, slots_per_game_step: int) -> None:  # noqa: D107
+        self.lifecycle, self.spg = lifecycle, slots_per_game_step
+
+    def write(self, key_values: dict, key_excluded: dict, step: int = 0) -> None:  # noqa: D102
+        for key, value in key_values.items():
+            excluded = key_excluded.get(key) or ()
+            if "tensorboard" in excluded or key.startswith("time/") or isinstance(value, (bool, str)):
+                continue  # the lifecycle logs the time in game steps
+            if isinstance(value, (int, float, np.integer, np.floating)):
+                self.lifecycle.log(key, float(value), int(step) // self.spg)
+
+    def close(self) -> None:
+        pass
+
+
 class RelayCallback(BaseCallback):
-    """Schedules, relay scalars, checkpoints, periodic evaluation and the stop request of one
-    SB3 run; the bookkeeping is the :class:`RunMonitor`'s."""
+    """The SB3 side of the lifecycle: the aids' progress and the episodes' metrics every
+    step, :meth:`relay_gym.training.lifecycle.Lifecycle.after_iteration` at the start of every
+    rollout after the first (the model has then trained on the previous one)."""
 
-    def __init__(self, trainer: SB3Run) -> None:
+    def __init__(self, adapter: SB3Adapter, lifecycle: Any) -> None:
         super().__init__(verbose=0)
-        self.t = trainer
+        self.a, self.lifecycle = adapter, lifecycle
         self.episodes: deque[dict] = deque(maxlen=100)
+        self._boundary = -1
+        self._go = True
 
     def _on_training_start(self) -> None:
-        self.t.env.set_progress(self.t.monitor.progress(self.t.game_steps(self.model)))
+        self._boundary = self.a.game_steps()
+        self.a.env.set_progress(self.lifecycle.progress(self._boundary))
+
+    def _on_rollout_start(self) -> None:
+        g = self.a.game_steps()
+        if g > self._boundary:
+            self._boundary = g
+            self._go = self.lifecycle.after_iteration(g)
 
     def _on_step(self) -> bool:
-        t = self.t
-        g = t.game_steps(self.model)
-        t.monitor.advance(g)
-        t.env.set_progress(t.monitor.progress(g))
+        g = self.a.game_steps()
+        self.a.env.set_progress(self.lifecycle.progress(g))
         infos, dones = self.locals.get("infos", []), self.locals.get("dones", [])
         for i in np.flatnonzero(dones):
-            if i % t.spg == 0 and "episode_metrics" in infos[i]:
+            if i % self.a.spg == 0 and "episode_metrics" in infos[i]:
                 self.episodes.append(infos[i]["episode_metrics"])
-        t.bar.update_to(min(g, t.settings.steps))
-        if t.monitor.checkpoint_due(g):
-            t.save_checkpoint(self.model)
-        if t.monitor.eval_due(g):
-            t.evaluate(self.model, self.logger.record)
-            self.logger.dump(self.model.num_timesteps)
-        return not t.stop.requested
+        self.lifecycle.tick(g)
+        return self._go
 
     def _on_rollout_end(self) -> None:
-        log = self.logger.record
         if self.episodes:
             for name in ("V", "T_del", "D_tot"):
-                log(f"rollout/{name}_mean", float(np.mean([e[name] for e in self.episodes])))
-        g = self.t.game_steps(self.model)
-        for tag, value in self.t.monitor.aid_scalars(g).items():
-            log(tag, value)
-        log("train/game_steps", g)
+                self.logger.record(f"rollout/{name}_mean",
+                                   float(np.mean([e[name] for e in self.episodes])))  # fmt: skip
 
 
-class SB3Run:
-    """One SB3 training run in a run folder (:func:`train`)."""
+class SB3Adapter:
+    """An SB3 model in the run lifecycle (:class:`relay_gym.training.lifecycle.TrainerAdapter`):
+    its checkpoints are the models ``checkpoints/step_<N>.zip`` themselves."""
 
-    def __init__(self, settings: RunSettings, run: RunFolder, progress_bar: bool) -> None:
-        self.settings, self.run = settings, run
+    model_suffix = ".zip"
+
+    def __init__(self, settings: RunSettings) -> None:
+        from relay_gym.training.lifecycle import run_device
+
+        self.settings = settings
         self.config = training_config(settings)
         self.spg = self.config.n_agents if settings.view == "slot" else 1
         self.meta = model_meta(settings, self.config)
-        self.progress_bar = progress_bar
+        self.device = run_device(settings)
+        self.model: Any = None
         self.env: Any = None
-        self.monitor: RunMonitor = RunMonitor(run, settings)
-        self.stop = GracefulStop()
-        self.bar: StepBar | None = None
-        self.evaluation: Any = None
-        if settings.eval.n_states > 0:
-            from relay_gym.training.heldout import HeldoutEvaluation
 
-            ev = settings.eval
-            self.evaluation = HeldoutEvaluation(self.config, ev.n_states, ev.seed)
+    def state_files(self, run: RunFolder) -> list[tuple[int, Path]]:
+        return run.checkpoint_files("step", ".zip")
 
-    def game_steps(self, model: Any) -> int:
-        return int(model.num_timesteps // self.spg)
+    def load_state(self, path: Path) -> int:
+        self.model = sb3_class(self.settings.algo).load(str(path), device=self.device)
+        return self.game_steps()
 
-    def save_checkpoint(self, model: Any) -> Path:
-        g = self.game_steps(model)
-        self.monitor.advance(g)
-        path = save_model(model, self.env, self.run.checkpoint_path(g), self.monitor.extra())
-        self.monitor.checkpoint_done(g)
-        return path
+    def build(self, lifecycle: Any) -> None:
+        from stable_baselines3.common.logger import Logger
 
-    def evaluate(self, model: Any, log: Any = None) -> dict[str, float]:
+        s = self.settings
+        self.env = _make_env(s, self.config, s.n_games, seed=s.seed + lifecycle.start)
+        if self.model is None:
+            self.model = _construct(s, self.env, sb3_hyperparams(s), self.device)
+        else:
+            self.model.set_env(self.env)
+        self.model.set_logger(Logger(None, [GameStepOutput(lifecycle, self.spg)]))
+
+    def iteration_steps(self) -> int:
+        """Game steps between two updates: a rollout of ``n_steps`` steps of every game
+        (on-policy), ``train_freq`` steps (off-policy, counted in steps) or one step."""
+        freq = getattr(self.model, "train_freq", None)
+        per_game = getattr(self.model, "n_steps", None) or (
+            freq.frequency if freq is not None and str(freq.unit.value) == "step" else 1)  # fmt: skip
+        return int(per_game) * self.settings.n_games
+
+    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
+        return imitate(self.model, self.env, self.config, self.settings, ws, seed)
+
+    def learn(self, lifecycle: Any) -> None:
+        s = self.settings
+        remaining = s.steps * self.spg - int(self.model.num_timesteps)
+        if remaining > 0:
+            self.model.learn(total_timesteps=remaining, callback=RelayCallback(self, lifecycle),
+                             reset_num_timesteps=lifecycle.start == 0, progress_bar=False)  # fmt: skip
+
+    def game_steps(self) -> int:
+        return int(self.model.num_timesteps // self.spg)
+
+    def save_state(self, run: RunFolder, game_steps: int, extra: dict[str, Any]) -> None:
+        self.export(run.checkpoint_path(game_steps, ".zip"), extra)
+
+    def eval_agents(self) -> tuple[list[int], list[int]]:
+        return [self.config.n_agents], []
+
+    def policy(self, config: RelayConfig) -> Any:
         from relay_gym.evaluation.sb3_models import SB3Policy
 
-        g = self.game_steps(model)
-        policy = SB3Policy(model, dict(self.meta), self.evaluation.config)
-        res = self.evaluation.evaluate(policy)
-        if log is not None:
-            for name in ("success_rate", "V_mean", "V_over_baseline"):
-                log(f"eval/{name}", res[name])
-            for name, value in self.evaluation.actor_scalars(policy).items():
-                log(f"actor/{name}", value)
-        if self.monitor.record_eval(g, res["V_mean"]):
-            save_model(model, self.env, self.run.model_file("best", ".zip"),
-                       {**self.monitor.extra(), "eval": res})  # fmt: skip
-        return res
+        return SB3Policy(self.model, dict(self.meta), config)
 
-    def load_newest(self) -> Any:
-        """The newest checkpoint that loads (``ValueError`` if none does)."""
-        cls = sb3_class(self.settings.algo)
-        candidates = self.run.checkpoint_files("step", ".zip")
-        for steps, path, model in iter_loadable(
-            candidates, lambda p: cls.load(str(p), device="cpu", tensorboard_log=str(self.run.tb)),
-            self.run,
-        ):  # fmt: skip
-            print(f"relay-train: resuming {self.run.path} from {path.name} ({steps} game steps)",
-                  file=sys.stderr)  # fmt: skip
-            return model
-        raise ValueError(
-            f"--resume: no checkpoint in {str(self.run.checkpoints)!r} loads "
-            f"({len(candidates)} tried)"
-        )
+    def export(self, path: Path, extra: dict[str, Any]) -> Path:
+        return save_model(self.model, self.env, path, extra)
 
-    def train(self, resume: bool) -> int:
-        s = self.settings
-        model = self.load_newest() if resume else None
-        start = self.game_steps(model) if model is not None else 0
-        self.monitor = RunMonitor(self.run, s, start=start)
-        self.env = _make_env(s, self.config, s.n_games, seed=s.seed + start)
-        if model is not None:
-            self.run.purge_events_after(int(model.num_timesteps))
-            model.set_env(self.env)
-        else:
-            model = build_model(s, self.env, self.run)
-            warm_start(model, self.env, self.config, s)
-        self.monitor.set_running(start)
-        remaining = s.steps * self.spg - int(model.num_timesteps)
-        self.bar = StepBar(s.steps, start, self.progress_bar)
-        with self.stop:
-            cb = RelayCallback(self)
-            if remaining > 0:
-                model.learn(total_timesteps=remaining, callback=cb,
-                            reset_num_timesteps=not resume, tb_log_name=s.algo,
-                            progress_bar=False)  # fmt: skip
-                log = model.logger.record
-            else:
-                log = None
-            self.bar.close()
-            g = self.game_steps(model)
-            if g > start or not self.run.checkpoint_path(g).exists():
-                self.save_checkpoint(model)
-            if self.stop.requested:
-                return self.monitor.interrupted(g)
-            if self.evaluation is not None:
-                self.evaluate(model, log)  # the final model's numbers (and best if best)
-                if log is not None:
-                    model.logger.dump(model.num_timesteps)
-            final = save_model(model, self.env, self.run.model_file("final", ".zip"),
-                               self.monitor.extra())  # fmt: skip
-            return self.monitor.finished(g, f"finished {g} game steps; final model {final}")
+    def status_extra(self) -> dict[str, Any]:
+        return {}
 
 
 def train(settings: RunSettings, run: RunFolder, options: Any) -> int:
-    """relay-train's trainer for ppo, a2c, sac, td3: train (or resume, with
-    ``options.resume``) the run of ``settings`` in the locked ``run``; the exit status."""
-    return SB3Run(settings, run, options.progress_bar).train(options.resume)
+    """relay-train's trainer for ppo, a2c, sac, td3: the run lifecycle
+    (:mod:`relay_gym.training.lifecycle`) over an :class:`SB3Adapter`; the exit status."""
+    from relay_gym.training.lifecycle import run_lifecycle
+
+    return run_lifecycle(SB3Adapter(settings), settings, run, options)

@@ -27,7 +27,7 @@ def _argv(out, steps: int, *settings: str) -> list[str]:  # noqa: ANN001 - a Pat
             "--seed", "0", "--out", str(out), "--set", "n_games=4", *HP, *settings]  # fmt: skip
 
 
-def _eval_steps(run, tag: str = "eval/score") -> list[int]:  # noqa: ANN001 - a Path
+def _eval_steps(run, tag: str = "eval/V_over_baseline") -> list[int]:  # noqa: ANN001 - a Path
     from relay_gym.evaluation.learning_curves import read_curves
 
     return [int(s) for s in read_curves(run, (tag,))[tag].steps]
@@ -46,9 +46,10 @@ def test_evaluations_and_checkpoints_follow_relay_trains_cadences(tmp_path, rela
     # iterations end at 16, 32, ..., 160. Evaluation due at >= 56: 64 (next due at 112),
     # 112 (next at 168), and the last step 160; none at the stage ends 48, 96, 144
     assert _eval_steps(out) == [64, 112, 160]
-    # every evaluation plays each trained K (tb/K_1 and tb/K_2 hold one eval/V_mean each,
-    # tb/all the mean over K: three runs of the same steps)
-    assert _eval_steps(out, "eval/V_mean") == [64, 64, 64, 112, 112, 112, 160, 160, 160]
+    # every evaluation plays each trained K (K_1/eval/V_mean, K_2/eval/V_mean; eval/V_mean is
+    # the mean over K)
+    for tag in ("K_1/eval/V_mean", "K_2/eval/V_mean", "eval/V_mean"):
+        assert _eval_steps(out, tag) == [64, 112, 160]
     # checkpoint due at >= 64: 64 (next at 128), 128 (next at 192), and the last step 160
     assert _checkpoint_steps(out) == ([64, 128, 160], [64, 128, 160])
     status = json.loads((out / "status.json").read_text())
@@ -58,8 +59,7 @@ def test_evaluations_and_checkpoints_follow_relay_trains_cadences(tmp_path, rela
     # best model re-played on exactly those states gives best_eval_V (its mean V over K = 1, 2)
     replayed = replayed_set_v(out / "best_model.set.pt", (1, 2), 3, 5)
     assert status["best_eval_V"] == pytest.approx(replayed, abs=1e-9)
-    saved = (out / "set_config.yaml").read_text()
-    assert "eval_states: 3" in saved and "heldout_seed: 5" in saved
+    assert not (out / "set_config.yaml").exists()  # relay-train's config.yaml is the record
 
 
 def test_no_evaluation_when_eval_n_states_is_0(tmp_path, relay_train):

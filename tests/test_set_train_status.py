@@ -26,7 +26,8 @@ HP = ["hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=32", "hyperpara
       "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
       "hyperparams.embed=8", "eval.n_states=4", "eval.every=32", "checkpoint_every=32",
       "warm_start=null"]  # fmt: skip
-STATUS_KEYS = {"state", "game_steps", "best_eval_V", "best_eval_score", "stage", "frames_per_k"}
+STATUS_KEYS = {"state", "game_steps", "best_eval_V", "best_eval_score", "stage", "frames_per_k",
+               "elapsed_s", "warm_start"}
 
 
 def _argv(out) -> list[str]:  # noqa: ANN001 - a Path
@@ -38,16 +39,16 @@ def _sigint_during_iteration(monkeypatch, n: int) -> None:  # noqa: ANN001 - pyt
     """SIGINT to this process during the ``n``-th training iteration (1-based)."""
     from relay_gym.training import set_train
 
-    original = set_train.SetTrainer._iteration
+    original = set_train.ppo_iteration
     calls = {"n": 0}
 
-    def iteration(self, st, log):  # noqa: ANN001, ANN202
+    def iteration(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
         calls["n"] += 1
         if calls["n"] == n:
             os.kill(os.getpid(), signal.SIGINT)
-        return original(self, st, log)
+        return original(*args, **kwargs)
 
-    monkeypatch.setattr(set_train.SetTrainer, "_iteration", iteration)
+    monkeypatch.setattr(set_train, "ppo_iteration", iteration)
 
 
 def test_set_mappo_status_sigint_resume_and_eval(tmp_path, relay_train, monkeypatch, capsys):

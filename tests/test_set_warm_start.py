@@ -28,11 +28,15 @@ from relay_gym.evaluation.set_models import (  # noqa: E402
     save_set_model,
 )
 from relay_gym.training.cli import parse_agents  # noqa: E402
-from relay_gym.training.set_warm_start import (  # noqa: E402
-    pretrain_set_actor_critic,
-    set_demonstrations,
-)
+from relay_gym.training.warm_start import demonstrations  # noqa: E402
 from tests.helpers import scattered_engine  # noqa: E402
+
+
+def set_demonstrations(cfg, n_states, seed, expert, action_type, scale):  # noqa: ANN001, ANN201
+    """The set trainer's demonstrations of one K (own, entities by name)."""
+    return demonstrations(cfg, n_states, seed, expert,
+                          lambda e, a: dict(zip(("own", "ents"), observe(e, a), strict=True)),
+                          action_type, scale=scale)  # fmt: skip
 
 
 def _fixed_head_actor(bias: list[float], directional: bool = False) -> SetActor:
@@ -103,8 +107,8 @@ def test_set_demonstrations_are_the_experts_episodes(action_type: str) -> None:
                      sample_initial_states(cfg, 5, np.random.default_rng(7)))  # fmt: skip
     # one row per game and step until the game ends
     assert len(demos) == int(played["T_del"].sum())
-    assert demos.own.shape == (len(demos), 2, set_own_size(cfg))
-    assert demos.entities.shape == (len(demos), 2, 1, set_entity_size(cfg))
+    assert demos.inputs["own"].shape == (len(demos), 2, set_own_size(cfg))
+    assert demos.inputs["ents"].shape == (len(demos), 2, 1, set_entity_size(cfg))
     # the first 5 rows are step 0 of every game: the return of the whole episode is V (SPEC.md),
     # here divided by the scale
     np.testing.assert_allclose(demos.returns[:5].numpy() * 2.0, played["V"], rtol=1e-5,
@@ -116,27 +120,35 @@ def test_set_demonstrations_are_the_experts_episodes(action_type: str) -> None:
 
 
 def test_pretraining_fits_the_actor_and_critic_to_every_k() -> None:
-    torch.manual_seed(0)
-    arch = SetArch(jammer=False, directional=False, hidden=16, embed=16,
-                   action_type="continuous")  # fmt: skip
-    actor, critic = SetActor(arch), SetCritic(arch)
-    demos = {K: set_demonstrations(RelayConfig(n_agents=K, horizon_factor=1.0), 12, K,
-                                   "baseline", "continuous", scale=1.0)
+    from relay_gym.training.set_train import SetAdapter
+    from relay_gym.training.settings import RunSettings, WarmStartSettings
+
+    settings = RunSettings.from_dict({
+        "algo": "set-mappo", "agents": 3, "action_type": "continuous", "seed": 0,
+        "hyperparams": {"stage_agents": [1, 3], "hidden": 16, "embed": 16}})  # fmt: skip
+    adapter = SetAdapter(settings)
+    actor, critic = adapter.actor, adapter.critic
+    # the adapter's demonstrations: the warm start's seed, every stage K, scaled returns
+    from relay_gym.training.set_ppo import reward_scale
+
+    demos = {K: set_demonstrations(cfg := RelayConfig(n_agents=K, horizon_factor=1.0), 12, 5,
+                                   "baseline", "continuous", scale=reward_scale(cfg))
              for K in (1, 3)}  # fmt: skip
 
     def errors() -> tuple[float, float]:
         with torch.no_grad():
-            a = np.mean([float(((actor(d.own, d.entities) - d.actions) ** 2).mean())
-                         for d in demos.values()])  # fmt: skip
-            v = np.mean([float(((critic(d.own, d.entities) - d.returns) ** 2).mean())
-                         for d in demos.values()])  # fmt: skip
+            a = np.mean([float(((actor(d.inputs["own"], d.inputs["ents"]) - d.actions) ** 2)
+                               .mean()) for d in demos.values()])  # fmt: skip
+            v = np.mean([float(((critic(d.inputs["own"], d.inputs["ents"]) - d.returns) ** 2)
+                               .mean()) for d in demos.values()])  # fmt: skip
         return float(a), float(v)
 
     before = errors()
-    history = pretrain_set_actor_critic(actor, critic, demos, epochs=30, batch_size=64,
-                                        learning_rate=3e-3, log_std=-1.5, seed=0)  # fmt: skip
+    ws = WarmStartSettings(n_states=12, epochs=30, batch_size=64, learning_rate=3e-3,
+                           log_std=-1.5)  # fmt: skip
+    history = adapter.warm_start(ws, seed=5)
     after = errors()
-    assert len(history) == 30
+    assert len(history) == 30 and set(history[0]) == {"actor", "critic"}
     assert after[0] < 0.5 * before[0] and after[1] < 0.5 * before[1]
     np.testing.assert_allclose(actor.log_std.detach().numpy(), [-1.5, -1.5])
 
@@ -176,27 +188,20 @@ def test_relay_train_agents_list_trains_one_warm_started_policy(tmp_path, relay_
 
 
 def test_the_best_model_reaches_the_success_floor_first(tmp_path) -> None:
-    from relay_gym.training.set_train import SetTrainer, SetTrainSettings
+    from relay_gym.training.monitor import RunMonitor
+    from relay_gym.training.run import RunFolder
+    from relay_gym.training.settings import RunSettings
 
-    s = SetTrainSettings(agents=[1], steps=10, n_games=2, n_steps=2, minibatches=1, hidden=8,
-                         embed=8, eval_states=0, best_min_success=0.98)  # fmt: skip
-    trainer = SetTrainer(s, tmp_path / "r")
-    trainer.prepare(False, "test")
-    saved = []
-    trainer._save_model = lambda stem: saved.append(trainer.game_steps)  # noqa: SLF001
+    monitor = RunMonitor(RunFolder(tmp_path), RunSettings(algo="set-mappo", steps=10))
     # (score, mean V, lowest success over the trained K) of five evaluations, by hand:
     # 0: none reached 98 % yet -> best by score; 1: the first at 98 % beats it though lower;
     # 2: higher score but 96 % -> not best; 3: at 99 % and above 1.02 -> best; 4: lower -> not
-    for g, (score, v, success) in enumerate(
+    best = [g for g, (score, v, success) in enumerate(
         [(1.04, 1.0, 0.97), (1.02, 1.0, 0.98), (1.03, 1.0, 0.96), (1.025, 1.0, 0.99),
          (1.021, 1.0, 0.99)]
-    ):  # fmt: skip
-        trainer.game_steps = g
-        trainer._record(trainer.monitor, score, v, success)  # noqa: SLF001
-    assert saved == [0, 1, 3]
-    assert trainer.monitor.best_score == pytest.approx(1.025)
-    with pytest.raises(ValueError, match="best_min_success"):
-        SetTrainSettings(best_min_success=1.5).check()
+    ) if monitor.record_eval(g, v, score=score, tier=int(success >= 0.98))]  # fmt: skip
+    assert best == [0, 1, 3]
+    assert monitor.best_score == pytest.approx(1.025)
 
 
 def test_resume_keeps_the_agents_list(tmp_path, relay_train) -> None:

@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from relay_gym.baseline import BaselinePolicy
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.initial_states import sample_initial_states
 from relay_gym.core.observation_spec import ObservationSpec
 from relay_gym.core.rollout import rollout
-from relay_gym.training.imitation import (
-    baseline_demonstrations,
-    discrete_actions,
-    pretrain_actor_critic,
-)
+from relay_gym.training.warm_start import demonstrations, discrete_actions
+
+
+def baseline_demonstrations(cfg, spec, n_states, seed, expert="baseline"):  # noqa: ANN001, ANN201
+    """The slot view's demonstrations (what relay-train's SB3 warm start fits): one row per
+    (drone, step)."""
+    return demonstrations(cfg, n_states, seed, expert, lambda e, a: {"obs": spec.observe(e, a)},
+                          spec.action_type, per_drone=True)  # fmt: skip
 
 
 def test_discrete_actions_by_hand() -> None:
@@ -37,16 +41,16 @@ def test_demonstrations_are_the_baseline_episodes(action_type: str) -> None:
     played = rollout(BaselinePolicy(cfg), cfg, states)
     # one row per drone and step of every game until its end: K * sum of the episode lengths
     assert len(demos) == 2 * int(played["T_del"].sum())
-    assert demos.obs.shape == (len(demos), spec.size(cfg))
+    assert demos.inputs["obs"].shape == (len(demos), spec.size(cfg))
     # the first rows (step 0, both drones of each game) carry the return of the whole episode,
     # which SPEC.md makes equal to V
-    first = demos.returns[: 2 * 6].reshape(6, 2)
+    first = demos.returns[: 2 * 6].reshape(6, 2).numpy()
     np.testing.assert_allclose(first[:, 0], played["V"], rtol=1e-5, atol=1e-6)
     np.testing.assert_array_equal(first[:, 0], first[:, 1])
     if action_type == "continuous":
-        assert demos.actions.shape == (len(demos), 2) and np.abs(demos.actions).max() <= 1.0
+        assert demos.actions.shape == (len(demos), 2) and demos.actions.abs().max() <= 1.0
     else:
-        assert demos.actions.dtype == np.int64 and set(demos.actions.tolist()) <= set(range(9))
+        assert demos.actions.dtype == torch.int64 and set(demos.actions.tolist()) <= set(range(9))
 
 
 def test_pretraining_moves_the_policy_to_the_demonstrations() -> None:
@@ -59,13 +63,20 @@ def test_pretraining_moves_the_policy_to_the_demonstrations() -> None:
     venv = slot_vec_env(4, config=cfg, action_type="discrete", seed=0)
     model = PPO("MlpPolicy", venv, n_steps=8, batch_size=32, device="cpu", seed=0,
                 policy_kwargs={"net_arch": [32]})  # fmt: skip
+    from relay_gym.training.sb3_train import imitate
+    from relay_gym.training.settings import RunSettings, WarmStartSettings
+
     demos = baseline_demonstrations(cfg, venv.observation_spec, 30, seed=1)
-    before = (model.predict(demos.obs, deterministic=True)[0] == demos.actions).mean()
-    losses = pretrain_actor_critic(model.policy, demos, epochs=150, batch_size=256)
-    after = (model.predict(demos.obs, deterministic=True)[0] == demos.actions).mean()
+    obs, expert = demos.inputs["obs"].numpy(), demos.actions.numpy()
+    before = (model.predict(obs, deterministic=True)[0] == expert).mean()
+    settings = RunSettings(algo="ppo", agents=1, action_type="discrete")
+    ws = WarmStartSettings(n_states=30, epochs=150, batch_size=256)
+    rows, history = imitate(model, venv, cfg, settings, ws, seed=1)  # the same 30 states
+    after = (model.predict(obs, deterministic=True)[0] == expert).mean()
     # 9 actions: an untrained policy agrees about 1/9 of the time; imitation makes it most
+    assert rows == len(demos) and len(history) == 150
     assert after > 0.7 > before
-    assert losses["actor"] < np.log(9)
+    assert history[-1]["actor"] < np.log(9)
 
 
 def test_planner_demonstrations_carry_the_planner_episodes() -> None:
@@ -78,6 +89,6 @@ def test_planner_demonstrations_carry_the_planner_episodes() -> None:
     played = rollout(PlannerPolicy(cfg), cfg, states)
     assert len(demos) == 2 * int(played["T_del"].sum())
     # step 0's return is the episode's V (SPEC.md), here the planner's
-    np.testing.assert_allclose(demos.returns[:8:2], played["V"], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(demos.returns[:8:2].numpy(), played["V"], rtol=1e-5, atol=1e-6)
     with pytest.raises(ValueError, match="expert"):
         baseline_demonstrations(cfg, spec, 4, seed=9, expert="oracle")

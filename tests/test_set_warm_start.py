@@ -146,7 +146,8 @@ def test_pretraining_fits_the_actor_and_critic_to_every_k() -> None:
     before = errors()
     ws = WarmStartSettings(n_states=12, epochs=30, batch_size=64, learning_rate=3e-3,
                            log_std=-1.5)  # fmt: skip
-    history = adapter.warm_start(ws, seed=5)
+    rows, history = adapter.warm_start(ws, seed=5)
+    assert rows == sum(len(d) for d in demos.values())
     after = errors()
     assert len(history) == 30 and set(history[0]) == {"actor", "critic"}
     assert after[0] < 0.5 * before[0] and after[1] < 0.5 * before[1]

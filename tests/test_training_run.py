@@ -90,10 +90,10 @@ def test_a_run_failing_before_its_first_checkpoint_leaves_a_usable_folder(
 ) -> None:
     from relay_gym.training import sb3_train
 
-    def boom(self, resume):  # noqa: ANN001, ANN202
+    def boom(self, lifecycle):  # noqa: ANN001, ANN202
         raise RuntimeError("the disk is full")
 
-    monkeypatch.setattr(sb3_train.SB3Run, "train", boom)
+    monkeypatch.setattr(sb3_train.SB3Adapter, "learn", boom)
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 1
     err = capsys.readouterr().err
@@ -124,13 +124,13 @@ def test_a_second_signal_stops_at_once_with_a_sane_status(
 ) -> None:
     from relay_gym.training import sb3_train
 
-    def stopped(self, resume):  # noqa: ANN001, ANN202
+    def stopped(self, lifecycle):  # noqa: ANN001, ANN202
         # a checkpoint at 200 game steps was written, then a second signal came
-        self.run.checkpoint_path(200).write_bytes(b"model")
-        self.run.set_status("running", 256, best_eval_V=0.5)
+        lifecycle.run.checkpoint_path(200).write_bytes(b"model")
+        lifecycle.run.set_status("running", 256, best_eval_V=0.5)
         raise StopNow(signal.SIGINT)
 
-    monkeypatch.setattr(sb3_train.SB3Run, "train", stopped)
+    monkeypatch.setattr(sb3_train.SB3Adapter, "learn", stopped)
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 130
     err = capsys.readouterr().err
@@ -189,7 +189,9 @@ def test_resume_skips_a_broken_checkpoint_and_says_so(tmp_path, relay_train, sb3
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 0
     ckpts = sorted((out / "checkpoints").glob("step_*.zip"))
-    assert [p.name for p in ckpts][:2] == ["step_000000000200.zip", "step_000000000400.zip"]
+    # rollouts of 16 steps x 4 games = 64 game steps: the checkpoints due at 200 and 400 are
+    # written at the rollout ends 256 and 448 (the last step)
+    assert [p.name for p in ckpts] == ["step_000000000256.zip", "step_000000000448.zip"]
     newest = ckpts[-1]
     newest.write_bytes(newest.read_bytes()[:4096])  # what a full disk left (issue 22)
     for name in ("final_model.zip", "final_model.meta.json"):

@@ -58,8 +58,13 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
                      "--steps", "400", "--seed", "1", "--out", str(run), "--no-progress",
                      "--set", *TINY, *extra])  # fmt: skip
     assert rc == 0
+    # game steps per iteration: a rollout of n_steps steps of the 4 games (PPO 16, A2C 8), or
+    # one step of them (SAC, TD3); --steps 400 and the checkpoint due at 200 round up to it
+    n_steps = next((int(e.split("=")[1]) for e in extra if e.startswith("hyperparams.n_steps")),
+                   1)  # fmt: skip
+    per = 4 * n_steps
     status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "finished" and status["game_steps"] >= 400
+    assert status["state"] == "finished" and status["game_steps"] == -(-400 // per) * per
     meta = json.loads((run / "final_model.meta.json").read_text())
     assert meta["view"] == view and meta["n_agents"] == K
     assert meta["with_global_state"] == (critic == "global")
@@ -67,7 +72,8 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
     # warm start's); the discrete cases ask for them
     assert meta["action_type"] == ("discrete" if "action_type=discrete" in extra else "continuous")
     assert (run / "best_model.zip").exists()
-    assert sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == "step_000000000200.zip"
+    first = -(-200 // per) * per
+    assert sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == f"step_{first:012d}.zip"
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     assert cfg["settings"]["algo"] == algo and cfg["settings"]["steps"] == 400
     assert "stable-baselines3" in cfg["versions"] and cfg["command"][0] == "relay-train"
@@ -123,18 +129,23 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
     assert [st for st, _ in s["actor/p_stay_mean"]] == [st for st, _ in s["eval/V_mean"]]
     assert all(0.0 <= v <= 1.0 for _, v in s["actor/p_stay_mean"])
     assert all(0.0 <= v <= np.log(9) + 1e-6 for _, v in s["actor/entropy"])
-    # slot view, K = 2: SB3's step is 2 x game steps; the bonus is on below 300 game steps
+    # TensorBoard's step is game steps, in the slot view too: one iteration is 16 steps of the
+    # 4 games = 64 game steps, and each iteration's end logs the aids its rollout was collected
+    # with (at its start, 64 game steps earlier): the bonus is on below 300 game steps
+    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 640, 64))
     for step, value in s["train/shaping_on"]:
-        assert value == float(step / 2 < 300)
+        assert value == float(step - 64 < 300)
     for step, value in s["train/curriculum_progress"]:
-        assert value == pytest.approx(min(step / 2 / 300, 1.0))
-    # the learning-curve figure reads the same logs (game steps = SB3 steps / K)
+        assert value == pytest.approx(min((step - 64) / 300, 1.0))
+    assert [step for step, _ in s["eval/V_mean"]] == [256, 448, 640]  # due at 200, 400; the end
+    # the learning-curve figure reads the same logs (config.yaml: 1 TensorBoard step per game
+    # step)
     from relay_gym.evaluation.plot_cli import plot_main
     from relay_gym.training.curves import read_curves
 
     curves = read_curves(run)
-    assert curves["eval/success_rate"].steps.tolist() == [st / 2 for st, _ in
-                                                         s["eval/success_rate"]]  # fmt: skip
+    assert yaml.safe_load((run / "config.yaml").read_text())["tb_steps_per_game_step"] == 1
+    assert curves["eval/success_rate"].steps.tolist() == [256, 448, 640]
     assert plot_main(["learning-curve", str(run), "--out", str(tmp_path / "lc")]) == 0
     assert (tmp_path / "lc.png").stat().st_size > 0 and (tmp_path / "lc.pdf").exists()
 
@@ -156,19 +167,20 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
     status = json.loads((run / "status.json").read_text())
     assert status["state"] == "interrupted" and 0 < status["game_steps"] < 2000
     stopped = status["game_steps"]
+    assert stopped % 64 == 0  # the stop's checkpoint is at the end of a rollout (16 x 4 games)
     # a started run is not restarted without --resume
     with pytest.raises(SystemExit):
         train_main(cmd[3:])
     assert train_main([*cmd[3:], "--resume"]) == 0
     status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "finished" and status["game_steps"] >= 2000
+    # exactly the game steps of an uninterrupted run: 2,000 rounded up to whole rollouts of 64
+    assert status["state"] == "finished" and status["game_steps"] == 2048
     s = _scalars(run)
-    assert len(list((run / "tb").iterdir())) == 1  # one TensorBoard run, continued
-    counted = [v for _, v in s["train/game_steps"]]  # game steps, before and after the stop
-    assert counted == sorted(counted) and counted[-1] >= 2000
-    assert min(v for v in counted if v > stopped) <= stopped + 64  # one rollout: 16 x 4 games
+    assert all(p.is_file() for p in (run / "tb").iterdir())  # one TensorBoard run, continued
+    # every rollout's end is logged once, in game steps, before and after the stop
+    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 2048, 64))
     for step, value in s["train/shaping_on"]:  # on below 1000 game steps, in both parts
-        assert value == float(step / 2 < 1000)
+        assert value == float(step - 64 < 1000)
     # a finished run is not overwritten
     with pytest.raises(SystemExit):
         train_main(cmd[3:])
@@ -269,7 +281,7 @@ def test_noise_keys_give_td3_zero_mean_noise_of_that_std_per_action_component():
             )
             s = resolve_settings(args)
             env = _make_env(s, training_config(s), n_games=1, seed=0)
-            noise = _construct(s, env, sb3_hyperparams(s), tensorboard_log=None).action_noise
+            noise = _construct(s, env, sb3_hyperparams(s)).action_noise
             assert isinstance(noise, cls)
             assert np.array_equal(noise._mu, np.zeros(dim))
             assert np.array_equal(noise._sigma, np.full(dim, 0.3))
@@ -341,24 +353,25 @@ def test_resume_at_the_last_step_writes_the_final_model(tmp_path):
 
 
 def test_resume_continues_to_the_saved_length_and_purges_later_events(tmp_path):
-    # a run killed after its checkpoint at 200 game steps had logged up to 448: the resume
-    # drops those later events, so the curves do not overlap, and stops at the saved 400 steps
+    # rollouts of 16 steps x 4 games = 64 game steps; a run killed after its checkpoint at 256
+    # game steps (the first rollout end after 200) had logged up to 448: the resume drops those
+    # later events, so the curves do not overlap, and trains exactly the 448 game steps that
+    # --steps 400 gives an uninterrupted run
     run = tmp_path / "run"
     assert train_main(_tiny(run)) == 0
-    first = _scalars(run)["train/game_steps"]
-    assert max(v for _, v in first) >= 400
+    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == [64, 128, 192, 256, 320, 384]
     for p in (run / "checkpoints").iterdir():
-        if not p.name.startswith("step_000000000200"):
+        if not p.name.startswith("step_000000000256"):
             p.unlink()
     for name in ("final_model.zip", "final_model.meta.json"):
         (run / name).unlink()
     (run / "status.json").write_text(json.dumps({"state": "running", "game_steps": 448}))
     assert train_main(["--algo", "ppo", "--out", str(run), "--resume", "--no-progress"]) == 0
     status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "finished" and 400 <= status["game_steps"] < 600
-    counted = [v for _, v in _scalars(run)["train/game_steps"]]
-    assert counted == sorted(set(counted))  # each game step count logged once, in order
-    assert all(step <= 2 * status["game_steps"] for step, _ in _scalars(run)["eval/V_mean"])
+    assert status["state"] == "finished" and status["game_steps"] == 448
+    # each rollout end logged once, in order: the purged 320 and 384 logged again by the resume
+    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == [64, 128, 192, 256, 320, 384]
+    assert [s for s, _ in _scalars(run)["eval/V_mean"]] == [256, 448]
 
 
 def test_horizon_factor_is_honoured(tmp_path):

@@ -14,7 +14,7 @@ from relay_gym.core.config import RelayConfig  # noqa: E402
 from relay_gym.core.initial_states import sample_initial_states  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.training.cli import main as train_main  # noqa: E402
-from relay_gym.training.imitation import WARM_START_SEED_OFFSET  # noqa: E402
+from relay_gym.training.warm_start import WARM_START_SEED_OFFSET  # noqa: E402
 
 
 def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys) -> None:
@@ -36,7 +36,7 @@ def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys)
     rng = np.random.default_rng(3 + WARM_START_SEED_OFFSET)
     played = rollout(BaselinePolicy(cfg), cfg, sample_initial_states(cfg, 5, rng))
     rows = 2 * int(played["T_del"].sum())
-    assert f"warm start on {rows} baseline (drone, step) rows" in capsys.readouterr().err
+    assert f"warm start on {rows:,} baseline rows (5 states, 2 epochs)" in capsys.readouterr().err
 
 
 def test_warm_start_is_refused_where_it_does_not_apply(tmp_path, capsys) -> None:

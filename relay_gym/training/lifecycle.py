@@ -74,8 +74,9 @@ class TrainerAdapter(Protocol):
     def iteration_steps(self) -> int:
         """Game steps of one training iteration (what ``--steps`` is rounded up to)."""
 
-    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
-        """Imitate ``ws.expert`` (demonstration states of ``seed``); every epoch's losses."""
+    def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
+        """Imitate ``ws.expert`` (demonstration states of ``seed``): (rows of demonstrations,
+        every epoch's losses)."""
 
     def learn(self, lifecycle: Lifecycle) -> None:
         """Train to ``settings.steps`` game steps, calling ``after_iteration`` after each
@@ -271,13 +272,13 @@ class Lifecycle:
     def _warm_start(self) -> None:
         ws = self.settings.warm_start
         t0 = time.perf_counter()
-        history = self.adapter.warm_start(ws, warm_start_seed(self.settings.seed))
+        rows, history = self.adapter.warm_start(ws, warm_start_seed(self.settings.seed))
         for epoch, losses in enumerate(history):
             for name, value in losses.items():
                 self.writer.add_scalar(f"warm_start/{name}_loss", value, epoch)
         last = ", ".join(f"{k} loss {v:.4f}" for k, v in (history[-1] if history else {}).items())
-        print(f"relay-train: warm start from the {ws.expert} on {ws.n_states:,} states, "
-              f"{ws.epochs} epochs in {time.perf_counter() - t0:.0f} s; {last}",
+        print(f"relay-train: warm start on {rows:,} {ws.expert} rows ({ws.n_states:,} "
+              f"states, {ws.epochs} epochs) in {time.perf_counter() - t0:.0f} s; {last}",
               file=sys.stderr)  # fmt: skip
         self.warm_record = {"expert": ws.expert, "n_states": ws.n_states, "epochs": ws.epochs,
                             "step_0": None}  # fmt: skip

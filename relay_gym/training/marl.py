@@ -526,7 +526,7 @@ class BenchMARLAdapter:
     def iteration_steps(self) -> int:
         return int(self.experiment.config.collected_frames_per_batch(self.experiment.on_policy))
 
-    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
+    def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
         """MAPPO and IPPO: fit the actor and critic to the expert's (game, step) rows in place,
         so BenchMARL's collector and optimisers see the imitated weights."""
         from relay_gym.core.observations import agent_observations, global_state
@@ -542,8 +542,8 @@ class BenchMARLAdapter:
         params = [p for p in (*loss_module.actor_network.parameters(),
                               *loss_module.critic_network.parameters()) if p.requires_grad]  # fmt: skip
         loss = _imitation_loss(loss_module, GROUP, ws.log_std)
-        return fit([demos.to(self.device)], loss, params, ws.epochs, ws.batch_size,
-                   ws.learning_rate, self.settings.seed)  # fmt: skip
+        return len(demos), fit([demos.to(self.device)], loss, params, ws.epochs, ws.batch_size,
+                               ws.learning_rate, self.settings.seed)  # fmt: skip
 
     def learn(self, lifecycle: Any) -> None:
         try:

@@ -323,11 +323,11 @@ def _off_policy_loss(model: Any) -> Any:
 
 
 def imitate(model: Any, env: Any, config: RelayConfig, settings: RunSettings, ws: Any,
-            seed: int) -> list[dict[str, float]]:  # fmt: skip
+            seed: int) -> tuple[int, list[dict[str, float]]]:  # fmt: skip
     """Fit a new slot-view model to the expert's (drone, step) rows
     (:mod:`relay_gym.training.warm_start`): PPO and A2C by the actions' likelihood and the
     critic, then the Gaussian's log std set to ``ws.log_std``; SAC and TD3 by actor regression
-    and Q heads, then the targets copied."""
+    and Q heads, then the targets copied. Returns (rows, every epoch's losses)."""
     from relay_gym.training.warm_start import demonstrations, fit
 
     if settings.view != "slot":
@@ -355,7 +355,7 @@ def imitate(model: Any, env: Any, config: RelayConfig, settings: RunSettings, ws
         if hasattr(model, "actor_target"):
             model.actor_target.load_state_dict(model.actor.state_dict())
     policy.set_training_mode(False)
-    return history
+    return len(demos), history
 
 
 # ---------------------------------------------------------------------------- the adapter
@@ -460,7 +460,7 @@ class SB3Adapter:
             freq.frequency if freq is not None and str(freq.unit.value) == "step" else 1)  # fmt: skip
         return int(per_game) * self.settings.n_games
 
-    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
+    def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
         return imitate(self.model, self.env, self.config, self.settings, ws, seed)
 
     def learn(self, lifecycle: Any) -> None:

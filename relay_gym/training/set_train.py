@@ -200,7 +200,7 @@ class SetAdapter:
         return {"stage": int(self.stage), "frames_per_k": frames}
 
     # ------------------------------------------------------------------ warm start
-    def warm_start(self, ws: Any, seed: int) -> list[dict[str, float]]:
+    def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
         """Fit the actor and critic to the expert's (game, step) rows of every stage K."""
         from relay_gym.training.warm_start import demonstrations, fit
 
@@ -228,7 +228,7 @@ class SetAdapter:
         if actor.continuous:
             with torch.no_grad():
                 actor.log_std.fill_(ws.log_std)
-        return history
+        return sum(len(d) for d in groups), history
 
     # ------------------------------------------------------------------ training
     def learn(self, lifecycle: Any) -> None:

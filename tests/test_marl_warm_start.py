@@ -23,11 +23,11 @@ from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.envs.torchrl_env import GROUP  # noqa: E402
 from relay_gym.training import cli as train_cli  # noqa: E402
 from relay_gym.training import marl  # noqa: E402
-from relay_gym.training.imitation import WARM_START_SEED_OFFSET  # noqa: E402
-from relay_gym.training.marl_warm_start import (  # noqa: E402
-    MarlDemonstrations,
-    marl_demonstrations,
-    pretrain_benchmarl_ppo,
+from relay_gym.training.warm_start import (  # noqa: E402
+    WARM_START_SEED_OFFSET,
+    Demonstrations,
+    demonstrations,
+    fit,
 )
 from relay_gym.training.settings import RunSettings  # noqa: E402
 
@@ -37,14 +37,15 @@ from .conftest import read_scalars  # noqa: E402
 
 def test_demonstrations_are_the_experts_episodes_with_their_returns() -> None:
     cfg = RelayConfig(n_agents=2, horizon_factor=1.0)
-    demos = marl_demonstrations(cfg, "local", 6, 11, "baseline")
+    demos = demonstrations(cfg, 6, 11, "baseline", marl.demonstration_inputs("local"),
+                           "continuous")  # fmt: skip
     states = sample_initial_states(cfg, 6, np.random.default_rng(11))
     played = rollout(BaselinePolicy(cfg), cfg, states)
     # one row per (game, step) of the 6 episodes; the observation and state widths of SPEC.md's
     # local view and global state at K = 2
     assert len(demos) == int(played["T_del"].sum())
-    assert demos.obs.shape == (len(demos), 2, observation_size(cfg, "local"))
-    assert demos.state.shape == (len(demos), global_state_size(cfg))
+    assert demos.inputs["obs"].shape == (len(demos), 2, observation_size(cfg, "local"))
+    assert demos.inputs["state"].shape == (len(demos), global_state_size(cfg))
     assert demos.actions.shape == (len(demos), 2, 2)
     assert float(demos.actions.abs().max()) <= 1.0
     # the first 6 rows are the games' first steps, whose return to go is the discounted return
@@ -75,10 +76,15 @@ def test_the_fit_reaches_given_actions_scale_and_values(tmp_path, algo) -> None:
     obs = torch.rand(n, 2, observation_size(cfg, "local"), generator=gen)
     state = torch.rand(n, global_state_size(cfg), generator=gen)
     target = torch.tensor([0.6, -0.3])
-    demos = MarlDemonstrations(obs, state, target.expand(n, 2, 2).clone(), torch.full((n,), 1.25))
-    history = pretrain_benchmarl_ppo(exp.losses[GROUP], GROUP, demos, epochs=150, batch_size=128,
-                                     learning_rate=3e-3, log_std=-1.0, seed=0)  # fmt: skip
+    demos = Demonstrations({"obs": obs, "state": state}, target.expand(n, 2, 2).clone(),
+                           torch.full((n,), 1.25))  # fmt: skip
+    module = exp.losses[GROUP]
+    params = [p for p in (*module.actor_network.parameters(),
+                          *module.critic_network.parameters()) if p.requires_grad]  # fmt: skip
+    history = fit([demos], marl.imitation_loss(module, GROUP, -1.0), params, epochs=150,
+                  batch_size=128, learning_rate=3e-3, seed=0)  # fmt: skip
     assert len(history) == 150 and history[-1]["actor"] < history[0]["actor"]
+    assert set(history[0]) == {"actor", "scale", "critic"}
     # the policy BenchMARL collects with (the loss's own actor, same weights) now acts as the
     # targets say: deterministic action (0.6, -0.3), TanhNormal scale exp(-1), value 1.25
     td = _whole(demos)
@@ -91,13 +97,13 @@ def test_the_fit_reaches_given_actions_scale_and_values(tmp_path, algo) -> None:
     np.testing.assert_allclose(value.numpy(), 1.25, atol=0.05)
 
 
-def _whole(demos: MarlDemonstrations):
+def _whole(demos: Demonstrations):
     """Every row of ``demos`` as the TensorDict the BenchMARL modules read."""
     from tensordict import TensorDict
 
-    n, K = demos.obs.shape[:2]
-    agents = TensorDict({"observation": demos.obs}, batch_size=(n, K))
-    return TensorDict({GROUP: agents, "state": demos.state}, batch_size=(n,))
+    obs = demos.inputs["obs"]
+    agents = TensorDict({"observation": obs}, batch_size=obs.shape[:2])
+    return TensorDict({GROUP: agents, "state": demos.inputs["state"]}, batch_size=obs.shape[:1])
 
 
 def test_a_run_starts_from_the_imitated_actor_and_resumes_without_imitating_again(
@@ -112,8 +118,8 @@ def test_a_run_starts_from_the_imitated_actor_and_resumes_without_imitating_agai
     cfg = RelayConfig(n_agents=2, horizon_factor=1.0)
     rng = np.random.default_rng(4 + WARM_START_SEED_OFFSET)
     rows = int(rollout(BaselinePolicy(cfg), cfg, sample_initial_states(cfg, 5, rng))["T_del"].sum())
-    assert f"warm start on {rows} baseline (game, step) rows" in capsys.readouterr().err
-    assert (out / "checkpoints" / "checkpoint_0.pt").exists()
+    assert f"warm start on {rows:,} baseline rows (5 states, 2 epochs)" in capsys.readouterr().err
+    assert (out / "checkpoints" / "checkpoint_000000000000.pt").exists()
     scalars = read_scalars(out)
     assert [step for step, _ in scalars["eval/V_mean"]] == [0, 400]
     assert [step for step, _ in scalars["warm_start/actor_loss"]] == [0, 1]
@@ -135,7 +141,7 @@ def test_a_stop_during_the_imitation_keeps_its_checkpoint(tmp_path, monkeypatch)
             "warm_start={expert: baseline, n_states: 5, epochs: 1, batch_size: 64}"]  # fmt: skip
     assert train_cli.main(argv) == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
-    assert (out / "checkpoints" / "checkpoint_0.pt").exists()
+    assert (out / "checkpoints" / "checkpoint_000000000000.pt").exists()
     monkeypatch.undo()
     assert train_cli.main([*argv, "--resume"]) == 0
     assert json.loads((out / "status.json").read_text())["game_steps"] == 400

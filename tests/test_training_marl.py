@@ -62,17 +62,17 @@ def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
                          "800", "--set", *TINY, *decay)  # fmt: skip
     assert status == 0
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
-                 "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
+                 "checkpoints/checkpoint_000000000800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
         assert (out / name).exists(), name
     status = json.loads((out / "status.json").read_text())
     assert (status["state"], status["game_steps"]) == ("finished", 800)
-    best = json.loads((out / "best_model.meta.json").read_text())["extra"]["eval_V_mean"]
+    best = json.loads((out / "best_model.meta.json").read_text())["extra"]["eval"]["V_mean"]
     assert status["best_eval_V"] == best
     meta = json.loads((out / "final_model.meta.json").read_text())
     # local view of K = 3, isotropic, jammer-free: 4 + 1 + 2 * 3 = 11 entries
     assert (meta["algorithm"], meta["observation"], meta["action_type"]) == (
         "mappo", "local", "discrete")  # fmt: skip
-    assert meta["obs_dim"] == 11 and meta["extra"]["frames"] == 800
+    assert meta["obs_dim"] == 11 and meta["extra"]["game_steps"] == 800
     scalars = _scalars(out / "tb")
     for tag in ("rollout/success_rate", "rollout/V_mean", "rollout/T_del_mean",
                 "rollout/D_tot_mean", "eval/success_rate", "eval/V_mean",
@@ -136,7 +136,7 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
                          "800", "--set", *TINY, *aids)  # fmt: skip
     assert status == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
-    assert (out / "checkpoints" / "checkpoint_400.pt").exists()
+    assert (out / "checkpoints" / "checkpoint_000000000400.pt").exists()
     assert not (out / "final_model.pt").exists()
     monkeypatch.undo()
     with pytest.raises(SystemExit):  # a started run is not overwritten without --resume
@@ -152,7 +152,7 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # 400 / 800 = 0.5, where the bonus (share 0.5) is off and the curriculum (share 1) half-way
     assert scalars["train/shaping_on"] == [(400, 1.0), (800, 0.0)]
     assert scalars["train/curriculum_progress"] == [(400, 0.0), (800, 0.5)]
-    state = torch.load(out / "checkpoints" / "checkpoint_800.pt", weights_only=False)
+    state = torch.load(out / "checkpoints" / "checkpoint_000000000800.pt", weights_only=False)
     assert state["state"]["total_frames"] == 800 and state["state"]["n_iters_performed"] == 2
 
 
@@ -237,8 +237,8 @@ def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, caps
     assert status == 0
     ckpt = out / "checkpoints"
     names = sorted(p.name for p in ckpt.glob("checkpoint_*.pt"))
-    assert names == ["checkpoint_400.pt", "checkpoint_800.pt"]
-    broken = ckpt / "checkpoint_800.pt"
+    assert names == ["checkpoint_000000000400.pt", "checkpoint_000000000800.pt"]
+    broken = ckpt / "checkpoint_000000000800.pt"
     data = broken.read_bytes()
     broken.write_bytes(data[: len(data) // 2])  # cut off by a full disk
     (out / "final_model.pt").unlink()
@@ -247,7 +247,7 @@ def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, caps
     _, status = _train(tmp_path, "mappo", "--algo", "mappo", "--resume")
     assert status == 0
     err = capsys.readouterr().err
-    assert "skipped checkpoint checkpoint_800.pt" in err and "from checkpoint_400.pt" in err
+    assert "skipped checkpoint checkpoint_000000000800.pt" in err and "from checkpoint_000000000400.pt" in err
     assert json.loads((out / "status.json").read_text())["state"] == "finished"
     scalars = read_scalars(out)  # each event file on its own: purged from the files
     # the first part's evaluation at 800 was purged; the resumed part logged its own

@@ -314,11 +314,12 @@ class Lifecycle:
         self.adapter.build(self)
         self._announce_rounding()
         self.monitor.set_running(start)
-        if not self.resume and s.warm_start is not None:
+        imitated = not self.resume and s.warm_start is not None
+        if imitated:
             self._warm_start()
         self._record_config()
-        if self.stop.requested:  # asked during the warm start: stop at its checkpoint
-            return self.monitor.interrupted(start)
+        if imitated and self.stop.requested:  # asked during the warm start: stop at its
+            return self.monitor.interrupted(start)  # checkpoint
         self.bar = StepBar(s.steps, start, self.progress_bar)
         self._iteration_start = (start, time.perf_counter())
         self.adapter.learn(self)

@@ -452,7 +452,19 @@ def quiet_benchmarl() -> Iterator[None]:
         torchrl_logger.setLevel(level)
 
 
-def _imitation_loss(loss_module: Any, group: str, log_std: float) -> Any:
+def demonstration_inputs(observation: str) -> Any:
+    """The warm start's ``record``: every drone's ``observation`` ("local" or "maddpg") and the
+    global state (the centralized critic's input) of the active games, by name."""
+    from relay_gym.core.observations import agent_observations, global_state
+
+    def record(engine: Any, active: np.ndarray) -> dict[str, np.ndarray]:
+        return {"obs": agent_observations(engine, observation)[active],
+                "state": global_state(engine)[active]}  # fmt: skip
+
+    return record
+
+
+def imitation_loss(loss_module: Any, group: str, log_std: float) -> Any:
     """MAPPO's and IPPO's imitation loss on (game, step) rows: the actor's deterministic action
     (the TanhNormal's, what every evaluation plays) by its squared error to the expert's, its
     scale towards exp(log_std) (PPO still explores, near the expert), every drone's value by
@@ -529,19 +541,15 @@ class BenchMARLAdapter:
     def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
         """MAPPO and IPPO: fit the actor and critic to the expert's (game, step) rows in place,
         so BenchMARL's collector and optimisers see the imitated weights."""
-        from relay_gym.core.observations import agent_observations, global_state
         from relay_gym.envs.torchrl_env import GROUP
         from relay_gym.training.warm_start import demonstrations, fit
 
-        def record(engine: Any, active: np.ndarray) -> dict[str, np.ndarray]:
-            return {"obs": agent_observations(engine, self.observation)[active],
-                    "state": global_state(engine)[active]}  # fmt: skip
-
-        demos = demonstrations(self.game, ws.n_states, seed, ws.expert, record, "continuous")
+        demos = demonstrations(self.game, ws.n_states, seed, ws.expert,
+                               demonstration_inputs(self.observation), "continuous")  # fmt: skip
         loss_module = self.experiment.losses[GROUP]
         params = [p for p in (*loss_module.actor_network.parameters(),
                               *loss_module.critic_network.parameters()) if p.requires_grad]  # fmt: skip
-        loss = _imitation_loss(loss_module, GROUP, ws.log_std)
+        loss = imitation_loss(loss_module, GROUP, ws.log_std)
         return len(demos), fit([demos.to(self.device)], loss, params, ws.epochs, ws.batch_size,
                                ws.learning_rate, self.settings.seed)  # fmt: skip
 

@@ -34,7 +34,7 @@ def _run(cls, settings, folder, **kwargs):
     parts = marl.experiment_parts(settings, folder)
     parts["config"] = dataclasses.replace(parts["config"], checkpoint_at_end=False)
     experiment = cls(**parts, **kwargs)
-    with marl._quiet_benchmarl_bar():
+    with marl.quiet_benchmarl():
         experiment.run()
     return experiment
 

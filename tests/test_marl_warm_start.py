@@ -23,13 +23,13 @@ from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.envs.torchrl_env import GROUP  # noqa: E402
 from relay_gym.training import cli as train_cli  # noqa: E402
 from relay_gym.training import marl  # noqa: E402
+from relay_gym.training.settings import RunSettings  # noqa: E402
 from relay_gym.training.warm_start import (  # noqa: E402
     WARM_START_SEED_OFFSET,
     Demonstrations,
     demonstrations,
     fit,
 )
-from relay_gym.training.settings import RunSettings  # noqa: E402
 
 from .conftest import MARL_TINY as TINY  # noqa: E402
 from .conftest import read_scalars  # noqa: E402
@@ -130,11 +130,11 @@ def test_a_run_starts_from_the_imitated_actor_and_resumes_without_imitating_agai
 
 
 def test_a_stop_during_the_imitation_keeps_its_checkpoint(tmp_path, monkeypatch) -> None:
-    from relay_gym.training import run as run_module
+    from relay_gym.training import signals
 
     # a stop request (what SIGINT / SIGTERM set) already at the start: the imitation finishes,
     # is checkpointed at frame 0, and the run ends "interrupted" before its first batch
-    monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
+    monkeypatch.setattr(signals.GracefulStop, "requested", property(lambda self: True))
     out = tmp_path / "run"
     argv = ["--algo", "mappo", "--scenario", "iso", "--agents", "2", "--seed", "0", "--out",
             str(out), "--no-progress", "--steps", "400", "--set", *TINY,

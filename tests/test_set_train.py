@@ -86,8 +86,8 @@ def test_relay_train_and_relay_eval_through_the_registries(tmp_path, relay_train
     from relay_gym.evaluation.results import read_results
 
     run = tmp_path / "r"
-    assert relay_train("--algo", "set-mappo", "--scenario", "iso", "--agents", "2", "--steps",
-                       "32", "--out", str(run), *TINY, "hyperparams.stage_agents=[2,1]") == 0  # fmt: skip
+    argv = ["--algo", "set-mappo", "--scenario", "iso", "--agents", "2", "--steps", "32"]
+    assert relay_train(*argv, "--out", str(run), *TINY, "hyperparams.stage_agents=[2,1]") == 0
     meta = json.loads((run / "final_model.set.meta.json").read_text())
     assert meta["frames_per_k"] == {"1": 16, "2": 16}
     assert meta["extra"]["settings"]["hyperparams"]["stage_agents"] == [2, 1]

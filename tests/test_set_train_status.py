@@ -26,8 +26,16 @@ HP = ["hyperparams.stage_agents=[1,2]", "hyperparams.stage_steps=32", "hyperpara
       "hyperparams.minibatches=2", "hyperparams.epochs=1", "hyperparams.hidden=8",
       "hyperparams.embed=8", "eval.n_states=4", "eval.every=32", "checkpoint_every=32",
       "warm_start=null"]  # fmt: skip
-STATUS_KEYS = {"state", "game_steps", "best_eval_V", "best_eval_score", "stage", "frames_per_k",
-               "elapsed_s", "warm_start"}
+STATUS_KEYS = {
+    "state",
+    "game_steps",
+    "best_eval_V",
+    "best_eval_score",
+    "stage",
+    "frames_per_k",
+    "elapsed_s",
+    "warm_start",
+}
 
 
 def _argv(out) -> list[str]:  # noqa: ANN001 - a Path

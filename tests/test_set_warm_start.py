@@ -21,7 +21,6 @@ from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.evaluation.set_models import (  # noqa: E402
     SetActor,
     SetArch,
-    SetCritic,
     SetModelPolicy,
     load_set_policy,
     observe,

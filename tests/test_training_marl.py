@@ -21,7 +21,7 @@ from relay_gym.core.initial_states import InitialStates  # noqa: E402
 from relay_gym.evaluation import cli as eval_cli  # noqa: E402
 from relay_gym.evaluation.entry_points import policy_kind, resolve_policy  # noqa: E402
 from relay_gym.training import cli as train_cli  # noqa: E402
-from relay_gym.training import run as run_module  # noqa: E402
+from relay_gym.training import signals  # noqa: E402
 from relay_gym.training.benchmarl_task import RelayTask, RelayTaskClass  # noqa: E402
 
 from .conftest import MARL_OFF_POLICY as OFF_POLICY  # noqa: E402
@@ -62,7 +62,8 @@ def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
                          "800", "--set", *TINY, *decay)  # fmt: skip
     assert status == 0
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
-                 "checkpoints/checkpoint_000000000800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
+                 "checkpoints/checkpoint_000000000800.pt",
+                 "checkpoints/step_000000000400.pt"):  # fmt: skip
         assert (out / name).exists(), name
     status = json.loads((out / "status.json").read_text())
     assert (status["state"], status["game_steps"]) == ("finished", 800)
@@ -130,7 +131,7 @@ def test_maddpg_two_iterations_paper_observation_and_stochastic_eval(tmp_path):
 
 def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # a stop request (what SIGINT / SIGTERM set) ends the run after its first iteration
-    monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
+    monkeypatch.setattr(signals.GracefulStop, "requested", property(lambda self: True))
     aids = ["aids.bonus={share: 0.5}", "aids.curriculum={share: 1.0}"]
     out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--defaults", "base", "--steps",
                          "800", "--set", *TINY, *aids)  # fmt: skip
@@ -217,7 +218,7 @@ def test_bad_marl_arguments_are_refused_before_the_folder(tmp_path, capsys, args
 
 def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
     from relay_gym.training.loader import resolve_settings
-    from relay_gym.training.marl import experiment_config
+    from relay_gym.training.marl_config import experiment_config
     from relay_gym.training.settings import TrainArgs
 
     default = resolve_settings(TrainArgs(algo="mappo"))
@@ -247,7 +248,10 @@ def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, caps
     _, status = _train(tmp_path, "mappo", "--algo", "mappo", "--resume")
     assert status == 0
     err = capsys.readouterr().err
-    assert "skipped checkpoint checkpoint_000000000800.pt" in err and "from checkpoint_000000000400.pt" in err
+    assert (
+        "skipped checkpoint checkpoint_000000000800.pt" in err
+        and "from checkpoint_000000000400.pt" in err
+    )
     assert json.loads((out / "status.json").read_text())["state"] == "finished"
     scalars = read_scalars(out)  # each event file on its own: purged from the files
     # the first part's evaluation at 800 was purged; the resumed part logged its own

@@ -13,8 +13,9 @@ import pytest
 
 from relay_gym.training import run as run_module
 from relay_gym.training.monitor import RunMonitor
-from relay_gym.training.run import GracefulStop, RunFolder, StopNow, TrainLock
+from relay_gym.training.run import RunFolder, TrainLock
 from relay_gym.training.settings import RunSettings
+from relay_gym.training.signals import GracefulStop, StopNow
 
 
 def _tiny_ppo(out: Path, sb3_tiny: list[str], *extra: str, steps: int = 400) -> list[str]:

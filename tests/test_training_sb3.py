@@ -73,7 +73,9 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
     assert meta["action_type"] == ("discrete" if "action_type=discrete" in extra else "continuous")
     assert (run / "best_model.zip").exists()
     first = -(-200 // per) * per
-    assert sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == f"step_{first:012d}.zip"
+    assert (
+        sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == f"step_{first:012d}.zip"
+    )
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     assert cfg["settings"]["algo"] == algo and cfg["settings"]["steps"] == 400
     assert "stable-baselines3" in cfg["versions"] and cfg["command"][0] == "relay-train"

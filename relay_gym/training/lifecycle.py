@@ -35,6 +35,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -42,8 +43,9 @@ from relay_gym.core.config import RelayConfig
 from relay_gym.core.policy import BatchPolicy
 from relay_gym.training.heldout import HeldoutEvaluation
 from relay_gym.training.monitor import RunMonitor
-from relay_gym.training.run import GracefulStop, RunFolder, StepBar, iter_loadable
+from relay_gym.training.run import RunFolder
 from relay_gym.training.settings import RunSettings
+from relay_gym.training.signals import GracefulStop, StepBar
 from relay_gym.training.warm_start import warm_start_seed
 
 #: Held-out metrics written to TensorBoard (``eval/<name>``) and to the best model's metadata.
@@ -100,6 +102,24 @@ class TrainerAdapter(Protocol):
 
     def status_extra(self) -> dict[str, Any]:
         """Keys of its own for status.json."""
+
+
+def iter_loadable(
+    candidates: list[tuple[int, Path]], load: Any, run: RunFolder
+) -> Iterator[tuple[int, Path, Any]]:
+    """For resume: (steps, path, loaded) of the newest candidate ``load(path)`` accepts; each
+    one that raises is reported on stderr, set aside (``.broken``) and skipped."""
+    for steps, path in candidates:
+        try:
+            loaded = load(path)
+        except Exception as exc:  # noqa: BLE001 - any unreadable checkpoint is skipped
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            aside = run.set_aside(path)
+            print(f"relay-train: skipped checkpoint {path.name} (it does not load: {msg}); "
+                  f"set aside as {aside.name}", file=sys.stderr)  # fmt: skip
+            continue
+        yield steps, path, loaded
+        return
 
 
 class Lifecycle:
@@ -284,8 +304,8 @@ class Lifecycle:
                             "step_0": None}  # fmt: skip
         if self.settings.eval.n_states > 0:
             res = self.evaluate(0)
-            self.warm_record["step_0"] = {k: res[k] for k in
-                                          ("success_rate", "V_mean", "V_over_baseline")}  # fmt: skip
+            kept = ("success_rate", "V_mean", "V_over_baseline")
+            self.warm_record["step_0"] = {k: res[k] for k in kept}
         self.checkpoint(0)  # a resume after this starts from the imitated model
 
     def execute(self) -> int:
@@ -343,4 +363,3 @@ def run_lifecycle(adapter: TrainerAdapter, settings: RunSettings, run: RunFolder
     run of ``settings`` in the locked ``run`` through ``adapter``; the exit status."""
     return Lifecycle(adapter, settings, run, bool(options.resume), bool(options.progress_bar),
                      best_min_success).execute()  # fmt: skip
-

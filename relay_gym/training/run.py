@@ -40,16 +40,12 @@ import os
 import platform
 import re
 import shutil
-import signal
-import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 import yaml
-from tqdm import tqdm
 
 from relay_gym.evaluation.run_lock import FolderLock
 from relay_gym.evaluation.run_models import checkpoint_name
@@ -330,94 +326,3 @@ class RunFolder:
                 os.replace(tmp, f)
                 dropped += n_drop
         return dropped
-
-
-def iter_loadable(
-    candidates: list[tuple[int, Path]], load: Any, run: RunFolder
-) -> Iterator[tuple[int, Path, Any]]:
-    """For resume: (steps, path, loaded) of the newest candidate ``load(path)`` accepts; each
-    one that raises is reported on stderr, set aside (``.broken``) and skipped."""
-    for steps, path in candidates:
-        try:
-            loaded = load(path)
-        except Exception as exc:  # noqa: BLE001 - any unreadable checkpoint is skipped
-            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            aside = run.set_aside(path)
-            print(f"relay-train: skipped checkpoint {path.name} (it does not load: {msg}); "
-                  f"set aside as {aside.name}", file=sys.stderr)  # fmt: skip
-            continue
-        yield steps, path, loaded
-        return
-
-
-#: The signals that ask a run to stop at its next checkpoint.
-STOP_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
-
-
-class GracefulStop:
-    """Context manager: the first SIGINT / SIGTERM / SIGHUP sets :attr:`signal` (the training loop
-    writes a checkpoint and exits); a second one raises :class:`StopNow` at once (relay-train
-    then records the run as interrupted at its newest checkpoint). After a stop request, the
-    context's exit leaves SIGINT and SIGTERM ignored: the process is exiting."""
-
-    def __init__(self) -> None:
-        self.signal: int | None = None
-        self._old: dict[int, Any] = {}
-
-    def _handle(self, signum: int, frame: FrameType | None) -> None:
-        if self.signal is not None:
-            raise StopNow(signum)
-        self.signal = signum
-        print(f"\nrelay-train: got signal {signum}; writing a checkpoint, then exiting (a "
-              "second signal stops at once)", file=sys.stderr)  # fmt: skip
-
-    @property
-    def requested(self) -> bool:
-        return self.signal is not None
-
-    def __enter__(self) -> GracefulStop:
-        for sig in STOP_SIGNALS:
-            try:
-                self._old[sig] = signal.signal(sig, self._handle)
-            except ValueError:  # not the main thread: no handlers
-                pass
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        for sig, old in self._old.items():
-            # after a stop request the process is on its way out with its checkpoint written:
-            # a later signal is ignored (not a KeyboardInterrupt in the interpreter's exit)
-            signal.signal(sig, signal.SIG_IGN if self.signal is not None else old)
-        self._old.clear()
-
-
-class StopNow(KeyboardInterrupt):
-    """A second SIGINT / SIGTERM: stop without a checkpoint."""
-
-
-class StepBar:
-    """A tqdm bar in game steps (a no-op when disabled)."""
-
-    def __init__(self, total: int, initial: int, enabled: bool) -> None:
-        self._bar = (
-            tqdm(
-                total=total,
-                initial=initial,
-                unit="step",
-                unit_scale=True,
-                desc="relay-train",
-                dynamic_ncols=True,
-            )  # fmt: skip
-            if enabled
-            else None
-        )
-        self._n = initial
-
-    def update_to(self, n: int) -> None:
-        if self._bar is not None and n > self._n:
-            self._bar.update(n - self._n)
-        self._n = max(self._n, n)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()

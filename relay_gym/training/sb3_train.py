@@ -39,7 +39,6 @@ the actor's action and the Q heads, to the expert's (drone, step) rows.
 
 from __future__ import annotations
 
-import inspect
 import warnings
 from collections import deque
 from pathlib import Path
@@ -52,26 +51,15 @@ from stable_baselines3.common.logger import KVWriter
 from relay_gym.core.config import RelayConfig
 from relay_gym.training.envs import training_vec_env
 from relay_gym.training.run import RunFolder
+from relay_gym.training.sb3_config import (
+    ON_POLICY,
+    SB3_ALGOS,
+    action_noise_of,
+    sb3_class,
+    sb3_hyperparams,
+    set_extractor_kwargs,
+)
 from relay_gym.training.settings import RunSettings
-
-#: relay-train algorithm name -> SB3 class name.
-SB3_ALGOS = {"ppo": "PPO", "a2c": "A2C", "sac": "SAC", "td3": "TD3"}
-ON_POLICY = ("ppo", "a2c")
-#: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
-#: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
-SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
-#: rl-zoo3's exploration-noise keys of the off-policy learners: ``noise_type`` (one of
-#: :data:`NOISE_TYPES`) and ``noise_std`` (the noise's standard deviation per action component,
-#: in the action units of SPEC.md, "Actions": [-1, 1]); they become SB3's ``action_noise``.
-NOISE_KEYS = ("noise_type", "noise_std")
-NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
-
-
-def sb3_class(algo: str) -> Any:
-    """The SB3 class of a relay-train algorithm name."""
-    import stable_baselines3 as sb3
-
-    return getattr(sb3, SB3_ALGOS[algo])
 
 
 def training_config(settings: RunSettings) -> RelayConfig:
@@ -93,94 +81,6 @@ def model_meta(settings: RunSettings, config: RelayConfig) -> dict[str, Any]:
         "action_type": settings.action_type,
         "horizon_factor": config.horizon_factor,
     }
-
-
-# ---------------------------------------------------------------------------- checks
-def linear_schedule_of(name: str, value: Any) -> Any:
-    """``value``, or SB3's ``LinearSchedule(start, 0, 1)`` for ``"lin_<start>"`` in a scheduled
-    hyperparameter; ``ValueError`` for a malformed one."""
-    if not (isinstance(value, str) and value.startswith("lin_")):
-        return value
-    if name not in SCHEDULED:
-        raise ValueError(f"hyperparams.{name}: {value!r}; lin_ schedules only for {SCHEDULED}")
-    try:
-        start = float(value[4:])
-    except ValueError:
-        raise ValueError(f"hyperparams.{name}: got {value!r}; expected lin_<number>") from None
-    from stable_baselines3.common.utils import LinearSchedule
-
-    return LinearSchedule(start, 0.0, 1.0)
-
-
-def sb3_hyperparams(settings: RunSettings) -> dict[str, Any]:
-    """The keyword arguments of the SB3 class for ``settings.hyperparams``, checked against the
-    class's signature: unknown names, a string where the class's default is a number, a
-    malformed ``lin_`` schedule are ``ValueError``; an integral float for an integer parameter
-    is made an int. ``policy_kwargs`` stays a mapping."""
-    cls = sb3_class(settings.algo)
-    params = inspect.signature(cls.__init__).parameters
-    set_here = ("self", "policy", "env", "seed", "device", "verbose", "tensorboard_log",
-                "_init_setup_model")  # fmt: skip
-    allowed = sorted(n for n in params if n not in set_here)
-    out: dict[str, Any] = {}
-    hyperparams = settings.hyperparams_copy()
-    noise = {k: hyperparams.pop(k) for k in NOISE_KEYS if k in hyperparams}
-    if noise:
-        out["action_noise"] = _noise_spec(settings.algo, noise)
-    for name, value in hyperparams.items():
-        if name == "action_noise":
-            raise ValueError(
-                "hyperparams.action_noise: give hyperparams.noise_type and "
-                "hyperparams.noise_std instead (rl-zoo3's keys)"
-            )
-        if name not in allowed:
-            raise ValueError(
-                f"hyperparams.{name}: not an argument of SB3's {cls.__name__} (hyperparams for "
-                f"{cls.__name__}: allowed: {', '.join(allowed)})"
-            )
-        default = params[name].default
-        numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
-        if name in SCHEDULED and isinstance(value, str):
-            out[name] = linear_schedule_of(name, value)
-            continue
-        if numeric and (isinstance(value, (str, bool)) or value is None):
-            raise ValueError(
-                f"hyperparams.{name}: got {value!r}; expected a number (SB3's {cls.__name__} "
-                f"default is {default!r})"
-            )
-        if isinstance(default, int) and not isinstance(default, bool) and isinstance(value, float):
-            if not value.is_integer():
-                raise ValueError(f"hyperparams.{name}: got {value!r}; expected an integer")
-            value = int(value)
-        if name == "policy_kwargs" and value is not None and not isinstance(value, dict):
-            raise ValueError(f"hyperparams.policy_kwargs: got {value!r}; expected a mapping")
-        out[name] = value
-    return out
-
-
-def _noise_spec(algo: str, noise: dict[str, Any]) -> tuple[str, float]:
-    """(type, std) of rl-zoo3's ``noise_type`` / ``noise_std``; ``ValueError`` when they are
-    incomplete, malformed, or given to an algorithm without exploration noise."""
-    if algo in ON_POLICY:
-        raise ValueError(f"hyperparams.noise_type / noise_std: only for sac and td3, not {algo}")
-    kind, std = noise.get("noise_type"), noise.get("noise_std")
-    if kind not in NOISE_TYPES:
-        raise ValueError(
-            f"hyperparams.noise_type: got {kind!r}; allowed: {', '.join(NOISE_TYPES)} "
-            "(with hyperparams.noise_std)"
-        )
-    if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
-        raise ValueError(f"hyperparams.noise_std: got {std!r}; expected a number > 0")
-    return str(kind), float(std)
-
-
-def action_noise_of(spec: tuple[str, float], action_dim: int) -> Any:
-    """SB3's action noise for ``(type, std)``: zero-mean, ``std`` in every action component."""
-    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
-
-    kind, std = spec
-    cls = NormalActionNoise if kind == "normal" else OrnsteinUhlenbeckActionNoise
-    return cls(mean=np.zeros(action_dim), sigma=np.full(action_dim, std))
 
 
 def check(settings: RunSettings) -> None:
@@ -256,31 +156,6 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], device: str 
         raise ValueError(f"hyperparams for {SB3_ALGOS[settings.algo]}: {exc}") from None
 
 
-def set_extractor_kwargs(policy_kwargs: dict[str, Any], config: RelayConfig) -> dict[str, Any]:
-    """``policy_kwargs`` with the set features extractor
-    (:class:`~relay_gym.training.set_sb3.SetFeaturesExtractor`) for ``config``'s scenario; the
-    given ``features_extractor_kwargs`` (``hidden``, ``embed``, ``nearest``) override its
-    defaults. ``ValueError`` for another extractor class or an unknown extractor key."""
-    from relay_gym.training.set_sb3 import SetFeaturesExtractor, set_policy_kwargs
-
-    if policy_kwargs.get("features_extractor_class", SetFeaturesExtractor) is not (
-        SetFeaturesExtractor
-    ):
-        raise ValueError("hyperparams.policy_kwargs.features_extractor_class: observation 'set' "
-                         "uses the set features extractor")  # fmt: skip
-    given = dict(policy_kwargs.get("features_extractor_kwargs") or {})
-    fixed = ("self", "observation_space", "jammer", "directional")  # from the space and config
-    allowed = [n for n in inspect.signature(SetFeaturesExtractor.__init__).parameters
-               if n not in fixed]  # fmt: skip
-    unknown = sorted(set(given) - set(allowed))
-    if unknown:
-        raise ValueError(f"hyperparams.policy_kwargs.features_extractor_kwargs: unknown keys "
-                         f"{unknown}; allowed: {', '.join(allowed)}")  # fmt: skip
-    out = {**policy_kwargs, **set_policy_kwargs(config)}
-    out["features_extractor_kwargs"] = {**out["features_extractor_kwargs"], **given}
-    return out
-
-
 def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
     """Save ``model`` with the harness metadata, read from its training ``env``, atomically
     (:func:`relay_gym.evaluation.sb3_models.save_sb3_model`)."""
@@ -333,8 +208,12 @@ def imitate(model: Any, env: Any, config: RelayConfig, settings: RunSettings, ws
     if settings.view != "slot":
         raise ValueError("warm_start: only on the slot view")
     spec = env.observation_spec
-    demos = demonstrations(config, ws.n_states, seed, ws.expert, lambda e, a: {"obs": spec.observe(e, a)},
-                           spec.action_type, per_drone=True).to(model.device)  # fmt: skip
+
+    def record(engine: Any, active: Any) -> dict[str, Any]:
+        return {"obs": spec.observe(engine, active)}
+
+    demos = demonstrations(config, ws.n_states, seed, ws.expert, record, spec.action_type,
+                           per_drone=True).to(model.device)  # fmt: skip
     on_policy = settings.algo in ON_POLICY
     if not on_policy and demos.actions.ndim != 2:
         raise ValueError("warm_start: SAC and TD3 need continuous actions")
@@ -369,7 +248,11 @@ class GameStepOutput(KVWriter):
     def write(self, key_values: dict, key_excluded: dict, step: int = 0) -> None:  # noqa: D102
         for key, value in key_values.items():
             excluded = key_excluded.get(key) or ()
-            if "tensorboard" in excluded or key.startswith("time/") or isinstance(value, (bool, str)):
+            if (
+                "tensorboard" in excluded
+                or key.startswith("time/")
+                or isinstance(value, (bool, str))
+            ):
                 continue  # the lifecycle logs the time in game steps
             if isinstance(value, (int, float, np.integer, np.floating)):
                 self.lifecycle.log(key, float(value), int(step) // self.spg)
@@ -456,8 +339,8 @@ class SB3Adapter:
         """Game steps between two updates: a rollout of ``n_steps`` steps of every game
         (on-policy), ``train_freq`` steps (off-policy, counted in steps) or one step."""
         freq = getattr(self.model, "train_freq", None)
-        per_game = getattr(self.model, "n_steps", None) or (
-            freq.frequency if freq is not None and str(freq.unit.value) == "step" else 1)  # fmt: skip
+        by_step = freq is not None and str(freq.unit.value) == "step"
+        per_game = getattr(self.model, "n_steps", None) or (freq.frequency if by_step else 1)
         return int(per_game) * self.settings.n_games
 
     def warm_start(self, ws: Any, seed: int) -> tuple[int, list[dict[str, float]]]:
@@ -467,8 +350,9 @@ class SB3Adapter:
         s = self.settings
         remaining = s.steps * self.spg - int(self.model.num_timesteps)
         if remaining > 0:
-            self.model.learn(total_timesteps=remaining, callback=RelayCallback(self, lifecycle),
-                             reset_num_timesteps=lifecycle.start == 0, progress_bar=False)  # fmt: skip
+            callback, fresh = RelayCallback(self, lifecycle), lifecycle.start == 0
+            self.model.learn(total_timesteps=remaining, callback=callback,
+                             reset_num_timesteps=fresh, progress_bar=False)  # fmt: skip
 
     def game_steps(self) -> int:
         return int(self.model.num_timesteps // self.spg)

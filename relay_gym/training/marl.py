@@ -1,63 +1,35 @@
 """Training with BenchMARL on the native TorchRL env: MAPPO, MADDPG, IPPO and MASAC for
 ``relay-train`` (needs the ``benchmarl`` extra).
 
-:func:`train` runs one BenchMARL ``Experiment`` on
+A :class:`BenchMARLAdapter` puts one BenchMARL ``Experiment`` on
 :class:`relay_gym.training.benchmarl_task.RelayTask` (the group ``"agents"``: K drones sharing
 one actor; MAPPO, MADDPG and MASAC with a centralized critic on the global state, IPPO with a
-local one). ``--steps`` counts frames (game steps): BenchMARL's ``max_n_frames``. The training
-game is the scenario with K drones at C_time ``settings.horizon_factor``.
+local one) into the run lifecycle (:mod:`relay_gym.training.lifecycle`: resume, warm start,
+held-out evaluation, checkpoints, best and final actor, TensorBoard in game steps). ``--steps``
+counts game steps (BenchMARL's frames), trained in whole batches of
+``hyperparams.frames_per_batch``; the configs and their checks are
+:mod:`relay_gym.training.marl_config`'s. Sampling, training and buffers are on the run's
+device; the exported actors are device-free.
 
-Settings (:class:`relay_gym.training.settings.RunSettings`; defaults in the shipped table
-``relay_gym/training/conf/defaults.yaml``)::
+Run folder: ``checkpoints/checkpoint_<N>.pt`` BenchMARL's experiment state (losses,
+optimizers, collector, counters; the newest two kept, written atomically; off-policy replay
+buffers left out, so a resumed MADDPG / MASAC run starts with an empty buffer) beside the actor
+``checkpoints/step_<N>.pt``; ``best_model.pt`` and ``final_model.pt`` (relay-eval --policy
+RUN_DIR).
 
-    n_games          games in the collector's batched env (BenchMARL's n_envs_per_worker)
-    observation      local | maddpg (the paper's MADDPG view; MADDPG's default)
-    action_type      discrete | continuous (MADDPG: continuous only)
-    warm_start       null, or {expert, n_states, epochs, batch_size, learning_rate, log_std}:
-                     MAPPO and IPPO with continuous actions only. Before the first batch of a
-                     new run the actor and critic imitate the expert's training episodes
-                     (:mod:`relay_gym.training.marl_warm_start`; the actor's scale goes to
-                     exp(log_std)), the imitated actor is evaluated at frame 0 and checkpointed
-    hyperparams:
-      frames_per_batch   frames collected per iteration
-      experiment: {...}  BenchMARL ExperimentConfig fields (lr, gamma, on_policy_n_minibatch_iters,
-                         ...) but those relay-train sets itself (:data:`FORCED_EXPERIMENT`)
-      algorithm: {...}   fields of the algorithm's BenchMARL config (entropy_coef, ...)
-      model: {...}       MlpConfig fields of actor and critic (num_cells: [128, 128])
-
-Values are checked against the fields' declared types (a string for a float field is refused;
-``1e-4`` is a float) before the run folder is touched (:func:`check`).
-
-Run folder (:class:`relay_gym.training.run.RunFolder`)::
-
-    config.yaml, status.json, tb/            as for SB3
-    checkpoints/checkpoint_<frames>.pt       BenchMARL's experiment state (for --resume), the
-                                             newest two kept, written atomically
-    checkpoints/step_<frames>.pt             the actor at that checkpoint (+ .meta.json)
-    best_model.pt, final_model.pt            the best actor by held-out V, the final actor
-                                             (+ .meta.json; relay-eval --policy RUN_DIR)
-
-TensorBoard scalars (x axis: frames): ``rollout/success_rate``, ``rollout/V_mean``,
+TensorBoard, besides the lifecycle's: ``rollout/success_rate``, ``rollout/V_mean``,
 ``rollout/T_del_mean``, ``rollout/D_tot_mean``, ``rollout/ep_rew_mean`` (the learner's team
-return, bonus included), ``train/<loss>``, ``train/shaping_on``, ``train/curriculum_progress``,
-``time/fps``, ``warm_start/actor_loss``, ``warm_start/scale_loss`` and
-``warm_start/critic_loss`` (per imitation epoch), and every ``eval.every`` frames
-``eval/success_rate``, ``eval/V_mean``, ``eval/V_over_baseline``, ``eval/T_del_mean``,
-``eval/D_tot_mean`` on the held-out states, with the actor's ``actor/entropy``,
-``actor/p_stay_mean``, ``actor/p_stay_std`` and ``actor/state_dependence`` there
-(:mod:`relay_gym.training.actor_diagnostics`: a collapsed or state-independent actor shows as
-P(stay) with no spread). With ``hyperparams.algorithm`` ``entropy_decay: f`` (and optionally
-``entropy_floor``), MAPPO's and IPPO's entropy coefficient is multiplied by f after every
-collected batch (:mod:`relay_gym.training.entropy_schedule`; the paper's 0.2 x 0.995), logged
-as ``train/entropy_coef``; the checkpoints carry it.
+return, bonus included) per collected batch, ``train/<loss>`` per update. With
+``hyperparams.algorithm`` ``entropy_decay: f`` (and optionally ``entropy_floor``), MAPPO's and
+IPPO's entropy coefficient is multiplied by f after every collected batch
+(:mod:`relay_gym.training.entropy_schedule`; the paper's 0.2 x 0.995), logged as
+``train/entropy_coef``; the checkpoints carry it.
 
-``--resume`` reloads the newest BenchMARL checkpoint that loads (losses, optimizers, collector,
-frame and iteration counters; broken ones are set aside and named), purges the TensorBoard
-events logged after it and continues to ``--steps`` frames; the aids' schedules follow the
-frame count. Off-policy replay buffers are left out of checkpoints, so a resumed MADDPG / MASAC
-run starts with an empty buffer. SIGINT / SIGTERM: the iteration in progress finishes its
-training, a checkpoint is written, and the run exits with status "interrupted"; during the warm
-start, the imitation finishes and the run stops at its frame-0 checkpoint.
+Warm start (MAPPO and IPPO with continuous actions): the actor's deterministic action (the
+TanhNormal's) and its scale (towards exp(log_std)) and every drone's value are fitted to the
+expert's (game, step) rows in place, so BenchMARL's collector and optimisers see the imitated
+weights. BenchMARL's tqdm bar, TorchRL's deprecation warnings and coloured INFO lines are not
+shown (:func:`quiet_benchmarl`): relay-train reports the run itself.
 """
 
 from __future__ import annotations

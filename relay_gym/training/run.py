@@ -2,19 +2,25 @@
 
 Layout of ``RUN_DIR``::
 
-    config.yaml               settings, where they came from, command, versions, resumes
+    config.yaml               settings, where they came from, command, versions, resumes,
+                              the warm start's record (null: from scratch)
     relay-train.lock          the writer's lock (one writer per run folder)
-    status.json               {"state": ..., "game_steps": N, "best_eval_V": V | null, ...}
-    tb/                       TensorBoard event files (one run, continued by --resume)
-    checkpoints/step_<N>.zip  SB3 checkpoints every ``checkpoint_every`` game steps (+ .meta.json)
-    checkpoints/step_<N>.pt   BenchMARL: the actor at that checkpoint (+ .meta.json), beside
-    checkpoints/checkpoint_<N>.pt  BenchMARL's experiment state
-    best_model.zip | .pt      the best model by evaluation V on the held-out states (+ .meta.json)
-    final_model.zip | .pt     the model at the end of training (+ .meta.json)
+    status.json               {"state": ..., "game_steps": N, "best_eval_V": V | null,
+                               "elapsed_s": s, "warm_start": {...} | null, ...}
+    tb/                       TensorBoard event files of one writer, x-axis game steps (one
+                              run, continued by --resume)
+    checkpoints/step_<N>.<suffix>      the model at N game steps (+ .meta.json): .zip (SB3,
+                                       also its training state), .pt (BenchMARL), .set.pt
+    checkpoints/checkpoint_<N>.pt      the training state of BenchMARL and the set trainer
+    best_model.<suffix>       the best model by evaluation V on the held-out states (+ .meta.json)
+    final_model.<suffix>      the model at the end of training (+ .meta.json)
+
+N is written with 12 digits; folders written before (BenchMARL's ``checkpoint_<N>.pt`` without
+them) still resume.
 
 States (``status.json``): ``running`` (a writer holds the lock; a ``running`` folder whose lock
-is free was killed), ``interrupted`` (SIGINT / SIGTERM: a checkpoint was written), ``failed``
-(an error while training; the message is in ``error``), ``finished``.
+is free was killed), ``interrupted`` (SIGINT / SIGTERM / SIGHUP: a checkpoint was written),
+``failed`` (an error while training; the message is in ``error``), ``finished``.
 
 What a command may do with a folder (:meth:`RunFolder.check_new`):
 

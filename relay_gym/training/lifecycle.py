@@ -330,6 +330,7 @@ class Lifecycle:
 
     def _train(self) -> int:
         s, start = self.settings, self.start
+        self._record_config()  # TensorBoard's unit before the first event
         self.log("time/elapsed_s", self.elapsed(), start)
         self.adapter.build(self)
         self._announce_rounding()
@@ -337,7 +338,7 @@ class Lifecycle:
         imitated = not self.resume and s.warm_start is not None
         if imitated:
             self._warm_start()
-        self._record_config()
+            self._record_config()
         if imitated and self.stop.requested:  # asked during the warm start: stop at its
             return self.monitor.interrupted(start)  # checkpoint
         self.bar = StepBar(s.steps, start, self.progress_bar)

@@ -196,7 +196,7 @@ def fit(
     with several groups their minibatches are played in a shuffled order. Returns every epoch's
     mean of each named part of the loss, per minibatch."""
     gen = torch.Generator().manual_seed(int(seed))
-    optimiser = torch.optim.Adam(list(params), lr=learning_rate)
+    optimiser = torch.optim.Adam(list(dict.fromkeys(params)), lr=learning_rate)  # shared once
     history = []
     for _ in range(epochs):
         batches = [(i, idx) for i, d in enumerate(groups)

@@ -141,19 +141,18 @@ def torch_actor_distribution(actor: Any, obs: np.ndarray) -> ActionDistribution:
 def policy_diagnostics(policy: Any, config: RelayConfig, states: InitialStates) -> dict[str, float]:
     """The module docstring's scalars for a harness policy (:class:`SB3Policy` with ``model``
     and ``spec``, or :class:`TorchActorPolicy` with ``actor`` and ``observation``) on the
-    initial states ``states`` of ``config``; empty for a set actor's policy."""
-    if hasattr(policy, "actor") and not hasattr(policy, "observation"):
-        return {}  # a set actor: not measured here
+    initial states ``states`` of ``config``; empty for any other policy (a set actor's, a
+    controller's)."""
     engine = initial_engine(config, states)
     if hasattr(policy, "model") and hasattr(policy, "spec"):
         if policy.spec.view == "game":
             return {}  # one joint distribution per game: no per-drone rows
         obs = policy.spec.observe(engine)
         dist = sb3_distribution(policy.model, obs.reshape(-1, obs.shape[-1]))
-    elif hasattr(policy, "actor"):
+    elif hasattr(policy, "actor") and hasattr(policy, "observation"):
         dist = torch_actor_distribution(
             policy.actor, agent_observations(engine, policy.observation)
         )
     else:
-        raise TypeError(f"policy_diagnostics: no diagnostics for {type(policy).__name__}")
+        return {}
     return diagnostics_of(dist, config)

@@ -1,5 +1,5 @@
 """relay-eval entry points: the planner or the baseline with every action replaced by the
-nearest discrete action (relay_gym.training.imitation.discrete_actions), played as the
+nearest discrete action (relay_gym.training.warm_start.discrete_actions), played as the
 continuous action that discrete index stands for (SPEC.md, "Actions"). What a discrete learner
 that imitated the expert perfectly would do; docs/scaling.md uses it to choose continuous set
 actors for the warm start.
@@ -19,7 +19,7 @@ from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.planner import PlannerPolicy
-from relay_gym.training.imitation import discrete_actions
+from relay_gym.training.warm_start import discrete_actions
 
 
 class Discretized:

@@ -160,6 +160,17 @@ def test_graceful_stop_flags_the_first_signal_and_raises_on_the_second() -> None
     assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
 
 
+def test_sighup_asks_for_a_stop_like_sigint() -> None:
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        with GracefulStop() as stop:
+            os.kill(os.getpid(), signal.SIGHUP)  # the terminal closed: stop at a checkpoint
+            assert stop.requested and stop.signal == signal.SIGHUP
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+
+
 # ------------------------------------------------------------------------- checkpoints
 def test_a_save_cut_off_leaves_the_previous_model(tmp_path, small_config) -> None:
     pytest.importorskip("stable_baselines3")

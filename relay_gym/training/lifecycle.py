@@ -137,7 +137,7 @@ class Lifecycle:
         self.start = 0
         self.writer: Any = None
         self.bar: StepBar | None = None
-        self.monitor = RunMonitor(run, settings, extra_status=self._status_extra)
+        self.monitor = RunMonitor(run, settings, extra_status=self._status_extra)  # execute's
         self.warm_record: dict[str, Any] | None = None
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._last_eval = -1

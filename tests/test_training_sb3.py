@@ -134,7 +134,7 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
     # TensorBoard's step is game steps, in the slot view too: one iteration is 16 steps of the
     # 4 games = 64 game steps, and each iteration's end logs the aids its rollout was collected
     # with (at its start, 64 game steps earlier): the bonus is on below 300 game steps
-    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 640, 64))
+    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 640 + 1, 64))
     for step, value in s["train/shaping_on"]:
         assert value == float(step - 64 < 300)
     for step, value in s["train/curriculum_progress"]:
@@ -180,7 +180,7 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
     s = _scalars(run)
     assert all(p.is_file() for p in (run / "tb").iterdir())  # one TensorBoard run, continued
     # every rollout's end is logged once, in game steps, before and after the stop
-    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 2048, 64))
+    assert [step for step, _ in s["train/shaping_on"]] == list(range(64, 2048 + 1, 64))
     for step, value in s["train/shaping_on"]:  # on below 1000 game steps, in both parts
         assert value == float(step - 64 < 1000)
     # a finished run is not overwritten
@@ -361,7 +361,7 @@ def test_resume_continues_to_the_saved_length_and_purges_later_events(tmp_path):
     # --steps 400 gives an uninterrupted run
     run = tmp_path / "run"
     assert train_main(_tiny(run)) == 0
-    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == [64, 128, 192, 256, 320, 384]
+    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == list(range(64, 448 + 1, 64))
     for p in (run / "checkpoints").iterdir():
         if not p.name.startswith("step_000000000256"):
             p.unlink()
@@ -371,8 +371,8 @@ def test_resume_continues_to_the_saved_length_and_purges_later_events(tmp_path):
     assert train_main(["--algo", "ppo", "--out", str(run), "--resume", "--no-progress"]) == 0
     status = json.loads((run / "status.json").read_text())
     assert status["state"] == "finished" and status["game_steps"] == 448
-    # each rollout end logged once, in order: the purged 320 and 384 logged again by the resume
-    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == [64, 128, 192, 256, 320, 384]
+    # each rollout end logged once, in order: the purged 320 to 448 logged again by the resume
+    assert [s for s, _ in _scalars(run)["train/shaping_on"]] == list(range(64, 448 + 1, 64))
     assert [s for s, _ in _scalars(run)["eval/V_mean"]] == [256, 448]
 
 

@@ -345,7 +345,9 @@ class Lifecycle:
         self._iteration_start = (start, time.perf_counter())
         self.adapter.learn(self)
         self.bar.close()
-        if self.stop.requested:
+        if self.stop.requested:  # the adapter stopped at its iteration end's checkpoint
+            if self._last_checkpoint < 0:
+                self.checkpoint(int(self.adapter.game_steps()))
             return self.monitor.interrupted(self._last_checkpoint)
         g = int(self.adapter.game_steps())
         if not self.run.checkpoint_path(g, self.adapter.model_suffix).exists():

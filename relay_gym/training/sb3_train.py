@@ -264,7 +264,8 @@ class GameStepOutput(KVWriter):
 class RelayCallback(BaseCallback):
     """The SB3 side of the lifecycle: the aids' progress and the episodes' metrics every
     step, :meth:`relay_gym.training.lifecycle.Lifecycle.after_iteration` at the start of every
-    rollout after the first (the model has then trained on the previous one)."""
+    rollout after the first (the model has then trained on the previous one) and after the
+    last."""
 
     def __init__(self, adapter: SB3Adapter, lifecycle: Any) -> None:
         super().__init__(verbose=0)
@@ -278,8 +279,13 @@ class RelayCallback(BaseCallback):
         self.a.env.set_progress(self.lifecycle.progress(self._boundary))
 
     def _on_rollout_start(self) -> None:
+        self.boundary()
+
+    def boundary(self) -> None:
+        """The model has trained on every rollout so far: the lifecycle's iteration end (once
+        per game-step count; not after a stop)."""
         g = self.a.game_steps()
-        if g > self._boundary:
+        if self._go and g > self._boundary:
             self._boundary = g
             self._go = self.lifecycle.after_iteration(g)
 
@@ -353,6 +359,7 @@ class SB3Adapter:
             callback, fresh = RelayCallback(self, lifecycle), lifecycle.start == 0
             self.model.learn(total_timesteps=remaining, callback=callback,
                              reset_num_timesteps=fresh, progress_bar=False)  # fmt: skip
+            callback.boundary()  # the last rollout's end
 
     def game_steps(self) -> int:
         return int(self.model.num_timesteps // self.spg)

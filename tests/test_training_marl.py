@@ -285,3 +285,18 @@ def test_masac_discrete_one_iteration_plays_through_the_resolver(tmp_path):
     m = rollout(policy, config, sample_initial_states(config, 4, np.random.default_rng(1)))
     assert policy.action_type == "discrete" and m["V"].shape == (4,)
     assert np.all(m["T_del"] <= config.max_steps)
+
+
+def test_no_progress_output_has_no_warnings_or_colour_codes(tmp_path, capfd):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        # --steps 500 in batches of 400: trained as 800, which relay-train says in game steps
+        _, status = _train(tmp_path, "quiet", "--algo", "mappo", "--defaults", "base",
+                           "--steps", "500", "--set", *TINY, "eval.n_states=2")  # fmt: skip
+    assert status == 0
+    assert not [w for w in caught if "SyncDataCollector" in str(w.message)]
+    err = capfd.readouterr().err
+    assert "\x1b[" not in err and "[torchrl][INFO]" not in err and "Warning" not in err
+    assert "--steps 500 is trained as 800 game steps" in err and "frames" not in err

@@ -142,8 +142,8 @@ def test_tensorboard_holds_the_relay_scalars(tmp_path):
     assert [step for step, _ in s["eval/V_mean"]] == [256, 448, 640]  # due at 200, 400; the end
     # the learning-curve figure reads the same logs (config.yaml: 1 TensorBoard step per game
     # step)
+    from relay_gym.evaluation.learning_curves import read_curves
     from relay_gym.evaluation.plot_cli import plot_main
-    from relay_gym.training.curves import read_curves
 
     curves = read_curves(run)
     assert yaml.safe_load((run / "config.yaml").read_text())["tb_steps_per_game_step"] == 1

@@ -26,8 +26,6 @@ Modules:
 * :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3; its
   settings in :mod:`relay_gym.training.sb3_config`);
   :mod:`relay_gym.training.policies`: the ``--critic global`` actor-critic policy.
-* :mod:`relay_gym.training.curves`: re-exports :mod:`relay_gym.evaluation.learning_curves`
-  (learning curves from run folders' TensorBoard logs, ``relay-eval plot learning-curve``).
 * :mod:`relay_gym.training.zoo_hyperparams`: rl-zoo3's ``--conf-file`` module for the relay IDs.
 * :mod:`relay_gym.training.benchmarl_task`: the relay game as a BenchMARL task (four scenarios,
   any K, YAML configs in ``conf/task/relay``) over

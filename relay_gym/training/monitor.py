@@ -1,17 +1,18 @@
-"""What every trainer of relay-train repeats, in one place: the run's status, the best V, the
-checkpoint and evaluation cadences, the aids' scalars and the exit codes.
+"""The bookkeeping of a relay-train run: its status, the best evaluation, the checkpoint and
+evaluation cadences, the aids' scalars and the exit codes.
 
-A trainer makes one :class:`RunMonitor` for its run, tells it the game steps done
-(:meth:`RunMonitor.checkpoint_due`, :meth:`RunMonitor.eval_due`), hands it each held-out
-evaluation (:meth:`RunMonitor.record_eval`: true when the model is the best so far, to be saved
-as ``best_model``), logs :meth:`RunMonitor.aid_scalars`, and ends with :meth:`RunMonitor.finished`
-or :meth:`RunMonitor.interrupted`, which write ``status.json`` and return the exit code.
+The run lifecycle (:mod:`relay_gym.training.lifecycle`) makes one :class:`RunMonitor` per run,
+tells it the game steps done (:meth:`RunMonitor.checkpoint_due`, :meth:`RunMonitor.eval_due`),
+hands it each held-out evaluation (:meth:`RunMonitor.record_eval`: true when the model is the
+best so far, to be saved as ``best_model``), logs :meth:`RunMonitor.aid_scalars`, and ends with
+:meth:`RunMonitor.finished` or :meth:`RunMonitor.interrupted`, which write ``status.json`` and
+return the exit code.
 
 Exit codes of relay-train: :data:`EXIT_OK` (0, finished, or nothing to do),
 :data:`EXIT_FAILED` (1, an error while training: ``status.json`` says ``failed`` and the
 newest checkpoint resumes it), :data:`EXIT_USAGE` (2, refused before anything was written:
 bad options or settings, a refused resume, a locked or unusable folder),
-:data:`EXIT_INTERRUPTED` (130, SIGINT / SIGTERM).
+:data:`EXIT_INTERRUPTED` (130, SIGINT / SIGTERM / SIGHUP).
 """
 
 from __future__ import annotations

@@ -26,12 +26,12 @@ is printed at the start). The training progress given to the aids is game steps 
 The run lifecycle (:mod:`relay_gym.training.lifecycle`: resume, warm start, evaluation,
 checkpoints, best and final model, TensorBoard in game steps) drives an :class:`SB3Adapter`:
 its checkpoints are the models ``checkpoints/step_<N>.zip`` (SB3 restores its step counter and
-schedules from them), written, like the evaluations, at the start of a rollout, when the model
-has trained on the previous one. SB3's own scalars go through its logger to the lifecycle's
-writer (:class:`GameStepOutput`), with ``rollout/success_rate`` (from ``info["is_success"]``),
-``rollout/V_mean``, ``rollout/T_del_mean`` and ``rollout/D_tot_mean`` (the last 100 episodes'
-true game metrics). Off-policy replay buffers are not checkpointed: a resumed SAC/TD3 run
-refills its buffer.
+schedules from them), written, like the evaluations, when the model has trained on a rollout
+(at the start of the next one, and after the last). SB3's own scalars go through its logger to
+the lifecycle's writer (:class:`GameStepOutput`), with ``rollout/success_rate`` (from
+``info["is_success"]``), ``rollout/V_mean``, ``rollout/T_del_mean`` and ``rollout/D_tot_mean``
+(the last 100 episodes' true game metrics). Off-policy replay buffers are not checkpointed: a
+resumed SAC/TD3 run refills its buffer.
 
 Warm start (:func:`imitate`): PPO and A2C fit the actions' likelihood and the critic, SAC and TD3
 the actor's action and the Q heads, to the expert's (drone, step) rows.

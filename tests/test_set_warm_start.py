@@ -183,8 +183,15 @@ def test_relay_train_agents_list_trains_one_warm_started_policy(tmp_path, relay_
     assert config["sources"]["set_by"]["hyperparams.stage_agents"] == "--agents"
     meta = json.loads((run / "final_model.set.meta.json").read_text())
     assert meta["action_type"] == "continuous" and meta["frames_per_k"] == {"1": 16, "2": 16}
-    # the warm-started state is a checkpoint of its own, at game step 0
+    # the warm-started state is a checkpoint of its own, at game step 0, evaluated there
     assert (run / "checkpoints" / "checkpoint_000000000000.pt").exists()
+    from tests.conftest import read_scalars
+
+    assert read_scalars(run)["eval/V_over_baseline"][0][0] == 0
+    record = json.loads((run / "status.json").read_text())["warm_start"]
+    assert record["expert"] == "baseline"
+    assert set(record["step_0"]) == {"success_rate", "V_mean", "V_over_baseline"}
+    assert meta["extra"]["warm_start"] == record
 
 
 def test_the_best_model_reaches_the_success_floor_first(tmp_path) -> None:

@@ -65,3 +65,27 @@ def test_sac_warm_start_regresses_the_actor_onto_the_expert(tmp_path, capsys) ->
     # an untrained actor's mean action is about 0 (it barely moves, it cannot deliver); the
     # actor regressed onto the baseline's actions delivers in most states
     assert learned["success"].mean() > 0.5
+
+
+def test_an_sb3_warm_start_is_evaluated_at_step_0_and_recorded(tmp_path) -> None:
+    import json
+
+    from .conftest import read_scalars
+
+    run = tmp_path / "run"
+    args = ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
+            "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
+            "eval.n_states=4", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
+            "warm_start={expert: baseline, n_states: 5, epochs: 2}"]  # fmt: skip
+    assert train_main(args) == 0
+    # one rollout is 8 steps of 4 games = 32 game steps: --steps 64 is two; the evaluation at
+    # game step 0 plays the imitated model before any update, the last one the final model
+    assert [s for s, _ in read_scalars(run)["eval/V_mean"]] == [0, 64]
+    status = json.loads((run / "status.json").read_text())
+    record = status["warm_start"]
+    assert (record["expert"], record["n_states"], record["epochs"]) == ("baseline", 5, 2)
+    assert set(record["step_0"]) == {"success_rate", "V_mean", "V_over_baseline"}
+    assert (run / "checkpoints" / "step_000000000000.zip").exists()
+    final = json.loads((run / "final_model.meta.json").read_text())
+    assert final["extra"]["warm_start"] == record
+    assert yaml.safe_load((run / "config.yaml").read_text())["warm_start"] == record

@@ -346,17 +346,21 @@ class BenchMARLAdapter:
         meta = {"n_agents": self.game.n_agents, "scenario": self.game.scenario,
                 "observation": self.settings.observation, "view": "agent",
                 "action_type": self.settings.action_type}  # fmt: skip
-        return TorchActorPolicy(_group_actor(self.experiment), meta, config)
+        return TorchActorPolicy(self._cpu_actor(), meta, config)
+
+    def _cpu_actor(self) -> Any:
+        """The group's actor on the CPU (a copy when it trains elsewhere): what the held-out
+        states are played with and what the files hold (device-free)."""
+        actor = _group_actor(self.experiment)
+        return actor if self.device == "cpu" else copy.deepcopy(actor).to("cpu")
 
     def export(self, path: Path, extra: dict[str, Any]) -> Path:
         from relay_gym.evaluation.torch_models import save_torch_actor
 
-        actor = _group_actor(self.experiment)
-        if self.device != "cpu":
-            actor = copy.deepcopy(actor).to("cpu")  # device-free files
-        return save_torch_actor(actor, path, config=self.game, algorithm=self.settings.algo,
-                                observation=self.observation,
-                                action_type=self.settings.action_type, extra=extra)  # fmt: skip
+        s = self.settings
+        return save_torch_actor(self._cpu_actor(), path, config=self.game, algorithm=s.algo,
+                                observation=self.observation, action_type=s.action_type,
+                                extra=extra)  # fmt: skip
 
     def status_extra(self) -> dict[str, Any]:
         return {}

@@ -17,13 +17,18 @@ from relay_gym.training.cli import main as train_main  # noqa: E402
 from relay_gym.training.warm_start import WARM_START_SEED_OFFSET  # noqa: E402
 
 
+def _tiny_warm_ppo(run, eval_states: int) -> list[str]:  # noqa: ANN001 - a Path
+    """PPO at K = 2, seed 3, 64 game steps in rollouts of 8 steps of 4 games, warm-started from
+    the baseline's episodes of 5 states in 2 epochs."""
+    return ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
+            "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
+            f"eval.n_states={eval_states}", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
+            "warm_start={expert: baseline, n_states: 5, epochs: 2}"]  # fmt: skip
+
+
 def test_warm_start_uses_the_baseline_episodes_of_its_own_seed(tmp_path, capsys) -> None:
     run = tmp_path / "run"
-    args = ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
-            "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
-            "eval.n_states=0", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
-            "warm_start={expert: baseline, n_states: 5, epochs: 2}"]  # fmt: skip
-    assert train_main(args) == 0
+    assert train_main(_tiny_warm_ppo(run, eval_states=0)) == 0
     settings = yaml.safe_load((run / "config.yaml").read_text())["settings"]
     # the given fields over the defaults table's ppo entry (expert planner, 4,000 states,
     # 10 epochs; its other fields are settings.WarmStartSettings' documented defaults)
@@ -73,11 +78,7 @@ def test_an_sb3_warm_start_is_evaluated_at_step_0_and_recorded(tmp_path) -> None
     from .conftest import read_scalars
 
     run = tmp_path / "run"
-    args = ["--algo", "ppo", "--scenario", "iso", "--agents", "2", "--steps", "64",
-            "--seed", "3", "--out", str(run), "--no-progress", "--set", "n_games=4",
-            "eval.n_states=4", "hyperparams.n_steps=8", "hyperparams.batch_size=32",
-            "warm_start={expert: baseline, n_states: 5, epochs: 2}"]  # fmt: skip
-    assert train_main(args) == 0
+    assert train_main(_tiny_warm_ppo(run, eval_states=4)) == 0
     # one rollout is 8 steps of 4 games = 32 game steps: --steps 64 is two; the evaluation at
     # game step 0 plays the imitated model before any update, the last one the final model
     assert [s for s, _ in read_scalars(run)["eval/V_mean"]] == [0, 64]

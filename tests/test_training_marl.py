@@ -21,7 +21,7 @@ from relay_gym.core.initial_states import InitialStates  # noqa: E402
 from relay_gym.evaluation import cli as eval_cli  # noqa: E402
 from relay_gym.evaluation.entry_points import policy_kind, resolve_policy  # noqa: E402
 from relay_gym.training import cli as train_cli  # noqa: E402
-from relay_gym.training import run as run_module  # noqa: E402
+from relay_gym.training import signals  # noqa: E402
 from relay_gym.training.benchmarl_task import RelayTask, RelayTaskClass  # noqa: E402
 
 from .conftest import MARL_OFF_POLICY as OFF_POLICY  # noqa: E402
@@ -62,17 +62,18 @@ def test_mappo_two_iterations_run_folder_tensorboard_and_relay_eval(tmp_path):
                          "800", "--set", *TINY, *decay)  # fmt: skip
     assert status == 0
     for name in ("config.yaml", "final_model.pt", "final_model.meta.json", "best_model.pt",
-                 "checkpoints/checkpoint_800.pt", "checkpoints/step_000000000400.pt"):  # fmt: skip
+                 "checkpoints/checkpoint_000000000800.pt",
+                 "checkpoints/step_000000000400.pt"):  # fmt: skip
         assert (out / name).exists(), name
     status = json.loads((out / "status.json").read_text())
     assert (status["state"], status["game_steps"]) == ("finished", 800)
-    best = json.loads((out / "best_model.meta.json").read_text())["extra"]["eval_V_mean"]
+    best = json.loads((out / "best_model.meta.json").read_text())["extra"]["eval"]["V_mean"]
     assert status["best_eval_V"] == best
     meta = json.loads((out / "final_model.meta.json").read_text())
     # local view of K = 3, isotropic, jammer-free: 4 + 1 + 2 * 3 = 11 entries
     assert (meta["algorithm"], meta["observation"], meta["action_type"]) == (
         "mappo", "local", "discrete")  # fmt: skip
-    assert meta["obs_dim"] == 11 and meta["extra"]["frames"] == 800
+    assert meta["obs_dim"] == 11 and meta["extra"]["game_steps"] == 800
     scalars = _scalars(out / "tb")
     for tag in ("rollout/success_rate", "rollout/V_mean", "rollout/T_del_mean",
                 "rollout/D_tot_mean", "eval/success_rate", "eval/V_mean",
@@ -130,13 +131,13 @@ def test_maddpg_two_iterations_paper_observation_and_stochastic_eval(tmp_path):
 
 def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # a stop request (what SIGINT / SIGTERM set) ends the run after its first iteration
-    monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
+    monkeypatch.setattr(signals.GracefulStop, "requested", property(lambda self: True))
     aids = ["aids.bonus={share: 0.5}", "aids.curriculum={share: 1.0}"]
     out, status = _train(tmp_path, "ippo", "--algo", "ippo", "--defaults", "base", "--steps",
                          "800", "--set", *TINY, *aids)  # fmt: skip
     assert status == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
-    assert (out / "checkpoints" / "checkpoint_400.pt").exists()
+    assert (out / "checkpoints" / "checkpoint_000000000400.pt").exists()
     assert not (out / "final_model.pt").exists()
     monkeypatch.undo()
     with pytest.raises(SystemExit):  # a started run is not overwritten without --resume
@@ -152,7 +153,7 @@ def test_stop_writes_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
     # 400 / 800 = 0.5, where the bonus (share 0.5) is off and the curriculum (share 1) half-way
     assert scalars["train/shaping_on"] == [(400, 1.0), (800, 0.0)]
     assert scalars["train/curriculum_progress"] == [(400, 0.0), (800, 0.5)]
-    state = torch.load(out / "checkpoints" / "checkpoint_800.pt", weights_only=False)
+    state = torch.load(out / "checkpoints" / "checkpoint_000000000800.pt", weights_only=False)
     assert state["state"]["total_frames"] == 800 and state["state"]["n_iters_performed"] == 2
 
 
@@ -217,7 +218,7 @@ def test_bad_marl_arguments_are_refused_before_the_folder(tmp_path, capsys, args
 
 def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
     from relay_gym.training.loader import resolve_settings
-    from relay_gym.training.marl import experiment_config
+    from relay_gym.training.marl_config import experiment_config
     from relay_gym.training.settings import TrainArgs
 
     default = resolve_settings(TrainArgs(algo="mappo"))
@@ -237,8 +238,8 @@ def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, caps
     assert status == 0
     ckpt = out / "checkpoints"
     names = sorted(p.name for p in ckpt.glob("checkpoint_*.pt"))
-    assert names == ["checkpoint_400.pt", "checkpoint_800.pt"]
-    broken = ckpt / "checkpoint_800.pt"
+    assert names == ["checkpoint_000000000400.pt", "checkpoint_000000000800.pt"]
+    broken = ckpt / "checkpoint_000000000800.pt"
     data = broken.read_bytes()
     broken.write_bytes(data[: len(data) // 2])  # cut off by a full disk
     (out / "final_model.pt").unlink()
@@ -247,7 +248,10 @@ def test_resume_skips_a_broken_checkpoint_and_purges_later_events(tmp_path, caps
     _, status = _train(tmp_path, "mappo", "--algo", "mappo", "--resume")
     assert status == 0
     err = capsys.readouterr().err
-    assert "skipped checkpoint checkpoint_800.pt" in err and "from checkpoint_400.pt" in err
+    assert (
+        "skipped checkpoint checkpoint_000000000800.pt" in err
+        and "from checkpoint_000000000400.pt" in err
+    )
     assert json.loads((out / "status.json").read_text())["state"] == "finished"
     scalars = read_scalars(out)  # each event file on its own: purged from the files
     # the first part's evaluation at 800 was purged; the resumed part logged its own
@@ -281,3 +285,18 @@ def test_masac_discrete_one_iteration_plays_through_the_resolver(tmp_path):
     m = rollout(policy, config, sample_initial_states(config, 4, np.random.default_rng(1)))
     assert policy.action_type == "discrete" and m["V"].shape == (4,)
     assert np.all(m["T_del"] <= config.max_steps)
+
+
+def test_no_progress_output_has_no_warnings_or_colour_codes(tmp_path, capfd):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        # --steps 500 in batches of 400: trained as 800, which relay-train says in game steps
+        _, status = _train(tmp_path, "quiet", "--algo", "mappo", "--defaults", "base",
+                           "--steps", "500", "--set", *TINY, "eval.n_states=2")  # fmt: skip
+    assert status == 0
+    assert not [w for w in caught if "SyncDataCollector" in str(w.message)]
+    err = capfd.readouterr().err
+    assert "\x1b[" not in err and "[torchrl][INFO]" not in err and "Warning" not in err
+    assert "--steps 500 is trained as 800 game steps" in err and "frames" not in err

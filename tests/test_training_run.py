@@ -13,8 +13,9 @@ import pytest
 
 from relay_gym.training import run as run_module
 from relay_gym.training.monitor import RunMonitor
-from relay_gym.training.run import GracefulStop, RunFolder, StopNow, TrainLock
+from relay_gym.training.run import RunFolder, TrainLock
 from relay_gym.training.settings import RunSettings
+from relay_gym.training.signals import GracefulStop, StopNow
 
 
 def _tiny_ppo(out: Path, sb3_tiny: list[str], *extra: str, steps: int = 400) -> list[str]:
@@ -90,10 +91,10 @@ def test_a_run_failing_before_its_first_checkpoint_leaves_a_usable_folder(
 ) -> None:
     from relay_gym.training import sb3_train
 
-    def boom(self, resume):  # noqa: ANN001, ANN202
+    def boom(self, lifecycle):  # noqa: ANN001, ANN202
         raise RuntimeError("the disk is full")
 
-    monkeypatch.setattr(sb3_train.SB3Run, "train", boom)
+    monkeypatch.setattr(sb3_train.SB3Adapter, "learn", boom)
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 1
     err = capsys.readouterr().err
@@ -124,13 +125,13 @@ def test_a_second_signal_stops_at_once_with_a_sane_status(
 ) -> None:
     from relay_gym.training import sb3_train
 
-    def stopped(self, resume):  # noqa: ANN001, ANN202
+    def stopped(self, lifecycle):  # noqa: ANN001, ANN202
         # a checkpoint at 200 game steps was written, then a second signal came
-        self.run.checkpoint_path(200).write_bytes(b"model")
-        self.run.set_status("running", 256, best_eval_V=0.5)
+        lifecycle.run.checkpoint_path(200).write_bytes(b"model")
+        lifecycle.run.set_status("running", 256, best_eval_V=0.5)
         raise StopNow(signal.SIGINT)
 
-    monkeypatch.setattr(sb3_train.SB3Run, "train", stopped)
+    monkeypatch.setattr(sb3_train.SB3Adapter, "learn", stopped)
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 130
     err = capsys.readouterr().err
@@ -157,6 +158,17 @@ def test_graceful_stop_flags_the_first_signal_and_raises_on_the_second() -> None
         for s, handler in before.items():
             signal.signal(s, handler)
     assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
+
+
+def test_sighup_asks_for_a_stop_like_sigint() -> None:
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        with GracefulStop() as stop:
+            os.kill(os.getpid(), signal.SIGHUP)  # the terminal closed: stop at a checkpoint
+            assert stop.requested and stop.signal == signal.SIGHUP
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
 
 
 # ------------------------------------------------------------------------- checkpoints
@@ -189,7 +201,9 @@ def test_resume_skips_a_broken_checkpoint_and_says_so(tmp_path, relay_train, sb3
     out = tmp_path / "run"
     assert relay_train(*_tiny_ppo(out, sb3_tiny)) == 0
     ckpts = sorted((out / "checkpoints").glob("step_*.zip"))
-    assert [p.name for p in ckpts][:2] == ["step_000000000200.zip", "step_000000000400.zip"]
+    # rollouts of 16 steps x 4 games = 64 game steps: the checkpoints due at 200 and 400 are
+    # written at the rollout ends 256 and 448 (the last step)
+    assert [p.name for p in ckpts] == ["step_000000000256.zip", "step_000000000448.zip"]
     newest = ckpts[-1]
     newest.write_bytes(newest.read_bytes()[:4096])  # what a full disk left (issue 22)
     for name in ("final_model.zip", "final_model.meta.json"):

@@ -1,23 +1,25 @@
-"""What every trainer of relay-train repeats, in one place: the run's status, the best V, the
-checkpoint and evaluation cadences, the aids' scalars and the exit codes.
+"""The bookkeeping of a relay-train run: its status, the best evaluation, the checkpoint and
+evaluation cadences, the aids' scalars and the exit codes.
 
-A trainer makes one :class:`RunMonitor` for its run, tells it the game steps done
-(:meth:`RunMonitor.checkpoint_due`, :meth:`RunMonitor.eval_due`), hands it each held-out
-evaluation (:meth:`RunMonitor.record_eval`: true when the model is the best so far, to be saved
-as ``best_model``), logs :meth:`RunMonitor.aid_scalars`, and ends with :meth:`RunMonitor.finished`
-or :meth:`RunMonitor.interrupted`, which write ``status.json`` and return the exit code.
+The run lifecycle (:mod:`relay_gym.training.lifecycle`) makes one :class:`RunMonitor` per run,
+tells it the game steps done (:meth:`RunMonitor.checkpoint_due`, :meth:`RunMonitor.eval_due`),
+hands it each held-out evaluation (:meth:`RunMonitor.record_eval`: true when the model is the
+best so far, to be saved as ``best_model``), logs :meth:`RunMonitor.aid_scalars`, and ends with
+:meth:`RunMonitor.finished` or :meth:`RunMonitor.interrupted`, which write ``status.json`` and
+return the exit code.
 
 Exit codes of relay-train: :data:`EXIT_OK` (0, finished, or nothing to do),
 :data:`EXIT_FAILED` (1, an error while training: ``status.json`` says ``failed`` and the
 newest checkpoint resumes it), :data:`EXIT_USAGE` (2, refused before anything was written:
 bad options or settings, a refused resume, a locked or unusable folder),
-:data:`EXIT_INTERRUPTED` (130, SIGINT / SIGTERM).
+:data:`EXIT_INTERRUPTED` (130, SIGINT / SIGTERM / SIGHUP).
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 from relay_gym.training.run import RunFolder
@@ -43,8 +45,10 @@ class RunMonitor:
         start: game steps already done (the resumed checkpoint's, or 0).
     """
 
-    def __init__(self, run: RunFolder, settings: RunSettings, start: int = 0) -> None:
+    def __init__(self, run: RunFolder, settings: RunSettings, start: int = 0,
+                 extra_status: Callable[[], dict[str, Any]] | None = None) -> None:  # fmt: skip
         self.run = run
+        self._extra_status = extra_status
         self.settings = settings
         self.total = settings.steps
         self.t0 = time.time()
@@ -133,8 +137,8 @@ class RunMonitor:
                 "wall_s": round(time.time() - self.t0, 1)}  # fmt: skip
 
     def status_extra(self) -> dict[str, Any]:
-        """Keys a trainer adds to every status.json it writes (none here; a subclass's)."""
-        return {}
+        """Keys a trainer adds to every status.json it writes (``extra_status``'s)."""
+        return {} if self._extra_status is None else self._extra_status()
 
     def _status(self, state: str, game_steps: int, **extra: Any) -> None:
         if self.best_score is not None:
@@ -156,7 +160,7 @@ class RunMonitor:
     def interrupted(self, game_steps: int) -> int:
         """Status ``interrupted`` at the checkpoint's ``game_steps``; returns 130."""
         self._status("interrupted", game_steps)
-        _say(f"interrupted at {game_steps} game steps; continue with --resume")
+        _say(f"interrupted at {game_steps:,} game steps; continue with --resume")
         return EXIT_INTERRUPTED
 
 

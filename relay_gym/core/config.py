@@ -9,6 +9,8 @@ import math
 import numbers
 from dataclasses import dataclass, fields
 
+from relay_gym.core.scenarios import SCENARIO_RECORDS, scenario_of
+
 #: Budget sources: SPEC.md's quadratic table (the paper's numbers), the project's own baseline, or
 #: "none" (budget 0: the dimensioning runs that derive the budget, and cost-only studies).
 BUDGET_SOURCES = ("table", "derived", "none")
@@ -168,7 +170,7 @@ class RelayConfig:
     @property
     def scenario(self) -> str:
         """Short scenario name: "iso", "iso-jam", "dir" or "dir-jam"."""
-        return ("dir" if self.directional else "iso") + ("-jam" if self.jammer else "")
+        return scenario_of(self.directional, self.jammer).name
 
     @property
     def max_steps(self) -> int:
@@ -188,12 +190,9 @@ def horizon(n_agents: int, r_com: float, sigma_p: float, horizon_factor: float) 
 
 
 SCENARIOS: dict[str, tuple[bool, bool]] = {
-    "iso": (False, False),
-    "iso-jam": (False, True),
-    "dir": (True, False),
-    "dir-jam": (True, True),
+    s.name: (s.directional, s.jammer) for s in SCENARIO_RECORDS
 }
-"""Scenario name -> (directional, jammer)."""
+"""Scenario name -> (directional, jammer) of :data:`~relay_gym.core.scenarios.SCENARIO_RECORDS`."""
 
 
 def config_field_names() -> tuple[str, ...]:

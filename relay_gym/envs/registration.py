@@ -1,6 +1,7 @@
 """Gymnasium registration of the relay environments (idempotent: importing twice is harmless).
 
-The four scenario IDs fix their scenario: their entry points (:func:`scenario_env`,
+The scenario IDs (one per :data:`relay_gym.core.scenarios.SCENARIO_RECORDS` record, its
+``gym_id``) fix their scenario: their entry points (:func:`scenario_env`,
 :func:`scenario_vector_env`) refuse a ``directional``, ``jammer`` or ``config`` that disagrees
 with it, since ``gym.make`` would otherwise let a keyword override the ID's own.
 """
@@ -13,14 +14,13 @@ from typing import Any
 import gymnasium as gym
 
 from relay_gym.core.config import RelayConfig
+from relay_gym.core.scenarios import SCENARIO_RECORDS
 
-#: ID -> fixed kwargs. ``Relay-v0`` takes every game parameter as a kwarg.
+#: ID -> fixed kwargs. ``Relay-v0`` takes every game parameter as a kwarg; the others are the
+#: scenario records' IDs.
 ENV_IDS: dict[str, dict[str, bool]] = {
     "relay_gym/Relay-v0": {},
-    "relay_gym/RelayIso-v0": {"directional": False, "jammer": False},
-    "relay_gym/RelayIsoJam-v0": {"directional": False, "jammer": True},
-    "relay_gym/RelayDir-v0": {"directional": True, "jammer": False},
-    "relay_gym/RelayDirJam-v0": {"directional": True, "jammer": True},
+    **{s.gym_id: {"directional": s.directional, "jammer": s.jammer} for s in SCENARIO_RECORDS},
 }
 
 

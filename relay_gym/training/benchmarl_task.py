@@ -1,8 +1,11 @@
 """The relay game as a BenchMARL task (needs the ``benchmarl`` extra).
 
-Four tasks, one per scenario: ``RelayTask.ISO``, ``ISO_JAM``, ``DIR``, ``DIR_JAM`` (BenchMARL
-names ``relay/iso``, ``relay/iso_jam``, ``relay/dir``, ``relay/dir_jam``). Their YAML configs ship
-in this package (``relay_gym/training/conf/task/relay/*.yaml``) with the fields
+One task per scenario record (:data:`relay_gym.core.scenarios.SCENARIO_RECORDS`): ``RelayTask.ISO``,
+``ISO_JAM``, ``DIR``, ``DIR_JAM`` (BenchMARL names ``relay/iso``, ``relay/iso_jam``, ...), the
+enum built from the records. Their YAML configs ship in this package
+(``relay_gym/training/conf/task/relay/*.yaml``, written from the records by
+:func:`task_config_text`, ``python -m relay_gym.training.benchmarl_task --write-configs``) with
+the fields
 
     scenario        "iso", "iso-jam", "dir" or "dir-jam" (fixed by the task)
     n_agents        K, any K >= 1
@@ -49,7 +52,8 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
-from relay_gym.core.config import SCENARIOS, RelayConfig
+from relay_gym.core.config import RelayConfig
+from relay_gym.core.scenarios import SCENARIO_NAMES, SCENARIO_RECORDS
 from relay_gym.envs.torchrl_env import GROUP, RelayTorchEnv, episode_metrics_of
 from relay_gym.training.aids import AidedEngine, TrainingAids
 
@@ -70,10 +74,10 @@ LOGGED = {"success": "success_rate", "V": "V_mean", "T_del": "T_del_mean", "D_to
 
 def task_scenario(task_name: str) -> str:
     """The scenario of a task name: ``"ISO_JAM"`` / ``"iso_jam"`` -> ``"iso-jam"``."""
-    scenario = task_name.lower().replace("_", "-")
-    if scenario not in SCENARIOS:
-        raise ValueError(f"relay task: got {task_name!r}; allowed: {', '.join(SCENARIOS)}")
-    return scenario
+    for record in SCENARIO_RECORDS:
+        if task_name in (record.task_name, record.enum_name):
+            return record.name
+    raise ValueError(f"relay task: got {task_name!r}; allowed: {', '.join(SCENARIO_NAMES)}")
 
 
 def task_game(task_name: str, config: dict[str, Any]) -> tuple[RelayConfig, str, TrainingAids]:
@@ -215,13 +219,8 @@ def _base(env: EnvBase) -> RelayTorchEnv:
     return base
 
 
-class RelayTask(Task):
-    """The relay tasks, one per scenario (module docstring)."""
-
-    ISO = None
-    ISO_JAM = None
-    DIR = None
-    DIR_JAM = None
+class _RelayTaskBase(Task):
+    """The methods of :data:`RelayTask` (an enum without members can be extended)."""
 
     @staticmethod
     def associated_class() -> type[TaskClass]:
@@ -236,6 +235,46 @@ class RelayTask(Task):
         return self.get_task(config=config)
 
 
+#: The relay tasks, one member per scenario record (``RelayTask.ISO_JAM``; module docstring).
+RelayTask = _RelayTaskBase(  # type: ignore[call-arg]
+    "RelayTask",
+    [(record.enum_name, None) for record in SCENARIO_RECORDS],
+    module=__name__,
+    qualname="RelayTask",
+)
+
+
+def task_config_text(scenario: str) -> str:
+    """The shipped YAML task config of ``scenario`` (``conf/task/relay/<task>.yaml``)."""
+    task = scenario.replace("-", "_")
+    return (
+        f'# BenchMARL task relay/{task}: the relay game, scenario "{scenario}" '
+        "(relay_gym.training.benchmarl_task).\n"
+        f"scenario: {scenario}\n"
+        "# K, the number of drones (any K >= 1).\n"
+        "n_agents: 3\n"
+        "# C_time of T_max: the game trains at 1.0 (evaluation uses 1.5).\n"
+        "horizon_factor: 1.0\n"
+        '# The drones\' observation: "local" (the paper\'s MAPPO view) or "maddpg" (the paper\'s '
+        "MADDPG view).\n"
+        "observation: local\n"
+        "# Training aids (relay_gym.training.aids): {bonus: {...} | true | null, curriculum: ... | "
+        "null}.\n"
+        "aids:\n  bonus: null\n  curriculum: null\n"
+    )
+
+
+def write_task_configs(folder: Path = TASK_CONF) -> list[Path]:
+    """Write the YAML task config of every scenario record into ``folder``; the paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for record in SCENARIO_RECORDS:
+        path = folder / f"{record.task_name}.yaml"
+        path.write_text(task_config_text(record.name))
+        paths.append(path)
+    return paths
+
+
 def register_tasks() -> None:
     """Make ``relay/<task>`` known to BenchMARL's loaders (idempotent)."""
     for task in RelayTask:
@@ -243,3 +282,12 @@ def register_tasks() -> None:
 
 
 register_tasks()
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] != ["--write-configs"]:
+        sys.exit("usage: python -m relay_gym.training.benchmarl_task --write-configs")
+    for written in write_task_configs():
+        print(written)

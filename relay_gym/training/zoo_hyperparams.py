@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from relay_gym.core.scenarios import SCENARIO_RECORDS
+
 _ENV_KWARGS = {"n_agents": 3, "horizon_factor": 1.0, "action_type": "discrete"}
 
 _PPO: dict[str, Any] = {
@@ -39,11 +41,6 @@ _PPO: dict[str, Any] = {
 #: rl-zoo3 reads ``hyperparams[env_id]`` (then ``hyperparams["default"]``).
 hyperparams: dict[str, dict[str, Any]] = {
     env_id: {**_PPO, "env_kwargs": dict(_ENV_KWARGS)}
-    for env_id in (
-        "relay_gym/RelayIso-v0",
-        "relay_gym/RelayIsoJam-v0",
-        "relay_gym/RelayDir-v0",
-        "relay_gym/RelayDirJam-v0",
-    )  # fmt: skip
+    for env_id in (s.gym_id for s in SCENARIO_RECORDS)
 }
 hyperparams["default"] = {**_PPO, "env_kwargs": dict(_ENV_KWARGS)}

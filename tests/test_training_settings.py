@@ -19,6 +19,7 @@ from relay_gym.training.settings import (
     EvalSettings,
     RunSettings,
     TrainArgs,
+    WarmStartSettings,
     merge_layers,
     yaml_load,
 )
@@ -150,25 +151,6 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
                                "gradient_steps": 1, "buffer_size": 300000}  # fmt: skip
     assert sources["defaults"] == ["defaults.yaml td3.base"]
     assert sources["set_by"]["hyperparams.batch_size"] == "defaults.yaml td3.base"
-    # PPO: the base, then the tuned entry for every scenario and K (the planner warm start of
-    # train/ppo_bc_slot.yaml), each key named by the layer that set it last
-    ppo, sources = load_settings(TrainArgs(algo="ppo", scenario="dir-jam", agents=7))
-    assert sources["defaults"] == ["defaults.yaml ppo.base", "defaults.yaml ppo.*.*"]
-    assert ppo.action_type == "continuous" and ppo.n_games == 64
-    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 2048,
-                               "learning_rate": 5e-5, "gae_lambda": 0.95, "clip_range": 0.1,
-                               "ent_coef": 0.0,
-                               "policy_kwargs": {"net_arch": [128, 128]}}  # fmt: skip
-    assert ppo.warm_start is not None and ppo.warm_start.expert == "planner"
-    assert ppo.warm_start.n_states == 4000
-    assert sources["set_by"]["hyperparams.n_epochs"] == "defaults.yaml ppo.*.*"
-    assert sources["set_by"]["hyperparams.learning_rate"] == "defaults.yaml ppo.*.*"
-    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
-    assert a2c.hyperparams["learning_rate"] == 1e-5 and a2c.hyperparams["n_steps"] == 16
-    assert a2c.warm_start == ppo.warm_start
-    # --set wins over the table
-    off = resolve_settings(TrainArgs(algo="ppo", overrides=["warm_start=null"]))
-    assert off.warm_start is None
     sac = resolve_settings(TrainArgs(algo="sac"))
     assert (sac.action_type, sac.n_games, sac.hyperparams["buffer_size"]) == (
         "continuous", 16, 300_000)  # fmt: skip
@@ -176,39 +158,112 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
     assert mappo.n_games == 7 and mappo.hyperparams["frames_per_batch"] == 6000
     assert mappo.hyperparams["experiment"]["gamma"] == 0.99
     assert sources["set_by"]["n_games"] == "--set n_games=7"
-    # MAPPO: the base (discrete, lr 3e-4, entropy 0.01), then the planner warm start for every
-    # scenario and K: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1
-    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.*"]
-    assert mappo.action_type == "continuous" and mappo.aids.bonus is None
-    assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
-    assert mappo.hyperparams["experiment"]["lr"] == 3e-5
-    assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000
-    assert mappo.hyperparams["algorithm"] == {"entropy_coef": 0.0, "clip_epsilon": 0.1}
-    # at iso K = 9 one pass over each batch (its own entry); in dir the four of the base
-    k9, sources = load_settings(TrainArgs(algo="mappo", agents=9))
-    assert sources["defaults"][-1] == "defaults.yaml mappo.iso.9"
-    assert k9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 1
-    assert k9.hyperparams["experiment"]["lr"] == 3e-5 and k9.warm_start == mappo.warm_start
-    dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9))
-    assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
-    # IPPO: the same warm start, four passes at every K
-    ippo, sources = load_settings(TrainArgs(algo="ippo", agents=9))
-    assert sources["defaults"] == ["defaults.yaml ippo.base", "defaults.yaml ippo.*.*"]
-    assert ippo.warm_start == mappo.warm_start and ippo.action_type == "continuous"
-    assert ippo.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
-    # --defaults base: the base entry alone, the first round's MAPPO
-    first, sources = load_settings(TrainArgs(algo="mappo", agents=3, defaults="base"))
-    assert sources["defaults"] == ["defaults.yaml mappo.base"]
-    assert (first.action_type, first.warm_start, first.aids.bonus) == ("discrete", None, None)
-    assert first.hyperparams["experiment"]["lr"] == 3e-4
-    assert first.hyperparams["algorithm"] == {"entropy_coef": 0.01}
-    with pytest.raises(ValueError, match="--defaults: got 'none'"):
-        load_settings(TrainArgs(algo="mappo", defaults="none"))
     maddpg = resolve_settings(TrainArgs(algo="maddpg"))
     assert (maddpg.observation, maddpg.action_type, maddpg.n_games) == (
         "maddpg", "continuous", 60)  # fmt: skip
+    with pytest.raises(ValueError, match="--defaults: got 'none'"):
+        load_settings(TrainArgs(algo="mappo", defaults="none"))
     for algo in frameworks.algorithm_names():
         assert frameworks.table_defaults(algo, "iso", 3)[0].source == f"defaults.yaml {algo}.base"
+
+
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3", "mappo", "ippo", "maddpg", "masac",
+                                  "set-mappo"])  # fmt: skip
+@pytest.mark.parametrize("scenario", ["iso", "dir-jam"])
+@pytest.mark.parametrize("k", [1, 3, 5, 9])
+def test_the_defaults_are_the_learner_alone(algo, scenario, k) -> None:
+    # issue 30: no algorithm, scenario or K imitates an expert unless --warm-start asks
+    s, sources = load_settings(TrainArgs(algo=algo, scenario=scenario, agents=k))
+    assert s.warm_start is None and s.recipe == "from scratch"
+    assert not any("warm_start" in name for name in sources["defaults"])
+
+
+def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
+    # PPO and A2C: their base entries (discrete actions, SB3's learning rate)
+    ppo, sources = load_settings(TrainArgs(algo="ppo", scenario="dir-jam", agents=7))
+    assert sources["defaults"] == ["defaults.yaml ppo.base"]
+    assert ppo.action_type == "discrete" and "learning_rate" not in ppo.hyperparams
+    assert ppo.hyperparams["policy_kwargs"] == {"net_arch": [64, 64]}
+    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
+    assert (a2c.action_type, a2c.hyperparams) == ("discrete", {"n_steps": 8})
+    # MAPPO: the paper's aids at iso K = 1-5 (bonus for the first third, curriculum from 0.5 to
+    # 2.0 over the first half), the base's discrete actions, lr 3e-4 and entropy 0.01
+    for k in (1, 3, 5):
+        m, sources = load_settings(TrainArgs(algo="mappo", agents=k))
+        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5"]
+        assert m.aids.bonus is not None and m.aids.bonus.share == pytest.approx(1 / 3)
+        assert (m.aids.curriculum.start, m.aids.curriculum.end) == (0.5, 2.0)
+        assert (m.action_type, m.eval.every) == ("discrete", 120_000)
+        assert m.hyperparams["experiment"]["lr"] == 3e-4
+        assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
+    for scenario, k in (("iso", 9), ("dir", 3)):
+        m = resolve_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
+        assert m.aids.bonus is None and m.aids.curriculum is None
+    # IPPO: the aids at iso K = 3 only
+    assert resolve_settings(TrainArgs(algo="ippo", agents=3)).aids.bonus is not None
+    assert resolve_settings(TrainArgs(algo="ippo", agents=5)).aids.bonus is None
+    # set-mappo: discrete, 50,000 game steps per stage
+    sm = resolve_settings(TrainArgs(algo="set-mappo", agents=3))
+    assert (sm.action_type, dict(sm.hyperparams)) == ("discrete", {"stage_steps": 50_000})
+
+
+def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:
+    # MAPPO: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1 come with the option
+    mappo, sources = load_settings(TrainArgs(algo="mappo", agents=3, warm_start="planner"))
+    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5",
+                                   "defaults.yaml mappo.warm_start.base"]  # fmt: skip
+    assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
+    assert (mappo.warm_start.n_states, mappo.warm_start.batch_size) == (4000, 512)
+    assert mappo.recipe == "warm start from the planner"
+    assert mappo.action_type == "continuous" and mappo.aids.bonus is None
+    assert mappo.hyperparams["experiment"]["lr"] == 3e-5
+    assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000
+    assert mappo.hyperparams["algorithm"] == {"entropy_coef": 0.0, "clip_epsilon": 0.1}
+    assert sources["set_by"]["warm_start.expert"] == "--warm-start planner"
+    # at iso K = 9 one pass over each batch (the section's own entry); in dir the base's four
+    k9, sources = load_settings(TrainArgs(algo="mappo", agents=9, warm_start="planner"))
+    assert sources["defaults"][-1] == "defaults.yaml mappo.warm_start.iso.9"
+    assert k9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 1
+    dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9,
+                                      warm_start="planner"))  # fmt: skip
+    assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    # without the option none of it: the same command from scratch
+    plain = resolve_settings(TrainArgs(algo="mappo", agents=9))
+    assert plain.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    assert (plain.action_type, plain.hyperparams["experiment"]["lr"]) == ("discrete", 3e-4)
+    # PPO: train/ppo_bc_slot.yaml's settings; A2C the same at lr 1e-5
+    ppo = resolve_settings(TrainArgs(algo="ppo", warm_start="baseline"))
+    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 2048,
+                               "learning_rate": 5e-5, "gae_lambda": 0.95, "clip_range": 0.1,
+                               "ent_coef": 0.0,
+                               "policy_kwargs": {"net_arch": [128, 128]}}  # fmt: skip
+    assert ppo.warm_start.expert == "baseline" and ppo.action_type == "continuous"
+    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1, warm_start="planner"))
+    assert a2c.hyperparams["learning_rate"] == 1e-5 and a2c.hyperparams["n_steps"] == 16
+    # SAC has no section: the expert and the warm start's own defaults
+    sac = resolve_settings(TrainArgs(algo="sac", warm_start="planner"))
+    assert sac.warm_start == WarmStartSettings(expert="planner")
+    # --defaults base: the sections' base entries alone
+    first, sources = load_settings(TrainArgs(algo="mappo", agents=9, defaults="base",
+                                             warm_start="planner"))  # fmt: skip
+    assert sources["defaults"] == [
+        "defaults.yaml mappo.base",
+        "defaults.yaml mappo.warm_start.base",
+    ]
+    assert first.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+
+
+@pytest.mark.parametrize("args,message", [
+    ({"algo": "maddpg", "warm_start": "planner"}, "maddpg takes no warm start"),
+    ({"algo": "mappo", "warm_start": "teacher"}, "--warm-start: got 'teacher'"),
+    ({"algo": "mappo", "warm_start": "planner", "overrides": ["warm_start=null"]},
+     "sets warm_start to null"),
+    ({"algo": "ppo", "warm_start": "planner", "overrides": ["warm_start.expert=baseline"]},
+     "names the expert 'baseline'"),
+])  # fmt: skip
+def test_a_warm_start_option_that_cannot_hold_is_refused(args, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        load_settings(TrainArgs(**args))
 
 
 def test_table_entries_merge_from_general_to_specific(tmp_path) -> None:
@@ -299,13 +354,12 @@ def test_any_yaml_value_loads_or_is_one_clear_error(pairs) -> None:
     ("ppo_slot_iso_K3_lr_decay.yaml", None), ("defaults/ppo_iso_K3.yaml", None),
     ("ppo_bc_slot.yaml", "baseline"),
 ])  # fmt: skip
-def test_shipped_ppo_files_keep_their_warm_start_under_the_table(name, expert) -> None:
-    # the table's ppo.*.* entry warm-starts from the planner; a --hyperparams file is merged
-    # over it key by key, so each shipped recipe must say its own warm start
+def test_shipped_ppo_files_keep_their_warm_start(name, expert) -> None:
+    # a recipe file's own warm start (ppo_bc_slot.yaml: its settings, the expert's default)
     path = Path(__file__).resolve().parents[1] / "train" / name
     s, sources = load_settings(TrainArgs(algo="ppo", hyperparams=str(path)))
     assert (None if s.warm_start is None else s.warm_start.expert) == expert
-    assert not any("ppo.*.*" in layer for layer in sources["set_by"].values())
+    assert not any("warm_start" in layer for layer in sources["defaults"])
 
 
 def test_repeated_set_options_all_count_and_later_ones_win():
@@ -325,15 +379,11 @@ TRAIN = Path(__file__).resolve().parent.parent / "train"
 
 
 @pytest.mark.parametrize("name", ["paper_mappo.yaml", "defaults/mappo_iso_K3.yaml"])
-def test_mappo_recipe_files_train_from_scratch_whatever_the_table_says(name) -> None:
-    # the table's MAPPO entry warm-starts from the planner on continuous actions at lr 3e-5;
-    # a recipe file that names its own values keeps them over the table at any K
+def test_mappo_recipe_files_train_from_scratch(name) -> None:
     for k in (1, 3, 9):
-        s, sources = load_settings(TrainArgs(algo="mappo", agents=k,
-                                             hyperparams=str(TRAIN / name)))  # fmt: skip
+        s = resolve_settings(TrainArgs(algo="mappo", agents=k, hyperparams=str(TRAIN / name)))
         frameworks.check_settings(s)
         assert s.warm_start is None and s.action_type == "discrete"
-        assert sources["set_by"]["warm_start"] == f"--hyperparams {TRAIN / name}"
         assert s.aids.bonus is not None and s.aids.curriculum is not None
     paper = resolve_settings(TrainArgs(algo="mappo", hyperparams=str(TRAIN / "paper_mappo.yaml")))
     # SPEC.md, "The published figures": lr 5e-5, 15 passes of 400, entropy 0.2 x 0.995 per

@@ -14,7 +14,6 @@ comment: >-
 algo: mappo
 action_type: discrete        # the fork's prefer_continuous_actions: False
 observation: local
-warm_start: null             # from scratch (the defaults table's MAPPO entry warm-starts)
 n_games: 10                  # on_policy_n_envs_per_worker: 10
 hyperparams:
   frames_per_batch: 6000

@@ -20,8 +20,8 @@ hyperparams:
   ent_coef: 0.0
   policy_kwargs:
     net_arch: [128, 128]
-warm_start: {expert: baseline, n_states: 4000, epochs: 10, batch_size: 4096, learning_rate: 0.001,
-             log_std: -1.0}   # --set warm_start.expert=planner for the ppo_pl models
+# the expert: --warm-start baseline (the ppo_bc models) or --warm-start planner (the ppo_pl ones)
+warm_start: {n_states: 4000, epochs: 10, batch_size: 4096, learning_rate: 0.001, log_std: -1.0}
 aids: {bonus: null, curriculum: null}
 eval: {every: 50000, n_states: 200, seed: 31415}
 checkpoint_every: 50000

@@ -19,7 +19,6 @@ hyperparams:
   ent_coef: 0.005
   policy_kwargs:
     net_arch: [64, 64]
-warm_start: null   # from scratch (the defaults table's PPO entry warm-starts from the planner)
 aids:
   bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
   curriculum: {share: 0.5, start: 0.5, end: 2.0}

@@ -2,9 +2,12 @@
 
     relay-train --algo ALGO [--view slot|game] [--critic local|global] [--scenario S]
         [--agents K [K ...] | A-B] [--action-type discrete|continuous] [--steps N]
-        [--seed SEED] --out RUN_DIR
-        [--hyperparams FILE] [--set key=value ...] [--defaults tuned|base] [--resume]
-        [--no-progress]
+        [--seed SEED] --out RUN_DIR [--warm-start planner|baseline]
+        [--device auto|cpu|cuda|cuda:N] [--hyperparams FILE] [--set key=value ...]
+        [--defaults tuned|base] [--resume] [--no-progress]
+
+Options that take one value may be given once (a repeat is refused); ``--agents`` and
+``--set`` add to their earlier uses.
 
 The algorithm picks the framework in the registry (:mod:`relay_gym.training.frameworks`);
 everything else is shared and happens here, in this order:
@@ -23,33 +26,29 @@ everything else is shared and happens here, in this order:
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import traceback
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-from relay_gym.core.config import ACTION_TYPES, SCENARIOS
-from relay_gym.training.frameworks import (
-    algorithm_names,
-    check_settings,
-    framework_of,
-    trainer_of,
-)
-from relay_gym.training.loader import load_settings
-from relay_gym.training.monitor import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
-from relay_gym.training.run import CHECKPOINT_NAMES, RunFolder
-from relay_gym.training.settings import (
-    COMMAND_LINE_KEYS,
-    DEFAULTS_CHOICES,
-    RunSettings,
+from relay_gym.training.cli_parser import build_parser, parse_agents, train_args
+
+__all__ = ["build_parser", "main", "parse_agents", "plan_new", "plan_resume", "resolve_command"]
+from relay_gym.training.frameworks import check_settings, framework_of, trainer_of
+from relay_gym.training.loader import (
+    Layer,
     TrainArgs,
+    check_warm_start_option,
     command_layers,
+    load_settings,
     merge_layers,
+    recipe_record,
     settings_diff,
 )
+from relay_gym.training.monitor import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from relay_gym.training.run import CHECKPOINT_NAMES, RunFolder
+from relay_gym.training.settings import COMMAND_LINE_KEYS, RunSettings, resolve_device
 
 
 @dataclass(frozen=True)
@@ -75,97 +74,6 @@ class Plan:
     """A resume of a run without checkpoint: start at step 0 with the saved settings."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """relay-train's argument parser."""
-    p = argparse.ArgumentParser(
-        prog="relay-train",
-        description="Train a policy for the relay game into a run folder: config.yaml, "
-        "TensorBoard logs (tb/), checkpoints/, best and final models, status.json. Steps are "
-        "game steps (one step of one game, all K drones), whatever the view. Exit status: 0 "
-        "finished, 1 failed while training, 2 refused (nothing written), 130 interrupted.",
-    )
-    p.add_argument("--algo", required=True, choices=algorithm_names(), help="algorithm")
-    p.add_argument(
-        "--view",
-        choices=["slot", "game"],
-        default=None,
-        help="slot: one policy shared by the drones; game: one centralized policy "
-        "on the global state (default: the defaults table's, else slot)",
-    )
-    p.add_argument(
-        "--critic",
-        choices=["local", "global"],
-        default=None,
-        help="global: the value network sees the global state, the actor only the "
-        "drone's observation (PPO/A2C, slot view; default: local)",
-    )
-    p.add_argument(
-        "--scenario",
-        choices=list(SCENARIOS),
-        default=None,
-        help="default: iso (--resume: the run's)",
-    )
-    p.add_argument(
-        "--agents",
-        nargs="+",
-        default=None,
-        metavar="K",
-        help="drones K (default: 3; --resume: the run's); several K, as a list or a range "
-        "A-B (e.g. 1 3 5 or 1-9), train one team-size-invariant policy on all of them "
-        "(--algo set-mappo: its stages cycle the K in this order)",
-    )
-    p.add_argument(
-        "--action-type",
-        choices=list(ACTION_TYPES),
-        default=None,
-        help="default: discrete for ppo/a2c/mappo/ippo, continuous for sac/td3/maddpg/masac",
-    )
-    p.add_argument(
-        "--steps",
-        type=int,
-        default=None,
-        metavar="N",
-        help="training length in game steps, in all (default: 100000; --resume: "
-        "the run's, or a longer one)",
-    )
-    p.add_argument("--seed", type=int, default=None, help="seed (default: 0; --resume: the run's)")
-    p.add_argument("--out", required=True, metavar="RUN_DIR", help="run folder")
-    p.add_argument(
-        "--hyperparams",
-        metavar="FILE",
-        default=None,
-        help="YAML settings file (e.g. train/ppo_slot_iso_K3.yaml)",
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="extend",
-        nargs="+",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override settings, dotted keys, YAML values "
-        "(e.g. hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32); may be repeated, "
-        "later ones win",
-    )
-    p.add_argument(
-        "--defaults",
-        choices=DEFAULTS_CHOICES,
-        default="tuned",
-        help="the defaults table's entries a new run takes: tuned (every entry for the "
-        "algorithm, scenario and K) or base (the algorithm's base entry alone: the first "
-        "round's defaults, what the models of models/models.csv marked so were trained with); "
-        "a new run only: --resume continues with the run's saved settings",
-    )
-    p.add_argument(
-        "--resume",
-        action="store_true",
-        help="continue the run in RUN_DIR from its newest checkpoint, with its saved "
-        "settings (a changed option is refused; --steps may grow)",
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return p  # fmt: skip
-
-
 def plan_new(args: TrainArgs, run: RunFolder) -> Plan:
     """Check a new run (settings, framework, folder) without writing anything."""
     settings, sources = load_settings(args)
@@ -175,6 +83,7 @@ def plan_new(args: TrainArgs, run: RunFolder) -> Plan:
     replace = run.check_new()
     fw = framework_of(settings.algo)
     config = run.new_config(settings, sources, args.argv, fw.name)
+    config["recipe"] = recipe_record(settings, sources)
     config["tb_steps_per_game_step"] = fw.logged_steps_per_game_step(settings)
     return Plan(settings, config, resume=False, replace=replace)
 
@@ -185,8 +94,9 @@ def _show(value: Any) -> str:
 
 def plan_resume(args: TrainArgs, run: RunFolder) -> Plan | None:
     """Check a ``--resume`` without writing anything: the saved settings, the command's
-    options compared with them (any change but a longer ``--steps`` is refused, all changes
-    named), the framework's checks. None when the run is finished and no longer ``--steps``
+    options compared with them (any change but a longer ``--steps`` or another ``--device`` is
+    refused, all changes named), the device (resolved again: it must be present), the
+    framework's checks. None when the run is finished and no longer ``--steps``
     is asked (nothing to do)."""
     if run.path.exists() and not run.path.is_dir():
         raise ValueError(f"--out {str(run.path)!r} is a file, not a run folder")
@@ -202,13 +112,16 @@ def plan_resume(args: TrainArgs, run: RunFolder) -> Plan | None:
         given = getattr(args, key)
         if key != "steps" and given is not None and given != getattr(saved, key):
             changes.append((key, getattr(saved, key), given))
-    layers = command_layers(TrainArgs(**{**vars(args), "algo": saved.algo}))
+    layers = command_layers(TrainArgs(**{**vars(args), "algo": saved.algo, "device": None}))
     if layers:
-        from relay_gym.training.settings import Layer
-
         merged, _ = merge_layers([Layer("config.yaml", saved.to_dict()), *layers])
         requested = RunSettings.from_dict(merged)
         changes += [c for c in settings_diff(saved, requested) if c[0] != "steps"]
+    if args.warm_start is not None:
+        check_warm_start_option(saved.algo, args.warm_start)
+        had = None if saved.warm_start is None else saved.warm_start.expert
+        if had != args.warm_start:
+            changes.append(("--warm-start", had or "none (from scratch)", args.warm_start))
     steps = saved.steps if args.steps is None else args.steps
     if steps < saved.steps:
         changes.append(("steps", saved.steps, steps))
@@ -217,9 +130,10 @@ def plan_resume(args: TrainArgs, run: RunFolder) -> Plan | None:
         raise ValueError(
             f"--resume: the run in {str(run.path)!r} was started with other settings; the "
             f"command changes {listed}. A resumed run keeps its settings (only a longer --steps "
-            "may be given); drop those options or use a new folder"
+            "or another --device may be given); drop those options or use a new folder"
         )
-    settings = saved if steps == saved.steps else saved.replace(steps=steps)
+    device = resolve_device(args.device if args.device is not None else saved.device)
+    settings = saved.replace(steps=steps, device=device)
     check_settings(settings)
     trainer_of(settings.algo)
     if run.is_finished() and steps == saved.steps:
@@ -230,7 +144,8 @@ def plan_resume(args: TrainArgs, run: RunFolder) -> Plan | None:
     doc = dict(doc)
     doc["settings"] = settings.to_dict()
     doc["resumes"] = [*list(doc.get("resumes") or []),
-                      {"command": ["relay-train", *args.argv], "steps": steps}]  # fmt: skip
+                      {"command": ["relay-train", *args.argv], "steps": steps,
+                       "device": device}]  # fmt: skip
     return Plan(settings, doc, resume=True, restart=not run.has_checkpoint())
 
 
@@ -296,30 +211,13 @@ def _set_torch_threads(threads: int) -> None:
     torch.set_num_threads(threads)
 
 
-#: The algorithms that train one policy on several K (``--agents`` with more than one K).
-MULTI_K_ALGOS = ("set-mappo",)
-
-
-def parse_agents(values: list[str] | None) -> list[int] | None:
-    """The K of ``--agents``: integers >= 1 and ranges ``A-B`` (A <= B, both ends included),
-    in the order given; None when not given. ``ValueError`` for anything else or a K twice."""
-    if values is None:
-        return None
-    ks: list[int] = []
-    for text in values:
-        low, sep, high = text.partition("-")
-        try:
-            ends = (int(low), int(high)) if sep else (int(text), int(text))
-        except ValueError:
-            raise ValueError(
-                f"--agents: got {text!r}; allowed: an integer >= 1 or a range A-B"
-            ) from None
-        if ends[0] < 1 or ends[1] < ends[0]:
-            raise ValueError(f"--agents: got {text!r}; allowed: K >= 1, a range A-B with A <= B")
-        ks += range(ends[0], ends[1] + 1)
-    if len(set(ks)) != len(ks):
-        raise ValueError(f"--agents: K given twice in {' '.join(values)!r}")
-    return ks
+def resolve_command(argv: list[str]) -> RunSettings:
+    """The settings a new run of ``relay-train ARGV`` would train with, resolved and checked by
+    the registry (not by the framework; nothing is written or trained). ``ValueError`` for a
+    command relay-train would refuse; argparse's ``SystemExit`` for a malformed one."""
+    args = train_args(build_parser().parse_args(argv), argv)
+    settings, _ = load_settings(args)
+    return settings
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -328,22 +226,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     ns = parser.parse_args(argv)
     try:
-        ks = parse_agents(ns.agents)
+        args = train_args(ns, argv)
     except ValueError as exc:
         parser.exit(EXIT_USAGE, f"relay-train: error: {exc}\n")
-    if ks is not None and len(ks) > 1 and ns.algo not in MULTI_K_ALGOS:
-        several, algos = " ".join(ns.agents), "/".join(MULTI_K_ALGOS)
-        parser.exit(EXIT_USAGE, f"relay-train: error: --agents: several K ({several}) train one "
-                    f"policy across team sizes: only --algo {algos}\n")  # fmt: skip
-    args = TrainArgs(
-        algo=ns.algo, scenario=ns.scenario, agents=None if ks is None else ks[0],
-        stage_agents=ks if ks is not None and len(ks) > 1 else None,
-        steps=ns.steps, seed=ns.seed,
-        out=Path(ns.out), view=ns.view, critic=ns.critic, action_type=ns.action_type,
-        hyperparams=ns.hyperparams, overrides=list(ns.overrides), defaults=ns.defaults,
-        resume=ns.resume,
-        progress_bar=not ns.no_progress, argv=argv,
-    )  # fmt: skip
     run = RunFolder(args.out)
     try:
         plan = plan_resume(args, run) if args.resume else plan_new(args, run)

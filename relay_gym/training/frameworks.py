@@ -1,10 +1,11 @@
-"""The one registry of training frameworks: which algorithms each trains, its checks, its
-trainer, and the shipped defaults table.
+"""The one registry of training frameworks: its checks, its trainer, and the shipped defaults
+table.
 
-:data:`FRAMEWORKS` lists a :class:`Framework` per library. Adding an algorithm to a framework
-is one edit of its entry's ``algorithms`` (and, if it needs defaults of its own, an entry in the
-defaults table); adding a framework is one :class:`Framework` entry and its trainer module,
-which provides
+:data:`FRAMEWORKS` lists a :class:`Framework` per library; which algorithms each trains comes
+from the algorithm records (:mod:`relay_gym.training.algorithms`, their ``framework``). Adding
+an algorithm to a framework is one record there (and, if it needs defaults of its own, an entry
+in the defaults table); adding a framework is one :class:`Framework` entry and its trainer
+module, which provides
 
 * ``check(settings: RunSettings) -> None``: ``ValueError`` for settings it cannot train (run
   before anything is written to the run folder), and
@@ -29,6 +30,10 @@ The defaults table
           "10+": {...}           # K >= 10
           "*": {...}             # any K
 
+With ``--warm-start EXPERT`` the algorithm's ``warm_start`` section is merged after the
+entries above, in the same manner: the fine-tune settings that only make sense after an
+imitation of the expert (``warm_start: {base: ..., scenarios: ...}``).
+
 Every entry is a partial settings mapping (:class:`relay_gym.training.settings.RunSettings`:
 any key but algo, scenario, agents, steps and seed). For a run of (algo, scenario, K) the
 entries that match are merged from the most general to the most specific, so the most specific
@@ -49,7 +54,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from relay_gym.core.config import SCENARIOS
+from relay_gym.core.scenarios import SCENARIO_NAMES
+from relay_gym.training import algorithms
 
 if TYPE_CHECKING:  # pragma: no cover
     from relay_gym.training.settings import Layer, RunSettings
@@ -65,9 +71,7 @@ class Framework:
     """One training library and what relay-train needs from it (module docstring)."""
 
     name: str
-    """Short name (config.yaml's ``framework``)."""
-    algorithms: tuple[str, ...]
-    """relay-train ``--algo`` names it trains."""
+    """Short name (config.yaml's ``framework``; the records' ``framework``)."""
     trainer: str
     """``"module:function"`` of ``train(settings, run, options) -> int``."""
     check: str
@@ -77,6 +81,11 @@ class Framework:
     logged_steps_per_game_step: Callable[[RunSettings], int]
     """TensorBoard steps per game step (SB3 counts one step per drone slot in the slot view)."""
 
+    @property
+    def algorithms(self) -> tuple[str, ...]:
+        """relay-train ``--algo`` names it trains (from the algorithm records)."""
+        return tuple(algorithms.algorithm_names(self.name))
+
 
 def _sb3_steps_per_game_step(settings: RunSettings) -> int:
     return settings.agents if settings.view == "slot" else 1
@@ -85,7 +94,6 @@ def _sb3_steps_per_game_step(settings: RunSettings) -> int:
 FRAMEWORKS: tuple[Framework, ...] = (
     Framework(
         name="sb3",
-        algorithms=("ppo", "a2c", "sac", "td3"),
         trainer="relay_gym.training.sb3_train:train",
         check="relay_gym.training.sb3_train:check",
         extra="sb3",
@@ -93,7 +101,6 @@ FRAMEWORKS: tuple[Framework, ...] = (
     ),
     Framework(
         name="benchmarl",
-        algorithms=("mappo", "maddpg", "ippo", "masac"),
         trainer="relay_gym.training.marl:train",
         check="relay_gym.training.marl:check",
         extra="benchmarl",
@@ -101,7 +108,6 @@ FRAMEWORKS: tuple[Framework, ...] = (
     ),
     Framework(
         name="set",
-        algorithms=("set-mappo",),
         trainer="relay_gym.training.set_train:train",
         check="relay_gym.training.set_train:check",
         extra="benchmarl",
@@ -111,16 +117,17 @@ FRAMEWORKS: tuple[Framework, ...] = (
 
 
 def algorithm_names() -> list[str]:
-    """Every ``--algo`` name of the registry, sorted."""
-    return sorted(a for f in FRAMEWORKS for a in f.algorithms)
+    """Every ``--algo`` name of the algorithm records, sorted."""
+    return algorithms.algorithm_names()
 
 
 def framework_of(algo: str) -> Framework:
     """The framework that trains ``algo``; ``ValueError`` naming the allowed ones."""
+    record = algorithms.algorithm_record(algo)
     for fw in FRAMEWORKS:
-        if algo in fw.algorithms:
+        if fw.name == record.framework:
             return fw
-    raise ValueError(f"--algo: got {algo!r}; allowed: {', '.join(algorithm_names())}")
+    raise ValueError(f"--algo {algo}: its framework {record.framework!r} is not registered")
 
 
 def _function(spec: str, fw: Framework) -> Callable[..., Any]:
@@ -141,8 +148,21 @@ def trainer_of(algo: str) -> Callable[..., int]:
 
 
 def check_settings(settings: RunSettings) -> None:
-    """The framework's own checks of ``settings`` (``ValueError``): run before a run folder
+    """The registry's checks of ``settings`` (the record's action types and warm start, the
+    typed ``hyperparams``), then the framework's own (``ValueError``): run before a run folder
     is touched."""
+    record = algorithms.algorithm_record(settings.algo)
+    if settings.action_type not in record.action_types:
+        raise ValueError(
+            f"--action-type: {settings.algo} trains {' or '.join(record.action_types)} actions, "
+            f"got {settings.action_type!r}"
+        )
+    if settings.warm_start is not None and not record.warm_start:
+        raise ValueError(
+            f"--warm-start: {settings.algo} takes no warm start; allowed for: "
+            f"{', '.join(algorithms.warm_start_algorithms())}"
+        )
+    algorithms.check_hyperparams(settings.algo, settings.hyperparams)
     fw = framework_of(settings.algo)
     _function(fw.check, fw)(settings)
 
@@ -170,6 +190,10 @@ def _k_rank(key: Any, k: int) -> tuple[int, int] | None:
     raise ValueError(f"defaults table: K key {key!r}; expected K, 'A-B', 'A+' or '*'")
 
 
+#: The sections of an algorithm's entry in the defaults table.
+TABLE_SECTIONS = ("base", "scenarios", "warm_start")
+
+
 @functools.lru_cache(maxsize=8)
 def _read_table(path: str) -> dict[str, Any]:
     from relay_gym.training.settings import as_mapping, yaml_load
@@ -181,37 +205,63 @@ def _read_table(path: str) -> dict[str, Any]:
     data = as_mapping(f"defaults table {path!r}", data)
     for algo, entry in data.items():
         framework_of(algo)
-        entry = as_mapping(f"defaults table: {algo}", entry, ("base", "scenarios"))
-        for scenario, by_k in as_mapping(f"defaults table: {algo}.scenarios",
-                                         entry.get("scenarios") or {}).items():  # fmt: skip
-            if scenario != "*" and scenario not in SCENARIOS:
-                raise ValueError(
-                    f"defaults table: {algo}.scenarios.{scenario}; allowed: "
-                    f"{', '.join(SCENARIOS)}, *"
-                )
-            if not isinstance(by_k, Mapping):
-                raise ValueError(f"defaults table: {algo}.scenarios.{scenario} is not a mapping")
-            for key in by_k:
-                _k_rank(key, 1)
+        entry = as_mapping(f"defaults table: {algo}", entry, TABLE_SECTIONS)
+        _check_section(algo, entry)
+        warm = entry.get("warm_start")
+        if warm is not None:
+            if not algorithms.algorithm_record(algo).warm_start:
+                raise ValueError(f"defaults table: {algo}.warm_start: {algo} takes no warm start")
+            warm = as_mapping(f"defaults table: {algo}.warm_start", warm, ("base", "scenarios"))
+            _check_section(f"{algo}.warm_start", warm)
     return data
 
 
+def _check_section(where: str, entry: Mapping[str, Any]) -> None:
+    from relay_gym.training.settings import as_mapping
+
+    scenarios = as_mapping(f"defaults table: {where}.scenarios", entry.get("scenarios") or {})
+    for scenario, by_k in scenarios.items():
+        if scenario != "*" and scenario not in SCENARIO_NAMES:
+            raise ValueError(
+                f"defaults table: {where}.scenarios.{scenario}; allowed: "
+                f"{', '.join(SCENARIO_NAMES)}, *"
+            )
+        if not isinstance(by_k, Mapping):
+            raise ValueError(f"defaults table: {where}.scenarios.{scenario} is not a mapping")
+        for key in by_k:
+            _k_rank(key, 1)
+
+
 def table_defaults(
-    algo: str, scenario: str, k: int, table: str | Path | None = None, base_only: bool = False
+    algo: str,
+    scenario: str,
+    k: int,
+    table: str | Path | None = None,
+    base_only: bool = False,
+    warm_start: bool = False,
 ) -> list[Layer]:
     """The entries of the defaults table (:data:`DEFAULTS_TABLE` unless ``table``) that apply
     to (``algo``, ``scenario``, ``k``), most general first (module docstring), as settings
-    layers named ``"<file> <algo>.<scenario>.<K key>"``; with ``base_only`` the algorithm's
-    ``base`` entry alone. ``ValueError`` for a bad table."""
+    layers named ``"<file> <algo>.<scenario>.<K key>"``; with ``base_only`` the ``base``
+    entries alone. With ``warm_start`` the entries of the algorithm's ``warm_start`` section
+    follow, named ``"<file> <algo>.warm_start.<...>"``. ``ValueError`` for a bad table."""
+    path = Path(table) if table is not None else DEFAULTS_TABLE
+    entry = _read_table(str(path)).get(algo) or {}
+    layers = _section_layers(entry, f"{path.name} {algo}", scenario, k, base_only)
+    if warm_start:
+        warm = entry.get("warm_start") or {}
+        layers += _section_layers(warm, f"{path.name} {algo}.warm_start", scenario, k, base_only)
+    return layers
+
+
+def _section_layers(
+    entry: Mapping[str, Any], name: str, scenario: str, k: int, base_only: bool
+) -> list[Layer]:
     from relay_gym.training.settings import Layer
 
-    path = Path(table) if table is not None else DEFAULTS_TABLE
-    data = _read_table(str(path))
-    entry = data.get(algo) or {}
-    name = path.name
     layers = []
     if entry.get("base"):
-        layers.append(Layer(f"{name} {algo}.base", entry["base"]))
+        layers.append(Layer(f"{name}.base", entry["base"]))
     scenarios = {} if base_only else entry.get("scenarios") or {}
     for sc in ("*", scenario):
         by_k = scenarios.get(sc) or {}
@@ -221,5 +271,5 @@ def table_defaults(
             if rank is not None:
                 ranked.append((rank, str(key), value))
         for _, key, value in sorted(ranked, key=lambda r: r[0]):
-            layers.append(Layer(f"{name} {algo}.{sc}.{key}", value or {}))
+            layers.append(Layer(f"{name}.{sc}.{key}", value or {}))
     return layers

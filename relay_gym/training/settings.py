@@ -1,40 +1,30 @@
-"""What a training run is: :class:`RunSettings`, one frozen, typed value, and its one loader.
+"""What a training run is: :class:`RunSettings`, one frozen, typed value, declared once.
 
-A run's settings (what ``RUN_DIR/config.yaml`` records under ``settings``)::
-
-    algo, scenario, agents, steps, seed   the command line (--algo, --scenario, --agents, ...)
-    view            slot | game (SB3; BenchMARL runs are "slot": one actor shared by the drones)
-    critic          local | global (SB3 PPO / A2C on the slot view)
-    action_type     discrete | continuous
-    observation     the drone's observation: local | maddpg | global
-    n_games         games played in parallel
-    horizon_factor  C_time of the training game's T_max (default 1.0; evaluation uses 1.5)
-    checkpoint_every  game steps between checkpoints
-    threads         torch threads of the trainer (default 1; the small networks of the
-                    defaults gain from 2 only on cores that nothing else uses)
-    hyperparams     the algorithm's own keyword arguments, a mapping its framework checks
-                    (SB3: the class's arguments and policy_kwargs; BenchMARL: frames_per_batch,
-                    experiment, algorithm, model)
-    eval            {every, n_states, seed}: the periodic evaluation (:class:`EvalSettings`)
-    aids            {bonus, curriculum} (:class:`relay_gym.training.aids.TrainingAids`)
-    warm_start      null or {expert, n_states, epochs, ...} (:class:`WarmStartSettings`)
+Each setting is one field of :class:`RunSettings`, declared with its default, its allowed
+values and its description (the field's metadata); :meth:`RunSettings.from_dict`,
+:meth:`RunSettings.to_dict` and the settings reference of the docs (:func:`settings_reference`)
+are derived from that declaration. ``RUN_DIR/config.yaml`` records them under ``settings``.
 
 :func:`relay_gym.training.loader.load_settings` builds them in layers, each later one winning
 key by key:
 
 1. the field defaults of :class:`RunSettings` (the common defaults);
 2. the shipped defaults table (:mod:`relay_gym.training.frameworks`): the algorithm's base
-   entry, then the entries matching the scenario and K;
+   entry, then the entries matching the scenario and K; with ``--warm-start EXPERT`` also the
+   entries of the algorithm's ``warm_start`` section (the fine-tune settings);
 3. the hyperparameter file (``--hyperparams FILE``: any key above but the command-line ones,
    plus ``algo`` (must match) and ``comment``);
-4. ``--view``, ``--critic``, ``--action-type``;
-5. ``--set key=value`` (dotted keys reach into mappings: ``hyperparams.learning_rate=1e-4``).
+4. ``--view``, ``--critic``, ``--action-type``, ``--device``;
+5. ``--set key=value`` (dotted keys reach into mappings: ``hyperparams.learning_rate=1e-4``);
+6. ``--warm-start EXPERT``: ``warm_start.expert``.
 
 Every value is read as YAML by :func:`yaml_load`, which also reads ``1e-4`` and ``1e5`` as
 numbers (plain YAML 1.1 needs a dot and a signed exponent). Unknown keys are refused at every
 level (``n_game``, ``eval.n_state``, ``aids.bonus.shares``, ``warm_start.epoch``); the
-algorithm's ``hyperparams`` are checked by its framework (:func:`frameworks.check_settings`).
-Every failure is one ``ValueError`` naming the key, the value and what is allowed.
+algorithm's ``hyperparams`` are checked by its record's typed dataclass
+(:mod:`relay_gym.training.algorithms`) and then by its framework
+(:func:`relay_gym.training.frameworks.check_settings`). Every failure is one ``ValueError``
+naming the key, the value and what is allowed.
 """
 
 from __future__ import annotations
@@ -45,25 +35,26 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import yaml
 
-from relay_gym.core.config import ACTION_TYPES, SCENARIOS
+from relay_gym.core.config import ACTION_TYPES
+from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training.aids import TrainingAids
 
-#: Seed of the held-out states of the periodic evaluation (not the evaluation sets' seed).
+#: Seed of the held-out states of the periodic evaluation (not the evaluation sets' seed); the
+#: one definition.
 HELDOUT_SEED = 31_415
 #: Settings given by command-line options only (not by a file or --set).
 COMMAND_LINE_KEYS = ("algo", "scenario", "agents", "steps", "seed")
-#: Defaults of the command-line options of a new run.
-COMMAND_LINE_DEFAULTS: dict[str, Any] = {"scenario": "iso", "agents": 3, "steps": 100_000,
-                                         "seed": 0}  # fmt: skip
 VIEWS = ("slot", "game")
 CRITICS = ("local", "global")
 OBSERVATIONS = ("local", "maddpg", "global", "set")
+#: The experts a warm start imitates (``--warm-start``); the one definition.
 EXPERTS = ("baseline", "planner")
+#: ``--device``: ``auto`` (cuda:0 when torch sees a GPU, else cpu), ``cpu``, ``cuda``, ``cuda:N``.
+DEVICE_PATTERN = re.compile(r"^(auto|cpu|cuda(:[0-9]+)?)$")
 
 
 # ------------------------------------------------------------------------------------ YAML
@@ -202,29 +193,181 @@ def aids_from_dict(data: Any, where: str = "aids") -> TrainingAids:
 
 
 # ------------------------------------------------------------------------------------ the run
+def setting(
+    default: Any = dataclasses.MISSING,
+    doc: str = "",
+    *,
+    read: Any = None,
+    write: Any = None,
+    option: str | None = None,
+    allowed: str = "",
+    default_factory: Any = dataclasses.MISSING,
+) -> Any:
+    """A field of :class:`RunSettings`: its default, ``doc`` (the settings reference's text),
+    ``read(name, value, where) -> value`` (checks and converts; ``ValueError``), ``write(value)
+    -> plain value`` (config.yaml), the command-line ``option`` that sets it (named in errors)
+    and ``allowed`` (the reference's "allowed" column)."""
+    meta = {"doc": doc, "read": read, "write": write, "option": option, "allowed": allowed}
+    if default_factory is not dataclasses.MISSING:
+        return field(default_factory=default_factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _int_at_least(minimum: int) -> Any:
+    return lambda name, value, where: as_int(name, value, minimum)
+
+
+def _one_of(allowed: Sequence[str]) -> Any:
+    return lambda name, value, where: as_choice(name, value, allowed)
+
+
+def _read_positive(name: str, value: Any, where: str) -> float:
+    return _positive_float(name, value)
+
+
+def _read_device(name: str, value: Any, where: str) -> str:
+    if not isinstance(value, str) or not DEVICE_PATTERN.match(value):
+        raise ValueError(f"{name}: got {value!r}; allowed: auto, cpu, cuda, cuda:N")
+    return value
+
+
+def _read_hyperparams(name: str, value: Any, where: str) -> dict[str, Any]:
+    return {} if value is None else copy.deepcopy(as_mapping(name, value))
+
+
+def _read_eval(name: str, value: Any, where: str) -> EvalSettings:
+    return value if isinstance(value, EvalSettings) else EvalSettings.from_dict(value or {}, name)
+
+
+def _read_aids(name: str, value: Any, where: str) -> TrainingAids:
+    return value if isinstance(value, TrainingAids) else aids_from_dict(value, name)
+
+
+def _read_warm_start(name: str, value: Any, where: str) -> WarmStartSettings | None:
+    if isinstance(value, WarmStartSettings):
+        return value
+    return WarmStartSettings.from_dict(value, name)
+
+
+def _write_part(value: Any) -> Any:
+    if value is None:
+        return None
+    if isinstance(value, TrainingAids):
+        return value.as_dict()
+    return dataclasses.asdict(value)
+
+
 @dataclass(frozen=True)
 class RunSettings:
-    """One training run, fully resolved (module docstring). Frozen: change it with
-    :meth:`replace`. ``hyperparams`` is the algorithm's own mapping (its framework checks it);
-    treat it as read-only (:meth:`hyperparams_copy` gives a copy to hand to a library)."""
+    """One training run, fully resolved: each field declared once, with its default, check and
+    description (:func:`setting`; :func:`settings_reference` lists them). Frozen: change it
+    with :meth:`replace`. ``hyperparams`` is the algorithm's own mapping (its record and its
+    framework check it); treat it as read-only (:meth:`hyperparams_copy` gives a copy)."""
 
-    algo: str
-    scenario: str = "iso"
-    agents: int = 3
-    steps: int = 100_000
-    seed: int = 0
-    view: str = "slot"
-    critic: str = "local"
-    action_type: str = "discrete"
-    observation: str = "local"
-    n_games: int = 64
-    horizon_factor: float = 1.0
-    checkpoint_every: int = 100_000
-    threads: int = 1
-    hyperparams: Mapping[str, Any] = field(default_factory=dict)
-    eval: EvalSettings = field(default_factory=EvalSettings)
-    aids: TrainingAids = field(default_factory=TrainingAids)
-    warm_start: WarmStartSettings | None = None
+    algo: str = setting(doc="the algorithm (--algo)", option="--algo", allowed="the --algo names")
+    scenario: str = setting(
+        "iso",
+        "the scenario (--scenario)",
+        read=_one_of(SCENARIO_NAMES),
+        option="--scenario",
+        allowed=", ".join(SCENARIO_NAMES),
+    )
+    agents: int = setting(
+        3,
+        "the drones K (--agents)",
+        read=_int_at_least(1),
+        option="--agents",
+        allowed="an integer >= 1",
+    )
+    steps: int = setting(
+        100_000,
+        "training length in game steps (--steps)",
+        read=_int_at_least(1),
+        option="--steps",
+        allowed="an integer >= 1",
+    )
+    seed: int = setting(
+        0, "the seed (--seed)", read=_int_at_least(0), option="--seed", allowed="an integer >= 0"
+    )
+    view: str = setting(
+        "slot",
+        "slot: one policy shared by the drones; game: one centralized "
+        "policy on the global state (SB3; BenchMARL runs are slot)",
+        read=_one_of(VIEWS),
+        option="--view",
+        allowed=", ".join(VIEWS),
+    )
+    critic: str = setting(
+        "local",
+        "global: the value network sees the global state (SB3 PPO / A2C on the slot view)",
+        read=_one_of(CRITICS),
+        option="--critic",
+        allowed=", ".join(CRITICS),
+    )
+    action_type: str = setting(
+        "discrete",
+        "the drones' actions",
+        read=_one_of(ACTION_TYPES),
+        option="--action-type",
+        allowed=", ".join(ACTION_TYPES),
+    )
+    observation: str = setting(
+        "local",
+        "the drone's observation",
+        read=_one_of(OBSERVATIONS),
+        allowed=", ".join(OBSERVATIONS),
+    )
+    n_games: int = setting(
+        64, "games played in parallel", read=_int_at_least(1), allowed="an integer >= 1"
+    )
+    horizon_factor: float = setting(
+        1.0,
+        "C_time of the training game's T_max (evaluation uses 1.5)",
+        read=_read_positive,
+        allowed="a number > 0",
+    )
+    checkpoint_every: int = setting(
+        100_000, "game steps between checkpoints", read=_int_at_least(1), allowed="an integer >= 1"
+    )
+    threads: int = setting(
+        1,
+        "torch threads of the trainer (the small networks of the "
+        "defaults gain from 2 only on cores that nothing else uses)",
+        read=_int_at_least(1),
+        allowed="an integer >= 1",
+    )
+    device: str = setting(
+        "auto",
+        "where the networks train (--device); a new run or a resume "
+        "resolves auto to cuda:0 when torch sees a GPU, else cpu",
+        read=_read_device,
+        option="--device",
+        allowed="auto, cpu, cuda, cuda:N",
+    )
+    hyperparams: Mapping[str, Any] = setting(
+        doc="the algorithm's own keyword arguments (its record's typed dataclass; SB3: the "
+        "class's arguments and policy_kwargs; BenchMARL: frames_per_batch, experiment, "
+        "algorithm, model)", read=_read_hyperparams, write=copy.deepcopy, allowed="a mapping",
+        default_factory=dict)  # fmt: skip
+    eval: EvalSettings = setting(
+        doc="the periodic evaluation on held-out states: {every, n_states, seed}",
+        read=_read_eval,
+        write=_write_part,
+        allowed="a mapping",
+        default_factory=EvalSettings,
+    )
+    aids: TrainingAids = setting(
+        doc="the training aids {bonus, curriculum} (each a mapping, true or null)",
+        read=_read_aids,
+        write=_write_part,
+        allowed="a mapping or null",
+        default_factory=TrainingAids,
+    )
+    warm_start: WarmStartSettings | None = setting(
+        None, "null: from scratch; else the imitation of an expert before learning "
+        "(--warm-start): {expert, n_states, epochs, batch_size, learning_rate, log_std}",
+        read=_read_warm_start, write=_write_part, option="--warm-start",
+        allowed="null or a mapping")  # fmt: skip
 
     # ---------------------------------------------------------------- conversions
     @classmethod
@@ -239,45 +382,27 @@ class RunSettings:
         d = as_mapping(where, data, cls.keys())
         if "algo" not in d or not isinstance(d["algo"], str):
             raise ValueError(f"{where}: 'algo' missing or not a name (got {d.get('algo')!r})")
-        base = {f.name: f.default for f in dataclasses.fields(cls)
-                if f.default is not dataclasses.MISSING}  # fmt: skip
-        d = {**base, **d}
         p = "" if where == "settings" else f"{where}."
-        hp = d.get("hyperparams")
-        hp = {} if hp is None else as_mapping(_where(p, "hyperparams"), hp)
-        return cls(
-            algo=d["algo"],
-            scenario=as_choice("--scenario", d["scenario"], SCENARIOS),
-            agents=as_int("--agents", d["agents"], 1),
-            steps=as_int("--steps", d["steps"], 1),
-            seed=as_int("--seed", d["seed"], 0),
-            view=as_choice("--view", d["view"], VIEWS),
-            critic=as_choice("--critic", d["critic"], CRITICS),
-            action_type=as_choice("--action-type", d["action_type"], ACTION_TYPES),
-            observation=as_choice(_where(p, "observation"), d["observation"], OBSERVATIONS),
-            n_games=as_int(_where(p, "n_games"), d["n_games"], 1),
-            horizon_factor=_positive_float(_where(p, "horizon_factor"), d["horizon_factor"]),
-            checkpoint_every=as_int(_where(p, "checkpoint_every"), d["checkpoint_every"], 1),
-            threads=as_int(_where(p, "threads"), d["threads"], 1),
-            hyperparams=copy.deepcopy(hp),
-            eval=EvalSettings.from_dict(d.get("eval", {}), _where(p, "eval")),
-            aids=aids_from_dict(d.get("aids"), _where(p, "aids")),
-            warm_start=WarmStartSettings.from_dict(d.get("warm_start"), _where(p, "warm_start")),
-        )
+        values: dict[str, Any] = {}
+        for f in dataclasses.fields(cls):
+            if f.name in d:
+                raw = d[f.name]
+            elif f.default_factory is not dataclasses.MISSING:
+                raw = f.default_factory()
+            else:
+                raw = f.default
+            read = f.metadata["read"]
+            name = f.metadata["option"] or _where(p, f.name)
+            values[f.name] = raw if read is None else read(name, raw, p)
+        return cls(**values)
 
     def to_dict(self) -> dict[str, Any]:
         """The plain mapping config.yaml records; ``from_dict(to_dict())`` gives it back."""
-        return {
-            "algo": self.algo, "scenario": self.scenario, "agents": self.agents,
-            "steps": self.steps, "seed": self.seed, "view": self.view, "critic": self.critic,
-            "action_type": self.action_type, "observation": self.observation,
-            "n_games": self.n_games, "horizon_factor": self.horizon_factor,
-            "checkpoint_every": self.checkpoint_every, "threads": self.threads,
-            "hyperparams": copy.deepcopy(dict(self.hyperparams)),
-            "eval": dataclasses.asdict(self.eval),
-            "aids": self.aids.as_dict(),
-            "warm_start": None if self.warm_start is None else dataclasses.asdict(self.warm_start),
-        }  # fmt: skip
+        out = {}
+        for f in dataclasses.fields(self):
+            value, write = getattr(self, f.name), f.metadata["write"]
+            out[f.name] = value if write is None else write(value)
+        return out
 
     def replace(self, **changes: Any) -> RunSettings:
         """A copy with ``changes`` (checked as :meth:`from_dict` checks)."""
@@ -291,6 +416,80 @@ class RunSettings:
     def is_slot_view(self) -> bool:
         return self.view == "slot"
 
+    @property
+    def recipe(self) -> str:
+        """``"from scratch"`` or ``"warm start from the planner"`` (:func:`recipe_label`)."""
+        return recipe_label(self.warm_start)
+
+
+def recipe_label(warm_start: WarmStartSettings | Mapping[str, Any] | None) -> str:
+    """How a model was trained, in words, from its ``warm_start`` setting (a
+    :class:`WarmStartSettings`, its mapping as config.yaml records it, or None):
+    ``"from scratch"`` or ``"warm start from the planner"`` / ``"... the baseline"``."""
+    if warm_start is None or warm_start is False:
+        return "from scratch"
+    expert = warm_start.get("expert", "baseline") if isinstance(warm_start, Mapping) else (
+        warm_start.expert)  # fmt: skip
+    return f"warm start from the {expert}"
+
+
+def settings_reference() -> list[dict[str, str]]:
+    """The settings reference, one row per field of :class:`RunSettings` as declared: ``key``,
+    ``default`` (YAML), ``allowed``, ``option`` (the command-line option, or "") and ``doc``;
+    what the docs' settings table shows."""
+    rows = []
+    for f in dataclasses.fields(RunSettings):
+        if f.default_factory is not dataclasses.MISSING:
+            write = f.metadata["write"]
+            value = f.default_factory()
+            default: Any = value if write is None else write(value)
+        else:
+            default = None if f.default is dataclasses.MISSING else f.default
+        rows.append({
+            "key": f.name,
+            "default": "(required)" if f.name == "algo" else yaml.safe_dump(
+                default, default_flow_style=True, width=1000).strip().removesuffix("...").strip(),
+            "allowed": f.metadata["allowed"],
+            "option": f.metadata["option"] or "",
+            "doc": f.metadata["doc"],
+        })  # fmt: skip
+    return rows
+
+
+def settings_reference_markdown() -> str:
+    """:func:`settings_reference` as a Markdown table (key, default, allowed, option, meaning)."""
+    lines = ["| key | default | allowed | option | meaning |", "|---|---|---|---|---|"]
+    for row in settings_reference():
+        cells = [f"`{row['key']}`", f"`{row['default']}`", row["allowed"],
+                 f"`{row['option']}`" if row["option"] else "", row["doc"]]  # fmt: skip
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def resolve_device(device: str) -> str:
+    """The torch device of the ``device`` setting: ``auto`` -> ``"cuda:0"`` when torch sees a
+    GPU, else ``"cpu"``; ``cuda`` -> ``"cuda:0"``; ``cpu`` and ``cuda:N`` as given.
+    ``ValueError`` (one line) for a malformed name or a GPU this machine does not have."""
+    _read_device("--device", device, "")
+    if device == "cpu":
+        return "cpu"
+    try:
+        import torch
+
+        count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    except ImportError:
+        count = 0
+    if device == "auto":
+        return "cuda:0" if count else "cpu"
+    index = int(device.partition(":")[2] or 0)
+    if index >= count:
+        seen = f"{count} GPU{'s' if count != 1 else ''}" if count else "no GPU"
+        raise ValueError(
+            f"--device {device}: this machine has {seen} that torch can use; give --device cpu "
+            "or auto (a --resume may change the device)"
+        )
+    return f"cuda:{index}"
+
 
 def _positive_float(name: str, value: Any) -> float:
     x = as_float(name, value)
@@ -299,175 +498,22 @@ def _positive_float(name: str, value: Any) -> float:
     return x
 
 
-# ------------------------------------------------------------------------------------ layers
-def deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    """``base`` updated by ``over``, recursively for mappings (copies; inputs unchanged)."""
-    out = copy.deepcopy(dict(base))
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def leaf_paths(data: Mapping[str, Any], prefix: str = "") -> list[str]:
-    """The dotted paths of the non-mapping values of ``data`` (an empty mapping is a leaf)."""
-    out = []
-    for key, value in data.items():
-        path = f"{prefix}{key}"
-        if isinstance(value, Mapping) and value:
-            out += leaf_paths(value, path + ".")
-        else:
-            out.append(path)
-    return out
-
-
-def parse_override(text: str) -> tuple[list[str], Any]:
-    """``"a.b=value"`` -> (["a", "b"], value read by :func:`yaml_load`); ``ValueError``."""
-    if "=" not in text or text.startswith("="):
-        raise ValueError(f"--set: got {text!r}; expected key=value (e.g. hyperparams.gamma=0.99)")
-    key, raw = text.split("=", 1)
-    path = key.split(".")
-    if any(not part for part in path):
-        raise ValueError(f"--set {text!r}: empty part in the key {key!r}")
-    try:
-        value = yaml_load(raw) if raw != "" else ""
-    except yaml.YAMLError as exc:
-        msg = str(exc).replace("\n", " ")
-        raise ValueError(f"--set {text!r}: value is not valid YAML ({msg})") from None
-    if path[0] in COMMAND_LINE_KEYS:
-        raise ValueError(f"--set {text!r}: {path[0]} is a command-line option (--{path[0]})")
-    return path, value
-
-
-def override_layer(path: Sequence[str], value: Any) -> dict[str, Any]:
-    """The nested mapping ``{path[0]: {path[1]: ... value}}``."""
-    out: Any = value
-    for part in reversed(path):
-        out = {part: out}
-    return out
-
-
-def read_settings_file(path: str | Path, what: str = "--hyperparams") -> dict[str, Any]:
-    """The mapping of a hyperparameter file; ``ValueError`` for a missing, unreadable or
-    non-mapping file or an unknown top-level key."""
-    p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"{what}: file {str(p)!r} does not exist")
-    try:
-        data = yaml_load(p.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{what} {str(p)!r}: cannot read it ({exc})") from None
-    except yaml.YAMLError as exc:
-        msg = str(exc).replace("\n", " ")
-        raise ValueError(f"{what} {str(p)!r}: not valid YAML ({msg})") from None
-    if data is None:
-        return {}
-    allowed = [k for k in RunSettings.keys() if k not in COMMAND_LINE_KEYS]
-    data = as_mapping(f"{what} {str(p)!r}", data, [*allowed, "algo", "comment"])
-    data.pop("comment", None)
-    return data
-
-
+#: Defaults of the command-line options of a new run (the fields' defaults).
+COMMAND_LINE_DEFAULTS: dict[str, Any] = {
+    f.name: f.default for f in dataclasses.fields(RunSettings) if f.name in COMMAND_LINE_KEYS[1:]
+}
 #: ``--defaults``: every matching entry of the defaults table, or the algorithm's base alone.
 DEFAULTS_CHOICES = ("tuned", "base")
+#: Names that moved to :mod:`relay_gym.training.loader` (the layers of a command line).
+_MOVED_TO_LOADER = ("TrainArgs", "Layer", "command_layers", "merge_layers", "settings_diff",
+                    "parse_override", "override_layer", "read_settings_file", "deep_merge",
+                    "leaf_paths")  # fmt: skip
 
 
-@dataclass
-class TrainArgs:
-    """The ``relay-train`` command line. ``None`` means "not given": a new run takes the
-    default (:data:`COMMAND_LINE_DEFAULTS`, or the settings' layers), a resumed run its saved
-    value."""
+def __getattr__(name: str) -> Any:
+    """The command-line layers' names, kept importable from here."""
+    if name in _MOVED_TO_LOADER:
+        from relay_gym.training import loader
 
-    algo: str
-    scenario: str | None = None
-    agents: int | None = None
-    stage_agents: list[int] | None = None
-    """Several K of ``--agents`` (one policy across team sizes): ``hyperparams.stage_agents``."""
-    steps: int | None = None
-    """Training length in game steps (one step of one game, all K drones)."""
-    seed: int | None = None
-    out: Path = Path("runs/run")
-    view: str | None = None
-    critic: str | None = None
-    action_type: str | None = None
-    hyperparams: str | None = None
-    overrides: list[str] = field(default_factory=list)
-    defaults: str = "tuned"
-    """Which entries of the defaults table a new run takes: ``"tuned"`` (every entry that
-    matches) or ``"base"`` (the algorithm's base entry only: the first round's defaults)."""
-    resume: bool = False
-    progress_bar: bool = True
-    argv: list[str] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Layer:
-    """One layer of the settings: a partial mapping and where it came from."""
-
-    source: str
-    data: Mapping[str, Any]
-
-
-def command_layers(args: TrainArgs) -> list[Layer]:
-    """The layers the command line adds over the defaults: the file, the options, ``--set``
-    (``ValueError`` for a bad file or override)."""
-    layers = []
-    if args.hyperparams:
-        data = read_settings_file(args.hyperparams)
-        file_algo = data.pop("algo", args.algo)
-        if file_algo != args.algo:
-            raise ValueError(
-                f"--hyperparams {args.hyperparams!r} is for algo {file_algo!r}, not {args.algo!r}"
-            )
-        layers.append(Layer(f"--hyperparams {args.hyperparams}", data))
-    options = {n: getattr(args, n) for n in ("view", "critic", "action_type")
-               if getattr(args, n) is not None}  # fmt: skip
-    if options:
-        layers.append(Layer("command line", options))
-    if args.stage_agents:
-        ks = [int(k) for k in args.stage_agents]
-        layers.append(Layer("--agents", {"hyperparams": {"stage_agents": ks}}))
-    for text in args.overrides:
-        path, value = parse_override(text)
-        layers.append(Layer(f"--set {text}", override_layer(path, value)))
-    return layers
-
-
-def merge_layers(layers: Sequence[Layer]) -> tuple[dict[str, Any], dict[str, str]]:
-    """The merged mapping of ``layers`` and, for each dotted leaf, the source that set it."""
-    merged: dict[str, Any] = {}
-    origin: dict[str, str] = {}
-    for layer in layers:
-        if not isinstance(layer.data, Mapping):
-            raise ValueError(f"{layer.source}: expected a mapping, got {layer.data!r}")
-        merged = _merge_checked(merged, layer.data, layer.source)
-        for path in leaf_paths(layer.data):
-            for old in [k for k in origin if k.startswith(path + ".") or
-                        path.startswith(k + ".")]:  # fmt: skip
-                del origin[old]
-            origin[path] = layer.source
-    return merged, origin
-
-
-def _merge_checked(base: dict[str, Any], over: Mapping[str, Any], source: str) -> dict[str, Any]:
-    try:
-        return deep_merge(base, over)
-    except (TypeError, AttributeError) as exc:  # pragma: no cover - keys that are not names
-        raise ValueError(f"{source}: {exc}") from None
-
-
-def settings_diff(a: RunSettings, b: RunSettings) -> list[tuple[str, Any, Any]]:
-    """(dotted key, value in ``a``, value in ``b``) for every key whose values differ, at the
-    deepest level where both are mappings (``aids.bonus (None -> {...})``)."""
-    return _diff(a.to_dict(), b.to_dict(), "")
-
-
-def _diff(a: Any, b: Any, prefix: str) -> list[tuple[str, Any, Any]]:
-    if isinstance(a, Mapping) and isinstance(b, Mapping):
-        out = []
-        for key in sorted(set(a) | set(b), key=str):
-            out += _diff(a.get(key), b.get(key), f"{prefix}{key}.")
-        return out
-    return [] if a == b else [(prefix[:-1], a, b)]
+        return getattr(loader, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

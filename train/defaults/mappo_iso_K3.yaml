@@ -14,7 +14,6 @@ comment: >-
 algo: mappo
 action_type: discrete
 observation: local
-warm_start: null
 n_games: 120
 hyperparams:
   frames_per_batch: 6000

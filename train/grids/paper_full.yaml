@@ -17,7 +17,8 @@ cost: >-
   + 150 + 150 + 90 + 90 + 72 + 72 + 36 (evaluation) = 770 CPU-hours in all, about 12 hours on
   64 cores. The K = 9 cells are the slowest (2 to 3 times the K = 3 ones). Not run here.
 out: runs/paper_full
-# MAPPO and IPPO from scratch: --defaults base (their tuned defaults warm-start from the planner)
+# MAPPO and IPPO with --defaults base: the base entry and train/aids_paper.yaml's aids in every
+# cell (their tuned entries add the aids at some K only)
 algorithms: [{algo: mappo, defaults: base}, maddpg, {algo: ippo, defaults: base}, masac, ppo, a2c,
              sac, td3]
 scenarios: [iso, iso-jam, dir, dir-jam]
@@ -32,11 +33,6 @@ steps:
   a2c: 9000000
   sac: 1000000
   td3: 1000000
-set:
-  # from scratch, as the paper's table asks: the defaults table warm-starts PPO and A2C from
-  # the planner (relay_gym/training/conf/defaults.yaml)
-  ppo: [warm_start=null]
-  a2c: [warm_start=null]
 hyperparams:
   mappo: ../aids_paper.yaml
   maddpg: ../aids_paper.yaml

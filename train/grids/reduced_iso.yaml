@@ -15,7 +15,8 @@ cost: >-
   7.7 min, PPO 1.0 to 3.6 min per run (K = 1 to 5), plus 19 to 47 s of evaluation per cell.
 out: runs/reduced_iso
 # defaults: base: the cells ran before relay-train's defaults table had tuned entries for these
-# algorithms; with the tuned ones (e.g. MAPPO's planner warm start) they would train otherwise.
+# algorithms; with the tuned ones they would train otherwise. ppo_slot is warm-started from the
+# planner by its file and warm_start.expert (a grid has no --warm-start key).
 algorithms:
   - {algo: mappo, defaults: base}
   - name: ppo_slot

@@ -7,8 +7,14 @@
 #     scenarios:
 #       SCENARIO | "*":             iso, iso-jam, dir, dir-jam, or any
 #         K | "A-B" | "A+" | "*": {settings}
+#     warm_start:                   with --warm-start EXPERT only, merged after the entries above
+#       base: {settings}            the fine-tune settings after an imitation of the expert
+#       scenarios: {...}            as above
 #
-# The base entries are the per-algorithm defaults of the first training round; tuned (algorithm, scenario, K) entries go under "scenarios".
+# The defaults are the learner alone: no entry outside a warm_start section imitates an expert.
+# The base entries are the per-algorithm defaults of the first training round; tuned
+# (algorithm, scenario, K) entries go under "scenarios", each with a comment saying what it
+# reached on held-out states and with which command.
 
 ppo:
   base:
@@ -18,47 +24,44 @@ ppo:
       n_epochs: 4
       batch_size: 1024
       policy_kwargs: {net_arch: [64, 64]}
-  scenarios:
-    # tuned: warm-started by imitating the planner's training episodes, then a cautious
-    # fine-tune (train/ppo_bc_slot.yaml with warm_start.expert=planner: the shipped ppo_pl_*
-    # models); from scratch PPO stands still (docs/probes.md, P1-P5). Slot view only: with
-    # --view game add --set warm_start=null.
-    "*":
-      "*": &planner_warm_start
-        action_type: continuous
-        critic: local
-        observation: local
-        n_games: 64
-        hyperparams:
-          n_steps: 64
-          batch_size: 2048
-          n_epochs: 4
-          learning_rate: 0.00005
-          gae_lambda: 0.95
-          clip_range: 0.1
-          ent_coef: 0.0
-          policy_kwargs: {net_arch: [128, 128]}
-        warm_start: {expert: planner, n_states: 4000, epochs: 10, batch_size: 4096,
-                     learning_rate: 0.001, log_std: -1.0}
-        eval: {every: 50000}
-        checkpoint_every: 50000
+  warm_start:
+    # --warm-start: imitating the expert's training episodes, then a cautious fine-tune
+    # (train/ppo_bc_slot.yaml's settings: the shipped ppo_pl_* models with --warm-start
+    # planner); slot view only
+    base: &sb3_warm_start
+      action_type: continuous
+      critic: local
+      observation: local
+      n_games: 64
+      hyperparams:
+        n_steps: 64
+        batch_size: 2048
+        n_epochs: 4
+        learning_rate: 0.00005
+        gae_lambda: 0.95
+        clip_range: 0.1
+        ent_coef: 0.0
+        policy_kwargs: {net_arch: [128, 128]}
+      warm_start: {n_states: 4000, epochs: 10, batch_size: 4096, learning_rate: 0.001,
+                   log_std: -1.0}
+      eval: {every: 50000}
+      checkpoint_every: 50000
 
 a2c:
   base:
     action_type: discrete
     hyperparams: {n_steps: 8}
-  scenarios:
-    # tuned: the planner warm start of ppo's entry, fine-tuned by A2C with a smaller learning
-    # rate (5e-5 lost V over 300k game steps, 1e-5 kept it; docs/probes.md, A1-A2)
-    "*":
-      "*":
-        <<: *planner_warm_start
-        hyperparams:
-          n_steps: 16
-          learning_rate: 0.00001
-          gae_lambda: 0.95
-          ent_coef: 0.0
-          policy_kwargs: {net_arch: [128, 128]}
+  warm_start:
+    # --warm-start: ppo's warm start, fine-tuned by A2C with a smaller learning rate (5e-5 lost
+    # V over 300k game steps after a planner warm start, 1e-5 kept it; docs/probes.md, A1-A2)
+    base:
+      <<: *sb3_warm_start
+      hyperparams:
+        n_steps: 16
+        learning_rate: 0.00001
+        gae_lambda: 0.95
+        ent_coef: 0.0
+        policy_kwargs: {net_arch: [128, 128]}
 
 sac:
   base: &off_policy
@@ -100,39 +103,51 @@ mappo:
       algorithm: {entropy_coef: 0.01}
       model: {num_cells: [128, 128]}
   scenarios:
-    # tuned: a continuous actor warm-started by imitating the planner, then a cautious PPO
-    # fine-tune, no aids (docs/probes.md, W1 to W5: iso K = 3 at 100 % and V 1.72 on held-out
-    # states within 600,000 frames; K = 9 and dir K = 5, where the base stands still, deliver).
-    # The base with the aids (train/aids_paper.yaml, --defaults base) is the recipe of the
-    # shipped mappo_*.pt models.
-    "*":
-      "*": &marl_warm_start
-        action_type: continuous
-        aids: null
-        warm_start: {expert: planner, n_states: 4000, epochs: 10, batch_size: 512,
-                     learning_rate: 0.001, log_std: -1.0}
-        hyperparams:
-          experiment: {lr: 0.00003}
-          algorithm: {entropy_coef: 0.0, clip_epsilon: 0.1}
-        eval: {every: 120000}
     iso:
-      # tuned: one pass over each batch instead of four, 2.2 times the frames/s at K = 9 with
-      # the same held-out V after 600,000 frames and a higher one after the same minutes
-      # (docs/probes.md, W2, W9, W12); in dir at K = 5 one pass cost 1.8 % of V (W3, W10)
-      9:
-        hyperparams:
-          experiment: {on_policy_n_minibatch_iters: 1}
+      # tuned: the base with the paper's aids (the shipped mappo_iso_K3.pt's recipe);
+      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1; the reduced sweep's MAPPO cells
+      # (K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver with it
+      "1-5": &paper_aids
+        aids:
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 120000}
+  warm_start:
+    # --warm-start: a continuous actor that imitated the expert, then a cautious PPO fine-tune,
+    # no aids (with the planner: docs/probes.md, W1 to W5: iso K = 3 at 100 % and V 1.72 on
+    # held-out states within 600,000 frames; K = 9 and dir K = 5 deliver; the shipped
+    # mappo_pl_*.pt models)
+    base: &marl_warm_start
+      action_type: continuous
+      aids: null
+      warm_start: {n_states: 4000, epochs: 10, batch_size: 512, learning_rate: 0.001,
+                   log_std: -1.0}
+      hyperparams:
+        experiment: {lr: 0.00003}
+        algorithm: {entropy_coef: 0.0, clip_epsilon: 0.1}
+      eval: {every: 120000}
+    scenarios:
+      iso:
+        # one pass over each batch instead of four, 2.2 times the frames/s at K = 9 with the
+        # same held-out V after 600,000 frames and a higher one after the same minutes
+        # (docs/probes.md, W2, W9, W12); in dir at K = 5 one pass cost 1.8 % of V (W3, W10)
+        9:
+          hyperparams:
+            experiment: {on_policy_n_minibatch_iters: 1}
 
 ippo:
   # BenchMARL IPPO: shared actor and critic, both on the local view
   base: *on_policy_marl
   scenarios:
-    # tuned: MAPPO's planner warm start (docs/probes.md, IW1 to IW4: iso K = 9 at 100 % and V
-    # 0.99 x the baseline's on held-out states after 600,000 frames; iso K = 3, dir and dir-jam
-    # K = 5 above the baseline); it replaces the aids entry at iso K = 3 (I1: 99.7 %, V 0.89 x
-    # after 1.5M frames)
-    "*":
-      "*": *marl_warm_start
+    iso:
+      # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (99.7 % held-out,
+      # V 0.89 x the baseline's after 1.5M frames, K = 3)
+      3: *paper_aids
+  warm_start:
+    # --warm-start: MAPPO's (with the planner: docs/probes.md, IW1 to IW4: iso K = 9 at 100 %
+    # and V 0.99 x the baseline's on held-out states after 600,000 frames; iso K = 3, dir and
+    # dir-jam K = 5 above the baseline)
+    base: *marl_warm_start
 
 maddpg:
   # BenchMARL MADDPG on the paper's MADDPG view, centralized critic on the state and all actions
@@ -185,12 +200,16 @@ masac:
 
 set-mappo:
   base:
-    # the K of the stages: --agents 1-9 (a list or a range; hyperparams.stage_agents)
-    # tuned: a continuous actor warm-started by imitating the planner at every stage K, then a
-    # cautious PPO fine-tune (docs/scaling.md, S1 to S4: the discrete actions nearest to the
-    # planner's deliver in 15 % of iso K = 3 states; from scratch the set actor's V stays near
-    # half the baseline's)
-    action_type: continuous
-    warm_start: {expert: planner, n_states: 1500, epochs: 4, batch_size: 512}
-    hyperparams: {stage_steps: 50000, lr: 0.00003, clip: 0.1, ent_coef: 0.0}
-    eval: {every: 225000, n_states: 100}
+    # the K of the stages: --agents 1-9 (a list or a range; hyperparams.stage_agents); from
+    # scratch the set actor's V stays near half the baseline's (docs/scaling.md)
+    action_type: discrete
+    hyperparams: {stage_steps: 50000}
+  warm_start:
+    # --warm-start: a continuous actor that imitated the expert at every stage K, then a
+    # cautious PPO fine-tune (with the planner: the recipe of the shipped set models;
+    # docs/scaling.md, S1 to S4)
+    base:
+      action_type: continuous
+      warm_start: {n_states: 1500, epochs: 4, batch_size: 512}
+      hyperparams: {lr: 0.00003, clip: 0.1, ent_coef: 0.0}
+      eval: {every: 225000, n_states: 100}

@@ -39,13 +39,14 @@ from typing import Any
 
 import yaml
 
-from relay_gym.core.config import ACTION_TYPES, SCENARIOS
+from relay_gym.core.config import ACTION_TYPES
+from relay_gym.core.scenarios import SCENARIO_NAMES as SCENARIOS
 from relay_gym.evaluation.states import EVAL_BASE_SEED
+from relay_gym.training.algorithms import algorithm_names
 from relay_gym.training.settings import DEFAULTS_CHOICES
 
-#: relay-train's --algo names (relay_gym.training.cli.TRAINERS; kept here so that reading a grid
-#: imports no training framework).
-ALGORITHMS = ("a2c", "ippo", "maddpg", "mappo", "masac", "ppo", "sac", "set-mappo", "td3")
+#: relay-train's --algo names (the algorithm registry, which imports no training framework).
+ALGORITHMS = tuple(algorithm_names())
 #: Keys of a grid file.
 GRID_KEYS = (
     "out",

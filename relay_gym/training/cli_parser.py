@@ -27,10 +27,10 @@ class _Once(argparse.Action):
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                  values: Any, option_string: str | None = None) -> None:  # fmt: skip
-        seen = getattr(namespace, "_given", None)
+        seen = getattr(namespace, "_once_given", None)
         if seen is None:
             seen = set()
-            namespace._given = seen
+            namespace._once_given = seen
         if self.dest in seen:
             parser.error(f"{option_string} given twice (last: {values!r}); give it once")
         seen.add(self.dest)
@@ -119,9 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--action-type",
         choices=list(ACTION_TYPES),
         **once,
-        help="default: the defaults table's: "
-        + _default_action_types()
-        + " (the --warm-start sections of ppo, a2c, mappo, ippo, set-mappo: continuous)",
+        help="default: the defaults table's: " + _default_action_types(),
     )
     p.add_argument(
         "--steps",

@@ -131,7 +131,7 @@ def test_a_stop_during_the_imitation_keeps_its_checkpoint(tmp_path, monkeypatch)
     monkeypatch.setattr(run_module.GracefulStop, "requested", property(lambda self: True))
     out = tmp_path / "run"
     argv = ["--algo", "mappo", "--scenario", "iso", "--agents", "2", "--seed", "0", "--out",
-            str(out), "--no-progress", "--steps", "400", "--set", *TINY,
+            str(out), "--no-progress", "--steps", "400", "--set", *TINY, "action_type=continuous",
             "warm_start={expert: baseline, n_states: 5, epochs: 1, batch_size: 64}"]  # fmt: skip
     assert train_cli.main(argv) == 130
     assert json.loads((out / "status.json").read_text())["state"] == "interrupted"
@@ -143,7 +143,7 @@ def test_a_stop_during_the_imitation_keeps_its_checkpoint(tmp_path, monkeypatch)
 
 @pytest.mark.parametrize("args,message", [
     (["--algo", "mappo", "--action-type", "discrete"], "mappo with discrete actions cannot"),
-    (["--algo", "maddpg"], "maddpg with continuous actions cannot"),
+    (["--algo", "maddpg"], "maddpg takes no warm start"),
 ])  # fmt: skip
 def test_warm_start_is_refused_where_it_does_not_apply(tmp_path, capsys, args, message) -> None:
     argv = [*args, "--scenario", "iso", "--agents", "2", "--seed", "0", "--steps", "400",

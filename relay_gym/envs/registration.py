@@ -9,19 +9,24 @@ with it, since ``gym.make`` would otherwise let a keyword override the ID's own.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.scenarios import SCENARIO_RECORDS
+from relay_gym.core.scenarios import SCENARIO_RECORDS, Scenario
 
-#: ID -> fixed kwargs. ``Relay-v0`` takes every game parameter as a kwarg; the others are the
-#: scenario records' IDs.
-ENV_IDS: dict[str, dict[str, bool]] = {
-    "relay_gym/Relay-v0": {},
-    **{s.gym_id: {"directional": s.directional, "jammer": s.jammer} for s in SCENARIO_RECORDS},
-}
+
+def env_ids(records: Sequence[Scenario] = SCENARIO_RECORDS) -> dict[str, dict[str, bool]]:
+    """ID -> the kwargs it fixes: ``relay_gym/Relay-v0`` (every game parameter a kwarg), then
+    each scenario record's ``gym_id`` with its flags."""
+    fixed = {r.gym_id: {"directional": r.directional, "jammer": r.jammer} for r in records}
+    return {"relay_gym/Relay-v0": {}, **fixed}
+
+
+#: ID -> fixed kwargs (:func:`env_ids` of the scenario records).
+ENV_IDS: dict[str, dict[str, bool]] = env_ids()
 
 
 def _scenario_kwargs(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:

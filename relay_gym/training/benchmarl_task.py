@@ -41,7 +41,7 @@ what the Hydra route (:mod:`relay_gym.training.benchmarl_hydra`) needs.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +53,7 @@ from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.scenarios import SCENARIO_NAMES, SCENARIO_RECORDS
+from relay_gym.core.scenarios import SCENARIO_NAMES, SCENARIO_RECORDS, Scenario
 from relay_gym.envs.torchrl_env import GROUP, RelayTorchEnv, episode_metrics_of
 from relay_gym.training.aids import AidedEngine, TrainingAids
 
@@ -235,13 +235,18 @@ class _RelayTaskBase(Task):
         return self.get_task(config=config)
 
 
+def task_enum(records: Sequence[Scenario] = SCENARIO_RECORDS) -> type[Task]:
+    """The BenchMARL task enum of ``records``: one member per scenario (``ISO_JAM``)."""
+    return _RelayTaskBase(  # type: ignore[call-arg]
+        "RelayTask",
+        [(record.enum_name, None) for record in records],
+        module=__name__,
+        qualname="RelayTask",
+    )
+
+
 #: The relay tasks, one member per scenario record (``RelayTask.ISO_JAM``; module docstring).
-RelayTask = _RelayTaskBase(  # type: ignore[call-arg]
-    "RelayTask",
-    [(record.enum_name, None) for record in SCENARIO_RECORDS],
-    module=__name__,
-    qualname="RelayTask",
-)
+RelayTask = task_enum()
 
 
 def task_config_text(scenario: str) -> str:

@@ -5,6 +5,7 @@ refused in one line at every level; the defaults table's lookup; the framework r
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -407,3 +408,83 @@ def test_every_shipped_recipe_file_passes_its_frameworks_checks() -> None:
         for a in [algo] if algo else ["mappo", "ippo", "maddpg", "ppo"]:
             settings = resolve_settings(TrainArgs(algo=a, agents=3, hyperparams=str(path)))
             frameworks.check_settings(settings)
+
+
+# ------------------------------------------------------------------------- registries
+def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
+    from relay_gym.training import algorithms
+
+    records = {r.name: r for r in algorithms.algorithm_records()}
+    assert set(records) == {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac",
+                            "set-mappo"}  # fmt: skip
+    assert {n for n, r in records.items() if r.on_policy} == {"ppo", "a2c", "mappo", "ippo",
+                                                              "set-mappo"}  # fmt: skip
+    # the warm start exists for SB3 (imitation.py), MAPPO / IPPO and the set trainer
+    assert algorithms.warm_start_algorithms() == ["a2c", "ippo", "mappo", "ppo", "sac",
+                                                  "set-mappo", "td3"]  # fmt: skip
+    assert algorithms.algorithm_names("sb3") == ["a2c", "ppo", "sac", "td3"]
+    assert algorithms.algorithm_names("benchmarl") == ["ippo", "maddpg", "mappo", "masac"]
+    assert records["ppo"].library_class == "stable_baselines3:PPO"
+    assert [n for n, r in records.items() if r.team_sizes] == ["set-mappo"]
+    with pytest.raises(ValueError, match="--algo: got 'dqn'; allowed: a2c, ippo"):
+        algorithms.algorithm_record("dqn")
+
+
+@pytest.mark.parametrize("algo,hyperparams,message", [
+    ("set-mappo", {"lr": "1e-4x"}, "hyperparams.lr: got '1e-4x'; allowed: a number"),
+    ("set-mappo", {"stage_agents": [1, "three"]}, "hyperparams.stage_agents"),
+    ("set-mappo", {"learning_rate": 1e-4}, "unknown keys ['learning_rate']"),
+    ("mappo", {"frames_per_batch": 6000.5}, "frames_per_batch: got 6000.5; allowed: an integer"),
+    ("mappo", {"experiment": 3}, "hyperparams.experiment: got 3; allowed: a mapping"),
+    ("mappo", {"n_steps": 3}, "unknown keys ['n_steps']"),
+    ("ppo", {"n_steps": True}, "hyperparams.n_steps: got True"),
+    ("sac", {"ent_coef": [1]}, "hyperparams.ent_coef"),
+])  # fmt: skip
+def test_hyperparams_are_checked_by_the_record_s_types(algo, hyperparams, message) -> None:
+    from relay_gym.training import algorithms
+
+    with pytest.raises(ValueError, match=re.escape(message)):
+        algorithms.check_hyperparams(algo, hyperparams)
+
+
+def test_hyperparams_of_the_right_types_pass() -> None:
+    from relay_gym.training import algorithms
+
+    algorithms.check_hyperparams(
+        "set-mappo",
+        {"lr": 1e-4, "stage_steps": 5e4, "clip": 1, "stage_agents": [1, 3], "eval_agents": None},
+    )
+    algorithms.check_hyperparams("ppo", {"learning_rate": "lin_3e-4", "target_kl": 0.01})
+    algorithms.check_hyperparams("sac", {"ent_coef": "auto", "train_freq": [1, "step"]})
+
+
+def test_settings_reference_lists_every_field_as_declared() -> None:
+    from relay_gym.training.settings import settings_reference, settings_reference_markdown
+
+    rows = {r["key"]: r for r in settings_reference()}
+    assert list(rows) == list(RunSettings.keys())
+    assert all(r["doc"] for r in rows.values())
+    assert (rows["n_games"]["default"], rows["device"]["default"]) == ("64", "auto")
+    assert rows["eval"]["default"] == "{every: 50000, n_states: 200, seed: 31415}"
+    assert (
+        rows["warm_start"]["default"] == "null" and rows["warm_start"]["option"] == "--warm-start"
+    )
+    assert rows["scenario"]["allowed"] == "iso, iso-jam, dir, dir-jam"
+    table = settings_reference_markdown().splitlines()
+    assert len(table) == 2 + len(rows) and table[0].startswith("| key | default |")
+
+
+def test_scenario_records_give_names_flags_and_ids() -> None:
+    from relay_gym.core.config import SCENARIOS, RelayConfig
+    from relay_gym.core.scenarios import scenario_record
+
+    assert SCENARIOS == {"iso": (False, False), "iso-jam": (False, True), "dir": (True, False),
+                         "dir-jam": (True, True)}  # fmt: skip
+    for name, (directional, jammer) in SCENARIOS.items():
+        config = RelayConfig(n_agents=2, directional=directional, jammer=jammer)
+        assert config.scenario == name
+        assert RelayConfig.for_scenario(name, n_agents=2) == config
+    assert scenario_record("dir-jam").gym_id == "relay_gym/RelayDirJam-v0"
+    assert scenario_record("iso-jam").task_name == "iso_jam"
+    with pytest.raises(ValueError, match="scenario: got 'isojam'"):
+        scenario_record("isojam")

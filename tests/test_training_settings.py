@@ -488,3 +488,14 @@ def test_scenario_records_give_names_flags_and_ids() -> None:
     assert scenario_record("iso-jam").task_name == "iso_jam"
     with pytest.raises(ValueError, match="scenario: got 'isojam'"):
         scenario_record("isojam")
+
+
+def test_the_algorithm_table_has_a_row_per_record() -> None:
+    from relay_gym.training.algorithms import algorithms_markdown
+
+    rows = algorithms_markdown().splitlines()[2:]
+    assert [r.split("|")[1].strip() for r in rows] == [
+        "`a2c`", "`ippo`", "`maddpg`", "`mappo`", "`masac`", "`ppo`", "`sac`", "`set-mappo`",
+        "`td3`"]  # fmt: skip
+    maddpg = next(r for r in rows if r.startswith("| `maddpg`"))
+    assert "| off | no | continuous |" in maddpg

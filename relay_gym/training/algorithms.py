@@ -286,3 +286,17 @@ def warm_start_algorithms() -> list[str]:
 def check_hyperparams(algo: str, hyperparams: Mapping[str, Any]) -> None:
     """The registry's check of ``hyperparams`` for ``algo`` (:meth:`Hyperparams.check`)."""
     algorithm_record(algo).hyperparams.check(hyperparams)
+
+
+def algorithms_markdown() -> str:
+    """The algorithm records as a Markdown table (the docs' table of ``--algo``): name,
+    framework, library class, on/off-policy, ``--warm-start``, action types, hyperparameters."""
+    lines = ["| --algo | framework | library class | policy | --warm-start | actions | "
+             "hyperparams |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in algorithm_records():
+        keys = ", ".join(r.hyperparams.keys()) + (", ..." if r.hyperparams.open_keys else "")
+        cells = [f"`{r.name}`", r.framework, f"`{r.library_class}`",
+                 "on" if r.on_policy else "off", "yes" if r.warm_start else "no",
+                 ", ".join(r.action_types), keys]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

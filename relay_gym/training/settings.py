@@ -347,3 +347,7 @@ def __getattr__(name: str) -> Any:
 
         return getattr(loader, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+if __name__ == "__main__":  # the docs' settings table: python -m relay_gym.training.settings
+    print(settings_reference_markdown(), end="")

@@ -28,13 +28,15 @@ def _code_blocks(language: str) -> list[str]:
 def ddpg(tmp_path, monkeypatch):  # noqa: ANN201
     """The page's DDPG record registered (its Python block run) and its defaults entry added to
     a copy of the shipped table; both gone afterwards."""
-    record_block = next(b for b in _code_blocks("python") if "register_algorithm(" in b)
+    record_block = next(b for b in _code_blocks("python") if "AlgorithmRecord(" in b)
     entry = yaml.safe_load(next(b for b in _code_blocks("yaml") if b.startswith("ddpg:")))
     table = yaml.safe_load(frameworks.DEFAULTS_TABLE.read_text())
     path = tmp_path / "defaults.yaml"
     path.write_text(yaml.safe_dump({**table, **entry}))
+    namespace: dict = {}
+    exec(record_block, namespace)  # noqa: S102 - the docs page's own example
     try:
-        exec(record_block, {})  # noqa: S102 - the docs page's own example
+        algorithms.register_algorithm(namespace["DDPG"])
         monkeypatch.setattr(frameworks, "DEFAULTS_TABLE", path)
         yield algorithms.algorithm_record("ddpg")
     finally:
@@ -114,6 +116,13 @@ def test_a_new_model_format_is_one_module_and_one_record(tmp_path, monkeypatch) 
 
 # ------------------------------------------------------------------------- a scenario
 WIDE = Scenario("iso-wide", directional=False, jammer=False, gym_id="relay_gym/RelayIsoWide-v0")
+
+
+def test_the_page_s_scenario_record_is_the_shipped_one() -> None:
+    block = next(b for b in _code_blocks("python") if "Scenario(" in b)
+    namespace: dict = {}
+    exec(block, namespace)  # noqa: S102 - the docs page's own example
+    assert namespace["ISO_JAM"] in SCENARIO_RECORDS
 
 
 def test_a_scenario_record_gives_its_ids_task_and_task_config() -> None:

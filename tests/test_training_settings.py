@@ -299,6 +299,9 @@ def test_table_entries_merge_from_general_to_specific(tmp_path) -> None:
     ({"ppo": {"scenarios": {"isso": {3: {}}}}}, "isso"),
     ({"ppo": {"scenarios": {"iso": {"3..5": {}}}}}, "3..5"),
     ({"ppo": {"scenarios": {"iso": {"5-3": {}}}}}, "empty"),
+    ({"maddpg": {"warm_start": {"base": {}}}}, "maddpg takes no warm start"),
+    ({"ppo": {"warm_start": {"bsae": {}}}}, "bsae"),
+    ({"ppo": {"warm_start": {"scenarios": {"isso": {3: {}}}}}}, "ppo.warm_start.scenarios.isso"),
 ])  # fmt: skip
 def test_a_bad_table_is_one_clear_error(tmp_path, bad, message) -> None:
     table = tmp_path / "t.yaml"

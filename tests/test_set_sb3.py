@@ -101,7 +101,7 @@ def _tiny_set_run(run, *extra: str) -> int:  # noqa: ANN001
 
     return train_main(["--algo", "ppo", "--agents", "3", "--steps", "400", "--seed", "1",
                        "--out", str(run), "--no-progress", "--set", *SB3_TINY, *ON_POLICY_TINY,
-                       "observation=set", *extra])  # fmt: skip
+                       "observation=set", "action_type=continuous", *extra])  # fmt: skip
 
 
 def test_relay_train_writes_a_team_size_invariant_model_that_plays_any_k(tmp_path) -> None:

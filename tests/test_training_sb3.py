@@ -63,9 +63,9 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
     meta = json.loads((run / "final_model.meta.json").read_text())
     assert meta["view"] == view and meta["n_agents"] == K
     assert meta["with_global_state"] == (critic == "global")
-    # the defaults table gives every algorithm continuous actions (PPO and A2C: the planner
-    # warm start's); the discrete cases ask for them
-    assert meta["action_type"] == ("discrete" if "action_type=discrete" in extra else "continuous")
+    # the defaults table: discrete actions for PPO and A2C, continuous for SAC and TD3 (SB3's
+    # have no discrete actions)
+    assert meta["action_type"] == ("continuous" if algo in ("sac", "td3") else "discrete")
     assert (run / "best_model.zip").exists()
     assert sorted(p.name for p in (run / "checkpoints").glob("*.zip"))[0] == "step_000000000200.zip"
     cfg = yaml.safe_load((run / "config.yaml").read_text())

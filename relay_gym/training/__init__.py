@@ -13,10 +13,13 @@ Modules:
   :mod:`relay_gym.training.monitor`: status, best V, cadences, aid scalars and exit codes, which
   both trainers share.
 * :mod:`relay_gym.training.settings`: :class:`~relay_gym.training.settings.RunSettings`, the
-  frozen, typed run, and its layers; :mod:`relay_gym.training.loader`: the one loader (defaults
-  table, ``--hyperparams`` YAML, options, ``--set``).
-* :mod:`relay_gym.training.frameworks`: the registry of frameworks (algorithms, checks,
-  trainers) and the per-(algorithm, scenario, K) defaults table ``conf/defaults.yaml``.
+  frozen, typed run, each field declared once (:mod:`relay_gym.training.setting_values`: its
+  value checks and parts); :mod:`relay_gym.training.loader`: the one loader and its layers
+  (defaults table, ``--warm-start``, ``--hyperparams`` YAML, options, ``--set``).
+* :mod:`relay_gym.training.algorithms`: the algorithm registry (a record per ``--algo``: library
+  class, on/off-policy, warm start, action types, typed hyperparameters).
+* :mod:`relay_gym.training.frameworks`: the registry of frameworks (checks, trainers) and the
+  per-(algorithm, scenario, K) defaults table ``conf/defaults.yaml``.
 * :mod:`relay_gym.training.heldout`: the periodic evaluation on held-out states through the
   harness's rollout, paired with the baseline (any framework passes a BatchPolicy).
 * :mod:`relay_gym.training.sb3_train`: training with Stable-Baselines3 (PPO, SAC, A2C, TD3);
@@ -31,7 +34,8 @@ Modules:
 * :mod:`relay_gym.training.marl`: training with BenchMARL (MAPPO, MADDPG, IPPO, MASAC) for
   ``relay-train``; actors exported for the harness (:mod:`relay_gym.evaluation.torch_models`).
 * :mod:`relay_gym.training.cli`: the ``relay-train`` console script: settings, checks, the
-  folder's lock and config.yaml, then the framework's trainer (docs/training.md).
+  folder's lock and config.yaml, then the framework's trainer (docs/training.md);
+  :mod:`relay_gym.training.cli_parser`: its command line.
 
 Steps are counted in *game steps* (one step of one game, all K drones; BenchMARL's frames)
 whatever the view, so runs of different views and frameworks compare.

@@ -177,7 +177,7 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--algo", "sac", "--action-type", "discrete"], "needs --action-type continuous"),
+        (["--algo", "sac", "--action-type", "discrete"], "sac trains continuous actions"),
         (["--algo", "sac", "--critic", "global"], "only for ppo and a2c"),
         (["--algo", "ppo", "--critic", "global", "--view", "game"], "only for --view slot"),
         (["--algo", "ppo", "--steps", "0"], "--steps"),
@@ -185,7 +185,10 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
         (["--algo", "ppo", "--set", "nokey"], "expected key=value"),
         (["--algo", "ppo", "--set", "hyperparams.bogus=1"], "hyperparams for PPO"),
         (["--algo", "ppo", "--set", "hyperparams.n_steps=-1"], "hyperparams for PPO"),
-        (["--algo", "ppo", "--set", "hyperparams.ent_coef=abc"], "expected a number"),
+        (
+            ["--algo", "ppo", "--set", "hyperparams.ent_coef=abc"],
+            "hyperparams.ent_coef: got 'abc'; allowed: a number",
+        ),
         (["--algo", "ppo", "--set", "seed=3"], "command-line option"),
         (["--algo", "ppo", "--set", "nosuchkey=1"], "nosuchkey"),
         (["--algo", "ppo", "--set", "aids=5"], "aids: got 5"),

@@ -64,7 +64,7 @@ def test_a_new_algorithm_is_one_record_and_one_defaults_entry(ddpg) -> None:
     bad = resolve_command(["--algo", "ddpg", "--out", "r", "--set", "hyperparams.batch_size=big"])
     with pytest.raises(ValueError, match="hyperparams.batch_size: got 'big'"):
         frameworks.check_settings(bad)
-    with pytest.raises(ValueError, match="ddpg trains continuous actions"):
+    with pytest.raises(ValueError, match="ddpg needs continuous actions"):
         frameworks.check_settings(bad.replace(action_type="discrete"))
     # the grid reader knows it too
     grid = {"algorithms": ["ddpg"], "scenarios": ["iso"], "agents": [1], "seeds": [0],

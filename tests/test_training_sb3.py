@@ -177,7 +177,7 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--algo", "sac", "--action-type", "discrete"], "sac trains continuous actions"),
+        (["--algo", "sac", "--action-type", "discrete"], "sac needs continuous actions"),
         (["--algo", "sac", "--critic", "global"], "only for ppo and a2c"),
         (["--algo", "ppo", "--critic", "global", "--view", "game"], "only for --view slot"),
         (["--algo", "ppo", "--steps", "0"], "--steps"),

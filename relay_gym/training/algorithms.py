@@ -37,6 +37,8 @@ class Hyperparams:
     open_keys: ClassVar[bool] = False
     """True: keys that are no field go on to the library's own check (SB3's many keyword
     arguments, checked against the class's signature); False: such keys are refused here."""
+    elsewhere: ClassVar[dict[str, str]] = {}
+    """Keys that another setting holds (key -> that setting): refused, naming it."""
 
     @classmethod
     def keys(cls) -> tuple[str, ...]:
@@ -50,6 +52,10 @@ class Hyperparams:
         as ``1e5`` counts as an int, an int as a float; booleans are not numbers)."""
         hints = typing.get_type_hints(cls)
         names = cls.keys()
+        for key, instead in cls.elsewhere.items():
+            if key in data:
+                raise ValueError(f"{where}.{key}: set by relay-train's {instead} (e.g. --set "
+                                 f"{instead}={data[key]!r}); remove {where}.{key}")  # fmt: skip
         if not cls.open_keys:
             unknown = sorted(set(data) - set(names))
             if unknown:
@@ -159,6 +165,9 @@ class BenchMARLHyperparams(Hyperparams):
 @dataclass(frozen=True)
 class SetMappoHyperparams(Hyperparams):
     """The set trainer's PPO (one team-size-invariant policy across the stages' K)."""
+
+    elsewhere: ClassVar[dict[str, str]] = {"eval_states": "eval.n_states",
+                                           "heldout_seed": "eval.seed"}  # fmt: skip
 
     stage_agents: list[int] | None = field(
         default=None, metadata=_doc("the K of the stages (--agents with several K)")

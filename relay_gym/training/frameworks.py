@@ -153,9 +153,10 @@ def check_settings(settings: RunSettings) -> None:
     is touched."""
     record = algorithms.algorithm_record(settings.algo)
     if settings.action_type not in record.action_types:
+        allowed = " or ".join(record.action_types)
         raise ValueError(
-            f"--action-type: {settings.algo} trains {' or '.join(record.action_types)} actions, "
-            f"got {settings.action_type!r}"
+            f"--action-type {settings.action_type}: {settings.algo} needs {allowed} actions "
+            f"(give --action-type {record.action_types[0]})"
         )
     if settings.warm_start is not None and not record.warm_start:
         raise ValueError(

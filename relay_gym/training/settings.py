@@ -77,12 +77,15 @@ def setting(
     option: str | None = None,
     allowed: str = "",
     default_factory: Any = dataclasses.MISSING,
+    error_name: str | None = None,
 ) -> Any:
     """A field of :class:`RunSettings`: its default, ``doc`` (the settings reference's text),
     ``read(name, value, where) -> value`` (checks and converts; ``ValueError``), ``write(value)
-    -> plain value`` (config.yaml), the command-line ``option`` that sets it (named in errors)
-    and ``allowed`` (the reference's "allowed" column)."""
-    meta = {"doc": doc, "read": read, "write": write, "option": option, "allowed": allowed}
+    -> plain value`` (config.yaml), the command-line ``option`` that sets it, ``allowed`` (the
+    reference's "allowed" column) and ``error_name``, the name errors give it (default: the
+    option; "" or no option: the dotted key)."""
+    meta = {"doc": doc, "read": read, "write": write, "option": option, "allowed": allowed,
+            "error_name": option if error_name is None else error_name}  # fmt: skip
     if default_factory is not dataclasses.MISSING:
         return field(default_factory=default_factory, metadata=meta)
     return field(default=default, metadata=meta)
@@ -239,7 +242,7 @@ class RunSettings:
     warm_start: WarmStartSettings | None = setting(
         None, "null: from scratch; else the imitation of an expert before learning "
         "(--warm-start): {expert, n_states, epochs, batch_size, learning_rate, log_std}",
-        read=_read_warm_start, write=_write_part, option="--warm-start",
+        read=_read_warm_start, write=_write_part, option="--warm-start", error_name="",
         allowed="null or a mapping")  # fmt: skip
 
     # ---------------------------------------------------------------- conversions
@@ -265,7 +268,7 @@ class RunSettings:
             else:
                 raw = f.default
             read = f.metadata["read"]
-            name = f.metadata["option"] or dotted(p, f.name)
+            name = f.metadata["error_name"] or dotted(p, f.name)
             values[f.name] = raw if read is None else read(name, raw, p)
         return cls(**values)
 

@@ -104,9 +104,11 @@ mappo:
       model: {num_cells: [128, 128]}
   scenarios:
     iso:
-      # tuned: the base with the paper's aids (the shipped mappo_iso_K3.pt's recipe);
-      # train/defaults/mappo_iso_K3.yaml; docs/probes.md, M1; the reduced sweep's MAPPO cells
-      # (K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver with it
+      # tuned: the base with the paper's aids (the shipped mappo_iso_K3.pt's recipe;
+      # train/defaults/mappo_iso_K3.yaml). The reduced sweep's nine MAPPO runs (relay-sweep
+      # train/grids/reduced_iso.yaml: K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver, best
+      # held-out V 0.836 to 0.837 at K = 1, 1.407 to 1.452 at K = 3, 2.452 to 2.533 at K = 5;
+      # docs/probes.md, M1 (iso K = 3, --steps 1200000: best 97.0 %, V 1.384 held-out)
       "1-5": &paper_aids
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
@@ -140,8 +142,9 @@ ippo:
   base: *on_policy_marl
   scenarios:
     iso:
-      # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (99.7 % held-out,
-      # V 0.89 x the baseline's after 1.5M frames, K = 3)
+      # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (relay-train --algo
+      # ippo --agents 3 --steps 1500000 --hyperparams train/aids_paper.yaml: 99.7 %, V 1.527 =
+      # 0.888 x the baseline's on 300 held-out states)
       3: *paper_aids
   warm_start:
     # --warm-start: MAPPO's (with the planner: docs/probes.md, IW1 to IW4: iso K = 9 at 100 %

@@ -15,8 +15,7 @@ torch = pytest.importorskip("torch")
 from benchmarl.experiment import Experiment  # noqa: E402
 
 from relay_gym.training import marl  # noqa: E402
-from relay_gym.training.loader import resolve_settings  # noqa: E402
-from relay_gym.training.settings import TrainArgs  # noqa: E402
+from relay_gym.training.loader import TrainArgs, resolve_settings  # noqa: E402
 
 from .conftest import MARL_OFF_POLICY, MARL_TINY  # noqa: E402
 

@@ -216,9 +216,8 @@ def test_bad_marl_arguments_are_refused_before_the_folder(tmp_path, capsys, args
 
 
 def test_gamma_and_exponents_reach_benchmarl(tmp_path) -> None:
-    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.loader import TrainArgs, resolve_settings
     from relay_gym.training.marl import experiment_config
-    from relay_gym.training.settings import TrainArgs
 
     default = resolve_settings(TrainArgs(algo="mappo"))
     assert experiment_config(default, tmp_path).gamma == 0.99  # the shipped default

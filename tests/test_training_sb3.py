@@ -238,8 +238,7 @@ def test_bad_arguments_get_clear_errors_and_leave_no_folder(tmp_path, capsys, ar
 
 
 def test_shipped_hyperparameter_file_turns_the_aids_on():
-    from relay_gym.training.loader import resolve_settings
-    from relay_gym.training.settings import TrainArgs
+    from relay_gym.training.loader import TrainArgs, resolve_settings
 
     path = str(REPO / "train/ppo_slot_iso_K3.yaml")
     s = resolve_settings(TrainArgs(algo="ppo", hyperparams=path))
@@ -253,9 +252,8 @@ def test_shipped_hyperparameter_file_turns_the_aids_on():
 def test_noise_keys_give_td3_zero_mean_noise_of_that_std_per_action_component():
     from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.loader import TrainArgs, resolve_settings
     from relay_gym.training.sb3_train import _construct, _make_env, sb3_hyperparams, training_config
-    from relay_gym.training.settings import TrainArgs
 
     for kind, cls in (("normal", NormalActionNoise),
                       ("ornstein-uhlenbeck", OrnsteinUhlenbeckActionNoise)):  # fmt: skip

@@ -15,15 +15,8 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from relay_gym.training import frameworks
-from relay_gym.training.loader import load_settings, resolve_settings
-from relay_gym.training.settings import (
-    EvalSettings,
-    RunSettings,
-    TrainArgs,
-    WarmStartSettings,
-    merge_layers,
-    yaml_load,
-)
+from relay_gym.training.loader import TrainArgs, load_settings, merge_layers, resolve_settings
+from relay_gym.training.settings import EvalSettings, RunSettings, WarmStartSettings, yaml_load
 
 
 def _load(*overrides: str, algo: str = "ppo", **kw) -> RunSettings:  # noqa: ANN003
@@ -368,7 +361,7 @@ def test_shipped_ppo_files_keep_their_warm_start(name, expert) -> None:
 
 def test_repeated_set_options_all_count_and_later_ones_win():
     from relay_gym.training.cli import build_parser
-    from relay_gym.training.settings import TrainArgs
+    from relay_gym.training.loader import TrainArgs
 
     args = build_parser().parse_args(["--algo", "ppo", "--out", "r", "--set", "n_games=8",
                                       "seed_x=1", "--set", "n_games=16"])  # fmt: skip

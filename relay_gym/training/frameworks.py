@@ -58,7 +58,8 @@ from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training import algorithms
 
 if TYPE_CHECKING:  # pragma: no cover
-    from relay_gym.training.settings import Layer, RunSettings
+    from relay_gym.training.setting_values import Layer
+    from relay_gym.training.settings import RunSettings
 
 #: The shipped defaults table (module docstring).
 DEFAULTS_TABLE = Path(__file__).parent / "conf" / "defaults.yaml"
@@ -197,7 +198,7 @@ TABLE_SECTIONS = ("base", "scenarios", "warm_start")
 
 @functools.lru_cache(maxsize=8)
 def _read_table(path: str) -> dict[str, Any]:
-    from relay_gym.training.settings import as_mapping, yaml_load
+    from relay_gym.training.setting_values import as_mapping, yaml_load
 
     try:
         data = yaml_load(Path(path).read_text()) or {}
@@ -218,7 +219,7 @@ def _read_table(path: str) -> dict[str, Any]:
 
 
 def _check_section(where: str, entry: Mapping[str, Any]) -> None:
-    from relay_gym.training.settings import as_mapping
+    from relay_gym.training.setting_values import as_mapping
 
     scenarios = as_mapping(f"defaults table: {where}.scenarios", entry.get("scenarios") or {})
     for scenario, by_k in scenarios.items():
@@ -258,7 +259,7 @@ def table_defaults(
 def _section_layers(
     entry: Mapping[str, Any], name: str, scenario: str, k: int, base_only: bool
 ) -> list[Layer]:
-    from relay_gym.training.settings import Layer
+    from relay_gym.training.setting_values import Layer
 
     layers = []
     if entry.get("base"):

@@ -16,6 +16,7 @@ import yaml
 from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training.algorithms import algorithm_record, warm_start_algorithms
 from relay_gym.training.frameworks import algorithm_names, table_defaults
+from relay_gym.training.setting_values import Layer
 from relay_gym.training.settings import (
     COMMAND_LINE_DEFAULTS,
     COMMAND_LINE_KEYS,
@@ -134,14 +135,6 @@ class TrainArgs:
     resume: bool = False
     progress_bar: bool = True
     argv: list[str] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Layer:
-    """One layer of the settings: a partial mapping and where it came from."""
-
-    source: str
-    data: Mapping[str, Any]
 
 
 def command_layers(args: TrainArgs) -> list[Layer]:

@@ -207,3 +207,11 @@ def recipe_label(warm_start: WarmStartSettings | Mapping[str, Any] | None) -> st
     expert = warm_start.get("expert", "baseline") if isinstance(warm_start, Mapping) else (
         warm_start.expert)  # fmt: skip
     return f"warm start from the {expert}"
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One layer of the settings: a partial mapping and where it came from."""
+
+    source: str
+    data: Mapping[str, Any]

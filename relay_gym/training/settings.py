@@ -337,20 +337,6 @@ COMMAND_LINE_DEFAULTS: dict[str, Any] = {
 }
 #: ``--defaults``: every matching entry of the defaults table, or the algorithm's base alone.
 DEFAULTS_CHOICES = ("tuned", "base")
-#: Names that moved to :mod:`relay_gym.training.loader` (the layers of a command line).
-_MOVED_TO_LOADER = ("TrainArgs", "Layer", "command_layers", "merge_layers", "settings_diff",
-                    "parse_override", "override_layer", "read_settings_file", "deep_merge",
-                    "leaf_paths")  # fmt: skip
-
-
-def __getattr__(name: str) -> Any:
-    """The command-line layers' names, kept importable from here."""
-    if name in _MOVED_TO_LOADER:
-        from relay_gym.training import loader
-
-        return getattr(loader, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
 
 if __name__ == "__main__":  # the docs' settings table: python -m relay_gym.training.settings
     print(settings_reference_markdown(), end="")

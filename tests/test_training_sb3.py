@@ -68,9 +68,9 @@ def test_each_algorithm_and_view_trains_and_evaluates(tmp_path, algo, view, crit
     meta = json.loads((run / "final_model.meta.json").read_text())
     assert meta["view"] == view and meta["n_agents"] == K
     assert meta["with_global_state"] == (critic == "global")
-    # the defaults table gives every algorithm continuous actions (PPO and A2C: the planner
-    # warm start's); the discrete cases ask for them
-    assert meta["action_type"] == ("discrete" if "action_type=discrete" in extra else "continuous")
+    # the defaults table: discrete actions for PPO and A2C, continuous for SAC and TD3 (SB3's
+    # have no discrete actions)
+    assert meta["action_type"] == ("continuous" if algo in ("sac", "td3") else "discrete")
     assert (run / "best_model.zip").exists()
     first = -(-200 // per) * per
     assert (
@@ -191,7 +191,7 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--algo", "sac", "--action-type", "discrete"], "needs --action-type continuous"),
+        (["--algo", "sac", "--action-type", "discrete"], "sac needs continuous actions"),
         (["--algo", "sac", "--critic", "global"], "only for ppo and a2c"),
         (["--algo", "ppo", "--critic", "global", "--view", "game"], "only for --view slot"),
         (["--algo", "ppo", "--steps", "0"], "--steps"),
@@ -199,7 +199,10 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
         (["--algo", "ppo", "--set", "nokey"], "expected key=value"),
         (["--algo", "ppo", "--set", "hyperparams.bogus=1"], "hyperparams for PPO"),
         (["--algo", "ppo", "--set", "hyperparams.n_steps=-1"], "hyperparams for PPO"),
-        (["--algo", "ppo", "--set", "hyperparams.ent_coef=abc"], "expected a number"),
+        (
+            ["--algo", "ppo", "--set", "hyperparams.ent_coef=abc"],
+            "hyperparams.ent_coef: got 'abc'; allowed: a number",
+        ),
         (["--algo", "ppo", "--set", "seed=3"], "command-line option"),
         (["--algo", "ppo", "--set", "nosuchkey=1"], "nosuchkey"),
         (["--algo", "ppo", "--set", "aids=5"], "aids: got 5"),
@@ -249,8 +252,7 @@ def test_bad_arguments_get_clear_errors_and_leave_no_folder(tmp_path, capsys, ar
 
 
 def test_shipped_hyperparameter_file_turns_the_aids_on():
-    from relay_gym.training.loader import resolve_settings
-    from relay_gym.training.settings import TrainArgs
+    from relay_gym.training.loader import TrainArgs, resolve_settings
 
     path = str(REPO / "train/ppo_slot_iso_K3.yaml")
     s = resolve_settings(TrainArgs(algo="ppo", hyperparams=path))
@@ -264,9 +266,8 @@ def test_shipped_hyperparameter_file_turns_the_aids_on():
 def test_noise_keys_give_td3_zero_mean_noise_of_that_std_per_action_component():
     from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-    from relay_gym.training.loader import resolve_settings
+    from relay_gym.training.loader import TrainArgs, resolve_settings
     from relay_gym.training.sb3_train import _construct, _make_env, sb3_hyperparams, training_config
-    from relay_gym.training.settings import TrainArgs
 
     for kind, cls in (("normal", NormalActionNoise),
                       ("ornstein-uhlenbeck", OrnsteinUhlenbeckActionNoise)):  # fmt: skip

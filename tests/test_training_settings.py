@@ -5,6 +5,7 @@ refused in one line at every level; the defaults table's lookup; the framework r
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -14,14 +15,8 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
 from relay_gym.training import frameworks
-from relay_gym.training.loader import load_settings, resolve_settings
-from relay_gym.training.settings import (
-    EvalSettings,
-    RunSettings,
-    TrainArgs,
-    merge_layers,
-    yaml_load,
-)
+from relay_gym.training.loader import TrainArgs, load_settings, merge_layers, resolve_settings
+from relay_gym.training.settings import EvalSettings, RunSettings, WarmStartSettings, yaml_load
 
 
 def _load(*overrides: str, algo: str = "ppo", **kw) -> RunSettings:  # noqa: ANN003
@@ -150,25 +145,6 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
                                "gradient_steps": 1, "buffer_size": 300000}  # fmt: skip
     assert sources["defaults"] == ["defaults.yaml td3.base"]
     assert sources["set_by"]["hyperparams.batch_size"] == "defaults.yaml td3.base"
-    # PPO: the base, then the tuned entry for every scenario and K (the planner warm start of
-    # train/ppo_bc_slot.yaml), each key named by the layer that set it last
-    ppo, sources = load_settings(TrainArgs(algo="ppo", scenario="dir-jam", agents=7))
-    assert sources["defaults"] == ["defaults.yaml ppo.base", "defaults.yaml ppo.*.*"]
-    assert ppo.action_type == "continuous" and ppo.n_games == 64
-    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 2048,
-                               "learning_rate": 5e-5, "gae_lambda": 0.95, "clip_range": 0.1,
-                               "ent_coef": 0.0,
-                               "policy_kwargs": {"net_arch": [128, 128]}}  # fmt: skip
-    assert ppo.warm_start is not None and ppo.warm_start.expert == "planner"
-    assert ppo.warm_start.n_states == 4000
-    assert sources["set_by"]["hyperparams.n_epochs"] == "defaults.yaml ppo.*.*"
-    assert sources["set_by"]["hyperparams.learning_rate"] == "defaults.yaml ppo.*.*"
-    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
-    assert a2c.hyperparams["learning_rate"] == 1e-5 and a2c.hyperparams["n_steps"] == 16
-    assert a2c.warm_start == ppo.warm_start
-    # --set wins over the table
-    off = resolve_settings(TrainArgs(algo="ppo", overrides=["warm_start=null"]))
-    assert off.warm_start is None
     sac = resolve_settings(TrainArgs(algo="sac"))
     assert (sac.action_type, sac.n_games, sac.hyperparams["buffer_size"]) == (
         "continuous", 16, 300_000)  # fmt: skip
@@ -176,39 +152,112 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
     assert mappo.n_games == 7 and mappo.hyperparams["frames_per_batch"] == 6000
     assert mappo.hyperparams["experiment"]["gamma"] == 0.99
     assert sources["set_by"]["n_games"] == "--set n_games=7"
-    # MAPPO: the base (discrete, lr 3e-4, entropy 0.01), then the planner warm start for every
-    # scenario and K: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1
-    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.*"]
-    assert mappo.action_type == "continuous" and mappo.aids.bonus is None
-    assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
-    assert mappo.hyperparams["experiment"]["lr"] == 3e-5
-    assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000
-    assert mappo.hyperparams["algorithm"] == {"entropy_coef": 0.0, "clip_epsilon": 0.1}
-    # at iso K = 9 one pass over each batch (its own entry); in dir the four of the base
-    k9, sources = load_settings(TrainArgs(algo="mappo", agents=9))
-    assert sources["defaults"][-1] == "defaults.yaml mappo.iso.9"
-    assert k9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 1
-    assert k9.hyperparams["experiment"]["lr"] == 3e-5 and k9.warm_start == mappo.warm_start
-    dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9))
-    assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
-    # IPPO: the same warm start, four passes at every K
-    ippo, sources = load_settings(TrainArgs(algo="ippo", agents=9))
-    assert sources["defaults"] == ["defaults.yaml ippo.base", "defaults.yaml ippo.*.*"]
-    assert ippo.warm_start == mappo.warm_start and ippo.action_type == "continuous"
-    assert ippo.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
-    # --defaults base: the base entry alone, the first round's MAPPO
-    first, sources = load_settings(TrainArgs(algo="mappo", agents=3, defaults="base"))
-    assert sources["defaults"] == ["defaults.yaml mappo.base"]
-    assert (first.action_type, first.warm_start, first.aids.bonus) == ("discrete", None, None)
-    assert first.hyperparams["experiment"]["lr"] == 3e-4
-    assert first.hyperparams["algorithm"] == {"entropy_coef": 0.01}
-    with pytest.raises(ValueError, match="--defaults: got 'none'"):
-        load_settings(TrainArgs(algo="mappo", defaults="none"))
     maddpg = resolve_settings(TrainArgs(algo="maddpg"))
     assert (maddpg.observation, maddpg.action_type, maddpg.n_games) == (
         "maddpg", "continuous", 60)  # fmt: skip
+    with pytest.raises(ValueError, match="--defaults: got 'none'"):
+        load_settings(TrainArgs(algo="mappo", defaults="none"))
     for algo in frameworks.algorithm_names():
         assert frameworks.table_defaults(algo, "iso", 3)[0].source == f"defaults.yaml {algo}.base"
+
+
+@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3", "mappo", "ippo", "maddpg", "masac",
+                                  "set-mappo"])  # fmt: skip
+@pytest.mark.parametrize("scenario", ["iso", "dir-jam"])
+@pytest.mark.parametrize("k", [1, 3, 5, 9])
+def test_the_defaults_are_the_learner_alone(algo, scenario, k) -> None:
+    # issue 30: no algorithm, scenario or K imitates an expert unless --warm-start asks
+    s, sources = load_settings(TrainArgs(algo=algo, scenario=scenario, agents=k))
+    assert s.warm_start is None and s.recipe == "from scratch"
+    assert not any("warm_start" in name for name in sources["defaults"])
+
+
+def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
+    # PPO and A2C: their base entries (discrete actions, SB3's learning rate)
+    ppo, sources = load_settings(TrainArgs(algo="ppo", scenario="dir-jam", agents=7))
+    assert sources["defaults"] == ["defaults.yaml ppo.base"]
+    assert ppo.action_type == "discrete" and "learning_rate" not in ppo.hyperparams
+    assert ppo.hyperparams["policy_kwargs"] == {"net_arch": [64, 64]}
+    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
+    assert (a2c.action_type, a2c.hyperparams) == ("discrete", {"n_steps": 8})
+    # MAPPO: the paper's aids at iso K = 1-5 (bonus for the first third, curriculum from 0.5 to
+    # 2.0 over the first half), the base's discrete actions, lr 3e-4 and entropy 0.01
+    for k in (1, 3, 5):
+        m, sources = load_settings(TrainArgs(algo="mappo", agents=k))
+        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5"]
+        assert m.aids.bonus is not None and m.aids.bonus.share == pytest.approx(1 / 3)
+        assert (m.aids.curriculum.start, m.aids.curriculum.end) == (0.5, 2.0)
+        assert (m.action_type, m.eval.every) == ("discrete", 120_000)
+        assert m.hyperparams["experiment"]["lr"] == 3e-4
+        assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
+    for scenario, k in (("iso", 9), ("dir", 3)):
+        m = resolve_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
+        assert m.aids.bonus is None and m.aids.curriculum is None
+    # IPPO: the aids at iso K = 3 only
+    assert resolve_settings(TrainArgs(algo="ippo", agents=3)).aids.bonus is not None
+    assert resolve_settings(TrainArgs(algo="ippo", agents=5)).aids.bonus is None
+    # set-mappo: discrete, 50,000 game steps per stage
+    sm = resolve_settings(TrainArgs(algo="set-mappo", agents=3))
+    assert (sm.action_type, dict(sm.hyperparams)) == ("discrete", {"stage_steps": 50_000})
+
+
+def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:
+    # MAPPO: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1 come with the option
+    mappo, sources = load_settings(TrainArgs(algo="mappo", agents=3, warm_start="planner"))
+    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5",
+                                   "defaults.yaml mappo.warm_start.base"]  # fmt: skip
+    assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
+    assert (mappo.warm_start.n_states, mappo.warm_start.batch_size) == (4000, 512)
+    assert mappo.recipe == "warm start from the planner"
+    assert mappo.action_type == "continuous" and mappo.aids.bonus is None
+    assert mappo.hyperparams["experiment"]["lr"] == 3e-5
+    assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000
+    assert mappo.hyperparams["algorithm"] == {"entropy_coef": 0.0, "clip_epsilon": 0.1}
+    assert sources["set_by"]["warm_start.expert"] == "--warm-start planner"
+    # at iso K = 9 one pass over each batch (the section's own entry); in dir the base's four
+    k9, sources = load_settings(TrainArgs(algo="mappo", agents=9, warm_start="planner"))
+    assert sources["defaults"][-1] == "defaults.yaml mappo.warm_start.iso.9"
+    assert k9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 1
+    dir9 = resolve_settings(TrainArgs(algo="mappo", scenario="dir", agents=9,
+                                      warm_start="planner"))  # fmt: skip
+    assert dir9.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    # without the option none of it: the same command from scratch
+    plain = resolve_settings(TrainArgs(algo="mappo", agents=9))
+    assert plain.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+    assert (plain.action_type, plain.hyperparams["experiment"]["lr"]) == ("discrete", 3e-4)
+    # PPO: train/ppo_bc_slot.yaml's settings; A2C the same at lr 1e-5
+    ppo = resolve_settings(TrainArgs(algo="ppo", warm_start="baseline"))
+    assert ppo.hyperparams == {"n_steps": 64, "n_epochs": 4, "batch_size": 2048,
+                               "learning_rate": 5e-5, "gae_lambda": 0.95, "clip_range": 0.1,
+                               "ent_coef": 0.0,
+                               "policy_kwargs": {"net_arch": [128, 128]}}  # fmt: skip
+    assert ppo.warm_start.expert == "baseline" and ppo.action_type == "continuous"
+    a2c = resolve_settings(TrainArgs(algo="a2c", agents=1, warm_start="planner"))
+    assert a2c.hyperparams["learning_rate"] == 1e-5 and a2c.hyperparams["n_steps"] == 16
+    # SAC has no section: the expert and the warm start's own defaults
+    sac = resolve_settings(TrainArgs(algo="sac", warm_start="planner"))
+    assert sac.warm_start == WarmStartSettings(expert="planner")
+    # --defaults base: the sections' base entries alone
+    first, sources = load_settings(TrainArgs(algo="mappo", agents=9, defaults="base",
+                                             warm_start="planner"))  # fmt: skip
+    assert sources["defaults"] == [
+        "defaults.yaml mappo.base",
+        "defaults.yaml mappo.warm_start.base",
+    ]
+    assert first.hyperparams["experiment"]["on_policy_n_minibatch_iters"] == 4
+
+
+@pytest.mark.parametrize("args,message", [
+    ({"algo": "maddpg", "warm_start": "planner"}, "maddpg takes no warm start"),
+    ({"algo": "mappo", "warm_start": "teacher"}, "--warm-start: got 'teacher'"),
+    ({"algo": "mappo", "warm_start": "planner", "overrides": ["warm_start=null"]},
+     "sets warm_start to null"),
+    ({"algo": "ppo", "warm_start": "planner", "overrides": ["warm_start.expert=baseline"]},
+     "names the expert 'baseline'"),
+])  # fmt: skip
+def test_a_warm_start_option_that_cannot_hold_is_refused(args, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        load_settings(TrainArgs(**args))
 
 
 def test_table_entries_merge_from_general_to_specific(tmp_path) -> None:
@@ -243,6 +292,9 @@ def test_table_entries_merge_from_general_to_specific(tmp_path) -> None:
     ({"ppo": {"scenarios": {"isso": {3: {}}}}}, "isso"),
     ({"ppo": {"scenarios": {"iso": {"3..5": {}}}}}, "3..5"),
     ({"ppo": {"scenarios": {"iso": {"5-3": {}}}}}, "empty"),
+    ({"maddpg": {"warm_start": {"base": {}}}}, "maddpg takes no warm start"),
+    ({"ppo": {"warm_start": {"bsae": {}}}}, "bsae"),
+    ({"ppo": {"warm_start": {"scenarios": {"isso": {3: {}}}}}}, "ppo.warm_start.scenarios.isso"),
 ])  # fmt: skip
 def test_a_bad_table_is_one_clear_error(tmp_path, bad, message) -> None:
     table = tmp_path / "t.yaml"
@@ -299,18 +351,17 @@ def test_any_yaml_value_loads_or_is_one_clear_error(pairs) -> None:
     ("ppo_slot_iso_K3_lr_decay.yaml", None), ("defaults/ppo_iso_K3.yaml", None),
     ("ppo_bc_slot.yaml", "baseline"),
 ])  # fmt: skip
-def test_shipped_ppo_files_keep_their_warm_start_under_the_table(name, expert) -> None:
-    # the table's ppo.*.* entry warm-starts from the planner; a --hyperparams file is merged
-    # over it key by key, so each shipped recipe must say its own warm start
+def test_shipped_ppo_files_keep_their_warm_start(name, expert) -> None:
+    # a recipe file's own warm start (ppo_bc_slot.yaml: its settings, the expert's default)
     path = Path(__file__).resolve().parents[1] / "train" / name
     s, sources = load_settings(TrainArgs(algo="ppo", hyperparams=str(path)))
     assert (None if s.warm_start is None else s.warm_start.expert) == expert
-    assert not any("ppo.*.*" in layer for layer in sources["set_by"].values())
+    assert not any("warm_start" in layer for layer in sources["defaults"])
 
 
 def test_repeated_set_options_all_count_and_later_ones_win():
     from relay_gym.training.cli import build_parser
-    from relay_gym.training.settings import TrainArgs
+    from relay_gym.training.loader import TrainArgs
 
     args = build_parser().parse_args(["--algo", "ppo", "--out", "r", "--set", "n_games=8",
                                       "seed_x=1", "--set", "n_games=16"])  # fmt: skip
@@ -325,15 +376,11 @@ TRAIN = Path(__file__).resolve().parent.parent / "train"
 
 
 @pytest.mark.parametrize("name", ["paper_mappo.yaml", "defaults/mappo_iso_K3.yaml"])
-def test_mappo_recipe_files_train_from_scratch_whatever_the_table_says(name) -> None:
-    # the table's MAPPO entry warm-starts from the planner on continuous actions at lr 3e-5;
-    # a recipe file that names its own values keeps them over the table at any K
+def test_mappo_recipe_files_train_from_scratch(name) -> None:
     for k in (1, 3, 9):
-        s, sources = load_settings(TrainArgs(algo="mappo", agents=k,
-                                             hyperparams=str(TRAIN / name)))  # fmt: skip
+        s = resolve_settings(TrainArgs(algo="mappo", agents=k, hyperparams=str(TRAIN / name)))
         frameworks.check_settings(s)
         assert s.warm_start is None and s.action_type == "discrete"
-        assert sources["set_by"]["warm_start"] == f"--hyperparams {TRAIN / name}"
         assert s.aids.bonus is not None and s.aids.curriculum is not None
     paper = resolve_settings(TrainArgs(algo="mappo", hyperparams=str(TRAIN / "paper_mappo.yaml")))
     # SPEC.md, "The published figures": lr 5e-5, 15 passes of 400, entropy 0.2 x 0.995 per
@@ -357,3 +404,94 @@ def test_every_shipped_recipe_file_passes_its_frameworks_checks() -> None:
         for a in [algo] if algo else ["mappo", "ippo", "maddpg", "ppo"]:
             settings = resolve_settings(TrainArgs(algo=a, agents=3, hyperparams=str(path)))
             frameworks.check_settings(settings)
+
+
+# ------------------------------------------------------------------------- registries
+def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
+    from relay_gym.training import algorithms
+
+    records = {r.name: r for r in algorithms.algorithm_records()}
+    assert set(records) == {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac",
+                            "set-mappo"}  # fmt: skip
+    assert {n for n, r in records.items() if r.on_policy} == {"ppo", "a2c", "mappo", "ippo",
+                                                              "set-mappo"}  # fmt: skip
+    # the warm start exists for SB3 (imitation.py), MAPPO / IPPO and the set trainer
+    assert algorithms.warm_start_algorithms() == ["a2c", "ippo", "mappo", "ppo", "sac",
+                                                  "set-mappo", "td3"]  # fmt: skip
+    assert algorithms.algorithm_names("sb3") == ["a2c", "ppo", "sac", "td3"]
+    assert algorithms.algorithm_names("benchmarl") == ["ippo", "maddpg", "mappo", "masac"]
+    assert records["ppo"].library_class == "stable_baselines3:PPO"
+    assert [n for n, r in records.items() if r.team_sizes] == ["set-mappo"]
+    with pytest.raises(ValueError, match="--algo: got 'dqn'; allowed: a2c, ippo"):
+        algorithms.algorithm_record("dqn")
+
+
+@pytest.mark.parametrize("algo,hyperparams,message", [
+    ("set-mappo", {"lr": "1e-4x"}, "hyperparams.lr: got '1e-4x'; allowed: a number"),
+    ("set-mappo", {"stage_agents": [1, "three"]}, "hyperparams.stage_agents"),
+    ("set-mappo", {"learning_rate": 1e-4}, "unknown keys ['learning_rate']"),
+    ("mappo", {"frames_per_batch": 6000.5}, "frames_per_batch: got 6000.5; allowed: an integer"),
+    ("mappo", {"experiment": 3}, "hyperparams.experiment: got 3; allowed: a mapping"),
+    ("mappo", {"n_steps": 3}, "unknown keys ['n_steps']"),
+    ("ppo", {"n_steps": True}, "hyperparams.n_steps: got True"),
+    ("sac", {"ent_coef": [1]}, "hyperparams.ent_coef"),
+])  # fmt: skip
+def test_hyperparams_are_checked_by_the_record_s_types(algo, hyperparams, message) -> None:
+    from relay_gym.training import algorithms
+
+    with pytest.raises(ValueError, match=re.escape(message)):
+        algorithms.check_hyperparams(algo, hyperparams)
+
+
+def test_hyperparams_of_the_right_types_pass() -> None:
+    from relay_gym.training import algorithms
+
+    algorithms.check_hyperparams(
+        "set-mappo",
+        {"lr": 1e-4, "stage_steps": 5e4, "clip": 1, "stage_agents": [1, 3], "eval_agents": None},
+    )
+    algorithms.check_hyperparams("ppo", {"learning_rate": "lin_3e-4", "target_kl": 0.01})
+    algorithms.check_hyperparams("sac", {"ent_coef": "auto", "train_freq": [1, "step"]})
+
+
+def test_settings_reference_lists_every_field_as_declared() -> None:
+    from relay_gym.training.settings import settings_reference, settings_reference_markdown
+
+    rows = {r["key"]: r for r in settings_reference()}
+    assert list(rows) == list(RunSettings.keys())
+    assert all(r["doc"] for r in rows.values())
+    assert (rows["n_games"]["default"], rows["device"]["default"]) == ("64", "auto")
+    assert rows["eval"]["default"] == "{every: 50000, n_states: 200, seed: 31415}"
+    assert (
+        rows["warm_start"]["default"] == "null" and rows["warm_start"]["option"] == "--warm-start"
+    )
+    assert rows["scenario"]["allowed"] == "iso, iso-jam, dir, dir-jam"
+    table = settings_reference_markdown().splitlines()
+    assert len(table) == 2 + len(rows) and table[0].startswith("| key | default |")
+
+
+def test_scenario_records_give_names_flags_and_ids() -> None:
+    from relay_gym.core.config import SCENARIOS, RelayConfig
+    from relay_gym.core.scenarios import scenario_record
+
+    assert SCENARIOS == {"iso": (False, False), "iso-jam": (False, True), "dir": (True, False),
+                         "dir-jam": (True, True)}  # fmt: skip
+    for name, (directional, jammer) in SCENARIOS.items():
+        config = RelayConfig(n_agents=2, directional=directional, jammer=jammer)
+        assert config.scenario == name
+        assert RelayConfig.for_scenario(name, n_agents=2) == config
+    assert scenario_record("dir-jam").gym_id == "relay_gym/RelayDirJam-v0"
+    assert scenario_record("iso-jam").task_name == "iso_jam"
+    with pytest.raises(ValueError, match="scenario: got 'isojam'"):
+        scenario_record("isojam")
+
+
+def test_the_algorithm_table_has_a_row_per_record() -> None:
+    from relay_gym.training.algorithms import algorithms_markdown
+
+    rows = algorithms_markdown().splitlines()[2:]
+    assert [r.split("|")[1].strip() for r in rows] == [
+        "`a2c`", "`ippo`", "`maddpg`", "`mappo`", "`masac`", "`ppo`", "`sac`", "`set-mappo`",
+        "`td3`"]  # fmt: skip
+    maddpg = next(r for r in rows if r.startswith("| `maddpg`"))
+    assert "| off | no | continuous |" in maddpg

@@ -1,6 +1,7 @@
 """Gymnasium registration of the relay environments (idempotent: importing twice is harmless).
 
-The four scenario IDs fix their scenario: their entry points (:func:`scenario_env`,
+The scenario IDs (one per :data:`relay_gym.core.scenarios.SCENARIO_RECORDS` record, its
+``gym_id``) fix their scenario: their entry points (:func:`scenario_env`,
 :func:`scenario_vector_env`) refuse a ``directional``, ``jammer`` or ``config`` that disagrees
 with it, since ``gym.make`` would otherwise let a keyword override the ID's own.
 """
@@ -8,20 +9,24 @@ with it, since ``gym.make`` would otherwise let a keyword override the ID's own.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 
 from relay_gym.core.config import RelayConfig
+from relay_gym.core.scenarios import SCENARIO_RECORDS, Scenario
 
-#: ID -> fixed kwargs. ``Relay-v0`` takes every game parameter as a kwarg.
-ENV_IDS: dict[str, dict[str, bool]] = {
-    "relay_gym/Relay-v0": {},
-    "relay_gym/RelayIso-v0": {"directional": False, "jammer": False},
-    "relay_gym/RelayIsoJam-v0": {"directional": False, "jammer": True},
-    "relay_gym/RelayDir-v0": {"directional": True, "jammer": False},
-    "relay_gym/RelayDirJam-v0": {"directional": True, "jammer": True},
-}
+
+def env_ids(records: Sequence[Scenario] = SCENARIO_RECORDS) -> dict[str, dict[str, bool]]:
+    """ID -> the kwargs it fixes: ``relay_gym/Relay-v0`` (every game parameter a kwarg), then
+    each scenario record's ``gym_id`` with its flags."""
+    fixed = {r.gym_id: {"directional": r.directional, "jammer": r.jammer} for r in records}
+    return {"relay_gym/Relay-v0": {}, **fixed}
+
+
+#: ID -> fixed kwargs (:func:`env_ids` of the scenario records).
+ENV_IDS: dict[str, dict[str, bool]] = env_ids()
 
 
 def _scenario_kwargs(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:

@@ -84,12 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``relay-eval`` console script; returns the exit status.
 
     ``relay-eval plot FIGURE ...`` makes a figure (:func:`relay_gym.evaluation.plot_cli.plot_main`);
-    anything else is an evaluation run."""
+    ``relay-eval export ...`` writes marl-eval's JSON and rliable's arrays
+    (:func:`relay_gym.evaluation.interop.main`); anything else is an evaluation run."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "plot":
         from relay_gym.evaluation.plot_cli import plot_main
 
         return plot_main(argv[1:])
+    if argv and argv[0] == "export":
+        from relay_gym.evaluation.interop import main as export_main
+
+        return export_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv

@@ -1,0 +1,409 @@
+"""Results in the formats of the field's tools: marl-eval's JSON and rliable's score arrays.
+
+    python -m relay_gym.evaluation.interop SOURCE [SOURCE ...] --out DIR [--plots]
+    relay-eval export SOURCE [SOURCE ...] --out DIR [--plots]
+
+A SOURCE is a relay-sweep tree (``OUT/<name>/<scenario>/<K>/<seed>/eval/results.csv``, the
+layout :mod:`relay_gym.sweep.report` reads), or a relay-eval run folder or its ``results.csv``.
+Every played (learner, run, scenario, K) becomes one :class:`RunScores`, paired with the
+baseline on the same states of the same file:
+
+* in a sweep tree the learner is the grid's name, the run its seed, and the task the scenario
+  and the K played (a team-size-invariant cell evaluated at several K gives a task per K);
+* in relay-eval results every policy but the baseline is a learner, and the i-th SOURCE is run i
+  (give one run folder per seed, each with the same labels).
+
+Written to ``--out``:
+
+* ``marl_eval.json``: ``{"relay_gym": {task: {learner: {"run_<i>": {"step_0": {...},
+  "absolute_metrics": {...}}}}}}``, marl-eval's raw-data layout. Each metric is the list of
+  per-episode values on the evaluation states (one episode per state): ``V`` (the paper's
+  value), ``success`` (1 or 0) and ``V_over_baseline`` (a state's V divided by the baseline's
+  mean V over the same states, so its mean is the run's V / baseline V). ``step_count`` is the
+  run's game steps where the run folder's ``status.json`` records them, else 0. Task names are
+  ``<scenario>_k<K>`` (``iso_k3``: marl-eval lower-cases every name).
+* ``scores.npz``: rliable's inputs, one ``(runs, tasks)`` array per metric and learner under the
+  key ``"<metric>:<learner>"`` (metrics ``V_ratio``: mean V / baseline mean V; ``success``: the
+  success rate), with ``tasks`` and ``learners`` (string arrays). Tasks are those every learner
+  played; a learner's runs are those present in every one of them. :func:`load_scores` reads
+  it back as ``{metric: {learner: array}}``.
+* with ``--plots`` (needs the optional extra ``rliable``): ``performance_profile.png`` (the
+  fraction of (run, task) scores above each tau of V / baseline V, with 95% bootstrap bands) and
+  ``aggregate_intervals.png`` (median, IQM, mean and optimality gap of V / baseline V, each with
+  a 95% stratified bootstrap interval).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from relay_gym.core.config import SCENARIOS
+from relay_gym.evaluation.results import RESULTS_NAME, read_results
+
+ENVIRONMENT = "relay_gym"
+BASELINE = "baseline"
+#: The per-episode metrics of marl-eval's JSON.
+EPISODE_METRICS = ("V", "success", "V_over_baseline")
+#: The metrics of the score arrays, each one number per (run, task).
+SCORE_METRICS = ("V_ratio", "success")
+JSON_NAME = "marl_eval.json"
+NPZ_NAME = "scores.npz"
+
+
+@dataclass(frozen=True)
+class RunScores:
+    """One run of one learner on one task: its per-state results and the baseline's on the same
+    states (``idx`` sorted; ``V`` and ``V_base`` in the game's value units)."""
+
+    learner: str
+    run: str
+    scenario: str
+    K: int
+    idx: np.ndarray
+    V: np.ndarray
+    success: np.ndarray
+    V_base: np.ndarray
+    game_steps: int = 0
+
+    @property
+    def task(self) -> str:
+        return task_name(self.scenario, self.K)
+
+    @property
+    def V_ratio(self) -> float:
+        """Mean V over the states divided by the baseline's mean V on them."""
+        return float(self.V.mean() / self.V_base.mean())
+
+    @property
+    def success_rate(self) -> float:
+        return float(self.success.mean())
+
+
+def task_name(scenario: str, K: int) -> str:
+    """marl-eval's task name of (scenario, K): ``iso_K3`` as ``iso_k3`` (it lower-cases)."""
+    return f"{scenario}_k{K}"
+
+
+def _task_order(task: str) -> tuple[int, int]:
+    scenario, k = task.rsplit("_k", 1)
+    return list(SCENARIOS).index(scenario), int(k)
+
+
+def _pair(
+    table: dict, scenario: str, K: int, policy: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(idx, V, success, V_base) of ``policy`` on the states the baseline also played."""
+
+    def rows(label: str) -> dict[int, tuple[float, int]]:
+        sel = (table["scenario"] == scenario) & (table["K"] == K) & (table["policy"] == label)
+        return {
+            int(i): (float(v), int(s))
+            for i, v, s in zip(
+                table["idx"][sel], table["V"][sel], table["success"][sel], strict=True
+            )
+        }
+
+    mine, base = rows(policy), rows(BASELINE)
+    idx = np.array(sorted(set(mine) & set(base)), dtype=np.int64)
+    if idx.size == 0:
+        return None
+    return (
+        idx,
+        np.array([mine[i][0] for i in idx]),
+        np.array([mine[i][1] for i in idx], dtype=float),
+        np.array([base[i][0] for i in idx]),
+    )
+
+
+def _game_steps(run_dir: Path) -> int:
+    try:
+        steps = json.loads((run_dir / "status.json").read_text()).get("game_steps")
+    except (OSError, ValueError, AttributeError):
+        return 0
+    return int(steps) if isinstance(steps, int) else 0
+
+
+def _results_path(source: Path) -> Path:
+    path = source / RESULTS_NAME if source.is_dir() else source
+    if not path.is_file():
+        raise ValueError(f"interop: {source}: no {RESULTS_NAME} (nor a relay-sweep tree)")
+    return path
+
+
+def runs_from_results(paths: Sequence[str | os.PathLike]) -> list[RunScores]:
+    """The runs of relay-eval results (run folders or ``results.csv`` files): every policy but
+    the baseline is a learner, the i-th path is run ``i``."""
+    out = []
+    for i, source in enumerate(paths):
+        table = read_results(_results_path(Path(source)))
+        keys = sorted(
+            {
+                (str(s), int(k), str(p))
+                for s, k, p in zip(table["scenario"], table["K"], table["policy"], strict=True)
+            }
+        )
+        for scenario, K, policy in keys:
+            paired = None if policy == BASELINE else _pair(table, scenario, K, policy)
+            if paired is not None:
+                out.append(RunScores(policy, str(i), scenario, K, *paired))
+    return out
+
+
+def _int_dirs(folder: Path) -> list[tuple[int, Path]]:
+    return sorted((int(p.name), p) for p in folder.iterdir() if p.is_dir() and p.name.isdigit())
+
+
+def is_sweep_tree(path: str | os.PathLike) -> bool:
+    """Whether ``path`` holds at least one ``<name>/<scenario>/<K>/<seed>/eval/results.csv``."""
+    return Path(path).is_dir() and any(Path(path).glob(f"*/*/*/*/eval/{RESULTS_NAME}"))
+
+
+def runs_from_sweep(tree: str | os.PathLike) -> list[RunScores]:
+    """The runs of a relay-sweep tree: learner = the grid's name, run = the seed, one task per
+    (scenario, K played); cells without an evaluation are skipped."""
+    out = []
+    for name_dir in sorted(p for p in Path(tree).iterdir() if p.is_dir() and p.name != "report"):
+        for scenario in SCENARIOS:
+            if not (name_dir / scenario).is_dir():
+                continue
+            for cell_K, k_dir in _int_dirs(name_dir / scenario):
+                for seed, run_dir in _int_dirs(k_dir):
+                    path = run_dir / "eval" / RESULTS_NAME
+                    if not path.is_file():
+                        continue
+                    table = read_results(path)
+                    label = f"{name_dir.name}/{scenario}/{cell_K}/{seed}"
+                    mine = (table["scenario"] == scenario) & (table["policy"] == label)
+                    for K in sorted({int(k) for k in table["K"][mine]}):
+                        paired = _pair(table, scenario, K, label)
+                        if paired is not None:
+                            out.append(
+                                RunScores(
+                                    name_dir.name,
+                                    str(seed),
+                                    scenario,
+                                    K,
+                                    *paired,
+                                    game_steps=_game_steps(run_dir),
+                                )
+                            )
+    return out
+
+
+def load_runs(sources: Sequence[str | os.PathLike]) -> list[RunScores]:
+    """The runs of ``sources``: one relay-sweep tree, or relay-eval results (run i = source i).
+
+    Raises ``ValueError`` for a mix of the two, a source without results, or no paired run."""
+    if not sources:
+        raise ValueError("interop: no source given")
+    trees = [is_sweep_tree(s) for s in sources]
+    if any(trees):
+        if len(sources) > 1:
+            raise ValueError("interop: give one relay-sweep tree alone (its seeds are the runs)")
+        runs = runs_from_sweep(sources[0])
+    else:
+        runs = runs_from_results(sources)
+    if not runs:
+        raise ValueError("interop: no learner played with the baseline on the same states")
+    return runs
+
+
+def to_marl_eval(runs: Iterable[RunScores], environment: str = ENVIRONMENT) -> dict:
+    """marl-eval's raw-data dictionary of ``runs`` (see the module docstring); run keys are
+    ``run_0, run_1, ...`` per (task, learner), in the order of the runs' ids."""
+    tree: dict = {}
+    by_cell: dict[tuple[str, str], list[RunScores]] = {}
+    for r in runs:
+        by_cell.setdefault((r.task, r.learner), []).append(r)
+    for (task, learner), cell in sorted(
+        by_cell.items(), key=lambda kv: (_task_order(kv[0][0]), kv[0][1])
+    ):
+        cell = sorted(cell, key=lambda r: (len(r.run), r.run))
+        entry = tree.setdefault(environment, {}).setdefault(task, {}).setdefault(learner, {})
+        for i, r in enumerate(cell):
+            metrics = {
+                "V": r.V.tolist(),
+                "success": r.success.tolist(),
+                "V_over_baseline": (r.V / r.V_base.mean()).tolist(),
+            }
+            entry[f"run_{i}"] = {
+                "step_0": {"step_count": int(r.game_steps), **metrics},
+                "absolute_metrics": metrics,
+            }
+    return tree
+
+
+def score_arrays(
+    runs: Iterable[RunScores],
+) -> tuple[list[str], dict[str, dict[str, np.ndarray]]]:
+    """(tasks, {metric: {learner: (runs, tasks) array}}) for rliable: the tasks every learner
+    played (in scenario, then K order), each learner's runs those it has in all of them
+    (sorted by run id); metrics :data:`SCORE_METRICS`."""
+    runs = list(runs)
+    learners = sorted({r.learner for r in runs})
+    tasks_of = {name: {r.task for r in runs if r.learner == name} for name in learners}
+    tasks = sorted(set.intersection(*tasks_of.values()), key=_task_order)
+    if not tasks:
+        raise ValueError("interop: the learners share no (scenario, K) to compare on")
+    cell = {(r.learner, r.run, r.task): r for r in runs}
+    scores: dict[str, dict[str, np.ndarray]] = {m: {} for m in SCORE_METRICS}
+    for name in learners:
+        ids = sorted({r.run for r in runs if r.learner == name}, key=lambda s: (len(s), s))
+        ids = [i for i in ids if all((name, i, t) in cell for t in tasks)]
+        scores["V_ratio"][name] = np.array(
+            [[cell[name, i, t].V_ratio for t in tasks] for i in ids]
+        ).reshape(len(ids), len(tasks))
+        scores["success"][name] = np.array(
+            [[cell[name, i, t].success_rate for t in tasks] for i in ids]
+        ).reshape(len(ids), len(tasks))
+    return tasks, scores
+
+
+def write_scores(path: str | os.PathLike, tasks: list[str], scores: dict) -> None:
+    """``scores`` ({metric: {learner: array}}) as an ``.npz`` (keys ``"<metric>:<learner>"``)."""
+    learners = sorted({name for per in scores.values() for name in per})
+    arrays = {f"{m}:{name}": a for m, per in scores.items() for name, a in per.items()}
+    np.savez(path, tasks=np.array(tasks), learners=np.array(learners), **arrays)
+
+
+def load_scores(path: str | os.PathLike) -> tuple[list[str], dict[str, dict[str, np.ndarray]]]:
+    """(tasks, {metric: {learner: (runs, tasks) array}}) of a ``scores.npz``."""
+    with np.load(path) as data:
+        tasks = [str(t) for t in data["tasks"]]
+        scores: dict[str, dict[str, np.ndarray]] = {}
+        for key in data.files:
+            if ":" in key:
+                metric, name = key.split(":", 1)
+                scores.setdefault(metric, {})[name] = data[key]
+    return tasks, scores
+
+
+def plot_rliable(
+    score_dict: dict[str, np.ndarray], out: str | os.PathLike, reps: int = 2000, seed: int = 0
+) -> list[Path]:
+    """rliable's performance profile and aggregate intervals of V / baseline V per learner
+    (``score_dict``: {learner: (runs, tasks)}), written to ``out``; returns the figures' paths.
+
+    Raises ``ImportError`` with the install line when rliable is missing."""
+    try:
+        from rliable import library as rly
+        from rliable import metrics, plot_utils
+    except ImportError as exc:
+        raise ImportError("interop: --plots needs rliable: pip install -e '.[rliable]'") from exc
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
+    all_scores = np.concatenate([a.ravel() for a in score_dict.values()])
+    tau = np.linspace(min(0.0, float(all_scores.min())), max(1.2, float(all_scores.max())), 61)
+    profiles, profile_cis = rly.create_performance_profile(score_dict, tau, reps=reps)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    plot_utils.plot_performance_profiles(
+        profiles,
+        tau,
+        performance_profile_cis=profile_cis,
+        ax=ax,
+        xlabel=r"V / baseline V ($\tau$)",
+        ylabel=r"fraction of (run, task) with score $> \tau$",
+    )
+    ax.legend(list(score_dict), loc="lower left")
+    profile_path = out / "performance_profile.png"
+    fig.savefig(profile_path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+    def aggregates(x: np.ndarray) -> np.ndarray:
+        return np.array(
+            [
+                metrics.aggregate_median(x),
+                metrics.aggregate_iqm(x),
+                metrics.aggregate_mean(x),
+                metrics.aggregate_optimality_gap(x),
+            ]
+        )
+
+    points, intervals = rly.get_interval_estimates(score_dict, aggregates, reps=reps)
+    fig, _ = plot_utils.plot_interval_estimates(
+        points,
+        intervals,
+        metric_names=["Median", "IQM", "Mean", "Optimality gap"],
+        algorithms=list(score_dict),
+        xlabel="V / baseline V",
+        row_height=max(0.37, 1.5 / len(score_dict)),
+        xlabel_y_coordinate=-0.3,
+    )
+    aggregate_path = out / "aggregate_intervals.png"
+    fig.savefig(aggregate_path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return [profile_path, aggregate_path]
+
+
+def export(
+    sources: Sequence[str | os.PathLike],
+    out: str | os.PathLike,
+    plots: bool = False,
+    reps: int = 2000,
+) -> list[Path]:
+    """Write ``marl_eval.json`` and ``scores.npz`` (and with ``plots`` rliable's figures) of
+    ``sources`` into ``out``; returns the written paths."""
+    runs = load_runs(sources)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    json_path, npz_path = out / JSON_NAME, out / NPZ_NAME
+    json_path.write_text(json.dumps(to_marl_eval(runs), indent=1) + "\n")
+    tasks, scores = score_arrays(runs)
+    write_scores(npz_path, tasks, scores)
+    written = [json_path, npz_path]
+    if plots:
+        written += plot_rliable(scores["V_ratio"], out, reps=reps)
+    return written
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="relay-eval export",
+        description="Write results as marl-eval's JSON and rliable's score arrays "
+        "(and, with --plots, rliable's performance profile and aggregate intervals).",
+    )
+    p.add_argument(
+        "sources",
+        nargs="+",
+        metavar="SOURCE",
+        help="a relay-sweep tree, or relay-eval run folders / results.csv files "
+        "(the i-th is run i)",
+    )
+    p.add_argument("--out", required=True, help="folder for marl_eval.json and scores.npz")
+    p.add_argument(
+        "--plots",
+        action="store_true",
+        help="also draw rliable's figures (needs the extra 'rliable')",
+    )
+    p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the figures")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``relay-eval export`` and ``python -m relay_gym.evaluation.interop``."""
+    args = build_parser().parse_args(argv)
+    try:
+        written = export(args.sources, args.out, plots=args.plots, reps=args.reps)
+    except (ValueError, ImportError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

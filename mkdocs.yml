@@ -22,7 +22,7 @@ theme:
     - scheme: default
       primary: indigo
 hooks:
-  - docs/hooks/optional_pages.py
+  - docs/hooks/nav_pages.py
   - docs/hooks/cli_reference.py
   - docs/hooks/module_table.py
 plugins:

@@ -242,20 +242,30 @@ def render_paper_side_by_side() -> str:
             return "-"
         return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
 
-    head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
-            "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start",
-            "ours: MAPPO, planner warm start", "ours: one set model for every K"]  # fmt: skip
-    rows = []
+    scratch_head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
+                    "ours: MAPPO", "ours: MADDPG"]  # fmt: skip
+    warm_head = ["K", "ours: baseline", "PPO, planner warm start", "MAPPO, planner warm start",
+                 "one set model for every K (planner warm start)"]  # fmt: skip
+    scratch, warm = [], []
     for K in (1, 3, 5, 7, 9):
         v, succ = PAPER["mappo"][K]
-        rows.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
-                     f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
-                     ours("maddpg_", K), ours("ppo_pl_", K), ours("mappo_pl_", K),
-                     one_for_all(K)])  # fmt: skip
+        scratch.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
+                        f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
+                        ours("maddpg_", K)])  # fmt: skip
+        warm.append([str(K), base(K), ours("ppo_pl_", K), ours("mappo_pl_", K), one_for_all(K)])
     note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
             "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
-            "states per K, its baseline figures being its planner's bookkeeping.")  # fmt: skip
-    return _md(head, rows) + "\n\n" + note
+            "states per K, its baseline figures being its planner's bookkeeping. The second "
+            "table's models imitated the planner before their own training: they are not "
+            "from-scratch results.")  # fmt: skip
+    return (
+        "**The learner alone (from scratch)**, V (success):\n\n"
+        + _md(scratch_head, scratch)
+        + "\n\n**Warm-started from the planner**, V (success):\n\n"
+        + _md(warm_head, warm)
+        + "\n\n"
+        + note
+    )
 
 
 def render_training_cost() -> str:
@@ -266,7 +276,7 @@ def render_training_cost() -> str:
         rows.append([f"`{m['file']}`", f"{frames:,}", f"{minutes:.1f}", rate])
     note = (
         "From `models/models.csv` (each row also holds the `relay-train` command); trained "
-        "on a 2-core machine shared with other jobs, so the minutes are upper bounds."
+        "on 2 CPU cores with other work on them, so the minutes are upper bounds."
     )
     return _md(["model", "frames", "minutes", "frames/s"], rows) + "\n\n" + note
 
@@ -295,12 +305,20 @@ def render_budget() -> str:
     return _commands_block([BUDGET_COMMAND]) + "\n\n" + table
 
 
+def _conditions(machine: str) -> str:
+    """How a record's cores were used while it was measured, from its ``machine`` field."""
+    if "nothing else" in machine or "idle" in machine:
+        return "nothing else running"
+    return "other work on the same cores (figures are lower bounds)"
+
+
 def render_transcribed(name: str) -> str:
     d = json.loads((DATA / "transcribed" / f"{name}.json").read_text())
     parts = [_commands_block(d["commands"])] if d.get("commands") else []
     parts.append(_md(d["columns"], d["rows"]))
-    note = f" ({d['note']})" if d.get("note") else ""
-    parts.append(f"Machine: {d['machine']}{note}. Source: {d['source']}.")
+    note = f"; {d['note']}" if d.get("note") else ""
+    parts.append(f"Hardware: 2 CPU cores, {_conditions(d['machine'])}{note}. "
+                 f"Source: {d['source']}.")  # fmt: skip
     return "\n\n".join(parts)
 
 

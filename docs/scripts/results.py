@@ -92,6 +92,10 @@ MODELS_COMMANDS = {
     FIXED_SEED: ["python train/models_table.py"],
     HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
 }
+REDUCED_COMMANDS = [
+    "relay-sweep train/grids/reduced_iso.yaml --max-concurrent 2",
+    "relay-sweep report runs/reduced_iso --report-dir docs/sweep_reduced_iso",
+]
 BUDGET_COMMAND = "python -m relay_gym.baseline.budget_plot --out docs/figures/budget_vs_R.png"
 
 #: The paper's published means over its own 10,000 states per K (isotropic, jammer-free; its
@@ -188,35 +192,45 @@ def _model_summaries(seed: int) -> dict[str, dict[tuple[int, str], dict]]:
 
 def render_models(seed: int) -> str:
     """Every shipped model against the baseline (models_table.py's columns), one row per K it
-    is played at."""
-    head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "V IQM [95% CI]",
-            "T_del (succ.)", "D_tot", "dV vs baseline [95% CI]", "beats baseline %",
-            "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
+    is played at: the headline figures, then the details and the fallback (two tables, so that
+    each fits the page)."""
+    head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "dV vs baseline [95% CI]",
+            "beats baseline %"]  # fmt: skip
+    detail_head = ["model", "K", "V IQM [95% CI]", "T_del (succ.)", "D_tot",
+                   "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
     summaries = _model_summaries(seed)
-    rows, baselines = [], {}
+    rows, details, baselines = [], [], {}
     for m in read_models():
         if m["file"] not in summaries:
             continue
         s = summaries[m["file"]]
         label = f"models/{m['file']}"
+        name = f"`{m['file']}`"
         for K in model_agents(m):
             own, fb = s[(K, label)], s[(K, f"{label}+fallback")]
             baselines[(m["scenario"], K)] = s[(K, "baseline")]
             rows.append([
-                f"`{m['file']}` ({m['algorithm']})", m["scenario"], str(K),
+                f"{name} ({m['algorithm']})", m["scenario"], str(K),
                 _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3),
-                _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1), _f(own["D_tot_mean"], 2),
                 _ci(own, "dV_mean", 3, sign=True), _f(100 * own["win_share"], 1),
-                _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
+            ])  # fmt: skip
+            details.append([
+                name, str(K), _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1),
+                _f(own["D_tot_mean"], 2), _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
                 _ci(fb, "dV_mean", 3, sign=True),
             ])  # fmt: skip
     for (scenario, K), b in sorted(baselines.items()):
         rows.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
-                     _ci(b, "V_mean", 3), _ci(b, "V_iqm", 3), _f(b["T_del_mean"], 1),
-                     _f(b["D_tot_mean"], 2), "", "", "", "", ""])  # fmt: skip
-    note = (f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
-            "relay-eval folder) and `models/models.csv`.")  # fmt: skip
-    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows), note])
+                     _ci(b, "V_mean", 3), "", ""])  # fmt: skip
+        details.append([f"baseline ({scenario})", str(K), _ci(b, "V_iqm", 3),
+                        _f(b["T_del_mean"], 1), _f(b["D_tot_mean"], 2), "", "", ""])  # fmt: skip
+    note = (
+        f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
+        "relay-eval folder) and `models/models.csv`. T_del in steps (delivered episodes), "
+        "D_tot in R_com; +fallback: the baseline takes over where the model would fail."
+    )
+    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows),
+                         "Details and the fallback:", _md(detail_head, details), note])  # fmt: skip
 
 
 def render_paper_side_by_side() -> str:
@@ -300,6 +314,55 @@ def render_reference500() -> str:
                         _md(["", "mean V", "mean T_del", "mean D_tot"], rows), note])  # fmt: skip
 
 
+def render_sweep_report(folder: str, commands: list[str]) -> str:
+    """A relay-sweep report's ``report.csv`` (``docs/<folder>/``) as two tables that fit the
+    page: success and V per (algorithm, K), then V against the baseline."""
+    with open(REPO / "docs" / folder / "report.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+
+    def ci(r: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
+        v, lo, hi = (float(r[k]) * scale for k in (key, f"{key}_lo", f"{key}_hi"))
+        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+    first = [
+        [
+            r["algorithm"],
+            r["scenario"],
+            r["K"],
+            r["n_seeds"],
+            r["n_states"],
+            ci(r, "success", 100.0, 1),
+            ci(r, "V_mean"),
+            ci(r, "V_iqm"),
+        ]
+        for r in rows
+    ]
+    second = [
+        [
+            r["algorithm"],
+            r["scenario"],
+            r["K"],
+            f"{float(r['V_base']):.3f}",
+            ci(r, "V_ratio"),
+            ci(r, "prob_improvement"),
+        ]
+        for r in rows
+    ]
+    note = (
+        f"Data: `docs/{folder}/report.csv`. 95 % intervals of a bootstrap over seeds and "
+        "states; V IQM over seeds of each seed's mean V; P(V > baseline V): the probability "
+        "that a seed's V in a state beats the baseline's there, ties counting one half."
+    )
+    return "\n\n".join([
+        _commands_block(commands),
+        _md(["algorithm", "scenario", "K", "seeds", "states", "success %", "V mean", "V IQM"],
+            first),
+        _md(["algorithm", "scenario", "K", "baseline V", "V / baseline V", "P(V > baseline V)"],
+            second),
+        note,
+    ])  # fmt: skip
+
+
 def render_budget() -> str:
     table = (DATA / "budget" / "comparison.md").read_text().strip()
     return _commands_block([BUDGET_COMMAND]) + "\n\n" + table
@@ -332,6 +395,7 @@ def renderers() -> dict[str, Callable[[], str]]:
         "paper_side_by_side": render_paper_side_by_side,
         "training_cost": render_training_cost,
         "budget": render_budget,
+        "reduced_iso": lambda: render_sweep_report("sweep_reduced_iso", REDUCED_COMMANDS),
     })  # fmt: skip
     for path in sorted((DATA / "transcribed").glob("*.json")):
         out.setdefault(path.stem, lambda n=path.stem: render_transcribed(n))

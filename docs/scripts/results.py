@@ -363,6 +363,14 @@ def render_sweep_report(folder: str, commands: list[str]) -> str:
     ])  # fmt: skip
 
 
+def render_budget_table() -> str:
+    """The paper's budget table, budget(R; K) = a R^2 + b R + c, from the engine's own copy."""
+    from relay_gym.core.budget import BUDGET_TABLE
+
+    rows = [[str(K), repr(a), repr(b), repr(c)] for K, (a, b, c) in sorted(BUDGET_TABLE.items())]
+    return _md(["K", "a", "b", "c"], rows) + "\n\nFrom `relay_gym.core.budget.BUDGET_TABLE`."
+
+
 def render_budget() -> str:
     table = (DATA / "budget" / "comparison.md").read_text().strip()
     return _commands_block([BUDGET_COMMAND]) + "\n\n" + table
@@ -395,6 +403,7 @@ def renderers() -> dict[str, Callable[[], str]]:
         "paper_side_by_side": render_paper_side_by_side,
         "training_cost": render_training_cost,
         "budget": render_budget,
+        "budget_table": render_budget_table,
         "reduced_iso": lambda: render_sweep_report("sweep_reduced_iso", REDUCED_COMMANDS),
     })  # fmt: skip
     for path in sorted((DATA / "transcribed").glob("*.json")):

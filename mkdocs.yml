@@ -11,6 +11,8 @@ exclude_docs: |
   hooks/
   data/
   generated/
+  sweep_demo/report.md
+  sweep_reduced_iso/report.md
 theme:
   name: material
   features:

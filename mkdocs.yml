@@ -23,6 +23,8 @@ theme:
   palette:
     - scheme: default
       primary: indigo
+extra_css:
+  - stylesheets/extra.css
 hooks:
   - docs/hooks/nav_pages.py
   - docs/hooks/cli_reference.py
@@ -62,35 +64,40 @@ validation:
     anchors: warn
 nav:
   - Home: index.md
-  - Getting started: getting-started.md
-  - Install: install.md
-  - The game: game.md
-  - Views:
-      - Gymnasium: views/gymnasium.md
-      - PettingZoo: views/pettingzoo.md
-      - Stable-Baselines3: views/sb3.md
-      - TorchRL and BenchMARL: views/torchrl.md
-      - Watching an episode: views/rendering.md
-  - Training:
-      - relay-train: relay-train.md
-      - Training runs: training.md
-      - Training guarantees: guarantees_train.md
-      - Learners: probes.md
-      - One policy for every K: scaling.md
-  - Evaluation:
+  - Tutorials:
+      - A first game: tutorials/first-game.md
+      - A first training and evaluation: tutorials/first-training.md
+      - A scaling study in five commands: tutorials/scaling-study.md
+  - How-to guides:
+      - Install: install.md
+      - Train each algorithm: relay-train.md
+      - Warm start or from scratch: howto/warm-start.md
+      - Resume a run: howto/resume.md
+      - Sweep on one machine: sweep.md
+      - Sweep on a Ray cluster: cluster.md
+      - Export to marl-eval and rliable: howto/interop.md
+      - Watch an episode: views/rendering.md
+  - Reference:
+      - The game: game.md
+      - Views:
+          - Gymnasium: views/gymnasium.md
+          - PettingZoo: views/pettingzoo.md
+          - Stable-Baselines3: views/sb3.md
+          - TorchRL and BenchMARL: views/torchrl.md
       - relay-eval: evaluation.md
-      - Sweeps: sweep.md
-      - A sweep's report: sweep_demo/report.md
-      - The reduced study: sweep_reduced_iso/report.md
-      - Clusters: cluster.md
-  - Policies:
+      - Settings and defaults: training.md
+      - File formats: formats.md
+      - Guarantees: guarantees.md
+      - CLI: cli.md
+      - API: api.md
+      - Layout: layout.md
+  - Explanation:
       - Baseline: baseline.md
       - Planner: planner.md
-  - Results: results.md
-  - Benchmarks: benchmarks.md
-  - Guarantees: guarantees.md
-  - Reference:
-      - API: api.md
-      - CLI: cli.md
-      - Layout: layout.md
+      - Training aids: explanation/aids.md
+      - Statistics: explanation/statistics.md
+  - Results:
+      - Results: results.md
+      - Benchmarks: benchmarks.md
+      - The paper's figures: paper.md
   - Citing and changes: about.md

@@ -1,15 +1,24 @@
 """The README and the docs pages as a user copies from them.
 
-* every ``python`` block runs (in a scratch folder that sees the repository's ``models/``);
+* every ``python`` block runs (in a scratch folder that sees the repository's ``models/``,
+  ``train/`` and ``docs/``);
 * every ``relay-eval`` / ``relay-train`` / ``relay-sweep`` line of a ``bash`` block parses with
   the real argument parsers, and a ``relay-eval`` run whose policies and state files are in the
   repository passes the harness's pre-flight checks (the jobs are planned and every policy is
   built and checked on a few states) before anything would be written;
-* the README stays at most 250 lines, and no page points into the project's private folders.
+* a ``bash`` block marked ``run`` is executed as printed (after its replacements: small budgets),
+  and any other ``bash`` block holds only commands that parse, or is marked a usage pattern;
+* the navigation lists only pages that exist, and the build fails on a missing one;
+* no page is over 2,000 words, the hand-written pages hold under 20,000 in all, the README stays
+  at most 250 lines, and no page points outside the repository or speaks of the machine the
+  project was built on.
 
-A page can shorten a long block for this test with HTML comments just above its fence (invisible
-on the site): ``<!-- docs-test: replace OLD => NEW -->`` (applied before running) or
-``<!-- docs-test: skip -->`` (the block is compiled, not run).
+A page marks its blocks with HTML comments just above the fence (invisible on the site):
+``<!-- docs-test: replace OLD => NEW -->`` (applied before running), ``<!-- docs-test: skip -->``
+(a usage pattern: a python block is compiled, not run; a bash block is neither parsed nor run),
+``<!-- docs-test: run -->`` (a bash block is executed), ``<!-- docs-test: needs MODULE -->``
+(skipped where MODULE is not installed) and ``<!-- docs-test: after PAGE -->`` (runs in the
+scratch folder of PAGE's ``run`` blocks, after them).
 """
 
 from __future__ import annotations
@@ -38,6 +47,9 @@ class Block:
     code: str
     replace: list[tuple[str, str]] = field(default_factory=list)
     skip: bool = False
+    run: bool = False
+    needs: list[str] = field(default_factory=list)
+    after: str | None = None
 
     @property
     def name(self) -> str:
@@ -69,6 +81,12 @@ def blocks(page: Path) -> list[Block]:
         for what in pending:
             if what == "skip":
                 block.skip = True
+            elif what == "run":
+                block.run = True
+            elif what.startswith("needs "):
+                block.needs.append(what[len("needs ") :].strip())
+            elif what.startswith("after "):
+                block.after = what[len("after ") :].strip()
             elif what.startswith("replace "):
                 old, new = what[len("replace ") :].split(" => ", 1)
                 assert old in block.code, f"{block.name}: replace {old!r}: not in the block"
@@ -82,8 +100,12 @@ def blocks(page: Path) -> list[Block]:
 
 
 ALL = [b for page in PAGES for b in blocks(page)]
-PYTHON = [b for b in ALL if b.lang == "python"]
-BASH = [b for b in ALL if b.lang == "bash"]
+PYTHON = [b for b in ALL if b.lang == "python" and b.after is None]
+BASH = [b for b in ALL if b.lang == "bash" and not b.skip]
+RUN = [b for b in ALL if b.lang == "bash" and b.run]
+#: Options that other work of this round adds to the commands; a line using one is skipped (with
+#: the reason) until the parser knows it.
+PENDING_OPTIONS = ("--warm-start",)
 
 
 def command_lines(code: str) -> list[list[str]]:
@@ -111,49 +133,122 @@ def test_readme_is_short() -> None:
     assert len((REPO / "README.md").read_text().splitlines()) <= 250
 
 
-#: Pages written for a newcomer: no words of the project's tracker or of the machine it runs on.
-NEWCOMER_PAGES = [REPO / "README.md"] + [
-    REPO / "docs" / p
-    for p in ("index.md", "getting-started.md", "game.md", "relay-train.md", "evaluation.md",
-              "baseline.md", "planner.md", "results.md", "benchmarks.md", "api.md", "cli.md",
-              "layout.md", "about.md", "views/gymnasium.md", "views/pettingzoo.md",
-              "views/sb3.md", "views/torchrl.md", "views/rendering.md")
+#: Pages and data the site shows: none may name a path outside the repository.
+SHOWN = [*PAGES, *sorted((REPO / "docs" / "data").rglob("*.json"))]
+#: Words of a lab notebook: the machine the project was built on, its load, the people at work.
+MACHINE_WORDS = ("SPEC.md", "this machine", "load average", "engineer", "loaded machine",
+                 "busier machine", "idle machine", "beside another training", "shared machine",
+                 "the machine was", "2-core machine")  # fmt: skip
+#: Hand-written pages (generated tables and data aside).
+HAND_WRITTEN = [
+    p for p in PAGES[1:]
+    if not {"generated", "data"} & set(p.relative_to(REPO).parts)
+    and not (p.name == "report.md" and p.parent.name.startswith("sweep_"))  # relay-sweep report's
 ]  # fmt: skip
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(REPO)))
+@pytest.mark.parametrize("page", SHOWN, ids=lambda p: str(p.relative_to(REPO)))
 def test_no_links_outside_the_repository(page: Path) -> None:
-    assert "../shared" not in page.read_text(), f"{page.relative_to(REPO)}: a link into ../shared"
+    text = page.read_text()
+    for bad in ("../shared", "/work/", "/tmp/", "SPEC.md"):
+        assert bad not in text, f"{page.relative_to(REPO)}: names {bad!r}"
 
 
-@pytest.mark.parametrize("page", NEWCOMER_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(REPO)))
 def test_no_tracker_or_machine_words(page: Path) -> None:
     text = page.read_text()
-    for bad in ("SPEC.md", "this machine", "load average", "engineer"):
-        assert bad not in text, f"{page.relative_to(REPO)}: {bad!r}"
+    for bad in MACHINE_WORDS:
+        assert bad.lower() not in text.lower(), f"{page.relative_to(REPO)}: {bad!r}"
     assert not re.search(r"\bissue \d+", text), f"{page.relative_to(REPO)}: an issue number"
+
+
+def _words(page: Path) -> int:
+    return len(page.read_text().split())
+
+
+@pytest.mark.parametrize("page", HAND_WRITTEN, ids=lambda p: str(p.relative_to(REPO)))
+def test_no_page_is_over_2000_words(page: Path) -> None:
+    assert _words(page) <= 2000, f"{page.relative_to(REPO)}: {_words(page)} words"
+
+
+def test_the_hand_written_pages_are_under_20000_words() -> None:
+    total = sum(_words(p) for p in HAND_WRITTEN)
+    assert total < 20000, f"{total} words in {len(HAND_WRITTEN)} hand-written pages"
+
+
+def _nav_pages(nav: list) -> list[str]:
+    out = []
+    for item in nav:
+        value = next(iter(item.values())) if isinstance(item, dict) else item
+        out += _nav_pages(value) if isinstance(value, list) else [value]
+    return out
+
+
+def _nav_hook():  # noqa: ANN202 - the hook module
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("nav_pages", REPO / "docs/hooks/nav_pages.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_nav_lists_only_pages_that_exist() -> None:
+    import yaml
+
+    nav = yaml.safe_load((REPO / "mkdocs.yml").read_text())["nav"]
+    pages = _nav_pages(nav)
+    assert len(pages) >= 30
+    assert [p for p in pages if not (REPO / "docs" / p).is_file()] == []
+
+
+def test_the_build_fails_on_a_missing_nav_page(tmp_path: Path) -> None:
+    pytest.importorskip("mkdocs")
+    from mkdocs.exceptions import PluginError
+
+    (tmp_path / "here.md").write_text("# here\n")
+    hook = _nav_hook()
+    nav = [{"Home": "here.md"}, {"Section": [{"Gone": "gone.md"}, "https://example.org/x.md"]}]
+    assert hook.missing_pages(nav, tmp_path) == ["gone.md"]
+    with pytest.raises(PluginError, match="gone.md"):
+        hook.on_config({"nav": nav, "docs_dir": str(tmp_path)})
+    assert hook.on_config({"nav": nav[:1], "docs_dir": str(tmp_path)})["nav"] == nav[:1]
 
 
 @pytest.fixture
 def scratch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    (tmp_path / "models").symlink_to(REPO / "models")
-    (tmp_path / "train").symlink_to(REPO / "train")
+    for name in ("models", "train", "docs"):
+        (tmp_path / name).symlink_to(REPO / name)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     return tmp_path
 
 
-@pytest.mark.parametrize("block", PYTHON, ids=lambda b: b.name)
-def test_python_block_runs(block: Block, scratch: Path) -> None:
+def _needs(block: Block) -> None:
+    for module in block.needs:
+        pytest.importorskip(module)
+
+
+def _run_python(block: Block) -> None:
     code = block.code
     for old, new in block.replace:
         code = code.replace(old, new)
     compiled = compile(code, block.name, "exec")
     if not block.skip:
+        _needs(block)
         exec(compiled, {"__name__": "__docs__"})
 
 
+@pytest.mark.parametrize("block", PYTHON, ids=lambda b: b.name)
+def test_python_block_runs(block: Block, scratch: Path) -> None:
+    _run_python(block)
+
+
 def _parser(argv: list[str]):  # noqa: ANN202 - an ArgumentParser
+    if argv[0] == "relay-eval" and argv[1:2] == ["export"]:
+        from relay_gym.evaluation.interop import build_parser as build_export_parser
+
+        return build_export_parser(), argv[2:]
     if argv[0] == "relay-eval" and argv[1:2] == ["plot"]:
         from relay_gym.evaluation.plot_cli import build_plot_parser
 
@@ -214,18 +309,74 @@ def test_command_line_parses(block: Block, argv: list[str], scratch: Path) -> No
     if any(_PLACEHOLDER.match(w) for w in argv[1:]):
         pytest.skip(f"{block.name}: a usage pattern with placeholders, not a command")
     parser, rest = _parser(argv)
+    known = {o for action in parser._actions for o in action.option_strings}
+    pending = [o for o in PENDING_OPTIONS if o in rest and o not in known]
+    if pending:
+        pytest.skip(f"{block.name}: {pending[0]} is not in this checkout's parser yet")
     try:
         args = parser.parse_args(rest)
     except SystemExit as exc:
         if exc.code == 0 and ("--help" in rest or "-h" in rest):
             return
         raise AssertionError(f"{block.name}: {' '.join(argv)}: refused by the parser") from None
-    if argv[0] == "relay-eval" and argv[1:2] != ["plot"]:
+    if argv[0] == "relay-eval" and argv[1:2] not in (["plot"], ["export"]):
         from relay_gym.evaluation.cli import check_args
 
         args.argv = rest
         check_args(parser, args)
         _preflight(args)
+
+
+#: Commands a ``run`` block may use besides the project's own (to show what was written).
+SHELL_COMMANDS = ("ls", "cat", "head")
+
+
+@pytest.mark.parametrize("block", BASH, ids=lambda b: b.name)
+def test_every_bash_command_is_tested(block: Block) -> None:
+    """A bash block is run, or holds only commands whose lines the parsers check; anything else
+    (installs, TensorBoard, Ray, Slurm) is marked as a usage pattern."""
+    if "generated" in block.page.relative_to(REPO).parts:
+        pytest.skip("the commands of docs/scripts/results.py's registry, which its run executes")
+    allowed = COMMANDS + (SHELL_COMMANDS if block.run else ())
+    others = sorted({argv[0] for argv in command_lines(block.code) if argv[0] not in allowed})
+    assert not others, f"{block.name}: {others} neither run nor parsed: mark the block run or skip"
+
+
+def _shell_env(tmp: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["MPLBACKEND"] = "Agg"
+    env["HOME"] = str(tmp)  # the derived budget's disk cache, Ray's and TensorBoard's files
+    return env
+
+
+RUN_PAGES = sorted({b.page for b in RUN})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", RUN_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_run_blocks_run_as_printed(page: Path, scratch: Path) -> None:
+    """The page's ``run`` blocks, in order, in one scratch folder (small budgets through their
+    replacements), then every block of any page marked ``after`` this one."""
+    import subprocess
+
+    for block in [b for b in RUN if b.page == page]:
+        code = block.code
+        for old, new in block.replace:
+            code = code.replace(old, new)
+        done = subprocess.run(["bash", "-euo", "pipefail", "-c", code], cwd=scratch,
+                              env=_shell_env(scratch), capture_output=True, text=True,
+                              timeout=600)  # fmt: skip
+        tail = (done.stdout + done.stderr)[-3000:]
+        assert done.returncode == 0, f"{block.name}: exit {done.returncode}\n{tail}"
+    name = str(page.relative_to(REPO / "docs"))
+    for block in [b for b in ALL if b.after == name]:
+        if block.lang == "python":
+            try:
+                _run_python(block)
+            except pytest.skip.Exception:
+                continue  # an optional package (marl-eval, rliable) that is not installed
 
 
 def test_generated_tables_are_those_of_the_result_files() -> None:

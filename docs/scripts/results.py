@@ -393,6 +393,44 @@ def render_transcribed(name: str) -> str:
     return "\n\n".join(parts)
 
 
+#: The most columns a table may have before it is split (wider ones scroll sideways at 1,400 px).
+MAX_COLUMNS = 8
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def split_wide_tables(text: str, keep: int = 3, group: int | None = None) -> str:
+    """Every Markdown table of ``text`` with more than :data:`MAX_COLUMNS` columns as several
+    tables: each repeats the first ``keep`` (key) columns and holds the next ``group`` columns
+    (by default as many as make tables of at most :data:`MAX_COLUMNS`, in equal shares)."""
+    lines, out, i = text.split("\n"), [], 0
+    while i < len(lines):
+        if not lines[i].startswith("|"):
+            out.append(lines[i])
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and lines[j].startswith("|"):
+            j += 1
+        rows = [_cells(line) for line in lines[i:j]]
+        i = j
+        n = len(rows[0])
+        if n <= MAX_COLUMNS:
+            out += ["| " + " | ".join(r) + " |" for r in rows]
+            continue
+        rest = n - keep
+        parts = -(-rest // (MAX_COLUMNS - keep))
+        size = group or -(-rest // parts)
+        for start in range(keep, n, size):
+            cols = list(range(keep)) + list(range(start, min(start + size, n)))
+            if start > keep:
+                out.append("")
+            out += ["| " + " | ".join(r[c] for c in cols) + " |" for r in rows]
+    return "\n".join(out)
+
+
 def renderers() -> dict[str, Callable[[], str]]:
     out: dict[str, Callable[[], str]] = {n: (lambda n=n: render_eval(n)) for n in EVAL_TABLES}
     out.pop("reference500")
@@ -408,7 +446,15 @@ def renderers() -> dict[str, Callable[[], str]]:
     })  # fmt: skip
     for path in sorted((DATA / "transcribed").glob("*.json")):
         out.setdefault(path.stem, lambda n=path.stem: render_transcribed(n))
-    return out
+    return {name: _fitted(make, *SPLIT_KEYS.get(name, (3, None))) for name, make in out.items()}
+
+
+#: Per table: its key columns and columns per part when split (default: 3 keys, equal parts).
+SPLIT_KEYS = {"budget": (1, 4), "bench_planner": (2, None)}
+
+
+def _fitted(make: Callable[[], str], keep: int, group: int | None) -> Callable[[], str]:
+    return lambda: split_wide_tables(make(), keep, group)
 
 
 HEADLINE = "paper_side_by_side"

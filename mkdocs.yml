@@ -28,6 +28,7 @@ extra_css:
 hooks:
   - docs/hooks/nav_pages.py
   - docs/hooks/cli_reference.py
+  - docs/hooks/defaults_table.py
   - docs/hooks/module_table.py
 plugins:
   - search

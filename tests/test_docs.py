@@ -398,3 +398,25 @@ def test_generated_tables_are_those_of_the_result_files() -> None:
     headline = results.renderers()[results.HEADLINE]()
     readme = (REPO / "README.md").read_text()
     assert f"{results.START}\n{headline}\n{results.END}" in readme, "README headline is stale"
+
+
+def test_the_defaults_table_page_lists_every_entry(tmp_path: Path) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("dt", REPO / "docs/hooks/defaults_table.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    table = tmp_path / "defaults.yaml"
+    table.write_text(
+        "ppo:\n  base: {n_games: 8, hyperparams: {n_steps: 64}}\n"
+        "  scenarios:\n    iso:\n      3: {aids: null}\n      '5-9': {eval: {every: 100}}\n"
+        "sac:\n  base: {}\n"
+    )
+    assert hook.defaults_markdown(table).splitlines()[2:] == [
+        "| ppo | base | `n_games=8`<br>`hyperparams.n_steps=64` |",
+        "| ppo | iso, K 3 | `aids=null` |",
+        "| ppo | iso, K 5-9 | `eval.every=100` |",
+        "| sac | base | - |",
+    ]
+    page = hook.on_page_markdown("a\n<!-- defaults-table -->\nb")
+    assert page.startswith("a\n| algorithm | applies to | settings |") and page.endswith("\nb")

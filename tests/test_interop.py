@@ -77,9 +77,9 @@ def test_marl_eval_json_layout(tree: Path) -> None:
     assert list(data["relay_gym"]) == ["iso_k1", "iso_k3", "dir_k1"]
     run1 = data["relay_gym"]["iso_k3"]["a"]["run_1"]
     assert list(run1) == ["step_0", "absolute_metrics"]  # marl-eval reads the last key as absolute
-    assert run1["absolute_metrics"]["V"] == [1.5, 0.0]
+    assert run1["absolute_metrics"]["value"] == [1.5, 0.0]
     assert run1["absolute_metrics"]["success"] == [1.0, 0.0]
-    np.testing.assert_allclose(run1["absolute_metrics"]["V_over_baseline"], [0.5, 0.0])
+    np.testing.assert_allclose(run1["absolute_metrics"]["value_over_baseline"], [0.5, 0.0])
     assert data["relay_gym"]["iso_k1"]["a"]["run_0"]["step_0"]["step_count"] == 1000
     assert run1["step_0"]["step_count"] == 0  # no status.json
 
@@ -117,7 +117,7 @@ def test_export_round_trip_through_the_command_line(tree: Path, tmp_path: Path) 
     assert tasks == ["iso_k1", "iso_k3"]
     np.testing.assert_allclose(scores["V_ratio"]["a"], [[1.0, 1.0], [0.5, 0.25]])
     data = json.loads((out / "marl_eval.json").read_text())
-    assert data["relay_gym"]["dir_k1"]["b"]["run_0"]["absolute_metrics"]["V"] == [1.0, 1.0]
+    assert data["relay_gym"]["dir_k1"]["b"]["run_0"]["absolute_metrics"]["value"] == [1.0, 1.0]
 
 
 def test_bad_sources_are_refused_in_one_line(tmp_path: Path, capsys) -> None:  # noqa: ANN001

@@ -17,9 +17,10 @@ Written to ``--out``:
 
 * ``marl_eval.json``: ``{"relay_gym": {task: {learner: {"run_<i>": {"step_0": {...},
   "absolute_metrics": {...}}}}}}``, marl-eval's raw-data layout. Each metric is the list of
-  per-episode values on the evaluation states (one episode per state): ``V`` (the paper's
-  value), ``success`` (1 or 0) and ``V_over_baseline`` (a state's V divided by the baseline's
-  mean V over the same states, so its mean is the run's V / baseline V). ``step_count`` is the
+  per-episode values on the evaluation states (one episode per state), in lower case as
+  marl-eval reads names: ``value`` (the paper's V), ``success`` (1 or 0) and
+  ``value_over_baseline`` (a state's V divided by the baseline's mean V over the same states,
+  so its mean is the run's V / baseline V). ``step_count`` is the
   run's game steps where the run folder's ``status.json`` records them, else 0. Task names are
   ``<scenario>_k<K>`` (``iso_k3``: marl-eval lower-cases every name).
 * ``scores.npz``: rliable's inputs, one ``(runs, tasks)`` array per metric and learner under the
@@ -51,7 +52,7 @@ from relay_gym.evaluation.results import RESULTS_NAME, read_results
 ENVIRONMENT = "relay_gym"
 BASELINE = "baseline"
 #: The per-episode metrics of marl-eval's JSON.
-EPISODE_METRICS = ("V", "success", "V_over_baseline")
+EPISODE_METRICS = ("value", "success", "value_over_baseline")
 #: The metrics of the score arrays, each one number per (run, task).
 SCORE_METRICS = ("V_ratio", "success")
 JSON_NAME = "marl_eval.json"
@@ -230,9 +231,9 @@ def to_marl_eval(runs: Iterable[RunScores], environment: str = ENVIRONMENT) -> d
         entry = tree.setdefault(environment, {}).setdefault(task, {}).setdefault(learner, {})
         for i, r in enumerate(cell):
             metrics = {
-                "V": r.V.tolist(),
+                "value": r.V.tolist(),
                 "success": r.success.tolist(),
-                "V_over_baseline": (r.V / r.V_base.mean()).tolist(),
+                "value_over_baseline": (r.V / r.V_base.mean()).tolist(),
             }
             entry[f"run_{i}"] = {
                 "step_0": {"step_count": int(r.game_steps), **metrics},

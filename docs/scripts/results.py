@@ -363,6 +363,27 @@ def render_sweep_report(folder: str, commands: list[str]) -> str:
     ])  # fmt: skip
 
 
+def _repo_relative_paths(run_json: Path) -> None:
+    """Rewrite the absolute paths of a copied ``run.json`` so that the docs name no folder
+    outside the repository: a path inside it becomes repository-relative, any other its name
+    under ``reference/`` (the paper's files that ``RELAY_GYM_REFERENCE`` points at)."""
+
+    def fix(value: object) -> object:
+        if isinstance(value, dict):
+            return {k: fix(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [fix(v) for v in value]
+        if isinstance(value, str) and ("/" in value) and value.endswith((".csv", ".zip", ".pt")):
+            path = Path(value)
+            if path.is_absolute() and path.is_relative_to(REPO):
+                return str(path.relative_to(REPO))
+            if path.is_absolute() or value.startswith(".."):
+                return f"reference/{path.name}"
+        return value
+
+    run_json.write_text(json.dumps(fix(json.loads(run_json.read_text())), indent=2) + "\n")
+
+
 def render_budget_table() -> str:
     """The paper's budget table, budget(R; K) = a R^2 + b R + c, from the engine's own copy."""
     from relay_gym.core.budget import BUDGET_TABLE
@@ -546,6 +567,7 @@ def collect(name: str) -> None:
     dest.mkdir(parents=True, exist_ok=True)
     for f in ("summary.csv", "run.json", *t.extra):
         shutil.copy(REPO / t.folder / f, dest / f)
+    _repo_relative_paths(dest / "run.json")
     if name == "reference500":
         _reference_means(dest)
 

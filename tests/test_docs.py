@@ -6,6 +6,8 @@
   the real argument parsers, and a ``relay-eval`` run whose policies and state files are in the
   repository passes the harness's pre-flight checks (the jobs are planned and every policy is
   built and checked on a few states) before anything would be written;
+* every ``relay-train`` line (but ``--resume``) goes through relay-train's own checks, settings
+  resolved and the framework's check passed, up to where training would start;
 * a ``bash`` block marked ``run`` is executed as printed (after its replacements: small budgets),
   and any other ``bash`` block holds only commands that parse, or is marked a usage pattern;
 * the navigation lists only pages that exist, and the build fails on a missing one;
@@ -377,6 +379,49 @@ def test_run_blocks_run_as_printed(page: Path, scratch: Path) -> None:
                 _run_python(block)
             except pytest.skip.Exception:
                 continue  # an optional package (marl-eval, rliable) that is not installed
+
+
+TRAIN_LINES = [
+    (b, argv) for b, argv in COMMAND_LINES
+    if argv[0] == "relay-train" and "--resume" not in argv
+    and not any(_PLACEHOLDER.match(w) for w in argv[1:])
+]  # fmt: skip
+#: Refusals of this checkout that the learner-alone defaults of this round remove (the pages
+#: describe the behaviour after it): such a line is an expected failure until they land.
+PENDING_REFUSALS = ("warm_start: only on the slot view",)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("block", "argv"), TRAIN_LINES, ids=[f"{b.name}:{' '.join(a)[:60]}" for b, a in TRAIN_LINES]
+)
+def test_relay_train_command_is_accepted(
+    block: Block,
+    argv: list[str],
+    scratch: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture,
+) -> None:
+    """relay-train runs the printed command through every check (its settings resolved from the
+    defaults table, ``--hyperparams`` and ``--set``, the framework's own check, the folder) and
+    stops where training would start; ``--resume`` lines need a run first and are parsed only."""
+    from relay_gym.training import cli
+
+    if not hasattr(cli, "execute"):
+        pytest.skip("relay-train has no separate training stage to stop at in this checkout")
+    known = {o for action in cli.build_parser()._actions for o in action.option_strings}
+    if any(o in argv and o not in known for o in PENDING_OPTIONS):
+        pytest.skip(f"{block.name}: an option not in this checkout's parser yet")
+    started = []
+    monkeypatch.setattr(cli, "execute", lambda plan, run, progress: started.append(plan) or 0)
+    try:
+        status = cli.main(argv[1:])
+    except SystemExit as exc:
+        status = exc.code
+    refusal = capsys.readouterr().err
+    if status != 0 and any(r in refusal for r in PENDING_REFUSALS):
+        pytest.xfail(f"{block.name}: refused until the learner-alone defaults land: {refusal}")
+    assert status == 0 and len(started) == 1, f"{block.name}: {' '.join(argv)}: refused"
 
 
 def test_generated_tables_are_those_of_the_result_files() -> None:

@@ -92,6 +92,10 @@ MODELS_COMMANDS = {
     FIXED_SEED: ["python train/models_table.py"],
     HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
 }
+REDUCED_COMMANDS = [
+    "relay-sweep train/grids/reduced_iso.yaml --max-concurrent 2",
+    "relay-sweep report runs/reduced_iso --report-dir docs/sweep_reduced_iso",
+]
 BUDGET_COMMAND = "python -m relay_gym.baseline.budget_plot --out docs/figures/budget_vs_R.png"
 
 #: The paper's published means over its own 10,000 states per K (isotropic, jammer-free; its
@@ -188,35 +192,45 @@ def _model_summaries(seed: int) -> dict[str, dict[tuple[int, str], dict]]:
 
 def render_models(seed: int) -> str:
     """Every shipped model against the baseline (models_table.py's columns), one row per K it
-    is played at."""
-    head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "V IQM [95% CI]",
-            "T_del (succ.)", "D_tot", "dV vs baseline [95% CI]", "beats baseline %",
-            "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
+    is played at: the headline figures, then the details and the fallback (two tables, so that
+    each fits the page)."""
+    head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "dV vs baseline [95% CI]",
+            "beats baseline %"]  # fmt: skip
+    detail_head = ["model", "K", "V IQM [95% CI]", "T_del (succ.)", "D_tot",
+                   "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
     summaries = _model_summaries(seed)
-    rows, baselines = [], {}
+    rows, details, baselines = [], [], {}
     for m in read_models():
         if m["file"] not in summaries:
             continue
         s = summaries[m["file"]]
         label = f"models/{m['file']}"
+        name = f"`{m['file']}`"
         for K in model_agents(m):
             own, fb = s[(K, label)], s[(K, f"{label}+fallback")]
             baselines[(m["scenario"], K)] = s[(K, "baseline")]
             rows.append([
-                f"`{m['file']}` ({m['algorithm']})", m["scenario"], str(K),
+                f"{name} ({m['algorithm']})", m["scenario"], str(K),
                 _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3),
-                _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1), _f(own["D_tot_mean"], 2),
                 _ci(own, "dV_mean", 3, sign=True), _f(100 * own["win_share"], 1),
-                _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
+            ])  # fmt: skip
+            details.append([
+                name, str(K), _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1),
+                _f(own["D_tot_mean"], 2), _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
                 _ci(fb, "dV_mean", 3, sign=True),
             ])  # fmt: skip
     for (scenario, K), b in sorted(baselines.items()):
         rows.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
-                     _ci(b, "V_mean", 3), _ci(b, "V_iqm", 3), _f(b["T_del_mean"], 1),
-                     _f(b["D_tot_mean"], 2), "", "", "", "", ""])  # fmt: skip
-    note = (f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
-            "relay-eval folder) and `models/models.csv`.")  # fmt: skip
-    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows), note])
+                     _ci(b, "V_mean", 3), "", ""])  # fmt: skip
+        details.append([f"baseline ({scenario})", str(K), _ci(b, "V_iqm", 3),
+                        _f(b["T_del_mean"], 1), _f(b["D_tot_mean"], 2), "", "", ""])  # fmt: skip
+    note = (
+        f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
+        "relay-eval folder) and `models/models.csv`. T_del in steps (delivered episodes), "
+        "D_tot in R_com; +fallback: the baseline takes over where the model would fail."
+    )
+    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows),
+                         "Details and the fallback:", _md(detail_head, details), note])  # fmt: skip
 
 
 def render_paper_side_by_side() -> str:
@@ -242,20 +256,30 @@ def render_paper_side_by_side() -> str:
             return "-"
         return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
 
-    head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
-            "ours: MAPPO", "ours: MADDPG", "ours: PPO, planner warm start",
-            "ours: MAPPO, planner warm start", "ours: one set model for every K"]  # fmt: skip
-    rows = []
+    scratch_head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
+                    "ours: MAPPO", "ours: MADDPG"]  # fmt: skip
+    warm_head = ["K", "ours: baseline", "PPO, planner warm start", "MAPPO, planner warm start",
+                 "one set model for every K (planner warm start)"]  # fmt: skip
+    scratch, warm = [], []
     for K in (1, 3, 5, 7, 9):
         v, succ = PAPER["mappo"][K]
-        rows.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
-                     f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
-                     ours("maddpg_", K), ours("ppo_pl_", K), ours("mappo_pl_", K),
-                     one_for_all(K)])  # fmt: skip
+        scratch.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
+                        f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
+                        ours("maddpg_", K)])  # fmt: skip
+        warm.append([str(K), base(K), ours("ppo_pl_", K), ours("mappo_pl_", K), one_for_all(K)])
     note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
             "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
-            "states per K, its baseline figures being its planner's bookkeeping.")  # fmt: skip
-    return _md(head, rows) + "\n\n" + note
+            "states per K, its baseline figures being its planner's bookkeeping. The second "
+            "table's models imitated the planner before their own training: they are not "
+            "from-scratch results.")  # fmt: skip
+    return (
+        "**The learner alone (from scratch)**, V (success):\n\n"
+        + _md(scratch_head, scratch)
+        + "\n\n**Warm-started from the planner**, V (success):\n\n"
+        + _md(warm_head, warm)
+        + "\n\n"
+        + note
+    )
 
 
 def render_training_cost() -> str:
@@ -266,7 +290,7 @@ def render_training_cost() -> str:
         rows.append([f"`{m['file']}`", f"{frames:,}", f"{minutes:.1f}", rate])
     note = (
         "From `models/models.csv` (each row also holds the `relay-train` command); trained "
-        "on a 2-core machine shared with other jobs, so the minutes are upper bounds."
+        "on 2 CPU cores with other work on them, so the minutes are upper bounds."
     )
     return _md(["model", "frames", "minutes", "frames/s"], rows) + "\n\n" + note
 
@@ -290,18 +314,142 @@ def render_reference500() -> str:
                         _md(["", "mean V", "mean T_del", "mean D_tot"], rows), note])  # fmt: skip
 
 
+def render_sweep_report(folder: str, commands: list[str]) -> str:
+    """A relay-sweep report's ``report.csv`` (``docs/<folder>/``) as two tables that fit the
+    page: success and V per (algorithm, K), then V against the baseline."""
+    with open(REPO / "docs" / folder / "report.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+
+    def ci(r: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
+        v, lo, hi = (float(r[k]) * scale for k in (key, f"{key}_lo", f"{key}_hi"))
+        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+    first = [
+        [
+            r["algorithm"],
+            r["scenario"],
+            r["K"],
+            r["n_seeds"],
+            r["n_states"],
+            ci(r, "success", 100.0, 1),
+            ci(r, "V_mean"),
+            ci(r, "V_iqm"),
+        ]
+        for r in rows
+    ]
+    second = [
+        [
+            r["algorithm"],
+            r["scenario"],
+            r["K"],
+            f"{float(r['V_base']):.3f}",
+            ci(r, "V_ratio"),
+            ci(r, "prob_improvement"),
+        ]
+        for r in rows
+    ]
+    note = (
+        f"Data: `docs/{folder}/report.csv`. 95 % intervals of a bootstrap over seeds and "
+        "states; V IQM over seeds of each seed's mean V; P(V > baseline V): the probability "
+        "that a seed's V in a state beats the baseline's there, ties counting one half."
+    )
+    return "\n\n".join([
+        _commands_block(commands),
+        _md(["algorithm", "scenario", "K", "seeds", "states", "success %", "V mean", "V IQM"],
+            first),
+        _md(["algorithm", "scenario", "K", "baseline V", "V / baseline V", "P(V > baseline V)"],
+            second),
+        note,
+    ])  # fmt: skip
+
+
+def _repo_relative_paths(run_json: Path) -> None:
+    """Rewrite the absolute paths of a copied ``run.json`` so that the docs name no folder
+    outside the repository: a path inside it becomes repository-relative, any other its name
+    under ``reference/`` (the paper's files that ``RELAY_GYM_REFERENCE`` points at)."""
+
+    def fix(value: object) -> object:
+        if isinstance(value, dict):
+            return {k: fix(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [fix(v) for v in value]
+        if isinstance(value, str) and ("/" in value) and value.endswith((".csv", ".zip", ".pt")):
+            path = Path(value)
+            if path.is_absolute() and path.is_relative_to(REPO):
+                return str(path.relative_to(REPO))
+            if path.is_absolute() or value.startswith(".."):
+                return f"reference/{path.name}"
+        return value
+
+    run_json.write_text(json.dumps(fix(json.loads(run_json.read_text())), indent=2) + "\n")
+
+
+def render_budget_table() -> str:
+    """The paper's budget table, budget(R; K) = a R^2 + b R + c, from the engine's own copy."""
+    from relay_gym.core.budget import BUDGET_TABLE
+
+    rows = [[str(K), repr(a), repr(b), repr(c)] for K, (a, b, c) in sorted(BUDGET_TABLE.items())]
+    return _md(["K", "a", "b", "c"], rows) + "\n\nFrom `relay_gym.core.budget.BUDGET_TABLE`."
+
+
 def render_budget() -> str:
     table = (DATA / "budget" / "comparison.md").read_text().strip()
     return _commands_block([BUDGET_COMMAND]) + "\n\n" + table
+
+
+def _conditions(machine: str) -> str:
+    """How a record's cores were used while it was measured, from its ``machine`` field."""
+    if "nothing else" in machine or "idle" in machine:
+        return "nothing else running"
+    return "other work on the same cores (figures are lower bounds)"
 
 
 def render_transcribed(name: str) -> str:
     d = json.loads((DATA / "transcribed" / f"{name}.json").read_text())
     parts = [_commands_block(d["commands"])] if d.get("commands") else []
     parts.append(_md(d["columns"], d["rows"]))
-    note = f" ({d['note']})" if d.get("note") else ""
-    parts.append(f"Machine: {d['machine']}{note}. Source: {d['source']}.")
+    note = f"; {d['note']}" if d.get("note") else ""
+    parts.append(f"Hardware: 2 CPU cores, {_conditions(d['machine'])}{note}. "
+                 f"Source: {d['source']}.")  # fmt: skip
     return "\n\n".join(parts)
+
+
+#: The most columns a table may have before it is split (wider ones scroll sideways at 1,400 px).
+MAX_COLUMNS = 8
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def split_wide_tables(text: str, keep: int = 3, group: int | None = None) -> str:
+    """Every Markdown table of ``text`` with more than :data:`MAX_COLUMNS` columns as several
+    tables: each repeats the first ``keep`` (key) columns and holds the next ``group`` columns
+    (by default as many as make tables of at most :data:`MAX_COLUMNS`, in equal shares)."""
+    lines, out, i = text.split("\n"), [], 0
+    while i < len(lines):
+        if not lines[i].startswith("|"):
+            out.append(lines[i])
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and lines[j].startswith("|"):
+            j += 1
+        rows = [_cells(line) for line in lines[i:j]]
+        i = j
+        n = len(rows[0])
+        if n <= MAX_COLUMNS:
+            out += ["| " + " | ".join(r) + " |" for r in rows]
+            continue
+        rest = n - keep
+        parts = -(-rest // (MAX_COLUMNS - keep))
+        size = group or -(-rest // parts)
+        for start in range(keep, n, size):
+            cols = list(range(keep)) + list(range(start, min(start + size, n)))
+            if start > keep:
+                out.append("")
+            out += ["| " + " | ".join(r[c] for c in cols) + " |" for r in rows]
+    return "\n".join(out)
 
 
 def renderers() -> dict[str, Callable[[], str]]:
@@ -314,10 +462,20 @@ def renderers() -> dict[str, Callable[[], str]]:
         "paper_side_by_side": render_paper_side_by_side,
         "training_cost": render_training_cost,
         "budget": render_budget,
+        "budget_table": render_budget_table,
+        "reduced_iso": lambda: render_sweep_report("sweep_reduced_iso", REDUCED_COMMANDS),
     })  # fmt: skip
     for path in sorted((DATA / "transcribed").glob("*.json")):
         out.setdefault(path.stem, lambda n=path.stem: render_transcribed(n))
-    return out
+    return {name: _fitted(make, *SPLIT_KEYS.get(name, (3, None))) for name, make in out.items()}
+
+
+#: Per table: its key columns and columns per part when split (default: 3 keys, equal parts).
+SPLIT_KEYS = {"budget": (1, 4), "bench_planner": (2, None)}
+
+
+def _fitted(make: Callable[[], str], keep: int, group: int | None) -> Callable[[], str]:
+    return lambda: split_wide_tables(make(), keep, group)
 
 
 HEADLINE = "paper_side_by_side"
@@ -409,6 +567,7 @@ def collect(name: str) -> None:
     dest.mkdir(parents=True, exist_ok=True)
     for f in ("summary.csv", "run.json", *t.extra):
         shutil.copy(REPO / t.folder / f, dest / f)
+    _repo_relative_paths(dest / "run.json")
     if name == "reference500":
         _reference_means(dest)
 

@@ -51,8 +51,7 @@ from torchrl.data import Composite
 
 from relay_gym.training import marl
 from relay_gym.training.benchmarl_task import RelayTaskClass, task_game
-from relay_gym.training.loader import resolve_settings
-from relay_gym.training.loader import TrainArgs
+from relay_gym.training.loader import TrainArgs, resolve_settings
 
 
 class Stamps(Callback):

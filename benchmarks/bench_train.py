@@ -18,10 +18,9 @@ import tempfile
 import time
 
 from relay_gym.training.envs import training_vec_env
-from relay_gym.training.loader import resolve_settings
+from relay_gym.training.loader import TrainArgs, resolve_settings
 from relay_gym.training.run import RunFolder
 from relay_gym.training.sb3_train import build_model, training_config
-from relay_gym.training.loader import TrainArgs
 
 
 def bench(algo: str, view: str, K: int, steps: int) -> tuple[float, dict]:

@@ -78,6 +78,7 @@ nav:
       - Sweep on a Ray cluster: cluster.md
       - Export to marl-eval and rliable: howto/interop.md
       - Watch an episode: views/rendering.md
+      - Extend relay-gym: extending.md
   - Reference:
       - The game: game.md
       - Views:

@@ -79,9 +79,10 @@ def test_an_untrained_sb3_ppo_is_near_uniform():
 
 
 MODELS = Path(__file__).resolve().parents[1] / "models"
+# the collapsed K = 9 model (0 % success), kept as a test input since models/ ships no failing model
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
 
 
-@pytest.mark.skipif(not (MODELS / "mappo_iso_K9.pt").exists(), reason="shipped model missing")
 def test_the_shipped_collapsed_mappo_is_seen_as_state_independent():
     # measured independently when the K = 9 model was found not to learn: it puts probability
     # 0.50 +- 0.03 on "stay" in every state; the K = 3 model delivers (its P(stay) depends on
@@ -91,7 +92,8 @@ def test_the_shipped_collapsed_mappo_is_seen_as_state_independent():
     result = {}
     for K in (9, 3):
         cfg = RelayConfig(n_agents=K)
-        policy = load_torch_policy(MODELS / f"mappo_iso_K{K}.pt", cfg)
+        path = FIXTURES / "mappo_iso_K9_collapsed.pt" if K == 9 else MODELS / "mappo_iso_K3.pt"
+        policy = load_torch_policy(path, cfg)
         result[K] = policy_diagnostics(policy, cfg, sample_states(cfg, 200, 4242))
     assert result[9]["p_stay_mean"] == pytest.approx(0.50, abs=0.04)
     assert result[9]["p_stay_std"] < 0.05

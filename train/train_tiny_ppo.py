@@ -11,8 +11,8 @@ path through the harness, far from a trained policy.
 Example::
 
     .venv/bin/python train/train_tiny_ppo.py --agents 3 --scenario iso --steps 60000 \\
-        --out models/ppo_tiny_iso_K3.zip
-    relay-eval --policy baseline passive random models/ppo_tiny_iso_K3.zip --scenario iso \\
+        --out docs/data/harness_demo/ppo_tiny_iso_K3.zip
+    relay-eval --policy baseline passive random docs/data/harness_demo/ppo_tiny_iso_K3.zip --scenario iso \\
         --agents 3 --fallback baseline
 """
 
@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of env and PPO (default: 0)")
     parser.add_argument(
         "--out",
-        default="models/ppo_tiny_iso_K3.zip",
+        default="docs/data/harness_demo/ppo_tiny_iso_K3.zip",
         metavar="PATH",
         help="model file to write; NAME.meta.json goes beside it (default: %(default)s)",
     )

@@ -349,7 +349,7 @@ def test_a_model_whose_metadata_has_the_wrong_action_type_is_refused_before_any_
     from stable_baselines3 import PPO
 
     from relay_gym.envs.sb3_vec_env import slot_vec_env
-    from relay_gym.evaluation.sb3_models import meta_path, save_sb3_model
+    from relay_gym.models.sb3 import meta_path, save_sb3_model
 
     venv = slot_vec_env(2, n_agents=2, action_type="continuous")  # Box actions (2,) per drone
     model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, policy_kwargs={"net_arch": [4]},

@@ -17,8 +17,8 @@ from relay_gym.core.observations import drone_observations  # noqa: E402
 from relay_gym.envs.sb3_vec_env import game_vec_env, slot_vec_env  # noqa: E402
 from relay_gym.evaluation.cli import main as eval_main  # noqa: E402
 from relay_gym.evaluation.entry_points import resolve_policy  # noqa: E402
-from relay_gym.evaluation.sb3_models import RecurrentSB3Policy, save_sb3_model  # noqa: E402
 from relay_gym.evaluation.states import evaluation_states  # noqa: E402
+from relay_gym.models.sb3 import RecurrentSB3Policy, save_sb3_model  # noqa: E402
 
 
 def test_tqc_model_plays_through_relay_eval(tmp_path):

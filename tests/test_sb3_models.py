@@ -21,12 +21,12 @@ from relay_gym.core.observation_spec import ObservationSpec  # noqa: E402
 from relay_gym.core.policy import BatchPolicy  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
 from relay_gym.envs.sb3_vec_env import game_vec_env, slot_vec_env  # noqa: E402
-from relay_gym.evaluation.sb3_models import (  # noqa: E402
+from relay_gym.evaluation.states import sample_states  # noqa: E402
+from relay_gym.models.sb3 import (  # noqa: E402
     load_sb3_policy,
     meta_path,
     save_sb3_model,
 )
-from relay_gym.evaluation.states import sample_states  # noqa: E402
 
 
 def _train(venv, steps: int = 256) -> PPO:

@@ -14,19 +14,17 @@ torch = pytest.importorskip("torch")
 from relay_gym.core.config import RelayConfig  # noqa: E402
 from relay_gym.core.engine import RelayEngine  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
-from relay_gym.evaluation.set_models import (  # noqa: E402
+from relay_gym.evaluation.states import sample_states  # noqa: E402
+from relay_gym.models import set_model  # noqa: E402
+from relay_gym.models.networks import (  # noqa: E402
     SetActor,
     SetArch,
     SetCritic,
-    SetModelPolicy,
     _pool,
     _squash,
-    is_set_model_path,
-    load_set_policy,
     observe,
-    save_set_model,
 )
-from relay_gym.evaluation.states import sample_states  # noqa: E402
+from relay_gym.models.set_model import SetModelPolicy, load_set_policy, save_set_model  # noqa: E402
 from tests.helpers import scattered_engine  # noqa: E402
 
 
@@ -99,13 +97,15 @@ def test_file_round_trip_and_play_at_unseen_k(tmp_path) -> None:
     assert meta["team_size_invariant"] is True and meta["n_agents_seen"] == [1, 3]
     assert meta["frames_per_k"] == {"1": 10, "3": 20} and meta["format"] == "relay-gym-set"
     assert path.name == "final_model.set.pt"
-    from relay_gym.evaluation import set_format
+    from relay_gym.models.formats import find_model, meta_path
 
-    assert set_format.meta_path(path).name == "final_model.set.meta.json"
-    assert set_format.describe(meta).endswith("iso, trained on K=1,3, 30 game steps")
-    assert set_format.read_metadata(path)["n_agents_seen"] == [1, 3]
-    assert is_set_model_path(str(path)) and is_set_model_path(str(tmp_path))
-    assert not is_set_model_path(str(tmp_path / "other.pt"))
+    assert meta_path(path).name == "final_model.set.meta.json"
+    described = set_model.describe(meta)
+    assert described.endswith("iso, trained on K=1,3, recipe: unknown, 30 game steps")
+    assert set_model.read_metadata(path)["n_agents_seen"] == [1, 3]
+    assert find_model(path).format.name == "set model"
+    assert find_model(tmp_path).format.name == "set model"
+    assert find_model(tmp_path / "other.pt").format.name == "torch model"
     cfg7 = RelayConfig(n_agents=7)
     policy = load_set_policy(tmp_path, cfg7)
     states = sample_states(cfg7, 6, 5)

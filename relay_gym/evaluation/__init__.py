@@ -5,7 +5,7 @@ and the figures of ``relay-eval plot``.
 
 Modules: :mod:`~relay_gym.evaluation.policies` (the registry of policy factories),
 :mod:`~relay_gym.evaluation.entry_points` (``module:callable`` policies and the resolver of
-``--policy`` names), :mod:`~relay_gym.evaluation.sb3_models` (SB3 models with their metadata),
+``--policy`` names), :mod:`relay_gym.models` (the model formats, below the harness),
 :mod:`~relay_gym.evaluation.results` (the per-state results file and the run description),
 :mod:`~relay_gym.evaluation.runner` (chunks of states played with ``relay_gym.core.rollout.rollout``
 or the fallback, in a process pool when the work is large), :mod:`~relay_gym.evaluation.stats`

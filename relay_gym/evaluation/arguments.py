@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=(
             "policies to evaluate, each on the same states (default: baseline): registered "
             f"names ({policies}); an SB3 model file ending in .zip with its .meta.json beside "
-            "it (relay_gym.evaluation.sb3_models.save_sb3_model); a TorchRL / BenchMARL actor "
+            "it (relay_gym.models.sb3.save_sb3_model); a TorchRL / BenchMARL actor "
             "file ending in .pt with its .meta.json, or a relay-train run folder (its final "
             "model); or a Python entry point "
             "module:callable returning a BatchPolicy for a RelayConfig. The label in the "

@@ -10,7 +10,7 @@ Examples::
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
 Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``
-with the metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them),
+with the metadata of :func:`relay_gym.models.sb3.save_sb3_model` beside them),
 TorchRL actor files (``.pt`` with their metadata), ``relay-train`` run folders (their final model)
 or Python entry points ``module:callable``. The baseline is always played too (unless
 ``--no-baseline``), so that every policy is paired with it state by state.

@@ -19,23 +19,23 @@ from typing import Any
 
 from relay_gym.core.config import ACTION_TYPES, RelayConfig
 from relay_gym.core.policy import BatchPolicy
+from relay_gym.models.formats import MODEL_KINDS, find_model
 
 _SPEC = re.compile(r"^[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*(\.[A-Za-z_]\w*)*$")
 
 
-#: What a ``--policy`` name can denote (see :func:`policy_kind`).
-POLICY_KINDS = ("sb3 model", "torch model", "entry point", "registered")
+#: What a ``--policy`` name can denote (see :func:`policy_kind`): a model of each format of
+#: :data:`relay_gym.models.formats.FORMATS`, an entry point, a registered name.
+POLICY_KINDS = (*MODEL_KINDS, "entry point", "registered")
 
 
 def policy_kind(name: str) -> str:
     """Which kind of policy a ``--policy`` name denotes (the one place that tells them apart):
-    a model of a format of :data:`relay_gym.evaluation.model_formats.FORMATS` (``"torch
-    model"``: a ``.pt`` file; ``"sb3 model"``: a ``.zip`` file or an rl-zoo3 run folder; a
+    a model of a format of :data:`relay_gym.models.formats.FORMATS` (its name, e.g. ``"torch
+    model"`` for a ``.pt`` file, ``"sb3 model"`` for a ``.zip`` file or an rl-zoo3 run folder; a
     relay-train run folder is the kind of the model it is played by), ``"entry point"``
     (containing ``:``) or ``"registered"`` (a name of the harness's registry)."""
-    from relay_gym.evaluation.model_formats import find_model
-
-    found = find_model(name)
+    found = find_model(name, announce=False)
     if found is not None:
         return found.format.name
     if ":" in name:
@@ -44,11 +44,26 @@ def policy_kind(name: str) -> str:
 
 
 def policy_label(name: str) -> str:
-    """A short label for a policy name in figures: a model file's stem, else the name."""
+    """A short label for a policy name in figures: a model file's stem (a run folder's name),
+    else the name."""
     kind = policy_kind(name)
-    if kind == "torch model" and Path(name).is_dir():
-        return Path(name).name
-    return Path(name).stem if kind in ("sb3 model", "torch model") else name
+    if kind not in MODEL_KINDS:
+        return name
+    p = Path(name.rstrip("/"))
+    return p.name if p.is_dir() else p.stem
+
+
+def results_label(name: str) -> str:
+    """The label of a policy in relay-eval's results: the name as given, except that a model
+    (file or run folder) gets one label however its path is typed: relative to the working
+    folder when it lies under it, else absolute, without a trailing ``/``."""
+    if policy_kind(name) not in MODEL_KINDS:
+        return name
+    path = Path(name).resolve()
+    try:
+        return str(path.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def is_entry_point(name: str) -> bool:
@@ -126,16 +141,14 @@ def resolve_policy(
 ) -> BatchPolicy:
     """The policy a ``--policy`` name denotes, for ``config``'s game:
 
-    * a model file or a run folder (:func:`relay_gym.evaluation.model_formats.find_model`): an
-      SB3 ``.zip`` or TorchRL ``.pt`` model with its metadata, loaded by its format
+    * a model file or a run folder (:func:`relay_gym.models.formats.find_model`): a
+      model of one of the formats with its metadata, loaded by its format
       (``deterministic`` and ``seed`` apply to its actions);
     * ``module:callable``: an entry point (:func:`load_entry_point`, with ``seed``);
     * anything else: a registered policy (``relay_gym.evaluation.policies.make_policy``).
 
     Every failure is a ``ValueError`` naming the policy.
     """
-    from relay_gym.evaluation.model_formats import find_model
-
     found = find_model(name)
     if found is not None:
         return found.format.load(found.path, config, deterministic, seed)

@@ -78,9 +78,9 @@ class FallbackResult:
 
 
 def _default_baseline(config: RelayConfig) -> BatchPolicy:
-    from relay_gym.baseline import BaselinePolicy
+    from relay_gym.evaluation.policies import make_policy
 
-    return BaselinePolicy(config)
+    return make_policy("baseline", config)
 
 
 def play_recorded(

@@ -16,8 +16,8 @@ from relay_gym.evaluation.arguments import DEFAULT_N_STATES
 from relay_gym.evaluation.entry_points import is_entry_point, policy_kind
 from relay_gym.evaluation.policies import policy_names
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job
-from relay_gym.evaluation.sb3_models import meta_path, model_path
 from relay_gym.evaluation.states import check_state_file, evaluation_states, load_states
+from relay_gym.models.formats import MODEL_KINDS, find_model
 
 #: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
 _PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
@@ -57,37 +57,14 @@ def policy_spec(name: str) -> tuple[dict, str]:
         raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
                          "or line breaks (it is the label in the results)")  # fmt: skip
     kind = policy_kind(name)
-    if kind == "sb3 model":
-        zip_path = model_path(name).resolve()
-        if not zip_path.exists():
-            raise ValueError(f"--policy: model file {name!r} does not exist")
-        meta = meta_path(zip_path)
-        spec = {
-            "kind": "sb3 model",
-            "path": str(zip_path),
-            "sha256": _file_digest(zip_path),
-            "meta_sha256": _file_digest(meta) if meta.exists() else None,
-        }
-        return spec, str(zip_path)
-    if kind == "torch model":
-        from relay_gym.evaluation.torch_models import meta_path as torch_meta
-        from relay_gym.evaluation.torch_models import resolve_model_file
-
-        pt_path = resolve_model_file(name).resolve()
-        meta = torch_meta(pt_path)
-        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
-                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
-        return spec, str(pt_path)
-    if kind == "set model":
-        from relay_gym.evaluation.model_formats import find_model
-
-        found = find_model(name)
-        path = found.path.resolve()
+    if kind in MODEL_KINDS:
+        found = find_model(name)  # a run folder not played by its final model says so
+        path = found.format.model_file(found.path).resolve()
         if not path.exists():
             raise ValueError(f"--policy: model file {name!r} does not exist")
-        meta = found.format.meta_path(path)
+        meta = found.format.meta_path(path) if found.which != "rl-zoo3" else None
         spec = {"kind": kind, "path": str(path), "sha256": _file_digest(path),
-                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+                "meta_sha256": _file_digest(meta) if meta and meta.exists() else None}  # fmt: skip
         return spec, str(path)
     if kind == "entry point":
         if not is_entry_point(name):

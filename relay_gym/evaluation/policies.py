@@ -9,6 +9,7 @@ extending :func:`make_policy`'s name resolution.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -56,26 +57,27 @@ def make_policy(name: str, config: RelayConfig, seed: int = 0) -> BatchPolicy:
     return _REGISTRY[name].factory(config, seed)
 
 
-def _baseline(config: RelayConfig, seed: int) -> BatchPolicy:
-    try:
-        from relay_gym.baseline import BaselinePolicy
-    except ImportError as exc:
-        raise ValueError(
-            f"policy 'baseline': relay_gym.baseline.BaselinePolicy cannot be imported ({exc})"
-        ) from None
-    return BaselinePolicy(config)
+def _from_class(spec: str) -> PolicyFactory:
+    """A factory calling the class ``module:Class`` named by ``spec`` with the game's config,
+    imported when the policy is first made (so the registry imports no policy package)."""
+
+    module, name = spec.split(":")
+
+    def factory(config: RelayConfig, seed: int) -> BatchPolicy:
+        try:
+            cls = getattr(importlib.import_module(module), name)
+        except ImportError as exc:
+            raise ValueError(f"policy: {module}.{name} cannot be imported ({exc})") from None
+        return cls(config)
+
+    return factory
 
 
-def _planner(config: RelayConfig, seed: int) -> BatchPolicy:
-    from relay_gym.planner import PlannerPolicy
-
-    return PlannerPolicy(config)
-
-
-register_policy("baseline", _baseline, "the paper's planner + executor (relay_gym.baseline)")
+register_policy("baseline", _from_class("relay_gym.baseline:BaselinePolicy"),
+                "the paper's planner + executor (relay_gym.baseline)")  # fmt: skip
 register_policy(
     "planner",
-    _planner,
+    _from_class("relay_gym.planner:PlannerPolicy"),
     "the best of scored baseline variants per state, never below the baseline (relay_gym.planner)",
 )
 register_policy("passive", lambda config, seed: PassivePolicy(), "no drone moves or turns")

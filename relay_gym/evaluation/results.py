@@ -15,7 +15,7 @@ bytes whatever order the chunks finished in.
 Opening a file checks every line (:func:`parse_row`: field count, integer and finite columns,
 known scenario, 0/1 success), and a key written twice is repaired (identical lines: the copies are
 removed and :attr:`ResultsFile.notes` says so) or refused (different figures for one key). A run
-holds the folder's lock (:mod:`relay_gym.evaluation.run_lock`) from :func:`open_run_folder` to
+holds the folder's lock (:mod:`relay_gym.models.folder_lock`) from :func:`open_run_folder` to
 :meth:`ResultsFile.close`, so a second writer is refused instead of duplicating rows.
 
 ``run.json`` describes the run folder: ``identity`` (what every result in the folder shares: the
@@ -38,7 +38,7 @@ import numpy as np
 
 from relay_gym.core.config import SCENARIOS
 from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
-from relay_gym.evaluation.run_lock import FolderLock
+from relay_gym.models.folder_lock import FolderLock
 
 #: The per-state columns: the state's key and R, then the engine's episode metrics.
 RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R") + METRIC_NAMES

@@ -109,6 +109,16 @@ def zoo_config(desc: dict[str, Any]) -> tuple[RelayConfig, str]:
     return RelayConfig(**{**kwargs, **ENV_IDS[desc["env_id"]]}), action_type
 
 
+def zoo_metadata(path: str | os.PathLike) -> dict[str, Any]:
+    """What the harness reads of an rl-zoo3 run folder, in the fields of a model's metadata
+    (the game view; no ``warm_start``: rl-zoo3 does not record one)."""
+    desc = zoo_description(path)
+    trained, action_type = zoo_config(desc)
+    return {"view": "game", "observation": "global", "with_global_state": False,
+            "action_type": action_type, "n_agents": trained.n_agents,
+            "scenario": trained.scenario, "algorithm": desc["algorithm"]}  # fmt: skip
+
+
 class _Normalized:
     """VecNormalize's observation transform from its pickled statistics."""
 
@@ -136,7 +146,7 @@ def load_zoo_policy(
     device: str = "cpu",
 ) -> Any:
     """The rl-zoo3 run folder ``path`` as a BatchPolicy for ``config`` (None: its own game)."""
-    from relay_gym.evaluation.sb3_policy import (
+    from relay_gym.models.sb3_policy import (
         RecurrentSB3Policy,
         SB3Policy,
         check_compatible,
@@ -144,10 +154,8 @@ def load_zoo_policy(
     )
 
     desc = zoo_description(path)
-    trained, action_type = zoo_config(desc)
-    meta = {"view": "game", "observation": "global", "with_global_state": False,
-            "action_type": action_type, "n_agents": trained.n_agents,
-            "scenario": trained.scenario, "algorithm": desc["algorithm"]}  # fmt: skip
+    trained, _ = zoo_config(desc)
+    meta = zoo_metadata(path)
     if trained.scenario not in SCENARIOS:
         raise ValueError(f"rl-zoo3 run {str(path)!r}: unknown scenario {trained.scenario!r}")
     config = trained if config is None else config

@@ -2,8 +2,8 @@
 :class:`RecurrentSB3Policy` (sb3-contrib's RecurrentPPO, its LSTM state carried through each
 episode), and the K / scenario check of a model's metadata against a game.
 
-:mod:`relay_gym.evaluation.sb3_models` (metadata, files, ``load_sb3_policy``) and
-:mod:`relay_gym.evaluation.zoo_models` (rl-zoo3 run folders) both build on this module, which
+:mod:`relay_gym.models.sb3` (metadata, files, ``load_sb3_policy``) and
+:mod:`relay_gym.models.zoo` (rl-zoo3 run folders) both build on this module, which
 imports neither.
 """
 
@@ -21,7 +21,7 @@ from relay_gym.core.observation_spec import ObservationSpec
 
 def check_compatible(meta: dict[str, Any], config: RelayConfig, name: str = "model") -> None:
     """``ValueError`` unless ``config`` has the model's scenario, and its K unless the model
-    is team-size invariant (:mod:`relay_gym.evaluation.sb3_models`, "K and scenario")."""
+    is team-size invariant (:mod:`relay_gym.models.sb3`, "K and scenario")."""
     if config.n_agents != meta["n_agents"] and not meta.get("team_size_invariant", False):
         raise ValueError(
             f"{name}: trained for K={meta['n_agents']}, requested K={config.n_agents}; its "

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from relay_gym.core.config import SCENARIOS
-from relay_gym.evaluation.options import add_game_options
+from relay_gym.evaluation.options import CommandParser, add_game_options
 from relay_gym.evaluation.policies import policy_descriptions
 from relay_gym.evaluation.runner import BACKENDS, CHUNK_SIZE
 from relay_gym.evaluation.states import EVAL_BASE_SEED, EVAL_SET_SIZE
@@ -25,7 +25,7 @@ FALLBACK_POLICIES = ("baseline", "planner")
 def build_parser() -> argparse.ArgumentParser:
     """The ``relay-eval`` argument parser (evaluation runs; ``plot`` is dispatched before it)."""
     policies = "; ".join(f"{k}: {v}" for k, v in policy_descriptions().items())
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="relay-eval",
         description=(
             "Play policies on fixed initial states of the relay game (every state through the "
@@ -61,8 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
             "it (relay_gym.models.sb3.save_sb3_model); a TorchRL / BenchMARL actor "
             "file ending in .pt with its .meta.json, or a relay-train run folder (its final "
             "model); or a Python entry point "
-            "module:callable returning a BatchPolicy for a RelayConfig. The label in the "
-            "results is the name as given"
+            "module:callable returning a BatchPolicy for a RelayConfig. Repeated uses add up. "
+            "The label in the results is the name as given (a model's path relative to the "
+            "working folder when it lies under it, else absolute: one label however it is typed)"
         ),
     )
     parser.add_argument(
@@ -95,17 +96,22 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--scenario",
         nargs="+",
-        default=["all"],
         choices=[*SCENARIOS, "all"],
         metavar="NAME",
-        help="scenarios: iso, iso-jam, dir, dir-jam, or all (default: all)",
+        help=(
+            "scenarios: iso, iso-jam, dir, dir-jam, or all (default: the scenario of the "
+            "--policy models, from their metadata; without models, all)"
+        ),
     )
     parser.add_argument(
         "--agents",
         nargs="+",
         type=int,
         metavar="K",
-        help="numbers of drones K to evaluate (default: 3); not with --states",
+        help=(
+            "numbers of drones K to evaluate (default: the K of the --policy models trained "
+            "for one K, from their metadata; else 3); not with --states"
+        ),
     )
     parser.add_argument(
         "--n-states",

@@ -41,10 +41,15 @@ The module is split along its seams: :mod:`relay_gym.evaluation.arguments` (pars
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+import os
 import signal
 import sys
 import threading
 import time
+import warnings
+from collections.abc import Iterator
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
@@ -94,6 +99,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.argv = argv
     check_args(parser, args)
+    with quiet_libraries(args.no_progress):
+        return _plan_and_run(args, parser)
+
+
+def _plan_and_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         jobs, identity, request = plan(args)
         out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / (
@@ -109,9 +119,38 @@ def main(argv: list[str] | None = None) -> int:
     for note in results.notes:
         print(f"relay-eval: {note}", file=sys.stderr)
     try:
-        return _run(args, parser, jobs, out, results)
+        return _run(args, parser, jobs, out, results, request["recipes"])
     finally:
         results.close()
+
+
+@contextlib.contextmanager
+def quiet_libraries(quiet: bool) -> Iterator[None]:
+    """With ``quiet`` (``--no-progress``: output for logs and scripts), no library warnings and
+    no coloured log lines until the block ends: warnings ignored here and in worker processes
+    (``PYTHONWARNINGS``), torchrl's and BenchMARL's loggers at ERROR, ``NO_COLOR`` set for
+    libraries that honour it; everything is put back afterwards."""
+    if not quiet:
+        yield
+        return
+    loggers = [logging.getLogger(name) for name in ("torchrl", "benchmarl")]
+    levels = [log.level for log in loggers]
+    saved = {k: os.environ.get(k) for k in ("PYTHONWARNINGS", "NO_COLOR")}
+    os.environ.update(PYTHONWARNINGS="ignore", NO_COLOR="1")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for log in loggers:
+                log.setLevel(logging.ERROR)
+            yield
+    finally:
+        for log, level in zip(loggers, levels, strict=True):
+            log.setLevel(level)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 class _Terminated(KeyboardInterrupt):
@@ -128,9 +167,11 @@ def _run(
     jobs: list[Job],
     out: Path,
     results: ResultsFile,
+    recipes: dict[str, str],
 ) -> int:
     """Play the chunks not yet in ``out`` (SIGTERM handled like Ctrl-C: finished chunks kept,
-    exit status 128 + the signal), sort results.csv, write the paired results and the summary."""
+    exit status 128 + the signal), sort results.csv, write the paired results and the summary
+    (with each policy's ``recipe``: how a model was trained, from its metadata)."""
     chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
     n_states = sum(len(job.idx) for job in jobs)
     n_rows = sum(len(job.idx) * len(job.labels()) for job in jobs)
@@ -176,6 +217,9 @@ def _run(
     rows = summarize_paired(
         table, groups, baseline=BASELINE, n_resamples=args.bootstrap, seed=args.bootstrap_seed
     )
+    recipe_of = {label: recipes[j.policy] for j in jobs for label in j.labels()}
+    for row in rows:
+        row["recipe"] = recipe_of[row["policy"]]
     write_paired_summary(out / SUMMARY_NAME, rows)
     print(format_paired_table(rows))
     if args.markdown:

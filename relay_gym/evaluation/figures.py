@@ -89,10 +89,10 @@ def plot_paired(
     for m in metrics:
         if m not in METRICS:
             raise ValueError(f"metrics: got {m!r}; allowed: {', '.join(METRICS)}")
+    from relay_gym.evaluation.results import check_labels
+
+    check_labels(results, [policy, baseline], "plot_paired")
     pol, base = results["policy"] == policy, results["policy"] == baseline
-    if not pol.any() or not base.any():
-        missing = policy if not pol.any() else baseline
-        raise ValueError(f"plot_paired: the results hold no rows of policy {missing!r}")
     present = set(results["scenario"][pol].tolist())
     scen = [s for s in (scenarios or SCENARIOS) if s in present]
     ks = sorted(set(results["K"][pol].tolist())) if agents is None else list(agents)

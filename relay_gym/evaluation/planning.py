@@ -13,11 +13,12 @@ from pathlib import Path
 from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.arguments import DEFAULT_N_STATES
-from relay_gym.evaluation.entry_points import is_entry_point, policy_kind
+from relay_gym.evaluation.entry_points import is_entry_point, policy_kind, results_label
 from relay_gym.evaluation.policies import policy_names
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job
 from relay_gym.evaluation.states import check_state_file, evaluation_states, load_states
-from relay_gym.models.formats import MODEL_KINDS, find_model
+from relay_gym.models.envelope import recipe
+from relay_gym.models.formats import MODEL_KINDS, find_model, model_metadata
 
 #: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
 _PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
@@ -80,10 +81,56 @@ def policy_spec(name: str) -> tuple[dict, str]:
     return {"kind": "registered", "name": name}, name
 
 
+def _model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
+    """(scenario, K: None when team-size invariant) of each model among ``policies``, from its
+    metadata."""
+    games = {}
+    for name in policies:
+        if policy_kind(name) in MODEL_KINDS:
+            meta = model_metadata(name)
+            k = None if meta.get("team_size_invariant") else int(meta["n_agents"])
+            games[name] = (meta["scenario"], k)
+    return games
+
+
+def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], list[int] | None]:
+    """The scenarios and K (None: the default or the state file's) of the run: as given, else
+    the models' own (:func:`_model_games`: when every model names the same), else all four
+    scenarios and K = 3. ``ValueError`` in one line for a given scenario or K that a model was
+    not trained on, and for models of different games without --scenario / --agents."""
+    games = _model_games(policies)
+    scenarios = None
+    if args.scenario is not None:
+        scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
+    agents = _unique(args.agents) if args.agents is not None else None
+    for name, (scenario, k) in games.items():
+        if scenarios is not None and scenarios != [scenario]:
+            raise ValueError(f"--scenario {' '.join(args.scenario)}: model {name!r} plays "
+                             f"{scenario!r} only; give --scenario {scenario} or leave it "
+                             "out")  # fmt: skip
+        if k is not None and agents is not None and agents != [k]:
+            raise ValueError(f"--agents {' '.join(map(str, agents))}: model {name!r} plays "
+                             f"K={k} only; give --agents {k} or leave it out")  # fmt: skip
+    found = _unique([scenario for scenario, _ in games.values()])
+    found_k = _unique([k for _, k in games.values() if k is not None])
+    for option, values in (("--scenario", found), ("--agents", found_k)):
+        if len(values) > 1:
+            raise ValueError(f"{option}: the models play {', '.join(map(str, values))}; "
+                             "evaluate them in separate runs")  # fmt: skip
+    return scenarios or found or list(SCENARIOS), agents or found_k or None
+
+
+def recipes(policies: list[str]) -> dict[str, str]:
+    """The recipe of each model among ``policies`` (from scratch, warm start from EXPERT, or
+    unknown: :func:`relay_gym.models.envelope.recipe`); other policies have none ("")."""
+    return {name: recipe(model_metadata(name)) if policy_kind(name) in MODEL_KINDS else ""
+            for name in policies}  # fmt: skip
+
+
 def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     """The jobs of a run, its identity and this request, from parsed arguments."""
-    scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
-    policies = _unique(args.policy)
+    policies = _unique([results_label(name) for name in args.policy or ["baseline"]])
+    scenarios, given_agents = _games(args, policies)
     if BASELINE not in policies and not args.no_baseline:
         policies.insert(0, BASELINE)  # every policy is paired with the baseline
     specs = {name: policy_spec(name) for name in policies}
@@ -101,7 +148,7 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         }
         n_states = len(state_file.idx)
     else:
-        agents = _unique(args.agents if args.agents is not None else [3])
+        agents = given_agents or [3]
         n_states = args.n_states if args.n_states is not None else DEFAULT_N_STATES
         extra = {}
         sets = {  # the states depend on K alone; the budget only has to allow that K
@@ -154,5 +201,6 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         "policies": policies,
         "n_states": n_states,
         "policy_specs": {name: spec for name, (spec, _) in specs.items()},
+        "recipes": recipes(policies),
     }
     return jobs, identity, request

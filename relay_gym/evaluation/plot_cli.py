@@ -19,7 +19,7 @@ from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.initial_states import InitialStates
 from relay_gym.core.policy import BatchPolicy
-from relay_gym.evaluation.entry_points import policy_label, resolve_policy
+from relay_gym.evaluation.entry_points import policy_label, resolve_policy, results_label
 from relay_gym.evaluation.figures import (
     animate_episode,
     plot_budget,
@@ -27,7 +27,7 @@ from relay_gym.evaluation.figures import (
     plot_trajectories,
     plot_value_histograms,
 )
-from relay_gym.evaluation.options import add_game_options
+from relay_gym.evaluation.options import CommandParser, add_game_options
 
 
 def build_plot_parser() -> argparse.ArgumentParser:
@@ -35,7 +35,7 @@ def build_plot_parser() -> argparse.ArgumentParser:
     gif, learning-curve, scaling)."""
     from relay_gym.evaluation.states import EVAL_BASE_SEED
 
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="relay-eval plot",
         description="Figures of the relay game (PNG and PDF; the animation as GIF).",
     )
@@ -233,8 +233,8 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         return plot_paired(
             read_results(csv),
             out,
-            args.policy,
-            args.baseline,
+            results_label(args.policy),
+            results_label(args.baseline),
             scenarios=args.scenario,
             agents=args.agents,
         )
@@ -243,8 +243,9 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
     if args.figure == "scaling":
         from relay_gym.evaluation.scaling import plot_scaling, read_many
 
-        trained = {args.policy[0]: args.trained} if args.trained else None
-        return plot_scaling(read_many(args.results), args.out, args.policy, args.scenario,
+        policies = [results_label(name) for name in args.policy]
+        trained = {policies[0]: args.trained} if args.trained else None
+        return plot_scaling(read_many(args.results), args.out, policies, args.scenario,
                             args.labels, trained)  # fmt: skip
     if args.figure == "learning-curve":
         from relay_gym.evaluation.learning_curves import plot_learning_curves

@@ -49,6 +49,16 @@ RUN_NAME = "run.json"
 Key = tuple[str, int, str, int]
 
 
+def check_labels(results: dict[str, np.ndarray], labels: list[str], what: str) -> None:
+    """``ValueError`` naming the first of ``labels`` that no row of ``results`` (columns as
+    :func:`read_results` returns them) has, and listing the labels present."""
+    present = list(dict.fromkeys(results["policy"].tolist()))
+    for label in labels:
+        if label not in present:
+            raise ValueError(f"{what}: the results hold no rows of policy {label!r}; labels "
+                             f"present: {', '.join(present) or 'none'}")  # fmt: skip
+
+
 def format_rows(
     scenario: str, K: int, policy: str, idx: np.ndarray, R: np.ndarray, metrics: dict
 ) -> list[tuple[Key, str]]:

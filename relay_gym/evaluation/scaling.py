@@ -125,6 +125,9 @@ def plot_scaling(
     labels = list(labels) if labels else list(policies)
     if len(labels) != len(policies):
         raise ValueError(f"--labels: got {len(labels)} labels for {len(policies)} policies")
+    from relay_gym.evaluation.results import check_labels
+
+    check_labels(results, [*policies, baseline], "plot scaling")
     rows = scaling_rows(results, policies, scenario, baseline)
     if not rows:
         raise ValueError(

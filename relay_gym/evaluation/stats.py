@@ -319,8 +319,10 @@ def pair_with_baseline(
 
 
 def summary_columns(statistics: Sequence[str] = ("mean", "median", "iqm")) -> list[str]:
-    """Column names of :func:`summarize_paired`'s rows, in order."""
-    cols = ["scenario", "K", "policy", "n", "success_rate", "success_rate_lo", "success_rate_hi"]
+    """Column names of :func:`summarize_paired`'s rows, in order (``recipe``, how a model was
+    trained, is added by relay-eval from its metadata; empty for other policies)."""
+    cols = ["scenario", "K", "policy", "recipe", "n", "success_rate", "success_rate_lo",
+            "success_rate_hi"]  # fmt: skip
     for m in SUMMARY_METRICS:
         for s in statistics:
             cols += [f"{m}_{s}", f"{m}_{s}_lo", f"{m}_{s}_hi"]

@@ -54,11 +54,21 @@ _PAIRED_VIEW = (
 )
 
 
+def _view(rows: list[dict]) -> tuple:
+    """The printed columns: with ``recipe`` after ``policy`` when a row has one (a model's:
+    from scratch, warm start from EXPERT, unknown)."""
+    if not any(r.get("recipe") for r in rows):
+        return _PAIRED_VIEW
+    recipe = ("recipe", lambda r: r.get("recipe") or "-")
+    return (*_PAIRED_VIEW[:3], recipe, *_PAIRED_VIEW[3:])
+
+
 def format_paired_table(rows: list[dict]) -> str:
     """A readable subset of the paired summary columns as an aligned text table (success and
     win shares in %, intervals in brackets, ``-`` where undefined)."""
-    head = [h for h, _ in _PAIRED_VIEW]
-    body = [[cell(r) for _, cell in _PAIRED_VIEW] for r in rows]
+    view = _view(rows)
+    head = [h for h, _ in view]
+    body = [[cell(r) for _, cell in view] for r in rows]
     widths = [max(len(c) for c in col) for col in zip(head, *body, strict=True)]
     lines = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in
              [head, ["-" * w for w in widths], *body]]  # fmt: skip
@@ -67,7 +77,7 @@ def format_paired_table(rows: list[dict]) -> str:
 
 def format_paired_markdown(rows: list[dict]) -> str:
     """The columns of :func:`format_paired_table` as a Markdown table (for READMEs)."""
-    lines = ["| " + " | ".join(h for h, _ in _PAIRED_VIEW) + " |",
-             "|" + "---|" * len(_PAIRED_VIEW)]  # fmt: skip
-    lines += ["| " + " | ".join(cell(r) for _, cell in _PAIRED_VIEW) + " |" for r in rows]
+    view = _view(rows)
+    lines = ["| " + " | ".join(h for h, _ in view) + " |", "|" + "---|" * len(view)]
+    lines += ["| " + " | ".join(cell(r) for _, cell in view) + " |" for r in rows]
     return "\n".join(lines)

@@ -105,12 +105,13 @@ def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], li
     agents = _unique(args.agents) if args.agents is not None else None
     for name, (scenario, k) in games.items():
         if scenarios is not None and scenarios != [scenario]:
-            raise ValueError(f"--scenario {' '.join(args.scenario)}: model {name!r} plays "
-                             f"{scenario!r} only; give --scenario {scenario} or leave it "
-                             "out")  # fmt: skip
+            raise ValueError(f"--scenario: model {name!r} was trained on {scenario!r}, "
+                             f"requested {' '.join(args.scenario)}; give --scenario {scenario} "
+                             "or leave it out")  # fmt: skip
         if k is not None and agents is not None and agents != [k]:
-            raise ValueError(f"--agents {' '.join(map(str, agents))}: model {name!r} plays "
-                             f"K={k} only; give --agents {k} or leave it out")  # fmt: skip
+            raise ValueError(f"--agents: model {name!r} was trained for K={k}, requested "
+                             f"K={' '.join(map(str, agents))}; give --agents {k} or leave it "
+                             "out")  # fmt: skip
     found = _unique([scenario for scenario, _ in games.values()])
     found_k = _unique([k for _, k in games.values() if k is not None])
     for option, values in (("--scenario", found), ("--agents", found_k)):
@@ -130,10 +131,10 @@ def recipes(policies: list[str]) -> dict[str, str]:
 def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     """The jobs of a run, its identity and this request, from parsed arguments."""
     policies = _unique([results_label(name) for name in args.policy or ["baseline"]])
-    scenarios, given_agents = _games(args, policies)
     if BASELINE not in policies and not args.no_baseline:
         policies.insert(0, BASELINE)  # every policy is paired with the baseline
     specs = {name: policy_spec(name) for name in policies}
+    scenarios, given_agents = _games(args, policies)
     if args.states:
         path = Path(args.states)
         state_file = load_states(path)

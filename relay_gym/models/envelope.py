@@ -125,7 +125,8 @@ def trained_config(meta: dict[str, Any]) -> RelayConfig:
     """The RelayConfig the model was trained on, from its metadata."""
     game = {k: v for k, v in meta.get("game", {}).items() if k in config_field_names()}
     if not game:
+        k = meta.get("n_agents") or max(meta.get("n_agents_seen") or [3])
         return RelayConfig.for_scenario(
-            meta["scenario"], meta["n_agents"], horizon_factor=meta.get("horizon_factor", 1.5)
+            meta["scenario"], k, horizon_factor=meta.get("horizon_factor", 1.5)
         )
     return RelayConfig(**game)

@@ -67,6 +67,18 @@ class ModelFormat:
                              f"{self.name} with metadata")  # fmt: skip
         return p if self.recognise(p) else p.with_name(p.name + self.suffix)
 
+    def open(self, path: str | Path, config: Any, what: str) -> tuple[Path, dict[str, Any], Any]:
+        """(model file, checked metadata, game) of the model ``path`` names, for playing it in
+        ``config`` (None: its training game, :func:`relay_gym.models.envelope.trained_config`);
+        ``ValueError`` naming ``what`` when the file does not exist."""
+        from relay_gym.models.envelope import trained_config
+
+        p = self.model_file(path)
+        if not p.exists():
+            raise ValueError(f"{what}: file {str(p)!r} does not exist")
+        meta = self.code.read_metadata(p)
+        return p, meta, trained_config(meta) if config is None else config
+
     def read_metadata(self, path: str | Path) -> dict[str, Any]:
         """The checked metadata of a model file (``ValueError``)."""
         return self.code.read_metadata(self.model_file(path))

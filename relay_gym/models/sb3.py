@@ -66,7 +66,6 @@ from relay_gym.models.envelope import (  # describe: this format's one-line desc
     envelope,
     read_meta_file,
     save_with_metadata,
-    trained_config,
 )
 from relay_gym.models.formats import format_named
 from relay_gym.models.formats import meta_path as _meta_file
@@ -218,7 +217,8 @@ def load_sb3_policy(
 ) -> SB3Policy:
     """Load the SB3 model at ``path`` and its metadata; return it as a BatchPolicy for ``config``.
 
-    ``config`` None plays the game the model was trained on (:func:`trained_config`). A config of
+    ``config`` None plays the game the model was trained on
+    (:func:`relay_gym.models.envelope.trained_config`). A config of
     another K or scenario is refused (``ValueError`` naming both). ``seed`` drives the sampling
     of stochastic actions (``deterministic=False``) only.
     """
@@ -230,11 +230,7 @@ def load_sb3_policy(
         folder = zip_path.parent
         return load_zoo_policy(folder, config, deterministic=deterministic, seed=seed,
                                device=device)  # fmt: skip
-    if not zip_path.exists():
-        raise ValueError(f"SB3 model: file {str(zip_path)!r} does not exist")
-    meta = read_metadata(zip_path)
-    if config is None:
-        config = trained_config(meta)
+    zip_path, meta, config = format_named("sb3 model").open(zip_path, config, "SB3 model")
     name = f"model {str(zip_path)!r}"
     model = sb3_algorithm_class(meta["algorithm"]).load(str(zip_path), device=device)
     cls = RecurrentSB3Policy if meta["algorithm"] == "RecurrentPPO" else SB3Policy

@@ -102,22 +102,22 @@ def save_set_model(
     return save_with_metadata(p, meta_path(p), lambda tmp: torch.save(data, tmp), meta)
 
 
-def load_set_actor(path: str | os.PathLike) -> tuple[Any, dict[str, Any]]:
-    """(actor in eval mode, metadata) of the set model at ``path``: a file, or a run folder
-    (its final model, else its best, else its newest checkpoint that loads)."""
+def _actor(path: Path) -> Any:
     import torch
 
     from relay_gym.models.networks import SetActor, SetArch
 
-    p = format_named("set model").model_file(path)
-    if not p.exists():
-        raise ValueError(f"set model: file {str(p)!r} does not exist")
-    meta = read_metadata(p)
-    data = torch.load(p, map_location="cpu", weights_only=True)
+    data = torch.load(path, map_location="cpu", weights_only=True)
     actor = SetActor(SetArch(**data["arch"]))
     actor.load_state_dict(data["state_dict"])
-    actor.eval()
-    return actor, meta
+    return actor.eval()
+
+
+def load_set_actor(path: str | os.PathLike) -> tuple[Any, dict[str, Any]]:
+    """(actor in eval mode, metadata) of the set model at ``path``: a file, or a run folder
+    (its final model, else its best, else its newest checkpoint that loads)."""
+    p, meta, _ = format_named("set model").open(path, None, "set model")
+    return _actor(p), meta
 
 
 class SetModelPolicy:
@@ -188,11 +188,8 @@ def load_set_policy(
 ) -> SetModelPolicy:
     """The set model at ``path`` as a BatchPolicy for ``config`` (any K of its scenario; None:
     the training game)."""
-    actor, meta = load_set_actor(path)
-    if config is None:
-        from relay_gym.models.envelope import trained_config
-
-        config = trained_config({"n_agents": max(meta["n_agents_seen"]), **meta})
+    p, meta, config = format_named("set model").open(path, config, "set model")
+    actor = _actor(p)
     if meta["scenario"] != config.scenario:
         raise ValueError(
             f"set model {str(path)!r}: trained on scenario {meta['scenario']!r}; "

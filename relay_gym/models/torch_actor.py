@@ -49,7 +49,6 @@ from relay_gym.models.envelope import (  # describe: this format's one-line desc
     envelope,
     read_meta_file,
     save_with_metadata,
-    trained_config,
 )
 from relay_gym.models.formats import format_named, meta_path
 from relay_gym.models.sb3_policy import check_compatible
@@ -178,12 +177,7 @@ def load_torch_policy(
     BatchPolicy for ``config`` (None: the trained game)."""
     import torch
 
-    p = format_named("torch model").model_file(path)
-    if not p.exists():
-        raise ValueError(f"torch actor: file {str(p)!r} does not exist")
-    meta = read_metadata(p)
-    if config is None:
-        config = trained_config(meta)
+    p, meta, config = format_named("torch model").open(path, config, "torch actor")
     check_compatible(meta, config, f"torch actor {str(p)!r}")
     try:
         actor = torch.load(p, map_location="cpu", weights_only=False)

@@ -21,8 +21,8 @@ import pytest
 
 from relay_gym.evaluation import cli as eval_cli
 from relay_gym.evaluation import runner
+from relay_gym.evaluation.paired import summarize_paired
 from relay_gym.evaluation.results import read_results
-from relay_gym.evaluation.stats import summarize_paired
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ["--scenario", "iso", "--agents", "2", "--no-progress"]

@@ -7,16 +7,15 @@ import math
 import numpy as np
 import pytest
 
+from relay_gym.evaluation.paired import pair_with_baseline, summarize_paired
 from relay_gym.evaluation.stats import (
     bootstrap_ci,
     bootstrap_distribution,
     describe,
     iqm,
     iqm_weights,
-    pair_with_baseline,
     paired_difference,
     r_bins,
-    summarize_paired,
     win_share,
 )
 
@@ -155,7 +154,7 @@ def test_paired_columns_and_summary():
 
 
 def test_write_paired_csv(tmp_path) -> None:
-    from relay_gym.evaluation.stats import write_paired_csv
+    from relay_gym.evaluation.paired import write_paired_csv
 
     res = _results(
         [(0, 1, "iso", "baseline", 1.5, 1, 10, 2.0, 1.0), (0, 1, "iso", "p", 1.5, 0, 58, 3.0, -0.5)]

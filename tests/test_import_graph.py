@@ -104,7 +104,8 @@ def test_the_layer_check_sees_an_upward_import_inside_a_function() -> None:
     # top-level demo, would be reported; imports within a layer or downward are not
     graph = {"relay_gym.evaluation.a": {"relay_gym.training.b", "relay_gym.models.c"},
              "relay_gym.models.c": {"relay_gym.core.d", "relay_gym.demo"},
-             "relay_gym.sweep.e": {"relay_gym.training.b"}, "relay_gym.demo": {"relay_gym.sweep.e"}}  # fmt: skip
+             "relay_gym.sweep.e": {"relay_gym.training.b"},
+             "relay_gym.demo": {"relay_gym.sweep.e"}}  # fmt: skip
     assert _upward_imports(graph) == [
         "relay_gym.evaluation.a -> relay_gym.training.b",
         "relay_gym.models.c -> relay_gym.demo",

@@ -116,6 +116,14 @@ def test_every_format_resolves_a_run_folder_to_final_then_best_then_checkpoint(t
         assert fmt.model_file(run / "final_model") == run / f"final_model{fmt.suffix}"
 
 
+def test_the_run_folders_model_files_of_every_format() -> None:
+    expected = ["final_model.set.pt", "final_model.set.meta.json", "final_model.pt",
+                "final_model.meta.json", "final_model.zip", "best_model.set.pt",
+                "best_model.set.meta.json", "best_model.pt", "best_model.meta.json",
+                "best_model.zip"]  # fmt: skip
+    assert sorted(model_formats.run_model_files()) == sorted(expected)
+
+
 def test_the_metadata_file_replaces_the_last_suffix() -> None:
     names = [model_formats.meta_path(f"d/m{s}").name for s in model_formats.SUFFIXES]
     assert names == ["m.set.meta.json", "m.meta.json", "m.meta.json"]

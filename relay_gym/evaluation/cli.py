@@ -60,6 +60,7 @@ from relay_gym.evaluation.arguments import (  # noqa: F401  (re-exported: cli.bu
     build_parser,
     check_args,
 )
+from relay_gym.evaluation.paired import pair_with_baseline, summarize_paired, write_paired_csv
 from relay_gym.evaluation.planning import (  # noqa: F401  (re-exported)
     BASELINE,
     plan,
@@ -69,7 +70,6 @@ from relay_gym.evaluation.planning import (  # noqa: F401  (re-exported)
 from relay_gym.evaluation.policies import make_policy
 from relay_gym.evaluation.results import RESULTS_NAME, ResultsFile, open_run_folder, read_results
 from relay_gym.evaluation.runner import Job, check_job_policy, make_chunks, run_chunks
-from relay_gym.evaluation.stats import pair_with_baseline, summarize_paired, write_paired_csv
 from relay_gym.evaluation.summary import (
     format_paired_markdown,
     format_paired_table,
@@ -244,7 +244,7 @@ def _check_fallback(config: RelayConfig, name: str = BASELINE) -> None:
 
 def _write_paired(path: Path, table: dict) -> None:
     """Every results line of the folder with the baseline's figures for the same state and the
-    differences (:func:`relay_gym.evaluation.stats.pair_with_baseline`); replaces ``path``."""
+    differences (:func:`relay_gym.evaluation.paired.pair_with_baseline`); replaces ``path``."""
     tmp = path.with_name(path.name + ".tmp")
     write_paired_csv(tmp, pair_with_baseline(table, BASELINE))
     tmp.replace(path)

@@ -1,4 +1,4 @@
-"""The summary of a run: the rows of :func:`relay_gym.evaluation.stats.summarize_paired` (one per
+"""The summary of a run: the rows of :func:`relay_gym.evaluation.paired.summarize_paired` (one per
 (scenario, K, policy)) written as CSV and printed as a text or Markdown table."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import os
 
 # ---------------------------------------------------------------------- paired summaries
 def write_paired_summary(path: str | os.PathLike, rows: list[dict]) -> None:
-    """Write :func:`relay_gym.evaluation.stats.summarize_paired` rows to ``path`` (CSV, header
-    :func:`relay_gym.evaluation.stats.summary_columns`, floats in ``repr``, NaN as ``nan``);
+    """Write :func:`relay_gym.evaluation.paired.summarize_paired` rows to ``path`` (CSV, header
+    :func:`relay_gym.evaluation.paired.summary_columns`, floats in ``repr``, NaN as ``nan``);
     replaces the file in one step."""
-    from relay_gym.evaluation.stats import summary_columns
+    from relay_gym.evaluation.paired import summary_columns
 
     tmp = f"{os.fspath(path)}.tmp"
     with open(tmp, "w", newline="") as fh:

@@ -113,6 +113,13 @@ def meta_path(path: str | Path) -> Path:
     return p.with_name(p.name + ".meta.json")
 
 
+def run_model_files() -> tuple[str, ...]:
+    """The names of a run folder's final and best models of every format and of their metadata
+    (what a new run removes from a folder it replaces)."""
+    names = [f"{stem}{s}" for stem in run_folder.RUN_MODEL_STEMS for s in SUFFIXES]
+    return tuple(dict.fromkeys(n for name in names for n in (name, meta_path(name).name)))
+
+
 def format_named(name: str) -> ModelFormat:
     """The format of a policy kind name (``ValueError`` if none)."""
     for fmt in FORMATS:

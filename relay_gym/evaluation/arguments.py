@@ -15,6 +15,7 @@ from relay_gym.evaluation.policies import policy_descriptions
 from relay_gym.evaluation.runner import BACKENDS, CHUNK_SIZE
 from relay_gym.evaluation.states import EVAL_BASE_SEED, EVAL_SET_SIZE
 from relay_gym.evaluation.stats import BOOTSTRAP_SEED, N_RESAMPLES
+from relay_gym.models.formats import FORMATS
 
 #: --n-states when not given: enough for a quick look in under a minute.
 DEFAULT_N_STATES = 1000
@@ -25,6 +26,7 @@ FALLBACK_POLICIES = ("baseline", "planner")
 def build_parser() -> argparse.ArgumentParser:
     """The ``relay-eval`` argument parser (evaluation runs; ``plot`` is dispatched before it)."""
     policies = "; ".join(f"{k}: {v}" for k, v in policy_descriptions().items())
+    formats = ", ".join(f"{f.name}: *{f.suffix}" for f in FORMATS)
     parser = CommandParser(
         prog="relay-eval",
         description=(
@@ -57,10 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help=(
             "policies to evaluate, each on the same states (default: baseline): registered "
-            f"names ({policies}); an SB3 model file ending in .zip with its .meta.json beside "
-            "it (relay_gym.models.sb3.save_sb3_model); a TorchRL / BenchMARL actor "
-            "file ending in .pt with its .meta.json, or a relay-train run folder (its final "
-            "model); or a Python entry point "
+            f"names ({policies}); a model file with its .meta.json beside it ({formats}), a "
+            "relay-train run folder (its final model, else its best, else its newest "
+            "checkpoint) or an rl-zoo3 run folder; or a Python entry point "
             "module:callable returning a BatchPolicy for a RelayConfig. Repeated uses add up. "
             "The label in the results is the name as given (a model's path relative to the "
             "working folder when it lies under it, else absolute: one label however it is typed)"

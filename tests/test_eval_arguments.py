@@ -2,7 +2,8 @@
 ``relay-eval`` and of each ``relay-eval plot`` command adds its uses up and every single-valued
 option refuses a second use in one line; scenario and K come from a model's metadata when they
 are not given (a conflicting one is refused); a model has one label however its path is typed;
-the summary says how each model was trained (its metadata's ``warm_start``); an unknown label is
+the summary and the paired results say how each model was trained (its metadata's
+``warm_start``); an unknown label is
 answered with the labels present; ``--no-progress`` output has no warnings or colour codes."""
 
 from __future__ import annotations
@@ -145,6 +146,10 @@ def test_the_summary_says_how_each_model_was_trained(tmp_path, capsys) -> None:
                     "student": "warm start from planner", "old": "unknown"}  # fmt: skip
     table = capsys.readouterr().out
     assert "recipe" in table and "warm start from planner" in table
+    with open(out / "results_paired.csv", newline="") as fh:
+        paired = {(Path(r["policy"]).stem, r["recipe"]) for r in csv.DictReader(fh)}
+    assert paired == {("baseline", ""), ("scratch", "from scratch"),
+                      ("student", "warm start from planner"), ("old", "unknown")}  # fmt: skip
 
 
 def test_an_unknown_label_lists_the_labels_present(tmp_path, capsys) -> None:

@@ -60,9 +60,11 @@ from relay_gym.evaluation.arguments import (  # noqa: F401  (re-exported: cli.bu
     build_parser,
     check_args,
 )
+from relay_gym.evaluation.fallback import fallback_name
 from relay_gym.evaluation.paired import pair_with_baseline, summarize_paired, write_paired_csv
 from relay_gym.evaluation.planning import (  # noqa: F401  (re-exported)
     BASELINE,
+    label_recipes,
     plan,
     policy_spec,
     states_tag,
@@ -75,6 +77,7 @@ from relay_gym.evaluation.summary import (
     format_paired_table,
     write_paired_summary,
 )
+from relay_gym.models.atomic import write_atomically
 
 #: Where runs go when --out is not given (relative to the working directory).
 DEFAULT_OUT_ROOT = Path("eval") / "out"
@@ -119,7 +122,7 @@ def _plan_and_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
     for note in results.notes:
         print(f"relay-eval: {note}", file=sys.stderr)
     try:
-        return _run(args, parser, jobs, out, results, request["recipes"])
+        return _run(args, parser, jobs, out, results)
     finally:
         results.close()
 
@@ -167,7 +170,6 @@ def _run(
     jobs: list[Job],
     out: Path,
     results: ResultsFile,
-    recipes: dict[str, str],
 ) -> int:
     """Play the chunks not yet in ``out`` (SIGTERM handled like Ctrl-C: finished chunks kept,
     exit status 128 + the signal), sort results.csv, write the paired results and the summary
@@ -212,14 +214,15 @@ def _run(
     elapsed = time.perf_counter() - t0
     results.write_sorted()  # the same bytes whatever order the chunks finished in
     table = read_results(out / RESULTS_NAME)
-    _write_paired(out / PAIRED_NAME, table)
+    recipes = label_recipes(results.policies)
+    recipes.update({fallback_name(label): r for label, r in recipes.items()})
+    _write_paired(out / PAIRED_NAME, table, recipes)
     groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]
     rows = summarize_paired(
         table, groups, baseline=BASELINE, n_resamples=args.bootstrap, seed=args.bootstrap_seed
     )
-    recipe_of = {label: recipes[j.policy] for j in jobs for label in j.labels()}
     for row in rows:
-        row["recipe"] = recipe_of[row["policy"]]
+        row["recipe"] = recipes.get(row["policy"], "")
     write_paired_summary(out / SUMMARY_NAME, rows)
     print(format_paired_table(rows))
     if args.markdown:
@@ -242,12 +245,12 @@ def _check_fallback(config: RelayConfig, name: str = BASELINE) -> None:
     make_policy(name, config)
 
 
-def _write_paired(path: Path, table: dict) -> None:
-    """Every results line of the folder with the baseline's figures for the same state and the
-    differences (:func:`relay_gym.evaluation.paired.pair_with_baseline`); replaces ``path``."""
-    tmp = path.with_name(path.name + ".tmp")
-    write_paired_csv(tmp, pair_with_baseline(table, BASELINE))
-    tmp.replace(path)
+def _write_paired(path: Path, table: dict, recipes: dict[str, str]) -> None:
+    """Every results line of the folder with the baseline's figures for the same state, the
+    differences (:func:`relay_gym.evaluation.paired.pair_with_baseline`) and the policy's
+    recipe; replaces ``path`` atomically."""
+    paired = pair_with_baseline(table, BASELINE)
+    write_atomically(path, lambda tmp: write_paired_csv(tmp, paired, recipes))
 
 
 if __name__ == "__main__":

@@ -134,15 +134,22 @@ def summarize_paired(
     return rows
 
 
-def write_paired_csv(path: str | os.PathLike, paired: dict[str, np.ndarray]) -> None:
+def write_paired_csv(
+    path: str | os.PathLike, paired: dict[str, np.ndarray], recipes: dict[str, str] | None = None
+) -> None:
     """Write :func:`pair_with_baseline`'s columns as a CSV: the results columns, then
-    :data:`PAIRED_EXTRA_COLUMNS` (floats in ``repr``, NaN as ``nan``)."""
+    :data:`PAIRED_EXTRA_COLUMNS` (floats in ``repr``, NaN as ``nan``), then with ``recipes``
+    (label -> how the model was trained) a ``recipe`` column ("" for a label it lacks)."""
     from relay_gym.evaluation.results import RESULT_COLUMNS
 
     columns = list(RESULT_COLUMNS) + list(PAIRED_EXTRA_COLUMNS)
+    if recipes is not None:
+        columns.append("recipe")
     n = paired["idx"].shape[0]
 
     def cell(c: str, j: int) -> str:
+        if c == "recipe":
+            return recipes.get(str(paired["policy"][j]), "")
         v = paired[c][j]
         if c == "success":
             return str(int(v))

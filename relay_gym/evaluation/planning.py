@@ -121,11 +121,20 @@ def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], li
     return scenarios or found or list(SCENARIOS), agents or found_k or None
 
 
-def recipes(policies: list[str]) -> dict[str, str]:
-    """The recipe of each model among ``policies`` (from scratch, warm start from EXPERT, or
-    unknown: :func:`relay_gym.models.envelope.recipe`); other policies have none ("")."""
-    return {name: recipe(model_metadata(name)) if policy_kind(name) in MODEL_KINDS else ""
-            for name in policies}  # fmt: skip
+def label_recipes(specs: dict[str, dict]) -> dict[str, str]:
+    """How each model among the labels of ``specs`` (label -> what it stands for, as run.json
+    records it) was trained, from its metadata (:func:`relay_gym.models.envelope.recipe`: from
+    scratch, warm start from EXPERT, or unknown, also for a model file no longer there); other
+    policies have none ("")."""
+    out = {}
+    for label, spec in specs.items():
+        out[label] = ""
+        if spec.get("kind") in MODEL_KINDS:
+            try:
+                out[label] = recipe(model_metadata(spec["path"]))
+            except (ValueError, OSError, KeyError):
+                out[label] = recipe({})
+    return out
 
 
 def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
@@ -202,6 +211,5 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         "policies": policies,
         "n_states": n_states,
         "policy_specs": {name: spec for name, (spec, _) in specs.items()},
-        "recipes": recipes(policies),
     }
     return jobs, identity, request

@@ -38,6 +38,7 @@ import numpy as np
 
 from relay_gym.core.config import SCENARIOS
 from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
+from relay_gym.models.atomic import write_text_atomically
 from relay_gym.models.folder_lock import FolderLock
 
 #: The per-state columns: the state's key and R, then the engine's episode metrics.
@@ -133,6 +134,8 @@ class ResultsFile:
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
+        #: label -> what it stands for, of every run in the folder (run.json's ``policies``)
+        self.policies: dict[str, dict[str, Any]] = {}
         self.done: set[Key] = set()
         self.notes: list[str] = []
         self.lock: FolderLock | None = None
@@ -300,8 +303,7 @@ def _open_locked(
                 )
             known[label] = spec
     results = ResultsFile(results_path)  # checked (and repaired) before the request is recorded
+    results.policies = run.get("policies", {})
     run["requests"].append(request)
-    tmp = run_path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(run, indent=2) + "\n")
-    tmp.replace(run_path)
+    write_text_atomically(run_path, json.dumps(run, indent=2) + "\n")
     return results

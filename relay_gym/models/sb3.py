@@ -43,7 +43,7 @@ the game view has K rows. So these layouts do not transfer to another K or scena
 requested K or scenario. The exception is a **team-size-invariant** model (metadata
 ``"team_size_invariant": true``, with ``"n_agents_seen"``, the K it was trained at): a slot-view
 model on the ``"set"`` observation whose features extractor is
-:class:`relay_gym.models.set_extractor.SetFeaturesExtractor` (:func:`team_size_invariant`). It plays
+:class:`relay_gym.models.networks.SetFeaturesExtractor` (:func:`team_size_invariant`). It plays
 any K of its scenario. Other game parameters (horizon factor, sigma_p, budget, ...) do not change
 the layout and are accepted.
 
@@ -122,13 +122,13 @@ def env_description(env: Any) -> tuple[RelayConfig, ObservationSpec]:
 def team_size_invariant(model: Any, spec: ObservationSpec) -> bool:
     """Whether ``model`` plays at any K: it reads the set observation without the global state
     and every features extractor of its policy is the set extractor
-    (:class:`relay_gym.models.set_extractor.SetFeaturesExtractor`, whose weights do not depend on
+    (:class:`relay_gym.models.networks.SetFeaturesExtractor`, whose weights do not depend on
     K). A set observation read by SB3's flattening MLP is K-shaped."""
     if not spec.team_size_invariant:
         return False
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-    from relay_gym.models.set_extractor import SetFeaturesExtractor
+    from relay_gym.models.networks import SetFeaturesExtractor
 
     found = [m for m in model.policy.modules() if isinstance(m, BaseFeaturesExtractor)]
     return bool(found) and all(isinstance(m, SetFeaturesExtractor) for m in found)

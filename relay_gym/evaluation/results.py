@@ -181,12 +181,8 @@ class ResultsFile:
 
     def _replace(self, lines: list[str]) -> None:
         """Replace the file by the header and ``lines``, atomically (a temporary file, fsynced)."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w") as fh:
-            fh.write(",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines))
-            fh.flush()
-            os.fsync(fh.fileno())
-        tmp.replace(self.path)
+        text = ",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines)
+        write_text_atomically(self.path, text, fsync=True)
 
     def write_sorted(self) -> None:
         """Rewrite the file with its lines sorted by key (scenario, K, policy, idx)."""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+from pathlib import Path
 
 
 # ---------------------------------------------------------------------- paired summaries
@@ -14,14 +15,16 @@ def write_paired_summary(path: str | os.PathLike, rows: list[dict]) -> None:
     :func:`relay_gym.evaluation.paired.summary_columns`, floats in ``repr``, NaN as ``nan``);
     replaces the file in one step."""
     from relay_gym.evaluation.paired import summary_columns
+    from relay_gym.models.atomic import write_atomically
 
-    tmp = f"{os.fspath(path)}.tmp"
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=summary_columns(), lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
-    os.replace(tmp, path)
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=summary_columns(), lineterminator="\n")
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+
+    write_atomically(path, write)
 
 
 def _num(x: float, digits: int, sign: bool = False) -> str:

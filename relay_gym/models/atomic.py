@@ -39,6 +39,15 @@ def write_atomically(path: str | os.PathLike, write: Callable[[Path], object]) -
     return p
 
 
-def write_text_atomically(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (:func:`write_atomically`)."""
-    return write_atomically(path, lambda tmp: tmp.write_text(text))
+def write_text_atomically(path: str | os.PathLike, text: str, fsync: bool = False) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`write_atomically`); with ``fsync`` the
+    text is on the disk before the rename."""
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            if fsync:
+                fh.flush()
+                os.fsync(fh.fileno())
+
+    return write_atomically(path, write)

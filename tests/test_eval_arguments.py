@@ -171,3 +171,15 @@ def test_no_progress_prints_no_warnings_or_colour_codes(tmp_path) -> None:
     assert done.returncode == 0, done.stderr
     assert "Warning" not in done.stderr and "\x1b[" not in done.stdout + done.stderr
     assert "iso  5" in done.stdout  # it did play the model's own game
+
+
+def test_plot_commands_take_the_game_from_the_models_metadata() -> None:
+    from relay_gym.evaluation import plot_cli
+
+    parser = build_plot_parser()
+    args = parser.parse_args(["gif", "--policy", str(MODEL_K5)])
+    plot_cli._fill_game(args, [args.policy])
+    assert (args.scenario, args.agents) == ("iso", [5])
+    args = parser.parse_args(["histograms", "--policy", "baseline", "--scenario", "dir"])
+    plot_cli._fill_game(args, [args.policy])
+    assert (args.scenario, args.agents) == ("dir", [2, 10, 20])  # the command's own default

@@ -81,7 +81,7 @@ def policy_spec(name: str) -> tuple[dict, str]:
     return {"kind": "registered", "name": name}, name
 
 
-def _model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
+def model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
     """(scenario, K: None when team-size invariant) of each model among ``policies``, from its
     metadata."""
     games = {}
@@ -95,10 +95,10 @@ def _model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
 
 def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], list[int] | None]:
     """The scenarios and K (None: the default or the state file's) of the run: as given, else
-    the models' own (:func:`_model_games`: when every model names the same), else all four
+    the models' own (:func:`model_games`: when every model names the same), else all four
     scenarios and K = 3. ``ValueError`` in one line for a given scenario or K that a model was
     not trained on, and for models of different games without --scenario / --agents."""
-    games = _model_games(policies)
+    games = model_games(policies)
     scenarios = None
     if args.scenario is not None:
         scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)

@@ -43,20 +43,23 @@ def build_plot_parser() -> argparse.ArgumentParser:
 
     def game_args(p: argparse.ArgumentParser, agents_default: list[int], one_k: bool) -> None:
         p.add_argument(
-            "--scenario", default="iso", choices=list(SCENARIOS), help="scenario (default: iso)"
+            "--scenario",
+            choices=list(SCENARIOS),
+            help="scenario (default: the models' own, from their metadata; else iso)",
         )
         p.add_argument(
             "--agents",
             nargs=1 if one_k else "+",
             type=int,
-            default=agents_default,
             metavar="K",
             help=(
-                "number of drones K of the game (default: 3)"
+                "number of drones K of the game (default: a fixed-K model's own; else 3)"
                 if one_k
-                else f"numbers of drones K (default: {' '.join(map(str, agents_default))})"
+                else "numbers of drones K (default: a fixed-K model's own; else "
+                f"{' '.join(map(str, agents_default))})"
             ),
         )
+        p.set_defaults(agents_default=agents_default)
         add_game_options(p)
         p.add_argument(
             "--seed",
@@ -188,6 +191,20 @@ def build_plot_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _fill_game(args: argparse.Namespace, names: list[str]) -> None:
+    """Scenario and K not given: those of the models among ``names`` (from their metadata, when
+    they agree), else iso and the command's default K."""
+    from relay_gym.evaluation.planning import model_games
+
+    games = model_games(names)
+    scenarios = {scenario for scenario, _ in games.values()}
+    ks = {k for _, k in games.values() if k is not None}
+    if args.scenario is None:
+        args.scenario = scenarios.pop() if len(scenarios) == 1 else "iso"
+    if args.agents is None:
+        args.agents = [ks.pop()] if len(ks) == 1 else args.agents_default
+
+
 def _game(args: argparse.Namespace, K: int) -> RelayConfig:
     return resolve_budget(
         RelayConfig.for_scenario(
@@ -251,6 +268,8 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         from relay_gym.evaluation.learning_curves import plot_learning_curves
 
         return plot_learning_curves(args.runs, args.out, args.labels)
+    if args.figure in ("trajectories", "histograms", "gif"):
+        _fill_game(args, args.policy if isinstance(args.policy, list) else [args.policy])
     if args.figure == "trajectories":
         config = _game(args, args.agents[0])
         states = _states(args, config, args.states)

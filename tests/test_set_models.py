@@ -134,3 +134,22 @@ def test_stochastic_actions_are_seeded() -> None:
     engine.w[:10] = 2  # ended games get action 0
     d = SetModelPolicy(actor, cfg, deterministic=False, seed=1).act_batch(engine)
     assert (d[:10] == 0).all()
+
+
+def test_a_set_run_folder_without_a_final_model_plays_its_best_then_its_checkpoint(tmp_path):
+    # load_set_actor looked only for final_model.set.pt
+    torch.manual_seed(3)
+    cfg = RelayConfig(n_agents=2)
+    run = tmp_path / "run"
+    saved = {}
+    for name in ("checkpoints/step_000000000100", "best_model"):
+        actor = SetActor(SetArch(jammer=False, directional=False, hidden=8, embed=8))
+        save_set_model(actor, run / name, config=cfg, n_agents_seen=[2], frames_per_k={2: 100},
+                       warm_start=None)  # fmt: skip
+        saved[name] = actor.head.weight.detach().clone()
+    loaded, meta = set_model.load_set_actor(run)
+    assert torch.equal(loaded.head.weight, saved["best_model"]) and meta["warm_start"] is None
+    (run / "best_model.set.pt").unlink()
+    loaded, _ = set_model.load_set_actor(run)
+    assert torch.equal(loaded.head.weight, saved["checkpoints/step_000000000100"])
+    assert sorted(p.name for p in run.rglob("*") if ".partial" in p.name or ".tmp" in p.name) == []

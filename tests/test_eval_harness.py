@@ -220,7 +220,9 @@ def test_paired_csv_and_summary_against_the_rows(tmp_path) -> None:
         "dV",
         "dT_del",
         "dD_tot",
+        "recipe",
     ]
+    assert {p["recipe"] for p in paired} == {""}  # no model among the policies
     assert sorted(tuple(p[c] for c in rows[0]) for p in paired) == sorted(
         tuple(r.values()) for r in rows
     )

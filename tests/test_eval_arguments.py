@@ -105,6 +105,9 @@ def test_scenario_and_k_come_from_the_models_metadata(tmp_path, monkeypatch) -> 
     assert {(j.scenario, j.config.n_agents) for j in jobs} == {("iso", 5)}
     jobs, _, _ = _plan("--policy", str(MODEL_K5), "--agents", "5", "--scenario", "iso")
     assert {(j.scenario, j.config.n_agents) for j in jobs} == {("iso", 5)}
+    # the command: refused before, because --scenario defaulted to all four
+    jobs, _, _ = _plan("--policy", str(MODEL_K5), "--agents", "5")
+    assert {(j.scenario, j.config.n_agents) for j in jobs} == {("iso", 5)}
     with pytest.raises(ValueError, match=r"^--agents: model .* trained for K=5, requested K=3; "
                        "give --agents 5 or leave it out$"):  # fmt: skip
         _plan("--policy", str(MODEL_K5), "--agents", "3")

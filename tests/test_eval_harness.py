@@ -24,7 +24,7 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO  # noqa: E402
 
 from relay_gym.envs.sb3_vec_env import slot_vec_env  # noqa: E402
-from relay_gym.evaluation.sb3_models import load_sb3_policy, save_sb3_model  # noqa: E402
+from relay_gym.models.sb3 import load_sb3_policy, save_sb3_model  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 ENTRY = "tests.entry_point_policies:make_east"  # every drone moves +x at full speed
@@ -220,7 +220,9 @@ def test_paired_csv_and_summary_against_the_rows(tmp_path) -> None:
         "dV",
         "dT_del",
         "dD_tot",
+        "recipe",
     ]
+    assert {p["recipe"] for p in paired} == {""}  # no model among the policies
     assert sorted(tuple(p[c] for c in rows[0]) for p in paired) == sorted(
         tuple(r.values()) for r in rows
     )

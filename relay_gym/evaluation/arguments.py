@@ -10,11 +10,12 @@ from __future__ import annotations
 import argparse
 
 from relay_gym.core.config import SCENARIOS
-from relay_gym.evaluation.options import add_game_options
+from relay_gym.evaluation.options import CommandParser, add_game_options
 from relay_gym.evaluation.policies import policy_descriptions
 from relay_gym.evaluation.runner import BACKENDS, CHUNK_SIZE
 from relay_gym.evaluation.states import EVAL_BASE_SEED, EVAL_SET_SIZE
 from relay_gym.evaluation.stats import BOOTSTRAP_SEED, N_RESAMPLES
+from relay_gym.models.formats import FORMATS
 
 #: --n-states when not given: enough for a quick look in under a minute.
 DEFAULT_N_STATES = 1000
@@ -25,7 +26,8 @@ FALLBACK_POLICIES = ("baseline", "planner")
 def build_parser() -> argparse.ArgumentParser:
     """The ``relay-eval`` argument parser (evaluation runs; ``plot`` is dispatched before it)."""
     policies = "; ".join(f"{k}: {v}" for k, v in policy_descriptions().items())
-    parser = argparse.ArgumentParser(
+    formats = ", ".join(f"{f.name}: *{f.suffix}" for f in FORMATS)
+    parser = CommandParser(
         prog="relay-eval",
         description=(
             "Play policies on fixed initial states of the relay game (every state through the "
@@ -41,10 +43,13 @@ def build_parser() -> argparse.ArgumentParser:
             f"in chunks of {CHUNK_SIZE} states, so an interrupted run loses at most the chunks "
             "in flight), results_paired.csv (the same columns, then success_base, V_base, "
             "T_del_base, D_tot_base, dV, dT_del, dD_tot: the baseline's figures for that state "
-            "and the differences policy - baseline), summary.csv (per scenario, K and policy: "
+            "and the differences policy - baseline; then recipe), summary.csv (per scenario, K "
+            "and policy, with its recipe: "
             "success rate; mean, median and IQM of V, T_del (delivered states) and D_tot; mean "
             "paired differences; win and tie shares; every estimate with a 95% stratified-"
-            "bootstrap interval), run.json. Rerunning a command resumes it. "
+            "bootstrap interval), run.json. A model's recipe is how it was trained, from its "
+            "metadata: from scratch, warm start from EXPERT, or unknown (saved before models "
+            "recorded it); other policies have none. Rerunning a command resumes it. "
             "Figures: relay-eval plot {paired,trajectories,histograms,budget,gif,learning-curve} "
             "... "
             "(see relay-eval plot --help and relay-eval plot FIGURE --help)."
@@ -57,12 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help=(
             "policies to evaluate, each on the same states (default: baseline): registered "
-            f"names ({policies}); an SB3 model file ending in .zip with its .meta.json beside "
-            "it (relay_gym.evaluation.sb3_models.save_sb3_model); a TorchRL / BenchMARL actor "
-            "file ending in .pt with its .meta.json, or a relay-train run folder (its final "
-            "model); or a Python entry point "
-            "module:callable returning a BatchPolicy for a RelayConfig. The label in the "
-            "results is the name as given"
+            f"names ({policies}); a model file with its .meta.json beside it ({formats}), a "
+            "relay-train run folder (its final model, else its best, else its newest "
+            "checkpoint) or an rl-zoo3 run folder; or a Python entry point "
+            "module:callable returning a BatchPolicy for a RelayConfig. Repeated uses add up. "
+            "The label in the results is the name as given (a model's path relative to the "
+            "working folder when it lies under it, else absolute: one label however it is typed)"
         ),
     )
     parser.add_argument(
@@ -95,17 +100,22 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--scenario",
         nargs="+",
-        default=["all"],
         choices=[*SCENARIOS, "all"],
         metavar="NAME",
-        help="scenarios: iso, iso-jam, dir, dir-jam, or all (default: all)",
+        help=(
+            "scenarios: iso, iso-jam, dir, dir-jam, or all (default: the scenario of the "
+            "--policy models, from their metadata; without models, all)"
+        ),
     )
     parser.add_argument(
         "--agents",
         nargs="+",
         type=int,
         metavar="K",
-        help="numbers of drones K to evaluate (default: 3); not with --states",
+        help=(
+            "numbers of drones K to evaluate (default: the K of the --policy models trained "
+            "for one K, from their metadata; else 3); not with --states"
+        ),
     )
     parser.add_argument(
         "--n-states",

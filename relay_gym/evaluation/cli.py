@@ -10,24 +10,26 @@ Examples::
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
 Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``
-with the metadata of :func:`relay_gym.evaluation.sb3_models.save_sb3_model` beside them),
+with the metadata of :func:`relay_gym.models.sb3.save_sb3_model` beside them),
 TorchRL actor files (``.pt`` with their metadata), ``relay-train`` run folders (their final model)
 or Python entry points ``module:callable``. The baseline is always played too (unless
 ``--no-baseline``), so that every policy is paired with it state by state.
 
 A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended
 chunk by chunk), ``results_paired.csv`` (the same lines with the baseline's figures for the same
-state and the differences), ``summary.csv`` (one line per (scenario, K, policy) of this
-invocation, with bootstrap intervals) and ``run.json`` (the run's configuration, what each policy
-label stands for, and the commands that wrote the folder). A run that is cut off and started again
-with the same command skips the states already in ``results.csv``; more scenarios, K, policies or
-states can be added to a folder later, but a run with another state source, horizon factor,
-budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a policy label that now
-stands for another model file, is refused (use another ``--out``). So is a second run on a
-folder another run is writing to, at once (a lock on ``DIR/relay-eval.lock``). When a run ends,
-``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command gives the
-same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy is
-built and one batch of its actions checked before any row is written.
+state, the differences and the policy's recipe), ``summary.csv`` (one line per (scenario, K, policy)
+of this invocation, with its recipe and bootstrap intervals) and ``run.json`` (the run's
+configuration, what each policy label stands for, and the commands that wrote the folder). A run
+that is cut off and started again with the same command skips the states already in ``results.csv``;
+more scenarios, K, policies or states can be added to a folder later, but a run with another state
+source, horizon factor, budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a
+policy label that now stands for another model file, is refused (use another ``--out``). So is a
+second run on a folder another run is writing to, at once (a lock on ``DIR/relay-eval.lock``). When
+a run ends, ``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command
+gives the same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy
+is built and one batch of its actions checked before any row is written. A model's recipe is how it
+was trained, read from its metadata's ``warm_start`` (:func:`relay_gym.models.envelope.recipe`);
+scenario and K, when not given, are the models' own.
 
 ``--backend ray [--address ADDR]`` plays the chunks as Ray tasks (a local Ray instance, or the
 cluster at ADDR) instead of in this process or its process pool; the rows are the same.
@@ -41,10 +43,15 @@ The module is split along its seams: :mod:`relay_gym.evaluation.arguments` (pars
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+import os
 import signal
 import sys
 import threading
 import time
+import warnings
+from collections.abc import Iterator
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
@@ -55,8 +62,11 @@ from relay_gym.evaluation.arguments import (  # noqa: F401  (re-exported: cli.bu
     build_parser,
     check_args,
 )
+from relay_gym.evaluation.fallback import fallback_name
+from relay_gym.evaluation.paired import pair_with_baseline, summarize_paired, write_paired_csv
 from relay_gym.evaluation.planning import (  # noqa: F401  (re-exported)
     BASELINE,
+    label_recipes,
     plan,
     policy_spec,
     states_tag,
@@ -64,12 +74,12 @@ from relay_gym.evaluation.planning import (  # noqa: F401  (re-exported)
 from relay_gym.evaluation.policies import make_policy
 from relay_gym.evaluation.results import RESULTS_NAME, ResultsFile, open_run_folder, read_results
 from relay_gym.evaluation.runner import Job, check_job_policy, make_chunks, run_chunks
-from relay_gym.evaluation.stats import pair_with_baseline, summarize_paired, write_paired_csv
 from relay_gym.evaluation.summary import (
     format_paired_markdown,
     format_paired_table,
     write_paired_summary,
 )
+from relay_gym.models.atomic import write_atomically
 
 #: Where runs go when --out is not given (relative to the working directory).
 DEFAULT_OUT_ROOT = Path("eval") / "out"
@@ -99,6 +109,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.argv = argv
     check_args(parser, args)
+    with quiet_libraries(args.no_progress):
+        return _plan_and_run(args, parser)
+
+
+def _plan_and_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         jobs, identity, request = plan(args)
         out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / (
@@ -119,6 +134,35 @@ def main(argv: list[str] | None = None) -> int:
         results.close()
 
 
+@contextlib.contextmanager
+def quiet_libraries(quiet: bool) -> Iterator[None]:
+    """With ``quiet`` (``--no-progress``: output for logs and scripts), no library warnings and
+    no coloured log lines until the block ends: warnings ignored here and in worker processes
+    (``PYTHONWARNINGS``), torchrl's and BenchMARL's loggers at ERROR, ``NO_COLOR`` set for
+    libraries that honour it; everything is put back afterwards."""
+    if not quiet:
+        yield
+        return
+    loggers = [logging.getLogger(name) for name in ("torchrl", "benchmarl")]
+    levels = [log.level for log in loggers]
+    saved = {k: os.environ.get(k) for k in ("PYTHONWARNINGS", "NO_COLOR")}
+    os.environ.update(PYTHONWARNINGS="ignore", NO_COLOR="1")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for log in loggers:
+                log.setLevel(logging.ERROR)
+            yield
+    finally:
+        for log, level in zip(loggers, levels, strict=True):
+            log.setLevel(level)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread so that the run stops as on Ctrl-C."""
 
@@ -135,7 +179,8 @@ def _run(
     results: ResultsFile,
 ) -> int:
     """Play the chunks not yet in ``out`` (SIGTERM handled like Ctrl-C: finished chunks kept,
-    exit status 128 + the signal), sort results.csv, write the paired results and the summary."""
+    exit status 128 + the signal), sort results.csv, write the paired results and the summary
+    (with each policy's ``recipe``: how a model was trained, from its metadata)."""
     chunks = [c for job in jobs for c in make_chunks(job, args.policy_seed)]
     n_states = sum(len(job.idx) for job in jobs)
     n_rows = sum(len(job.idx) * len(job.labels()) for job in jobs)
@@ -176,11 +221,15 @@ def _run(
     elapsed = time.perf_counter() - t0
     results.write_sorted()  # the same bytes whatever order the chunks finished in
     table = read_results(out / RESULTS_NAME)
-    _write_paired(out / PAIRED_NAME, table)
+    recipes = label_recipes(results.policies)
+    recipes.update({fallback_name(label): r for label, r in recipes.items()})
+    _write_paired(out / PAIRED_NAME, table, recipes)
     groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]
     rows = summarize_paired(
         table, groups, baseline=BASELINE, n_resamples=args.bootstrap, seed=args.bootstrap_seed
     )
+    for row in rows:
+        row["recipe"] = recipes.get(row["policy"], "")
     write_paired_summary(out / SUMMARY_NAME, rows)
     print(format_paired_table(rows))
     if args.markdown:
@@ -203,12 +252,12 @@ def _check_fallback(config: RelayConfig, name: str = BASELINE) -> None:
     make_policy(name, config)
 
 
-def _write_paired(path: Path, table: dict) -> None:
-    """Every results line of the folder with the baseline's figures for the same state and the
-    differences (:func:`relay_gym.evaluation.stats.pair_with_baseline`); replaces ``path``."""
-    tmp = path.with_name(path.name + ".tmp")
-    write_paired_csv(tmp, pair_with_baseline(table, BASELINE))
-    tmp.replace(path)
+def _write_paired(path: Path, table: dict, recipes: dict[str, str]) -> None:
+    """Every results line of the folder with the baseline's figures for the same state, the
+    differences (:func:`relay_gym.evaluation.paired.pair_with_baseline`) and the policy's
+    recipe; replaces ``path`` atomically."""
+    paired = pair_with_baseline(table, BASELINE)
+    write_atomically(path, lambda tmp: write_paired_csv(tmp, paired, recipes))
 
 
 if __name__ == "__main__":

@@ -13,11 +13,12 @@ from pathlib import Path
 from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.evaluation.arguments import DEFAULT_N_STATES
-from relay_gym.evaluation.entry_points import is_entry_point, policy_kind
+from relay_gym.evaluation.entry_points import is_entry_point, policy_kind, results_label
 from relay_gym.evaluation.policies import policy_names
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job
-from relay_gym.evaluation.sb3_models import meta_path, model_path
 from relay_gym.evaluation.states import check_state_file, evaluation_states, load_states
+from relay_gym.models.envelope import recipe
+from relay_gym.models.formats import MODEL_KINDS, find_model, model_metadata
 
 #: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
 _PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
@@ -57,37 +58,14 @@ def policy_spec(name: str) -> tuple[dict, str]:
         raise ValueError(f"--policy: got {name!r}; a policy name must not contain commas, quotes "
                          "or line breaks (it is the label in the results)")  # fmt: skip
     kind = policy_kind(name)
-    if kind == "sb3 model":
-        zip_path = model_path(name).resolve()
-        if not zip_path.exists():
-            raise ValueError(f"--policy: model file {name!r} does not exist")
-        meta = meta_path(zip_path)
-        spec = {
-            "kind": "sb3 model",
-            "path": str(zip_path),
-            "sha256": _file_digest(zip_path),
-            "meta_sha256": _file_digest(meta) if meta.exists() else None,
-        }
-        return spec, str(zip_path)
-    if kind == "torch model":
-        from relay_gym.evaluation.torch_models import meta_path as torch_meta
-        from relay_gym.evaluation.torch_models import resolve_model_file
-
-        pt_path = resolve_model_file(name).resolve()
-        meta = torch_meta(pt_path)
-        spec = {"kind": "torch model", "path": str(pt_path), "sha256": _file_digest(pt_path),
-                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
-        return spec, str(pt_path)
-    if kind == "set model":
-        from relay_gym.evaluation.model_formats import find_model
-
-        found = find_model(name)
-        path = found.path.resolve()
+    if kind in MODEL_KINDS:
+        found = find_model(name)  # a run folder not played by its final model says so
+        path = found.format.model_file(found.path).resolve()
         if not path.exists():
             raise ValueError(f"--policy: model file {name!r} does not exist")
-        meta = found.format.meta_path(path)
+        meta = found.format.meta_path(path) if found.which != "rl-zoo3" else None
         spec = {"kind": kind, "path": str(path), "sha256": _file_digest(path),
-                "meta_sha256": _file_digest(meta) if meta.exists() else None}  # fmt: skip
+                "meta_sha256": _file_digest(meta) if meta and meta.exists() else None}  # fmt: skip
         return spec, str(path)
     if kind == "entry point":
         if not is_entry_point(name):
@@ -103,13 +81,69 @@ def policy_spec(name: str) -> tuple[dict, str]:
     return {"kind": "registered", "name": name}, name
 
 
+def model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
+    """(scenario, K: None when team-size invariant) of each model among ``policies``, from its
+    metadata."""
+    games = {}
+    for name in policies:
+        if policy_kind(name) in MODEL_KINDS:
+            meta = model_metadata(name)
+            k = None if meta.get("team_size_invariant") else int(meta["n_agents"])
+            games[name] = (meta["scenario"], k)
+    return games
+
+
+def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], list[int] | None]:
+    """The scenarios and K (None: the default or the state file's) of the run: as given, else
+    the models' own (:func:`model_games`: when every model names the same), else all four
+    scenarios and K = 3. ``ValueError`` in one line for a given scenario or K that a model was
+    not trained on, and for models of different games without --scenario / --agents."""
+    games = model_games(policies)
+    scenarios = None
+    if args.scenario is not None:
+        scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
+    agents = _unique(args.agents) if args.agents is not None else None
+    for name, (scenario, k) in games.items():
+        if scenarios is not None and scenarios != [scenario]:
+            raise ValueError(f"--scenario: model {name!r} was trained on {scenario!r}, "
+                             f"requested {' '.join(args.scenario)}; give --scenario {scenario} "
+                             "or leave it out")  # fmt: skip
+        if k is not None and agents is not None and agents != [k]:
+            raise ValueError(f"--agents: model {name!r} was trained for K={k}, requested "
+                             f"K={' '.join(map(str, agents))}; give --agents {k} or leave it "
+                             "out")  # fmt: skip
+    found = _unique([scenario for scenario, _ in games.values()])
+    found_k = _unique([k for _, k in games.values() if k is not None])
+    for option, values in (("--scenario", found), ("--agents", found_k)):
+        if len(values) > 1:
+            raise ValueError(f"{option}: the models play {', '.join(map(str, values))}; "
+                             "evaluate them in separate runs")  # fmt: skip
+    return scenarios or found or list(SCENARIOS), agents or found_k or None
+
+
+def label_recipes(specs: dict[str, dict]) -> dict[str, str]:
+    """How each model among the labels of ``specs`` (label -> what it stands for, as run.json
+    records it) was trained, from its metadata (:func:`relay_gym.models.envelope.recipe`: from
+    scratch, warm start from EXPERT, or unknown, also for a model file no longer there); other
+    policies have none ("")."""
+    out = {}
+    for label, spec in specs.items():
+        out[label] = ""
+        if spec.get("kind") in MODEL_KINDS:
+            try:
+                out[label] = recipe(model_metadata(spec["path"]))
+            except (ValueError, OSError, KeyError):
+                out[label] = recipe({})
+    return out
+
+
 def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     """The jobs of a run, its identity and this request, from parsed arguments."""
-    scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
-    policies = _unique(args.policy)
+    policies = _unique([results_label(name) for name in args.policy or ["baseline"]])
     if BASELINE not in policies and not args.no_baseline:
         policies.insert(0, BASELINE)  # every policy is paired with the baseline
     specs = {name: policy_spec(name) for name in policies}
+    scenarios, given_agents = _games(args, policies)
     if args.states:
         path = Path(args.states)
         state_file = load_states(path)
@@ -124,7 +158,7 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         }
         n_states = len(state_file.idx)
     else:
-        agents = _unique(args.agents if args.agents is not None else [3])
+        agents = given_agents or [3]
         n_states = args.n_states if args.n_states is not None else DEFAULT_N_STATES
         extra = {}
         sets = {  # the states depend on K alone; the budget only has to allow that K

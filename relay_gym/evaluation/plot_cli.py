@@ -19,7 +19,7 @@ from relay_gym.baseline.derived_budget import resolve_budget
 from relay_gym.core.config import SCENARIOS, RelayConfig
 from relay_gym.core.initial_states import InitialStates
 from relay_gym.core.policy import BatchPolicy
-from relay_gym.evaluation.entry_points import policy_label, resolve_policy
+from relay_gym.evaluation.entry_points import policy_label, resolve_policy, results_label
 from relay_gym.evaluation.figures import (
     animate_episode,
     plot_budget,
@@ -27,7 +27,7 @@ from relay_gym.evaluation.figures import (
     plot_trajectories,
     plot_value_histograms,
 )
-from relay_gym.evaluation.options import add_game_options
+from relay_gym.evaluation.options import CommandParser, add_game_options
 
 
 def build_plot_parser() -> argparse.ArgumentParser:
@@ -35,7 +35,7 @@ def build_plot_parser() -> argparse.ArgumentParser:
     gif, learning-curve, scaling)."""
     from relay_gym.evaluation.states import EVAL_BASE_SEED
 
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="relay-eval plot",
         description="Figures of the relay game (PNG and PDF; the animation as GIF).",
     )
@@ -43,20 +43,23 @@ def build_plot_parser() -> argparse.ArgumentParser:
 
     def game_args(p: argparse.ArgumentParser, agents_default: list[int], one_k: bool) -> None:
         p.add_argument(
-            "--scenario", default="iso", choices=list(SCENARIOS), help="scenario (default: iso)"
+            "--scenario",
+            choices=list(SCENARIOS),
+            help="scenario (default: the models' own, from their metadata; else iso)",
         )
         p.add_argument(
             "--agents",
             nargs=1 if one_k else "+",
             type=int,
-            default=agents_default,
             metavar="K",
             help=(
-                "number of drones K of the game (default: 3)"
+                "number of drones K of the game (default: a fixed-K model's own; else 3)"
                 if one_k
-                else f"numbers of drones K (default: {' '.join(map(str, agents_default))})"
+                else "numbers of drones K (default: a fixed-K model's own; else "
+                f"{' '.join(map(str, agents_default))})"
             ),
         )
+        p.set_defaults(agents_default=agents_default)
         add_game_options(p)
         p.add_argument(
             "--seed",
@@ -188,6 +191,20 @@ def build_plot_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _fill_game(args: argparse.Namespace, names: list[str]) -> None:
+    """Scenario and K not given: those of the models among ``names`` (from their metadata, when
+    they agree), else iso and the command's default K."""
+    from relay_gym.evaluation.planning import model_games
+
+    games = model_games(names)
+    scenarios = {scenario for scenario, _ in games.values()}
+    ks = {k for _, k in games.values() if k is not None}
+    if args.scenario is None:
+        args.scenario = scenarios.pop() if len(scenarios) == 1 else "iso"
+    if args.agents is None:
+        args.agents = [ks.pop()] if len(ks) == 1 else args.agents_default
+
+
 def _game(args: argparse.Namespace, K: int) -> RelayConfig:
     return resolve_budget(
         RelayConfig.for_scenario(
@@ -233,8 +250,8 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
         return plot_paired(
             read_results(csv),
             out,
-            args.policy,
-            args.baseline,
+            results_label(args.policy),
+            results_label(args.baseline),
             scenarios=args.scenario,
             agents=args.agents,
         )
@@ -243,13 +260,16 @@ def _run_plot(args: argparse.Namespace) -> list[Path]:
     if args.figure == "scaling":
         from relay_gym.evaluation.scaling import plot_scaling, read_many
 
-        trained = {args.policy[0]: args.trained} if args.trained else None
-        return plot_scaling(read_many(args.results), args.out, args.policy, args.scenario,
+        policies = [results_label(name) for name in args.policy]
+        trained = {policies[0]: args.trained} if args.trained else None
+        return plot_scaling(read_many(args.results), args.out, policies, args.scenario,
                             args.labels, trained)  # fmt: skip
     if args.figure == "learning-curve":
         from relay_gym.evaluation.learning_curves import plot_learning_curves
 
         return plot_learning_curves(args.runs, args.out, args.labels)
+    if args.figure in ("trajectories", "histograms", "gif"):
+        _fill_game(args, args.policy if isinstance(args.policy, list) else [args.policy])
     if args.figure == "trajectories":
         config = _game(args, args.agents[0])
         states = _states(args, config, args.states)

@@ -15,7 +15,7 @@ bytes whatever order the chunks finished in.
 Opening a file checks every line (:func:`parse_row`: field count, integer and finite columns,
 known scenario, 0/1 success), and a key written twice is repaired (identical lines: the copies are
 removed and :attr:`ResultsFile.notes` says so) or refused (different figures for one key). A run
-holds the folder's lock (:mod:`relay_gym.evaluation.run_lock`) from :func:`open_run_folder` to
+holds the folder's lock (:mod:`relay_gym.models.folder_lock`) from :func:`open_run_folder` to
 :meth:`ResultsFile.close`, so a second writer is refused instead of duplicating rows.
 
 ``run.json`` describes the run folder: ``identity`` (what every result in the folder shares: the
@@ -38,7 +38,8 @@ import numpy as np
 
 from relay_gym.core.config import SCENARIOS
 from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
-from relay_gym.evaluation.run_lock import FolderLock
+from relay_gym.models.atomic import write_text_atomically
+from relay_gym.models.folder_lock import FolderLock
 
 #: The per-state columns: the state's key and R, then the engine's episode metrics.
 RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R") + METRIC_NAMES
@@ -47,6 +48,16 @@ RUN_NAME = "run.json"
 
 #: (scenario, K, policy, idx)
 Key = tuple[str, int, str, int]
+
+
+def check_labels(results: dict[str, np.ndarray], labels: list[str], what: str) -> None:
+    """``ValueError`` naming the first of ``labels`` that no row of ``results`` (columns as
+    :func:`read_results` returns them) has, and listing the labels present."""
+    present = list(dict.fromkeys(results["policy"].tolist()))
+    for label in labels:
+        if label not in present:
+            raise ValueError(f"{what}: the results hold no rows of policy {label!r}; labels "
+                             f"present: {', '.join(present) or 'none'}")  # fmt: skip
 
 
 def format_rows(
@@ -123,6 +134,8 @@ class ResultsFile:
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
+        #: label -> what it stands for, of every run in the folder (run.json's ``policies``)
+        self.policies: dict[str, dict[str, Any]] = {}
         self.done: set[Key] = set()
         self.notes: list[str] = []
         self.lock: FolderLock | None = None
@@ -168,12 +181,8 @@ class ResultsFile:
 
     def _replace(self, lines: list[str]) -> None:
         """Replace the file by the header and ``lines``, atomically (a temporary file, fsynced)."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w") as fh:
-            fh.write(",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines))
-            fh.flush()
-            os.fsync(fh.fileno())
-        tmp.replace(self.path)
+        text = ",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines)
+        write_text_atomically(self.path, text, fsync=True)
 
     def write_sorted(self) -> None:
         """Rewrite the file with its lines sorted by key (scenario, K, policy, idx)."""
@@ -290,8 +299,7 @@ def _open_locked(
                 )
             known[label] = spec
     results = ResultsFile(results_path)  # checked (and repaired) before the request is recorded
+    results.policies = run.get("policies", {})
     run["requests"].append(request)
-    tmp = run_path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(run, indent=2) + "\n")
-    tmp.replace(run_path)
+    write_text_atomically(run_path, json.dumps(run, indent=2) + "\n")
     return results

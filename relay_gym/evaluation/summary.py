@@ -1,4 +1,4 @@
-"""The summary of a run: the rows of :func:`relay_gym.evaluation.stats.summarize_paired` (one per
+"""The summary of a run: the rows of :func:`relay_gym.evaluation.paired.summarize_paired` (one per
 (scenario, K, policy)) written as CSV and printed as a text or Markdown table."""
 
 from __future__ import annotations
@@ -6,22 +6,25 @@ from __future__ import annotations
 import csv
 import math
 import os
+from pathlib import Path
 
 
 # ---------------------------------------------------------------------- paired summaries
 def write_paired_summary(path: str | os.PathLike, rows: list[dict]) -> None:
-    """Write :func:`relay_gym.evaluation.stats.summarize_paired` rows to ``path`` (CSV, header
-    :func:`relay_gym.evaluation.stats.summary_columns`, floats in ``repr``, NaN as ``nan``);
+    """Write :func:`relay_gym.evaluation.paired.summarize_paired` rows to ``path`` (CSV, header
+    :func:`relay_gym.evaluation.paired.summary_columns`, floats in ``repr``, NaN as ``nan``);
     replaces the file in one step."""
-    from relay_gym.evaluation.stats import summary_columns
+    from relay_gym.evaluation.paired import summary_columns
+    from relay_gym.models.atomic import write_atomically
 
-    tmp = f"{os.fspath(path)}.tmp"
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=summary_columns(), lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
-    os.replace(tmp, path)
+    def write(tmp: Path) -> None:
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=summary_columns(), lineterminator="\n")
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+
+    write_atomically(path, write)
 
 
 def _num(x: float, digits: int, sign: bool = False) -> str:
@@ -54,11 +57,21 @@ _PAIRED_VIEW = (
 )
 
 
+def _view(rows: list[dict]) -> tuple:
+    """The printed columns: with ``recipe`` after ``policy`` when a row has one (a model's:
+    from scratch, warm start from EXPERT, unknown)."""
+    if not any(r.get("recipe") for r in rows):
+        return _PAIRED_VIEW
+    recipe = ("recipe", lambda r: r.get("recipe") or "-")
+    return (*_PAIRED_VIEW[:3], recipe, *_PAIRED_VIEW[3:])
+
+
 def format_paired_table(rows: list[dict]) -> str:
     """A readable subset of the paired summary columns as an aligned text table (success and
     win shares in %, intervals in brackets, ``-`` where undefined)."""
-    head = [h for h, _ in _PAIRED_VIEW]
-    body = [[cell(r) for _, cell in _PAIRED_VIEW] for r in rows]
+    view = _view(rows)
+    head = [h for h, _ in view]
+    body = [[cell(r) for _, cell in view] for r in rows]
     widths = [max(len(c) for c in col) for col in zip(head, *body, strict=True)]
     lines = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in
              [head, ["-" * w for w in widths], *body]]  # fmt: skip
@@ -67,7 +80,7 @@ def format_paired_table(rows: list[dict]) -> str:
 
 def format_paired_markdown(rows: list[dict]) -> str:
     """The columns of :func:`format_paired_table` as a Markdown table (for READMEs)."""
-    lines = ["| " + " | ".join(h for h, _ in _PAIRED_VIEW) + " |",
-             "|" + "---|" * len(_PAIRED_VIEW)]  # fmt: skip
-    lines += ["| " + " | ".join(cell(r) for _, cell in _PAIRED_VIEW) + " |" for r in rows]
+    view = _view(rows)
+    lines = ["| " + " | ".join(h for h, _ in view) + " |", "|" + "---|" * len(view)]
+    lines += ["| " + " | ".join(cell(r) for _, cell in view) + " |" for r in rows]
     return "\n".join(lines)

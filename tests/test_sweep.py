@@ -53,6 +53,13 @@ def _launches(tmp_path: Path) -> list[list[str]]:
     return [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
 
 
+def _finished_training(cell) -> None:  # noqa: ANN001 - a Cell
+    """What relay-train leaves in a finished run folder (as far as the sweep looks)."""
+    cell.run_dir.mkdir(parents=True)
+    (cell.run_dir / "status.json").write_text(json.dumps({"state": "finished"}))
+    (cell.run_dir / "final_model.zip").write_text("a model")
+
+
 @pytest.fixture
 def stub_env(tmp_path, monkeypatch):
     monkeypatch.setenv("STUB_LOG", str(tmp_path / "stub.log"))
@@ -186,8 +193,7 @@ def test_interrupted_run_is_resumed_and_unfinished_eval_rerun(stub_env):
     (c0.run_dir / "checkpoints").mkdir(parents=True)  # a run cut off after a checkpoint
     (c0.run_dir / "config.yaml").write_text("settings: {}\n")
     (c0.run_dir / "checkpoints" / "step_000000000002.zip").write_text("")
-    c1.run_dir.mkdir(parents=True)  # training finished, evaluation not
-    (c1.run_dir / "status.json").write_text(json.dumps({"state": "finished"}))
+    _finished_training(c1)  # training finished, evaluation not
     assert (progress(c0), progress(c1)) == ("resume", "evaluate")
     summary = run_sweep(grid, max_concurrent=1, progress_bar=False, tools=TOOLS)
     assert summary.count("finished") == 2
@@ -200,7 +206,9 @@ def test_interrupted_run_is_resumed_and_unfinished_eval_rerun(stub_env):
     assert sorted(p.name for p in (c0.run_dir / "checkpoints").iterdir())[-1].endswith("3.zip")
 
 
-def test_folder_without_checkpoint_is_moved_aside_and_restarted(stub_env):
+def test_run_without_checkpoint_is_restarted_in_place(stub_env):
+    # relay-train replaces its own run that never reached a checkpoint: nothing is moved aside,
+    # so reruns after failures before the first checkpoint (a full disk) add no folders
     grid = load_grid(_grid(stub_env, seeds=[0]))
     (cell,) = expand(grid)
     (cell.run_dir / "checkpoints").mkdir(parents=True)
@@ -208,9 +216,19 @@ def test_folder_without_checkpoint_is_moved_aside_and_restarted(stub_env):
     (cell.run_dir / "checkpoints" / "step_000000000504.partial.zip").write_text("")  # half one
     assert progress(cell) == "restart"
     assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 1
-    assert (cell.run_dir.parent / "0.abandoned-1" / "config.yaml").exists()
+    assert sorted(p.name for p in cell.run_dir.parent.iterdir() if p.is_dir()) == ["0"]
     train = next(c for c in _launches(stub_env) if c[0] == "train")
     assert "--resume" not in train
+
+
+def test_folder_of_other_files_is_moved_aside_and_restarted(stub_env):
+    grid = load_grid(_grid(stub_env, seeds=[0]))
+    (cell,) = expand(grid)
+    cell.run_dir.mkdir(parents=True)
+    (cell.run_dir / "notes.txt").write_text("not a run")  # relay-train would refuse it
+    assert progress(cell) == "restart"
+    assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 1
+    assert (cell.run_dir.parent / "0.abandoned-1" / "notes.txt").read_text() == "not a run"
 
 
 def test_failed_cell_is_retried_once_and_keeps_its_error(stub_env, monkeypatch):
@@ -238,8 +256,7 @@ def test_one_failing_cell_does_not_stop_the_grid(stub_env, monkeypatch):
     c0, c1 = expand(grid)
     flag.write_text("always")
     # c1 finished already except its evaluation: only c0 trains, and fails
-    c1.run_dir.mkdir(parents=True)
-    (c1.run_dir / "status.json").write_text(json.dumps({"state": "finished"}))
+    _finished_training(c1)
     summary = run_sweep(grid, max_concurrent=1, progress_bar=False, tools=TOOLS)
     states = {tuple(r["key"]): r["state"] for r in summary.results}
     assert states == {c0.key: "failed", c1.key: "finished"}
@@ -251,7 +268,7 @@ def test_dry_run_starts_nothing(stub_env, capsys):
     out = capsys.readouterr().out
     assert out.count("relay-train --algo ppo") == 2 and "relay-eval --policy ppo/iso/1/1" in out
     assert not (stub_env / "out").exists() and _launches(stub_env) == []
-    assert plan_lines(expand(load_grid(path)))[0] == "# ppo iso K=1 seed=0: new"
+    assert next(plan_lines(expand(load_grid(path)))) == "# ppo iso K=1 seed=0: new"
 
 
 _KILL_SCRIPT = textwrap.dedent(

@@ -15,17 +15,42 @@ run in a folder that already holds files. relay-eval runs in ``OUT`` with the ru
 relative to it, so the policy's label in ``results.csv`` is ``<name>/<scenario>/<K>/<seed>``.
 
 A cell's :func:`progress` is read from those files alone (so a sweep started again, on any
-machine that sees ``OUT``, knows what is left): ``finished`` (training finished and the evaluation
-summary written), ``evaluate`` (training finished, evaluation not), ``resume`` (a run with a
-checkpoint), ``restart`` (a run folder without a checkpoint: it is moved aside to
-``<seed>.abandoned-<n>`` and started again), ``new``.
+machine that sees ``OUT``, knows what is left), and every file is checked, on every sweep, before
+a cell counts as done (:func:`inspect`):
+
+``finished``
+    status.json says ``finished``, the final model (``final_model.zip``, ``.pt`` or ``.set.pt``;
+    never a stand-in) is there, ``eval/run.json`` says the evaluation played that file (its
+    sha256), ``eval/results.csv`` holds exactly the grid's states (idx 0 .. n_states - 1) for the
+    cell's model and the baseline at every evaluated K and nothing else, and ``summary.csv``
+    agrees (a row per (scenario, K, policy) with those n states).
+``evaluate``
+    training finished; the evaluation is missing, cut off, or its summary does not agree:
+    relay-eval runs again in ``eval/`` (it keeps the rows it has and plays the missing ones).
+``reevaluate``
+    training finished; ``eval/`` is of something else (a stand-in model, another model file,
+    other states or K): it is moved aside to ``<seed>.eval-aside-<n>`` and evaluated anew.
+``resume``
+    a run with a checkpoint.
+``restart``
+    a run folder relay-train would replace (a run without a checkpoint) or refuse (other
+    files: then it is moved aside to ``<seed>.abandoned-<n>`` first).
+``new``
+    nothing yet.
+``broken``
+    a file the sweep will not guess about: a status.json that is not relay-train's, a finished
+    run without its final model. The cell fails with one line naming the file
+    (:attr:`CellState.reason`) until the file is restored or the run folder moved aside.
 """
 
 from __future__ import annotations
 
+import csv
+import hashlib
 import json
 import os
 import re
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -37,7 +62,13 @@ EVAL_SUMMARY = "summary.csv"
 #: an SB3 model, a BenchMARL actor or a set actor (``step_<n>.set.pt``).
 CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt|set\.pt)$")
 #: What :func:`progress` returns.
-PROGRESS = ("finished", "evaluate", "resume", "restart", "new")
+PROGRESS = ("finished", "evaluate", "reevaluate", "resume", "restart", "new", "broken")
+#: The final model of a finished relay-train run, by format (SB3, BenchMARL actor, set actor).
+FINAL_MODELS = ("final_model.zip", "final_model.set.pt", "final_model.pt")
+#: relay-train's states in status.json (relay_gym.training.run.STATES).
+TRAIN_STATES = ("running", "interrupted", "failed", "finished")
+#: The baseline's label in the evaluation.
+BASELINE = "baseline"
 
 
 @dataclass(frozen=True)
@@ -121,17 +152,21 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
     )
 
 
-def expand(grid: Grid, out: str | os.PathLike | None = None) -> list[Cell]:
-    """Every cell of ``grid``, algorithm-major, then scenario, K and seed in the file's order;
-    ``out`` (default: the grid's) is made absolute."""
+def iter_cells(grid: Grid, out: str | os.PathLike | None = None) -> Iterator[Cell]:
+    """Every cell of ``grid``, one at a time (a dry run of a large grid holds none in memory):
+    algorithm-major, then scenario, K and seed in the file's order; ``out`` (default: the
+    grid's) is made absolute."""
     root = Path(out if out is not None else grid.out).resolve()
-    return [
-        _cell(grid, root, a, s, K, seed)
-        for a in grid.algorithms
-        for s in grid.scenarios
-        for K in grid.agents
-        for seed in grid.seeds
-    ]
+    for a in grid.algorithms:
+        for s in grid.scenarios:
+            for K in grid.agents:
+                for seed in grid.seeds:
+                    yield _cell(grid, root, a, s, K, seed)
+
+
+def expand(grid: Grid, out: str | os.PathLike | None = None) -> list[Cell]:
+    """:func:`iter_cells` as a list."""
+    return list(iter_cells(grid, out))
 
 
 def train_command(cell: Cell, resume: bool = False) -> list[str]:
@@ -164,11 +199,31 @@ def eval_command(cell: Cell, workers: int = 1) -> list[str]:
             str(max(1, workers)), "--no-progress"]  # fmt: skip
 
 
-def _train_status(cell: Cell) -> dict:
+@dataclass(frozen=True)
+class CellState:
+    """How far a cell got (:data:`PROGRESS`) and, when a file is wrong, which and why."""
+
+    state: str
+    reason: str = ""
+
+
+def _train_status(cell: Cell) -> tuple[dict, str]:
+    """(status.json's mapping, what is wrong with it); ({}, "") when there is none."""
+    path = cell.run_dir / "status.json"
     try:
-        return json.loads((cell.run_dir / "status.json").read_text())
-    except (OSError, ValueError):
-        return {}
+        text = path.read_text()
+    except FileNotFoundError:
+        return {}, ""
+    except (OSError, UnicodeDecodeError) as exc:
+        return {}, f"{path} cannot be read ({exc})"
+    try:
+        data = json.loads(text)
+    except ValueError:
+        return {}, f"{path} is not relay-train's status (not JSON)"
+    if not isinstance(data, dict) or data.get("state") not in TRAIN_STATES:
+        return {}, (f"{path} is not relay-train's status (state "
+                    f"{data.get('state') if isinstance(data, dict) else data!r})")  # fmt: skip
+    return data, ""
 
 
 def has_checkpoint(cell: Cell) -> bool:
@@ -180,24 +235,135 @@ def has_checkpoint(cell: Cell) -> bool:
 
 def train_finished(cell: Cell) -> bool:
     """relay-train wrote status ``finished`` for the run."""
-    return _train_status(cell).get("state") == "finished"
+    return _train_status(cell)[0].get("state") == "finished"
+
+
+def final_model(cell: Cell) -> Path | None:
+    """The run's final model file (:data:`FINAL_MODELS`), None when there is none."""
+    for name in FINAL_MODELS:
+        if (cell.run_dir / name).is_file():
+            return cell.run_dir / name
+    return None
+
+
+def file_sha256(path: Path) -> str:
+    """The sha256 of a file's bytes (hex)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def expected_keys(cell: Cell) -> set[tuple[str, int, str, int]]:
+    """The (scenario, K, policy, idx) the cell's evaluation must hold: the grid's first
+    ``eval_n_states`` states at every evaluated K, for the cell's model and the baseline."""
+    ks = cell.eval_agents or (cell.agents,)
+    return {(cell.scenario, K, policy, i) for K in ks for policy in (cell.rel, BASELINE)
+            for i in range(cell.eval_n_states)}  # fmt: skip
+
+
+def _result_keys(path: Path) -> tuple[set, bool, str]:
+    """(keys of the complete lines, whether the last line was cut off, a problem elsewhere)."""
+    text = path.read_text(errors="replace")
+    cut = bool(text) and not text.endswith("\n")
+    lines = text.splitlines()
+    if cut:
+        lines = lines[:-1]
+    keys = set()
+    for n, line in enumerate(lines[1:], start=2):
+        f = line.split(",")
+        try:
+            keys.add((f[2], int(f[1]), f[3], int(f[0])))
+        except (IndexError, ValueError):
+            return keys, cut, f"{path}, line {n}: not a results line"
+        if len(f) != len(lines[0].split(",")):
+            return keys, cut, f"{path}, line {n}: not a results line"
+    return keys, cut, ""
+
+
+def _summary_counts(path: Path) -> dict[tuple[str, int, str], int] | None:
+    try:
+        with open(path, newline="") as fh:
+            return {(r["scenario"], int(r["K"]), r["policy"]): int(r["n"])
+                    for r in csv.DictReader(fh)}  # fmt: skip
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def eval_state(cell: Cell, model: Path) -> CellState:
+    """Whether the evaluation in ``eval/`` is the finished one of ``model`` (module docstring):
+    ``finished``, ``evaluate`` or ``reevaluate`` with the reason."""
+    ev = cell.eval_dir
+    if not (ev / "run.json").is_file():
+        if ev.is_dir() and any(ev.iterdir()) and (ev / "results.csv").exists():
+            return CellState("reevaluate", f"{ev / 'results.csv'} has no run.json beside it")
+        return CellState("evaluate")
+    try:
+        spec = json.loads((ev / "run.json").read_text()).get("policies", {}).get(cell.rel)
+    except (OSError, ValueError, AttributeError):
+        return CellState("reevaluate", f"{ev / 'run.json'} cannot be read")
+    if spec is not None:
+        played = Path(str(spec.get("path", ""))).name
+        if played != model.name:
+            return CellState("reevaluate", f"{ev} played {played}, not the final model "
+                             f"{model.name}")  # fmt: skip
+        if spec.get("sha256") != file_sha256(model):
+            return CellState("reevaluate", f"{ev} played another {model.name} (its sha256 "
+                             "differs from the run's)")  # fmt: skip
+    results = ev / "results.csv"
+    if not results.is_file():
+        return CellState("evaluate", f"{results} is missing")
+    keys, cut, problem = _result_keys(results)
+    if problem:
+        return CellState("reevaluate", problem)
+    want = expected_keys(cell)
+    extra = keys - want
+    if extra:
+        return CellState("reevaluate", f"{results} holds {len(extra)} rows of other states, K "
+                         "or policies than the grid's")  # fmt: skip
+    if keys != want or cut:
+        tail = " (its last line cut off)" if cut else ""
+        return CellState("evaluate", f"{results} holds {len(keys)} of the {len(want)} rows of "
+                         f"the grid's states{tail}")  # fmt: skip
+    counts = _summary_counts(ev / EVAL_SUMMARY)
+    n = cell.eval_n_states
+    groups = {(s, K, p) for s, K, p, _ in want}
+    if counts is None or set(counts) != groups or any(counts[g] != n for g in groups):
+        return CellState("evaluate", f"{ev / EVAL_SUMMARY} is missing or does not agree with "
+                         f"{results.name}")  # fmt: skip
+    return CellState("finished")
 
 
 def eval_finished(cell: Cell) -> bool:
-    """relay-eval wrote its summary for the run (it writes it last)."""
-    return (cell.eval_dir / EVAL_SUMMARY).is_file()
+    """relay-eval finished the evaluation of the run's final model on the grid's states."""
+    model = final_model(cell)
+    return model is not None and eval_state(cell, model).state == "finished"
+
+
+def inspect(cell: Cell) -> CellState:
+    """How far the cell got, every file checked (module docstring)."""
+    status, problem = _train_status(cell)
+    if problem:
+        return CellState("broken", f"{problem}; restore it or move the run folder aside")
+    if status.get("state") == "finished":
+        model = final_model(cell)
+        if model is None:
+            return CellState("broken", f"{cell.run_dir / 'final_model.*'} is missing: "
+                             "status.json says finished but the final model is gone; restore it "
+                             "or move the run folder aside to train the cell again")  # fmt: skip
+        return eval_state(cell, model)
+    run = cell.run_dir
+    if (run / "config.yaml").is_file() and has_checkpoint(cell):
+        return CellState("resume")
+    if run.is_dir() and any(run.iterdir()):
+        return CellState("restart")
+    return CellState("new")
 
 
 def progress(cell: Cell) -> str:
     """How far the cell got (one of :data:`PROGRESS`; module docstring)."""
-    if train_finished(cell):
-        return "finished" if eval_finished(cell) else "evaluate"
-    run = cell.run_dir
-    if (run / "config.yaml").is_file() and has_checkpoint(cell):
-        return "resume"
-    if run.is_dir() and any(run.iterdir()):
-        return "restart"
-    return "new"
+    return inspect(cell).state
 
 
 def read_record(cell: Cell) -> dict:

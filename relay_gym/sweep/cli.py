@@ -1,22 +1,30 @@
 """``relay-sweep``: run a grid of relay-train runs and their evaluations, and report on it.
 
     relay-sweep GRID.yaml [--backend local|ray] [--address ADDR] [--max-concurrent N]
-                [--cpus-per-run C] [--out OUT] [--dry-run] [--no-progress]
+                [--cpus-per-run C] [--out OUT] [--dry-run] [--force] [--no-progress]
     relay-sweep report OUT [--report-dir DIR] [--bootstrap B] [--bootstrap-seed S]
 
 The grid file's keys: :mod:`relay_gym.sweep.grid`; the results tree: :mod:`relay_gym.sweep.cells`;
 what a cell does (skip, resume, retry once): :mod:`relay_gym.sweep.execute`; the report:
-:mod:`relay_gym.sweep.report`. Exit status: 0 when every cell is finished, 1 when some failed
-(their errors are in their ``.cell.json`` records), 2 for a bad command line or grid, 128 + the
-signal after Ctrl-C / SIGTERM.
+:mod:`relay_gym.sweep.report`. Before anything runs (also with ``--dry-run``) the grid file, the
+options and every cell's relay-train settings are checked (one line, exit status 2), and a grid
+of more than :data:`~relay_gym.sweep.grid.MAX_CELLS` cells is refused unless ``--force``.
+Exit status: 0 when every cell is finished, 1 when some failed (their errors are in their
+``.cell.json`` records) or the sweep could not write its records (a full disk: one line), 2 for
+a bad command line or grid, 128 + the signal after Ctrl-C / SIGTERM / SIGHUP. ``report``: 0 for
+a complete report, 1 for a partial one (its first line says why), 2 when there is none.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
-from relay_gym.sweep.grid import GridError, load_grid
+from relay_gym.sweep.grid import MAX_CELLS, GridError, check_size, load_grid
+
+if TYPE_CHECKING:
+    from relay_gym.sweep.run import SweepSummary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,6 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print each cell's state and the commands it would run; run nothing",
     )
+    p.add_argument("--force", action="store_true",
+                   help=f"run a grid of more than {MAX_CELLS:,} cells (refused without "
+                   "it)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -101,27 +112,41 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.address is not None and args.backend != "ray":
         parser.error("--address names a Ray cluster: give it with --backend ray")
+    if args.max_concurrent is not None and args.max_concurrent < 1:
+        parser.error(f"--max-concurrent: got {args.max_concurrent}; must be >= 1")
+    if args.cpus_per_run < 1:
+        parser.error(f"--cpus-per-run: got {args.cpus_per_run}; must be >= 1")
+    from relay_gym.sweep.settings_check import resolve_grid_settings
+
     try:
         grid = load_grid(args.grid)
+        warning = check_size(grid, args.force)
+        settings = resolve_grid_settings(grid)
     except GridError as exc:
         parser.exit(2, f"relay-sweep: error: {exc}\n")
+    if warning:
+        print(f"relay-sweep: warning: {warning}", file=sys.stderr)
     if args.backend == "ray" and not args.dry_run:
         from relay_gym.evaluation.ray_backend import INSTALL_HINT, ray_installed
 
         if not ray_installed():
             parser.exit(2, f"relay-sweep: error: --backend ray: {INSTALL_HINT}\n")
-    from relay_gym.sweep.cells import expand
+    from pathlib import Path
+
+    from relay_gym.sweep.cells import iter_cells
     from relay_gym.sweep.run import SweepInterrupted, plan_lines, run_sweep
 
     if args.dry_run:
-        cells = expand(grid, args.out)
-        print("\n".join(plan_lines(cells)))
-        print(f"relay-sweep: {len(cells)} cells in {cells[0].out} (dry run: nothing started)")
+        for line in plan_lines(iter_cells(grid, args.out), settings):
+            print(line)
+        root = Path(args.out if args.out is not None else grid.out).resolve()
+        print(f"relay-sweep: {grid.n_cells} cells in {root} (dry run: nothing started)")
         return 0
     try:
         summary = run_sweep(grid, backend=args.backend, address=args.address,
                             max_concurrent=args.max_concurrent, cpus_per_run=args.cpus_per_run,
-                            progress_bar=not args.no_progress, out=args.out)  # fmt: skip
+                            progress_bar=not args.no_progress, out=args.out,
+                            check_settings=False)  # fmt: skip
     except ValueError as exc:
         parser.exit(2, f"relay-sweep: error: {exc}\n")
     except SweepInterrupted as exc:
@@ -140,10 +165,19 @@ def main(argv: list[str] | None = None) -> int:
     if summary.results:
         timing = (f"; {summary.wall_s:.1f} s, scheduler overhead "
                   f"{summary.overhead_per_cell_s:.2f} s per cell run")  # fmt: skip
-    print(f"relay-sweep: {summary.n_cells} cells: {summary.skipped} already finished, "
-          f"{summary.count('finished')} finished now ({summary.trained} trained), "
-          f"{len(failed)} failed, {summary.count('interrupted')} interrupted{timing}")  # fmt: skip
-    return 1 if failed else 0
+    print(summary_line(summary) + timing)
+    if summary.fatal:
+        print(f"relay-sweep: error: {summary.fatal}; the sweep stopped (nothing half-written). "
+              "Free space on the tree and run the same command again", file=sys.stderr)  # fmt: skip
+    return 1 if failed or summary.fatal else 0
+
+
+def summary_line(summary: SweepSummary) -> str:
+    """The sweep's counts in one line (:meth:`SweepSummary.counts`)."""
+    c = summary.counts()
+    return (f"relay-sweep: {c['cells']} cells: {c['already_finished']} already finished, "
+            f"{c['finished_now']} finished now ({c['trained']} trained, {c['retried']} retried), "
+            f"{c['failed']} failed, {c['interrupted']} interrupted")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -11,8 +11,18 @@ Record ``OUT/<name>/<scenario>/<K>/<seed>.cell.json``::
     {"cell": {...}, "state": "finished" | "failed" | "interrupted" | "running",
      "launches": [{"phase": "train" | "eval", "command": [...], "rc": 0, "seconds": 12.3,
                    "started": "2026-...Z"}, ...],           # every command, all sweeps
+     "attempts": 1,                                         # of the latest sweep
      "errors": [{"phase": ..., "rc": ..., "tail": "..."}],  # failures of the latest sweep
      "seconds": {"train": .., "eval": .., "cell": ..}}      # this sweep's wall times
+
+A launch is recorded (``rc`` null) before its command starts, and completed when it ends, so a
+sweep killed by SIGKILL leaves the launch that was in flight in the record; the next sweep marks
+such a launch ``"lost": true``. Every record is written atomically
+(:func:`relay_gym.sweep.records.write_json`); a record that cannot be written (a full disk)
+stops the cell before its next command, and the result's ``fatal`` says why in one line (the
+scheduler then stops the sweep). A cell whose files are wrong in a way the sweep will not guess
+about (``broken``, :func:`relay_gym.sweep.cells.inspect`) fails at once with that one line, not
+retried.
 
 Stopping: the local scheduler sets ``stop`` and calls :meth:`Processes.terminate_all`, the Ray
 scheduler creates the sweep's stop file (each task polls it), which sends SIGTERM to each
@@ -27,7 +37,6 @@ worker killed with SIGKILL leaves no training behind.
 from __future__ import annotations
 
 import ctypes
-import json
 import os
 import shutil
 import signal
@@ -38,7 +47,15 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from relay_gym.sweep.cells import Cell, eval_command, progress, read_record, train_command
+from relay_gym.sweep.cells import (
+    Cell,
+    eval_command,
+    inspect,
+    progress,
+    read_record,
+    train_command,
+)
+from relay_gym.sweep.records import RecordError, describe_os_error, write_json
 
 #: Seconds a command gets to exit after SIGTERM before it is killed.
 STOP_GRACE_S = 120.0
@@ -162,19 +179,19 @@ class CellRunner:
         self.cell, self.tools, self.cpus, self.stop = cell, tools, cpus, stop
         self.processes, self.stop_file = processes, stop_file
         self.record = read_record(cell)
-        self.record.update(cell=cell.as_dict(), errors=[], seconds={})
+        self.record.update(cell=cell.as_dict(), errors=[], seconds={}, attempts=0)
         self.record.setdefault("launches", [])
+        for launch in self.record["launches"]:  # in flight when an earlier sweep was killed
+            if launch.get("rc") is None and "seconds" not in launch:
+                launch["lost"] = True
         self.env = dict(os.environ)
         for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
             self.env[var] = str(cpus)
 
     def save(self, state: str) -> None:
+        """Write the record with ``state`` (:class:`RecordError` when it cannot be written)."""
         self.record["state"] = state
-        path = self.cell.record_path
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.record, indent=2) + "\n")
-        tmp.replace(path)
+        write_json(self.cell.record_path, self.record)
 
     def launch(self, phase: str, command: list[str], cwd: Path) -> int:
         """Run ``command`` (its program from the tools) with its output appended to the log."""
@@ -182,6 +199,9 @@ class CellRunner:
         log = self.cell.log_path
         log.parent.mkdir(parents=True, exist_ok=True)
         started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        entry = {"phase": phase, "command": command, "rc": None, "started": started}
+        self.record["launches"].append(entry)
+        self.save("running")  # the launch is on record before its command starts
         with open(log, "ab") as fh:
             fh.write(f"\n=== {started} {phase}: {' '.join(command)}\n".encode())
             fh.flush()
@@ -207,15 +227,7 @@ class CellRunner:
         seconds = time.perf_counter() - t0
         sec = self.record["seconds"]
         sec[phase] = sec.get(phase, 0.0) + seconds
-        self.record["launches"].append(
-            {
-                "phase": phase,
-                "command": command,
-                "rc": rc,
-                "seconds": round(seconds, 3),
-                "started": started,
-            }
-        )
+        entry.update(rc=rc, seconds=round(seconds, 3))
         if rc != 0 and not self.stop.is_set():
             self.record["errors"].append(
                 {"phase": phase, "rc": rc, "command": command, "tail": _tail(log, start)}
@@ -223,27 +235,49 @@ class CellRunner:
         self.save("running")
         return rc
 
-    def _abandon(self) -> None:
-        """Move a run folder without a checkpoint aside (kept, never deleted)."""
+    def _set_aside(self, path: Path, tag: str) -> None:
+        """Move ``path`` to ``<seed>.<tag>-<n>`` beside the run folder (kept, never deleted)."""
         run = self.cell.run_dir
         n = 1
-        while run.with_name(f"{run.name}.abandoned-{n}").exists():
+        while run.with_name(f"{run.name}.{tag}-{n}").exists():
             n += 1
-        run.rename(run.with_name(f"{run.name}.abandoned-{n}"))
+        path.rename(run.with_name(f"{run.name}.{tag}-{n}"))
+
+    def _restart(self) -> None:
+        """A run folder without a checkpoint: relay-train replaces its own run's files itself;
+        a folder of other files is moved aside first (relay-train would refuse it)."""
+        from relay_gym.training.run import RunFolder
+
+        try:
+            RunFolder(self.cell.run_dir).check_new()
+        except ValueError:
+            self._set_aside(self.cell.run_dir, "abandoned")
 
     def attempt(self) -> bool:
-        """One pass over what the cell still needs; True when it is finished."""
+        """One pass over what the cell still needs; True when it is finished.
+        :class:`CellBroken` for a cell whose files the sweep will not guess about."""
         cell = self.cell
-        state = progress(cell)
+        found = inspect(cell)
+        state = found.state
+        if state == "broken":
+            raise CellBroken(found.reason)
+        if state == "reevaluate":
+            self.record["notes"] = [*self.record.get("notes", []),
+                                    f"evaluation set aside: {found.reason}"]  # fmt: skip
+            self._set_aside(cell.eval_dir, "eval-aside")
+            state = "evaluate"
         if state == "restart":
-            self._abandon()
+            self._restart()
             state = "new"
         if state in ("new", "resume"):
             rc = self.launch("train", train_command(cell, resume=state == "resume"), Path(cell.out))
             if rc != 0 or self.stop.is_set():
                 return False
             state = progress(cell)
-            if state != "evaluate":  # exit status 0 without a finished run
+            if state == "reevaluate":  # an old evaluation of a model trained again
+                self._set_aside(cell.eval_dir, "eval-aside")
+                state = "evaluate"
+            if state not in ("evaluate", "finished"):  # exit status 0 without a finished run
                 self.record["errors"].append(
                     {
                         "phase": "train",
@@ -257,7 +291,16 @@ class CellRunner:
             rc = self.launch("eval", eval_command(cell, self.cpus), Path(cell.out))
             if rc != 0 or self.stop.is_set():
                 return False
-        return progress(cell) == "finished"
+        after = inspect(cell)
+        if after.state != "finished" and not self.stop.is_set():
+            self.record["errors"].append({"phase": "check", "rc": None, "command": [],
+                                          "tail": after.reason or f"the cell is {after.state!r} "
+                                          "after its commands, not finished"})  # fmt: skip
+        return after.state == "finished"
+
+
+class CellBroken(Exception):
+    """A cell's files are wrong in a way the sweep does not guess about (one line)."""
 
 
 def run_cell(
@@ -283,40 +326,66 @@ def run_cell(
         stop.set()
     runner = CellRunner(cell, tools or default_tools(), cpus, stop, processes, stop_file)
     n_before = len(runner.record["launches"])
-    if progress(cell) == "finished":
-        state = "finished"
-    else:
-        runner.save("running")
-        state = "failed"
-        for _ in range(ATTEMPTS):
-            if stop.is_set() or (stop_file and os.path.exists(stop_file)):
-                stop.set()
-                break
-            try:
-                ok = runner.attempt()
-            except OSError as exc:  # a program that cannot start, a folder that cannot be made
-                runner.record["errors"].append(
-                    {
-                        "phase": "start",
-                        "rc": None,
-                        "command": [],
-                        "tail": f"{type(exc).__name__}: {exc}",
-                    }
-                )
-                ok = False
-            if ok:
-                state = "finished"
-                break
-        if state != "finished" and stop.is_set():
-            state = "interrupted"
-        runner.record["seconds"]["cell"] = time.perf_counter() - t0
-        runner.save(state)
+    fatal = None
+    try:
+        state = _run_attempts(runner, stop, stop_file)
+    except RecordError as exc:
+        state, fatal = "failed", str(exc)
+        runner.record["errors"].append({"phase": "record", "rc": None, "command": [],
+                                        "tail": fatal})  # fmt: skip
     phases = [launch["phase"] for launch in runner.record["launches"][n_before:]]
-    return {
+    result = {
         "key": list(cell.key),
         "state": state,
         "trained": "train" in phases,
         "evaluated": "eval" in phases,
+        "attempts": runner.record.get("attempts", 0),
+        "retried": runner.record.get("attempts", 0) > 1,
         "errors": runner.record["errors"],
         "seconds": {**runner.record["seconds"], "cell": time.perf_counter() - t0},
     }
+    if fatal is not None:
+        result["fatal"] = fatal
+    return result
+
+
+def _run_attempts(runner: CellRunner, stop: threading.Event, stop_file: str | None) -> str:
+    """The attempts of :func:`run_cell`; the cell's final state (its record saved)."""
+    t0 = time.perf_counter()
+    cell = runner.cell
+    if progress(cell) == "finished":
+        return "finished"
+    runner.save("running")
+    state = "failed"
+    for _ in range(ATTEMPTS):
+        if stop.is_set() or (stop_file and os.path.exists(stop_file)):
+            stop.set()
+            break
+        runner.record["attempts"] += 1
+        try:
+            ok = runner.attempt()
+        except RecordError:
+            raise
+        except CellBroken as exc:
+            runner.record["errors"].append({"phase": "check", "rc": None, "command": [],
+                                            "tail": str(exc)})  # fmt: skip
+            break  # the same files give the same answer: no second attempt
+        except OSError as exc:  # a program that cannot start, a folder that cannot be made
+            runner.record["errors"].append(
+                {
+                    "phase": "start",
+                    "rc": None,
+                    "command": [],
+                    "tail": f"{type(exc).__name__}: {describe_os_error(exc)}"
+                    + (f": {exc.filename}" if exc.filename else ""),
+                }
+            )
+            ok = False
+        if ok:
+            state = "finished"
+            break
+    if state != "finished" and stop.is_set():
+        state = "interrupted"
+    runner.record["seconds"]["cell"] = time.perf_counter() - t0
+    runner.save(state)
+    return state

@@ -26,12 +26,21 @@ report's rows stay those of the cell's K; the other K's rows are in each cell's
 ``hyperparams`` and ``set`` mappings are keyed by that name; an entry's own keys win.
 Hyperparameter files are read relative to the grid file's folder. Anything else (an unknown key,
 a wrong type, an unknown scenario or algorithm, a duplicate, a missing file) is a
-:class:`GridError` naming the key and what is allowed.
+:class:`GridError` naming the key and what is allowed. So are: a file that is not UTF-8 text, a
+key written twice in one mapping (YAML would keep the last one silently), a name that is not
+path-safe (:data:`NAME_PATTERN`) or is one of :data:`RESERVED_NAMES` (files of the tree's top
+level), ``seeds`` given as one number (``seeds: 3`` would be seed 3 alone: write ``[3]``, or
+``[0, 1, 2]`` for three seeds), and an ``eval`` that is given but empty (leave it out for the
+defaults).
+
+Size: :func:`check_size` refuses a grid of more than :data:`MAX_CELLS` cells unless forced
+(``relay-sweep --force``), and warns above :data:`WARN_CELLS`.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,6 +77,14 @@ EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
 DEFAULT_OUT = "runs/sweep"
+#: What a name of ``algorithms`` may be: it is a folder of the results tree.
+NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+#: Names a grid entry may not take: the report's folder and the sweep's own files in ``OUT``.
+RESERVED_NAMES = ("report", "sweep.json", "relay-sweep.lock")
+#: Cells above which a grid is refused unless forced (``--force``).
+MAX_CELLS = 10_000
+#: Cells above which a sweep warns about the grid's size.
+WARN_CELLS = 1_000
 
 
 class GridError(ValueError):
@@ -128,6 +145,13 @@ def _int_list(path: Path, key: str, value: Any, low: int) -> tuple[int, ...]:
     if len(set(out)) != len(out):
         raise _fail(path, key, f"got {out}; an entry appears twice")
     return tuple(out)
+
+
+def _seeds(path: Path, value: Any) -> tuple[int, ...]:
+    if not isinstance(value, list):
+        raise _fail(path, "seeds", f"got {value!r}; a list of seeds: [{value!r}] for that seed "
+                    "alone, [0, 1, 2] for three seeds")  # fmt: skip
+    return _int_list(path, "seeds", value, 0)
 
 
 def _steps(path: Path, key: str, value: Any) -> int:
@@ -203,10 +227,16 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
         if algo not in ALGORITHMS:
             raise _fail(path, where, f"algo {algo!r}; allowed: {', '.join(ALGORITHMS)}")
         name = entry.get("name", algo)
-        if not isinstance(name, str) or not name or any(c in name for c in '/\\,"\n '):
+        if not isinstance(name, str) or not NAME_PATTERN.match(name):
             raise _fail(
-                path, where, f"name {name!r}; a non-empty name without / , quotes or spaces"
+                path,
+                where,
+                f"name {name!r}; a folder name of letters, digits and _ . + - "
+                "that starts with a letter or digit",
             )
+        if name.lower() in RESERVED_NAMES:
+            raise _fail(path, where, f"name {name!r} is reserved (the tree's "
+                        f"{', '.join(RESERVED_NAMES)}); choose another")  # fmt: skip
         raw.append({**entry, "name": name})
     names = [e["name"] for e in raw]
     dup = sorted({n for n in names if names.count(n) > 1})
@@ -281,7 +311,10 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
         _choice(path, "scenarios", s, tuple(SCENARIOS))
     if len(set(scenarios)) != len(scenarios):
         raise _fail(path, "scenarios", f"got {list(scenarios)}; an entry appears twice")
-    ev = data.get("eval") or {}
+    ev = data.get("eval", {})
+    if "eval" in data and (not isinstance(ev, Mapping) or not ev):
+        raise _fail(path, "eval", f"got {ev!r}; a mapping with any of the keys "
+                    f"{', '.join(EVAL_KEYS)} (leave eval out for the defaults)")  # fmt: skip
     if not isinstance(ev, Mapping) or any(k not in EVAL_KEYS for k in ev):
         raise _fail(path, "eval", f"got {ev!r}; a mapping with the keys {', '.join(EVAL_KEYS)}")
     ev = {**DEFAULT_EVAL, **ev}
@@ -298,22 +331,68 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
         algorithms=_algorithms(path, data),
         scenarios=scenarios,
         agents=_int_list(path, "agents", data["agents"], 1),
-        seeds=_int_list(path, "seeds", data["seeds"], 0),
+        seeds=_seeds(path, data["seeds"]),
         eval_n_states=n_states,
         eval_seed=seed,
         extra={k: data[k] for k in ("description", "cost") if k in data},
     )
 
 
+class _DuplicateKey(yaml.YAMLError):
+    """A key written twice in one mapping of a grid file."""
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses a key written twice in one mapping."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                twice = key in seen
+            except TypeError:  # an unhashable key: PyYAML's own error says so below
+                break
+            if twice:
+                line = key_node.start_mark.line + 1
+                raise _DuplicateKey(f"line {line}: key {key!r} appears twice in one mapping; "
+                                    "keep one (YAML would silently use the last)")  # fmt: skip
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def load_grid(path: str | os.PathLike) -> Grid:
-    """Read and check the grid file ``path`` (:class:`GridError` on any problem)."""
+    """Read and check the grid file ``path`` (:class:`GridError` on any problem, also for a
+    file that is not UTF-8 and for a key written twice)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise GridError(f"grid {str(path)!r}: cannot be read ({exc.strerror or exc})") from None
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise GridError(f"grid {str(path)!r}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
+                        f"offset {exc.start}); save it as UTF-8") from None  # fmt: skip
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except _DuplicateKey as exc:
+        raise GridError(f"grid {str(path)!r}: {exc}") from None
     except yaml.YAMLError as exc:
-        raise GridError(f"grid {str(path)!r}: not valid YAML ({exc})") from None
+        msg = str(exc).replace("\n", " ")
+        raise GridError(f"grid {str(path)!r}: not valid YAML ({msg})") from None
     return parse_grid(data, path)
+
+
+def check_size(grid: Grid, force: bool = False) -> str | None:
+    """``GridError`` for a grid of more than :data:`MAX_CELLS` cells unless ``force``; a warning
+    (one line) above :data:`WARN_CELLS` cells, else None."""
+    n = grid.n_cells
+    if n > MAX_CELLS and not force:
+        raise GridError(f"grid {str(grid.path)!r}: {n:,} cells, more than the cap of "
+                        f"{MAX_CELLS:,}; split the grid, or give --force to run it "
+                        "anyway")  # fmt: skip
+    if n > WARN_CELLS:
+        return (f"grid {str(grid.path)!r} has {n:,} cells (more than {WARN_CELLS:,}): a large "
+                "tree and a long sweep")  # fmt: skip
+    return None

@@ -4,7 +4,8 @@ Each running cell has a thread that starts its commands and waits for them
 (:func:`relay_gym.sweep.execute.run_cell`); the main thread only waits for results, so Ctrl-C and
 SIGTERM reach it. On either, no new cell starts, every running command gets SIGTERM (relay-train
 checkpoints, relay-eval keeps its chunks), and the call returns once they have exited, with the
-stopped cells ``interrupted``.
+stopped cells ``interrupted``. A result with ``fatal`` (a record that could not be written)
+stops the sweep the same way.
 """
 
 from __future__ import annotations
@@ -39,7 +40,10 @@ def run_local(
             done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             for future in done:
                 pending.pop(future)
-                on_result(future.result())
+                result = future.result()
+                on_result(result)
+                if result.get("fatal"):
+                    stop.set()
             if stop.is_set():
                 break
     except KeyboardInterrupt as exc:

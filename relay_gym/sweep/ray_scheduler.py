@@ -70,7 +70,10 @@ def run_ray(
                 finished, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
                 for ref in finished:
                     cell = pending.pop(ref)
-                    on_result(_result(ray, ref, cell))
+                    result = _result(ray, ref, cell)
+                    on_result(result)
+                    if result.get("fatal"):  # a record could not be written: stop the sweep
+                        stop.set()
         finally:
             if pending:
                 stop_file.touch()

@@ -2,31 +2,39 @@
 
 :func:`run_sweep` expands the grid, counts the cells already finished (they are skipped without
 starting anything), hands the others to the backend (:mod:`relay_gym.sweep.local` or
-:mod:`relay_gym.sweep.ray_scheduler`) and writes ``OUT/sweep.json``: the grid, every cell's
-state and the time the sweep itself took beyond its commands. SIGTERM is handled like Ctrl-C:
-running commands are stopped (relay-train checkpoints first), finished cells stay, and a sweep
-started again with the same grid continues where this one stopped.
+:mod:`relay_gym.sweep.ray_scheduler`) and writes ``OUT/sweep.json``: the grid (its path and
+:func:`grid_plan`, what ``relay-sweep report`` reads to know every cell, also in a moved tree),
+``"state": "running"`` before any cell starts, then every cell's state, the counts of
+:class:`SweepSummary` and the time the sweep itself took beyond its commands. SIGTERM and SIGHUP
+are handled like Ctrl-C: running commands are stopped (relay-train checkpoints first), finished
+cells stay, and a sweep started again with the same grid continues where this one stopped. A
+record that cannot be written (a full disk) stops the sweep before any further command
+(:attr:`SweepSummary.fatal`, one line): nothing is half-written and nothing is moved aside.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import threading
 import time
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm import tqdm
 
 from relay_gym.evaluation.run_lock import FolderLock
-from relay_gym.sweep.cells import Cell, eval_command, expand, progress, train_command
+from relay_gym.sweep.cells import Cell, eval_command, expand, inspect, progress, train_command
 from relay_gym.sweep.execute import Tools, default_tools
 from relay_gym.sweep.grid import Grid
+from relay_gym.sweep.records import RecordError, write_json
+from relay_gym.sweep.settings_check import labelled, recipe
 
 BACKENDS = ("local", "ray")
 SWEEP_RECORD = "sweep.json"
+#: The signals a sweep stops on (like Ctrl-C), besides SIGINT.
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 #: The driver's lock on the results tree: one sweep per tree at a time.
 SWEEP_LOCK = "relay-sweep.lock"
 SWEEP_REFUSAL = (
@@ -61,14 +69,29 @@ class SweepSummary:
     results: list[dict] = field(default_factory=list)
     wall_s: float = 0.0
     interrupted: bool = False
+    fatal: str | None = None
+    """Why the sweep stopped on its own (a record it could not write), one line; else None."""
 
     def count(self, state: str) -> int:
         return sum(r["state"] == state for r in self.results)
 
     @property
     def trained(self) -> int:
-        """Cells whose relay-train ran in this sweep."""
-        return sum(bool(r.get("trained")) for r in self.results)
+        """Cells finished in this sweep whose relay-train ran in it (a failed or interrupted
+        cell is not counted, whatever it ran)."""
+        return sum(bool(r.get("trained")) and r["state"] == "finished" for r in self.results)
+
+    @property
+    def retried(self) -> int:
+        """Cells of this sweep that needed a second attempt (whatever their end)."""
+        return sum(bool(r.get("retried")) for r in self.results)
+
+    def counts(self) -> dict[str, int]:
+        """Every count of the summary line, by name (also in sweep.json)."""
+        return {"cells": self.n_cells, "already_finished": self.skipped,
+                "finished_now": self.count("finished"), "trained": self.trained,
+                "retried": self.retried, "failed": self.count("failed"),
+                "interrupted": self.count("interrupted")}  # fmt: skip
 
     @property
     def commands_s(self) -> float:
@@ -93,18 +116,37 @@ def default_concurrency(cpus_per_run: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(1, cpus_per_run))
 
 
-def plan_lines(cells: list[Cell]) -> list[str]:
-    """The commands a sweep would run next, one cell per line group (``--dry-run``)."""
-    lines = []
+def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = None
+               ) -> Iterator[str]:  # fmt: skip
+    """The commands a sweep would run next, one cell per line group (``--dry-run``), cell by
+    cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
+    -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
+    labels each cell with its recipe (``mappo (warm start: planner)``)."""
     for cell in cells:
-        state = progress(cell)
-        lines.append(f"# {cell.label()}: {state}")
-        if state == "finished":
+        found = inspect(cell)
+        state = found.state
+        label = cell.label()
+        if settings is not None and (cell.name, cell.scenario, cell.agents) in settings:
+            ws = getattr(settings[(cell.name, cell.scenario, cell.agents)], "warm_start", None)
+            label = label.replace(cell.name, labelled(cell.name, recipe(ws)), 1)
+        yield f"# {label}: {state}" + (f" ({found.reason})" if found.reason else "")
+        if state in ("finished", "broken"):
             continue
         if state in ("new", "resume", "restart"):
-            lines.append(" ".join(train_command(cell, resume=state == "resume")))
-        lines.append(f"(cd {cell.out} && {' '.join(eval_command(cell))})")
-    return lines
+            yield " ".join(train_command(cell, resume=state == "resume"))
+        yield f"(cd {cell.out} && {' '.join(eval_command(cell))})"
+
+
+def grid_plan(grid: Grid) -> dict:
+    """What of the grid defines its cells and their evaluations (sweep.json's ``plan``)."""
+    return {
+        "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps,
+                        "eval_agents": list(a.eval_agents)} for a in grid.algorithms],
+        "scenarios": list(grid.scenarios),
+        "agents": list(grid.agents),
+        "seeds": list(grid.seeds),
+        "eval": {"n_states": grid.eval_n_states, "seed": grid.eval_seed},
+    }  # fmt: skip
 
 
 #: The signals received by the running sweep (Ray re-raises a KeyboardInterrupt of its own
@@ -126,10 +168,15 @@ def run_sweep(
     progress_bar: bool = True,
     tools: Tools | None = None,
     out: str | os.PathLike | None = None,
+    check_settings: bool = True,
 ) -> SweepSummary:
     """Run the grid's unfinished cells (module docstring). ``tools`` replaces the relay-train /
-    relay-eval programs (benchmarks); ``out`` the grid's results tree. Raises
-    :class:`SweepInterrupted` after a Ctrl-C or SIGTERM, once the running cells have stopped."""
+    relay-eval programs (benchmarks); ``out`` the grid's results tree. ``check_settings``
+    resolves every cell's relay-train settings first
+    (:func:`relay_gym.sweep.settings_check.resolve_grid_settings`: a
+    :class:`~relay_gym.sweep.grid.GridError` before anything runs). Raises
+    :class:`SweepInterrupted` after a Ctrl-C, SIGTERM or SIGHUP, once the running cells have
+    stopped."""
     if backend not in BACKENDS:
         raise ValueError(f"backend: got {backend!r}; allowed: {', '.join(BACKENDS)}")
     if cpus_per_run < 1:
@@ -137,6 +184,10 @@ def run_sweep(
     if max_concurrent is not None and max_concurrent < 1:
         raise ValueError(f"--max-concurrent: got {max_concurrent}; must be >= 1")
     t0 = time.perf_counter()
+    if check_settings:
+        from relay_gym.sweep.settings_check import resolve_grid_settings
+
+        resolve_grid_settings(grid)
     cells = expand(grid, out)
     root = Path(cells[0].out)
     root.mkdir(parents=True, exist_ok=True)
@@ -173,7 +224,18 @@ def _run_locked(
     stop = threading.Event()
     _RECEIVED.clear()
     in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _raise_interrupted) if in_main else None
+    previous = {}
+    if in_main:
+        previous = {sig: signal.signal(sig, _raise_interrupted) for sig in STOP_SIGNALS}
+    path = root / SWEEP_RECORD
+    try:
+        _write_record(path, grid, backend, cells, summary, running=True)
+    except RecordError as exc:  # nothing started: the tree cannot hold the sweep's records
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        bar.close()
+        summary.fatal = str(exc)
+        return summary
     try:
         if backend == "local":
             from relay_gym.sweep.local import run_local
@@ -190,20 +252,31 @@ def _run_locked(
         signum = _RECEIVED[0] if _RECEIVED else signum
         raise SweepInterrupted(signum) from None
     finally:
-        if in_main:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         bar.close()
         summary.wall_s = time.perf_counter() - t0
-        _write_record(root / SWEEP_RECORD, grid, backend, cells, summary)
+        fatal = [r["fatal"] for r in summary.results if r.get("fatal")]
+        if fatal and summary.fatal is None:
+            summary.fatal = fatal[0]
+        try:
+            _write_record(path, grid, backend, cells, summary)
+        except RecordError as exc:
+            summary.fatal = summary.fatal or str(exc)
     return summary
 
 
-def _write_record(path: Path, grid: Grid, backend: str, cells: list[Cell], s: SweepSummary) -> None:
+def _write_record(path: Path, grid: Grid, backend: str, cells: list[Cell], s: SweepSummary,
+                  running: bool = False) -> None:  # fmt: skip
     doc = {
         "grid": str(grid.path),
+        "plan": grid_plan(grid),
+        "state": "running" if running else ("interrupted" if s.interrupted else "done"),
         "backend": backend,
         "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "cells": {c.rel: progress(c) for c in cells},
+        "counts": s.counts(),
+        "fatal": s.fatal,
+        "cells": {c.rel: "todo" if running else progress(c) for c in cells},
         "ray_nodes": sorted({r["node"] for r in s.results if r.get("node")}),
         "skipped": s.skipped,
         "ran": len(s.results),
@@ -213,6 +286,4 @@ def _write_record(path: Path, grid: Grid, backend: str, cells: list[Cell], s: Sw
         "commands_s": round(s.commands_s, 3),
         "overhead_per_cell_s": None if not s.results else round(s.overhead_per_cell_s, 3),
     }
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(path)
+    write_json(path, doc)

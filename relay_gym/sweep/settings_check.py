@@ -1,0 +1,91 @@
+"""The settings each cell's relay-train would resolve, worked out before anything runs.
+
+:func:`resolve_grid_settings` loads every (algorithm entry, scenario, K) of a grid the way
+relay-train loads a new run (:func:`relay_gym.training.loader.load_settings`: the defaults
+table, ``hyperparams``, the options, the ``set`` overrides) and runs its framework's own checks
+(:func:`relay_gym.training.frameworks.check_settings`), so an unknown ``set`` key or a bad value
+is a :class:`~relay_gym.sweep.grid.GridError` at the grid check, not a failure of each cell at
+train time. The seeds of a cell share its settings, so they are loaded once per
+(entry, scenario, K). A framework that is not installed skips its own checks (the cell then
+fails at train time with relay-train's message).
+
+:func:`recipe` names how a cell's model starts: ``from scratch`` or ``warm start: <expert>``
+(the resolved ``warm_start`` setting, however it was given).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+from relay_gym.sweep.grid import Algorithm, Grid, GridError
+
+#: The recipe of a cell whose model is not warm-started.
+FROM_SCRATCH = "from scratch"
+
+
+def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
+    from relay_gym.training.settings import TrainArgs
+
+    return TrainArgs(algo=a.algo, scenario=scenario, agents=K, steps=a.steps, seed=seed,
+                     view=a.view, critic=a.critic, action_type=a.action_type,
+                     hyperparams=str(a.hyperparams) if a.hyperparams else None,
+                     overrides=list(a.overrides),
+                     defaults=a.defaults or "tuned")  # fmt: skip
+
+
+def _entries(grid: Grid) -> Iterator[tuple[Algorithm, str, int]]:
+    for a in grid.algorithms:
+        for scenario in grid.scenarios:
+            for K in grid.agents:
+                yield a, scenario, K
+
+
+def resolve_grid_settings(grid: Grid, framework_checks: bool = True) -> dict[tuple, Any]:
+    """(name, scenario, K) -> the RunSettings relay-train would start the cells with;
+    :class:`GridError` naming the entry and relay-train's message for any it would refuse.
+    ``framework_checks`` False skips the frameworks' own checks (they import the frameworks)."""
+    from relay_gym.training.loader import load_settings
+
+    out: dict[tuple, Any] = {}
+    for a, scenario, K in _entries(grid):
+        where = f"algorithms[{a.name}] at {scenario} K={K}"
+        try:
+            settings, _ = load_settings(_train_args(a, scenario, K, grid.seeds[0]))
+            if framework_checks:
+                _framework_check(settings)
+        except ValueError as exc:
+            raise GridError(f"grid {str(grid.path)!r}: {where}: relay-train would refuse the "
+                            f"cell: {exc}") from None  # fmt: skip
+        out[(a.name, scenario, K)] = settings
+    return out
+
+
+def _framework_check(settings: Any) -> None:
+    from relay_gym.training.frameworks import check_settings
+
+    try:
+        check_settings(settings)
+    except ImportError:  # the framework is not installed here: relay-train says so at train time
+        pass
+
+
+def recipe(warm_start: Any) -> str:
+    """``from scratch`` or ``warm start: <expert>`` for a resolved ``warm_start`` setting (a
+    :class:`~relay_gym.training.settings.WarmStartSettings`, its mapping as config.yaml records
+    it, None, or an expert's name)."""
+    if warm_start is None or warm_start is False:
+        return FROM_SCRATCH
+    if isinstance(warm_start, str):
+        return f"warm start: {warm_start}"
+    if isinstance(warm_start, Mapping):
+        expert = warm_start.get("expert", "baseline")
+    else:
+        expert = getattr(warm_start, "expert", "baseline")
+    return f"warm start: {expert}"
+
+
+def labelled(name: str, recipe_text: str) -> str:
+    """A cell's algorithm label with its recipe: ``mappo (warm start: planner)``; a model
+    trained from scratch keeps its bare name."""
+    return name if recipe_text == FROM_SCRATCH else f"{name} ({recipe_text})"

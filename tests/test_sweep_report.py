@@ -1,10 +1,12 @@
 """relay-sweep report on a hand-made results tree: a set-mappo cell evaluated at several K
 (``eval_agents``) gives a row per evaluated K, marked with the K it was trained on and whether
 the K is zero-shot; a per-K learner's cell its one row. Every figure is worked out by hand from
-the per-state values written below."""
+the per-state values written below. The report is of the grid (``sweep.json``'s plan): every
+cell that is not finished is listed with its state and the report says it is partial."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import numpy as np
@@ -16,7 +18,7 @@ from relay_gym.sweep import report
 # per evaluated K: the states' R, the baseline's V, and per seed {idx: (V, success)}
 SET_CELL = {
     1: ([1.2, 2.5], [1.0, 0.5], [{0: (1.0, 1), 1: (1.0, 1)}, {0: (0.5, 1), 1: (1.5, 1)}]),
-    2: ([2.2, 3.5], [2.5, 1.0], [{0: (2.0, 0), 1: (9.0, 1)}, {0: (3.0, 1)}]),  # seed 1: idx 0
+    2: ([2.2, 3.5], [2.5, 1.0], [{0: (2.0, 0), 1: (9.0, 1)}, {0: (3.0, 1), 1: (5.0, 1)}]),
     3: ([3.2, 4.5], [2.0, 2.0], [{0: (1.0, 1), 1: (3.0, 1)}, {0: (2.0, 1), 1: (0.0, 0)}]),
 }
 PPO_CELL = {1: ([1.2, 2.5], [1.0, 0.5], [{0: (0.5, 1), 1: (0.7, 1)}])}
@@ -29,7 +31,10 @@ def _line(idx: int, K: int, policy: str, R: float, V: float, success: int) -> st
     return ",".join(str(row[c]) for c in RESULT_COLUMNS)
 
 
-def _cell(out, name: str, cell_K: int, data: dict, frames_per_k: dict | None) -> None:  # noqa: ANN001
+def _cell(out, name: str, cell_K: int, data: dict, frames_per_k: dict | None,  # noqa: ANN001
+          warm_start: str | None = None) -> None:  # fmt: skip
+    """The files of a finished cell: relay-train's (status, final model, config.yaml with the
+    warm start), relay-eval's (run.json naming the final model, results, summary)."""
     n_seeds = len(next(iter(data.values()))[2])
     for seed in range(n_seeds):
         run = out / name / "iso" / str(cell_K) / str(seed)
@@ -38,22 +43,45 @@ def _cell(out, name: str, cell_K: int, data: dict, frames_per_k: dict | None) ->
         if frames_per_k is not None:
             status["frames_per_k"] = frames_per_k
         (run / "status.json").write_text(json.dumps(status))
+        ws = None if warm_start is None else {"expert": warm_start, "n_states": 10}
+        (run / "config.yaml").write_text(json.dumps({"settings": {"warm_start": ws}}))
+        model = run / "final_model.zip"
+        model.write_bytes(f"model {name} {seed}".encode())
+        label = f"{name}/iso/{cell_K}/{seed}"
+        spec = {"path": str(model), "sha256": hashlib.sha256(model.read_bytes()).hexdigest()}
+        (run / "eval" / "run.json").write_text(json.dumps({"policies": {label: spec}}))
         lines = [",".join(RESULT_COLUMNS)]
+        summary = ["scenario,K,policy,n"]
         for K, (R, base, per_seed) in data.items():
             for i, (r, v) in enumerate(zip(R, base, strict=True)):
                 lines.append(_line(i, K, "baseline", r, v, 1))
             for i, (v, ok) in per_seed[seed].items():
-                lines.append(_line(i, K, f"{name}/iso/{cell_K}/{seed}", R[i], v, ok))
+                lines.append(_line(i, K, label, R[i], v, ok))
+            summary += [f"iso,{K},baseline,{len(R)}", f"iso,{K},{label},{len(per_seed[seed])}"]
         (run / "eval" / "results.csv").write_text("\n".join(lines) + "\n")
-        (run / "eval" / "summary.csv").write_text("scenario,K,policy\n")
+        (run / "eval" / "summary.csv").write_text("\n".join(summary) + "\n")
+
+
+#: The grid of the tree: ppo and set_12, K = 1 and 2, seeds 0 and 1, 2 states at each K.
+PLAN = {
+    "algorithms": [{"name": "ppo", "algo": "ppo", "steps": 32, "eval_agents": []},
+                   {"name": "set_12", "algo": "set-mappo", "steps": 32,
+                    "eval_agents": [1, 2, 3]}],
+    "scenarios": ["iso"], "agents": [1, 2], "seeds": [0, 1],
+    "eval": {"n_states": 2, "seed": 0},
+}  # fmt: skip
+#: The cells of PLAN that are not finished in ``tree``: (algorithm, K, seed, state).
+NOT_FINISHED = [("ppo", 1, 1, "missing"), ("ppo", 2, 0, "missing"), ("ppo", 2, 1, "missing"),
+                ("set_12", 1, 0, "missing"), ("set_12", 1, 1, "missing")]  # fmt: skip
 
 
 @pytest.fixture
 def tree(tmp_path):
     out = tmp_path / "out"
-    _cell(out, "set_12", 2, SET_CELL, {"1": 16, "2": 16})  # trained on K = 1, 2
+    _cell(out, "set_12", 2, SET_CELL, {"1": 16, "2": 16}, "planner")  # trained on K = 1, 2
     _cell(out, "ppo", 1, PPO_CELL, None)  # a per-K learner: trained on its cell's K
-    (out / "ppo" / "iso" / "1" / "1").mkdir()  # a seed without an evaluation
+    (out / "ppo" / "iso" / "1" / "1").mkdir()  # a seed never started
+    (out / "sweep.json").write_text(json.dumps({"plan": PLAN}))
     return out
 
 
@@ -64,8 +92,9 @@ EXPECTED = [
     ("ppo", 1, 1, "1", "no", 1, 2, 1.0, 0.6, 0.6, 0.75, 0.8, 0.5),
     # K = 1: V (1 + 1 + 0.5 + 1.5) / 4 = 1; seed means 1 and 1; wins 0.5 + 1 + 0 + 1 of 4
     ("set_12", 2, 1, "1 2", "no", 2, 2, 1.0, 1.0, 1.0, 0.75, 1.0 / 0.75, 2.5 / 4),
-    # K = 2: only idx 0 is common; V (2 + 3) / 2 against 2.5; success (0 + 1) / 2; one win
-    ("set_12", 2, 2, "1 2", "no", 2, 1, 0.5, 2.5, 2.5, 2.5, 1.0, 0.5),
+    # K = 2: V (2 + 9 + 3 + 5) / 4 = 4.75 against (2.5 + 1) / 2; success 3 of 4; seed means
+    # 5.5 and 4 (IQM of two: their mean); wins: 2 < 2.5, 9 > 1, 3 > 2.5, 5 > 1: 3 of 4
+    ("set_12", 2, 2, "1 2", "no", 2, 2, 0.75, 4.75, 4.75, 1.75, 4.75 / 1.75, 0.75),
     # K = 3 (zero-shot): V (1 + 3 + 2 + 0) / 4 = 1.5 against 2; seed means 2 and 1 (IQM of two:
     # their mean); wins 0 + 1 + 0.5 + 0 of 4
     ("set_12", 2, 3, "1 2", "yes", 2, 2, 0.75, 1.5, 1.5, 2.0, 0.75, 1.5 / 4),
@@ -73,8 +102,10 @@ EXPECTED = [
 
 
 def test_a_row_per_evaluated_k_with_trained_k_and_zero_shot(tree, tmp_path):
-    groups, missing = report.collect(tree)
-    assert missing == 1
+    groups, states = report.collect(tree)
+    others = [(r["algorithm"], r["K"], r["seed"], r["state"]) for r in states
+              if r["state"] != "finished"]  # fmt: skip
+    assert others == NOT_FINISHED and len(states) == 8
     rows = report.summarize(groups, n_resamples=200)
     keys = ("algorithm", "cell_K", "K", "trained_K", "zero_shot", "n_seeds", "n_states",
             "success", "V_mean", "V_iqm", "V_base", "V_ratio", "prob_improvement")  # fmt: skip
@@ -97,18 +128,29 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
     figures = []
     monkeypatch.setattr(plt, "close", figures.append)  # keep the figures to look at them
     dest = tmp_path / "report"
-    written = report.write_report(tree, dest, n_resamples=100)
-    assert {p.name for p in written} == {"report.csv", "report.md", "v_ratio_vs_K.png"}
+    written, complete = report.write_report(tree, dest, n_resamples=100)
+    assert not complete
+    assert {p.name for p in written} == {"report.csv", "report.md", "cells.csv",
+                                         "v_ratio_vs_K.png"}  # fmt: skip
     text = (dest / "report.csv").read_text().splitlines()
     assert text[0].startswith("algorithm,scenario,cell_K,K,trained_K,zero_shot,n_seeds,n_states")
     assert [line.split(",")[:6] for line in text[1:]] == [
         ["ppo", "iso", "1", "1", "1", "no"], ["set_12", "iso", "2", "1", "1 2", "no"],
         ["set_12", "iso", "2", "2", "1 2", "no"], ["set_12", "iso", "2", "3", "1 2", "yes"],
     ]  # fmt: skip
+    assert [line.split(",")[-1] for line in text[1:]] == ["from scratch"] + [
+        "warm start: planner"] * 3  # fmt: skip
     md = (dest / "report.md").read_text()
-    assert "| set_12 | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
+    assert md.splitlines()[0].startswith("**Partial report**: 3 of 8 cells of the grid finished "
+                                         "(0 failed, 0 running, 0 interrupted, 0 unfinished, "
+                                         "5 missing)")  # fmt: skip
+    assert "| set_12 (warm start: planner) | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
     assert "| ppo | iso | 1 | 1 | no | 1 | 2 | 100.0 [" in md
-    assert "1 cell(s) without a finished evaluation" in md
+    assert "| ppo | iso | 1 | 1 | missing | never started |" in md
+    cells = (dest / "cells.csv").read_text().splitlines()
+    assert cells[0] == "algorithm,scenario,K,seed,state,reason,n_states,game_steps,recipe"
+    assert "ppo,iso,1,0,finished,,1:2,32,from scratch" in cells
+    assert "set_12,iso,2,1,finished,,1:2 2:2 3:2,32,warm start: planner" in cells
     # the figure: one line per series; filled markers at trained K, open (white) at zero-shot
     (fig,) = figures
     ax = fig.axes[0]
@@ -116,7 +158,7 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
     assert set(lines) == {"ppo", "set_12 (trained K 1 2)"}
     np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_xdata(), [1, 2, 3])
     np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_ydata(),
-                               [1.0 / 0.75, 1.0, 0.75])  # fmt: skip
+                               [1.0 / 0.75, 4.75 / 1.75, 0.75])  # fmt: skip
     white = np.array([1.0, 1.0, 1.0, 1.0])
     open_pts, filled_pts = [], []
     for coll in ax.collections:  # the scatter markers (not the bands, the paper's points)
@@ -126,7 +168,9 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
         for xy in coll.get_offsets():
             (open_pts if np.allclose(faces[0], white) else filled_pts).append(tuple(xy))
     np.testing.assert_allclose(open_pts, [(3.0, 0.75)])
-    np.testing.assert_allclose(sorted(filled_pts), [(1.0, 0.8), (1.0, 1.0 / 0.75), (2.0, 1.0)])
+    np.testing.assert_allclose(
+        sorted(filled_pts), [(1.0, 0.8), (1.0, 1.0 / 0.75), (2.0, 4.75 / 1.75)]
+    )
 
 
 def test_ratio_series_keeps_a_per_k_learner_on_one_line():

@@ -82,6 +82,9 @@ def build_report_parser() -> argparse.ArgumentParser:
     p.add_argument("--bootstrap-seed", type=int, default=BOOTSTRAP_SEED,
                    help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--grid", metavar="GRID.yaml",
+                   help="the grid file (default: the grid the sweep recorded in "
+                   "OUT/sweep.json)")  # fmt: skip
     return p
 
 
@@ -94,12 +97,17 @@ def report_main(argv: list[str]) -> int:
     if args.bootstrap < 1:
         parser.error(f"--bootstrap: got {args.bootstrap}; must be >= 1")
     try:
-        written = write_report(args.out, args.report_dir, n_resamples=args.bootstrap,
-                               seed=args.bootstrap_seed, figures=not args.no_figures)  # fmt: skip
+        written, complete = write_report(args.out, args.report_dir, n_resamples=args.bootstrap,
+                                         seed=args.bootstrap_seed, figures=not args.no_figures,
+                                         grid=args.grid)  # fmt: skip
     except (ValueError, OSError) as exc:
         parser.exit(2, f"relay-sweep report: error: {exc}\n")
     for path in written:
         print(f"relay-sweep report: wrote {path}")
+    if not complete:
+        first = written[1].read_text().splitlines()[0].replace("**", "")
+        print(f"relay-sweep report: {first}", file=sys.stderr)
+        return 1
     return 0
 
 

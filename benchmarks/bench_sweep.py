@@ -45,11 +45,25 @@ def measure(backend: str, n_cells: int, folder: Path, tag: str = "") -> dict:
     tools = {"relay-train": [sys.executable, str(STUB), "train"],
              "relay-eval": [sys.executable, str(STUB), "eval"]}  # fmt: skip
     t0 = time.perf_counter()
-    s = run_sweep(grid, backend=backend, max_concurrent=1, progress_bar=False, tools=tools)
+    s = run_sweep(
+        grid,
+        backend=backend,
+        max_concurrent=1,
+        progress_bar=False,
+        tools=tools,
+        check_settings=False,
+    )  # the scheduler alone (the settings check: once per run)
     wall = time.perf_counter() - t0
     assert s.count("finished") == n_cells, s.results
     t1 = time.perf_counter()
-    again = run_sweep(grid, backend=backend, max_concurrent=1, progress_bar=False, tools=tools)
+    again = run_sweep(
+        grid,
+        backend=backend,
+        max_concurrent=1,
+        progress_bar=False,
+        tools=tools,
+        check_settings=False,
+    )
     skip_wall = time.perf_counter() - t1
     assert again.skipped == n_cells
     return {

@@ -252,6 +252,23 @@ def open_run_folder(
     return results
 
 
+def same_policy(old: dict[str, Any], new: dict[str, Any], folder: Path) -> bool:
+    """Whether two records of a policy label stand for the same policy: equal, or the same model
+    file (its kind, sha256 and metadata sha256) at the same path relative to the run folder
+    ``folder``, so a results tree moved or copied elsewhere (another path, another machine)
+    keeps its evaluations: the model's path relative to the folder (``../final_model.zip``)
+    must end the recorded absolute path."""
+    if old == new:
+        return True
+    if "sha256" not in old or not isinstance(old.get("path"), str) or "path" not in new:
+        return False
+    if any(old.get(k) != new.get(k) for k in (set(old) | set(new)) - {"path"}):
+        return False
+    rel = Path(os.path.relpath(new["path"], folder.resolve())).parts
+    below = tuple(p for p in rel if p != os.pardir)
+    return Path(old["path"]).parts[-len(below) :] == below
+
+
 def _open_locked(
     out: Path,
     identity: dict[str, Any],
@@ -282,7 +299,7 @@ def _open_locked(
     if policies:
         known = run.setdefault("policies", {})
         for label, spec in json.loads(json.dumps(policies)).items():
-            if label in known and known[label] != spec:
+            if label in known and not same_policy(known[label], spec, out):
                 raise ValueError(
                     f"{out}: policy {label!r} stood for {known[label]!r} in the runs in this "
                     f"folder, this run it is {spec!r} (a changed model file?); use another --out "

@@ -173,11 +173,13 @@ def main(argv: list[str] | None = None) -> int:
     if summary.results:
         timing = (f"; {summary.wall_s:.1f} s, scheduler overhead "
                   f"{summary.overhead_per_cell_s:.2f} s per cell run")  # fmt: skip
+    if summary.fatal:  # one line: the sweep could not keep its records
+        print(f"relay-sweep: error: {summary.fatal}; the sweep stopped with nothing "
+              "half-written. Free space on the tree and run the same command again",
+              file=sys.stderr)  # fmt: skip
+        return 1
     print(summary_line(summary) + timing)
-    if summary.fatal:
-        print(f"relay-sweep: error: {summary.fatal}; the sweep stopped (nothing half-written). "
-              "Free space on the tree and run the same command again", file=sys.stderr)  # fmt: skip
-    return 1 if failed or summary.fatal else 0
+    return 1 if failed else 0
 
 
 def summary_line(summary: SweepSummary) -> str:

@@ -329,8 +329,8 @@ def run_cell(
     fatal = None
     try:
         state = _run_attempts(runner, stop, stop_file)
-    except RecordError as exc:
-        state, fatal = "failed", str(exc)
+    except RecordError as exc:  # not the cell's fault: it stops as if the sweep were stopped
+        state, fatal = "interrupted", str(exc)
         runner.record["errors"].append({"phase": "record", "rc": None, "command": [],
                                         "tail": fatal})  # fmt: skip
     phases = [launch["phase"] for launch in runner.record["launches"][n_before:]]

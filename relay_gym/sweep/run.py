@@ -28,7 +28,7 @@ from relay_gym.evaluation.run_lock import FolderLock
 from relay_gym.sweep.cells import Cell, eval_command, expand, inspect, progress, train_command
 from relay_gym.sweep.execute import Tools, default_tools
 from relay_gym.sweep.grid import Grid
-from relay_gym.sweep.records import RecordError, write_json
+from relay_gym.sweep.records import RecordError, describe_os_error, write_json
 from relay_gym.sweep.settings_check import labelled, recipe
 
 BACKENDS = ("local", "ray")
@@ -190,10 +190,20 @@ def run_sweep(
         resolve_grid_settings(grid)
     cells = expand(grid, out)
     root = Path(cells[0].out)
-    root.mkdir(parents=True, exist_ok=True)
-    with TreeLock(root):
+    lock = TreeLock(root)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        lock.acquire()
+    except OSError as exc:  # a full disk, a read-only tree: nothing started
+        summary = SweepSummary(n_cells=len(cells))
+        summary.fatal = (f"cannot take the tree's lock {root / SWEEP_LOCK}: "
+                         f"{describe_os_error(exc)}")  # fmt: skip
+        return summary
+    try:
         return _run_locked(grid, cells, root, backend, address, max_concurrent, cpus_per_run,
                            progress_bar, tools, t0)  # fmt: skip
+    finally:
+        lock.release()
 
 
 def _run_locked(

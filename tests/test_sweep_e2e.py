@@ -91,8 +91,16 @@ def test_report_matches_the_evaluation_rows(local_tree, tmp_path):
     assert float(row["prob_improvement"]) == pytest.approx(wins)
     for key in ("V_mean", "success", "V_ratio"):
         assert float(row[f"{key}_lo"]) <= float(row[key]) <= float(row[f"{key}_hi"])
+    # the recipe: the warm start of the runs' resolved settings, as config.yaml records it
+    import yaml
+
+    ws = yaml.safe_load((expand(grid)[0].run_dir / "config.yaml").read_text())["settings"]
+    expert = (ws.get("warm_start") or {}).get("expert")
+    assert row["recipe"] == (f"warm start: {expert}" if expert else "from scratch")
+    name = f"ppo (warm start: {expert})" if expert else "ppo"
     md = (tmp_path / "report.md").read_text()
-    assert "| ppo | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states
+    assert md.startswith("**Complete report**: all 2 cells of the grid finished.")
+    assert f"| {name} | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states
     assert (tmp_path / "v_ratio_vs_K.png").stat().st_size > 0
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
 
@@ -106,6 +114,28 @@ def test_second_sweep_on_a_finished_grid_retrains_nothing(local_tree):
     assert again.skipped == 2 and again.results == [] and again.trained == 0
     assert {c.rel: (c.run_dir / "final_model.zip").stat().st_mtime_ns for c in cells} == before
     assert {c.rel: len(read_record(c)["launches"]) for c in cells} == launches
+
+
+def test_a_moved_tree_resumes_its_evaluations(local_tree, tmp_path):
+    # the tree copied to another path: a cell whose evaluation was cut off is evaluated by
+    # relay-eval in place (the same model: same sha256, same path inside the run), the other
+    # is reused as it is, and the report reads the moved tree
+    grid, _ = local_tree
+    moved = tmp_path / "moved" / "out"
+    shutil.copytree(grid.out, moved)
+    c0, c1 = expand(grid, moved)
+    results = c1.eval_dir / "results.csv"
+    whole = results.read_bytes()
+    results.write_bytes(whole[: whole.rindex(b"\n", 0, len(whole) - 1) + 1])  # one row gone
+    (c1.eval_dir / "summary.csv").unlink()
+    assert (progress(c0), progress(c1)) == ("finished", "evaluate")
+    again = run_sweep(grid, backend="local", progress_bar=False, out=moved, check_settings=False)
+    assert again.skipped == 1 and again.count("finished") == 1, again.results
+    assert again.trained == 0 and again.results[0]["evaluated"]
+    assert results.read_bytes() == whole
+    run = json.loads((c1.eval_dir / "run.json").read_text())
+    assert run["policies"][c1.rel]["path"] == str(c1.run_dir / "final_model.zip")
+    assert sweep_main(["report", str(moved), "--bootstrap", "50", "--no-figures"]) == 0
 
 
 def test_backend_ray_without_ray_is_one_clear_error(monkeypatch, capsys, tmp_path):

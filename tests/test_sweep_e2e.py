@@ -251,6 +251,57 @@ def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
     shutil.rmtree(ray_tmp, ignore_errors=True)
 
 
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to look for processes")
+def test_sigkill_of_a_ray_driver_leaves_no_ray_process_and_checkpoints(tmp_path):
+    pytest.importorskip("ray")
+    from relay_gym.sweep.ray_guard import GRACE_S, KILL_AFTER_S, descendants
+    from tests.test_sweep import STUB, _grid
+
+    path = _grid(tmp_path, steps=100_000)  # stand-in runs that never finish by themselves
+    cells = expand(load_grid(path))
+    ray_tmp = tempfile.mkdtemp(prefix="rsw", dir="/tmp")
+    env = {**os.environ, "STUB_STEP_S": "0.01", "RAY_TMPDIR": ray_tmp}
+    proc = subprocess.Popen([sys.executable, "-c", _RAY_KILL_SCRIPT, str(path), str(STUB)],
+                            env=env, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not all(progress(c) == "resume" for c in cells):
+            assert time.monotonic() < deadline and proc.poll() is None, "tasks did not start"
+            time.sleep(0.1)
+        started = descendants(proc.pid)  # Ray's processes, its workers and the commands
+        assert len(started) > 4
+        proc.kill()  # no handler runs, ray.shutdown neither
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + GRACE_S + KILL_AFTER_S + 30
+        while (left := [p for p, t in started.items() if (st := _stat(p)) and st == t]) and (
+            time.monotonic() < deadline
+        ):
+            time.sleep(0.5)
+        assert left == [], [_cmdline(p) for p in left]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    for cell in cells:  # the commands got SIGTERM (not SIGKILL) and checkpointed
+        assert json.loads((cell.run_dir / "status.json").read_text())["state"] == "interrupted"
+        (launch,) = read_record(cell)["launches"]
+        assert launch["rc"] is None  # the launch in flight is on record
+    shutil.rmtree(ray_tmp, ignore_errors=True)
+
+
+def _stat(pid: int) -> str | None:
+    from relay_gym.sweep.ray_guard import _stat as stat
+
+    found = stat(pid)
+    return None if found is None else found[1]
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()[:80]
+    except OSError:
+        return f"{pid} (gone)"
+
+
 @pytest.mark.parametrize(
     ("policy", "message"),
     [

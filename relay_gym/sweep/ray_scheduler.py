@@ -9,7 +9,10 @@ file ``OUT/.relay-sweep-stop-<id>``, which every task polls: the task stops its 
 SIGTERM (relay-train checkpoints) and returns. (``ray.cancel`` without ``force`` did not reach a
 task blocked in ``Popen.wait`` with Ray 2.60.) The driver waits for the tasks, cancels with
 ``force`` those still running after the commands' grace time, removes the stop file, and shuts
-Ray down if it started it; with ``--address`` the cluster itself is left running.
+Ray down if it started it; with ``--address`` the cluster itself is left running. An instance
+the driver starts is guarded (:mod:`relay_gym.sweep.ray_guard`): if the driver dies without
+shutting it down (SIGKILL), the cells' commands get SIGTERM (relay-train checkpoints) and no
+Ray process outlives the driver by more than the guard's grace and kill times.
 """
 
 from __future__ import annotations
@@ -18,11 +21,13 @@ import threading
 import time
 import uuid
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
 
-from relay_gym.evaluation.ray_backend import ray_session, task_error
+from relay_gym.evaluation.ray_backend import ray_session, require_ray, task_error
 from relay_gym.sweep.cells import Cell
 from relay_gym.sweep.execute import STOP_GRACE_S, Tools, run_cell
+from relay_gym.sweep.ray_guard import RayGuard, commands_outlive_workers
 
 #: Seconds the driver waits for cancelled tasks beyond the commands' own grace time.
 CANCEL_WAIT_S = STOP_GRACE_S + 30.0
@@ -53,7 +58,14 @@ def run_ray(
     if not cells:
         return
     stop_file = Path(cells[0].out) / f".relay-sweep-stop-{uuid.uuid4().hex[:12]}"
-    with ray_session(address) as ray:
+    starts_instance = not address and not require_ray().is_initialized()
+    with ExitStack() as stack:
+        if starts_instance:
+            with commands_outlive_workers():
+                ray = stack.enter_context(ray_session(address))
+            stack.enter_context(RayGuard())
+        else:
+            ray = stack.enter_context(ray_session(address))
         remote = ray.remote(num_cpus=cpus_per_run, max_retries=0)(_task)
         todo = list(cells)
         limit = max_concurrent or len(todo) or 1

@@ -462,6 +462,30 @@ def test_sigkill_of_the_sweep_keeps_the_launch_in_flight(stub_env):
     assert evaluated["phase"] == "eval" and "lost" not in resumed
 
 
+def test_report_names_seeds_that_trained_different_steps(stub_env):
+    path = _grid(stub_env, seeds=[0, 1])
+    assert _sweep(path).count("finished") == 2
+    c0, c1 = expand(load_grid(path))
+    status = json.loads((c1.run_dir / "status.json").read_text())
+    (c1.run_dir / "status.json").write_text(json.dumps({**status, "game_steps": 5}))
+    dest = stub_env / "report"
+    assert _report(stub_env / "out", dest) == 0
+    md = (dest / "report.md").read_text()
+    assert "Seeds that trained different game steps (status.json):\n- ppo iso K=1: 3, 5" in md
+
+
+# ------------------------------------------------------------------ labels: the recipe
+@pytest.mark.parametrize(
+    ("warm_start", "label"),
+    [("warm_start.expert=baseline", "ppo (warm start: baseline)"), ("warm_start=null", "ppo")],
+)
+def test_dry_run_labels_a_cell_with_its_recipe(tmp_path, capsys, warm_start, label):
+    pytest.importorskip("stable_baselines3")
+    path = _grid(tmp_path, seeds=[0], set={"ppo": [warm_start]})
+    assert sweep_main([str(path), "--dry-run"]) == 0
+    assert f"# {label} iso K=1 seed=0: new\n" in capsys.readouterr().out
+
+
 # ------------------------------------------------------------------ 13. size
 def test_a_huge_grid_is_capped_and_its_dry_run_streams(tmp_path, capsys):
     path = _grid(tmp_path, seeds=list(range(1_000_000)))

@@ -372,6 +372,15 @@ def format_markdown(rows: list[dict], states: list[dict] | None = None,
         "states: per seed (every finished seed holds exactly the grid's states). An algorithm "
         "warm-started from an expert says so in brackets; cells.csv lists every cell.",
     ]
+    steps: dict[tuple, set[str]] = {}
+    for r in states:
+        if r["state"] == "finished":
+            steps.setdefault((r["algorithm"], r["scenario"], r["K"]), set()).add(r["game_steps"])
+    uneven = {k: v for k, v in steps.items() if len(v) > 1}
+    if uneven:
+        lines += ["", "Seeds that trained different game steps (status.json):"]
+        lines += [f"- {a} {s} K={k}: {', '.join(sorted(v, key=lambda x: int(x or 0)))}"
+                  for (a, s, k), v in uneven.items()]  # fmt: skip
     others = [r for r in states if r["state"] != "finished"]
     if others:
         lines += [

@@ -15,7 +15,8 @@ the baseline, V = idx / 10 for the policy, 0.05 + idx / 10 for the baseline) and
 EVAL/summary.csv (a row per (scenario, K, policy) with its n). Every invocation appends its
 argv as one JSON line to ``STUB_LOG`` (env) when set. ``STUB_FAIL`` (env): a path whose
 existence makes ``train`` fail with exit status 3 (and which it removes, so the next try
-passes) when it holds "once", every time otherwise. Used by tests/test_sweep*.py and
+passes) when it holds "once", every time otherwise; "kill once": ``train`` kills itself with
+SIGKILL, once. Used by tests/test_sweep*.py and
 benchmarks/bench_sweep.py (the scheduler's own overhead per cell).
 """
 
@@ -46,6 +47,9 @@ def train(argv: list[str]) -> int:
     steps = int(_flag(argv, "--steps", "1"))
     resume = "--resume" in argv
     fail = os.environ.get("STUB_FAIL")
+    if fail and Path(fail).exists() and Path(fail).read_text().strip() == "kill once":
+        Path(fail).unlink()
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer would
     if fail and Path(fail).exists():
         once = Path(fail).read_text().strip() == "once"
         if once:

@@ -380,11 +380,18 @@ def test_counts_separate_finished_trained_retried_and_failed(stub_env, monkeypat
     counts = json.loads((stub_env / "out" / "sweep.json").read_text())["counts"]
     assert counts == {"cells": 2, "already_finished": 0, "finished_now": 2, "trained": 2,
                       "retried": 1, "failed": 0, "interrupted": 0}  # fmt: skip
-    flag.write_text("always")
+    flag.write_text("kill once")  # relay-train killed by SIGKILL, then retried
     path3 = _grid(stub_env, seeds=[0, 1, 2])
+    assert _cli([path3, "--no-progress"], monkeypatch) == 0
+    assert ("3 cells: 2 already finished, 1 finished now (1 trained, 1 retried), 0 failed"
+            in capsys.readouterr().out)  # fmt: skip
+    (record,) = [read_record(c) for c in expand(load_grid(path3)) if c.seed == 2]
+    assert [launch["rc"] for launch in record["launches"]] == [-signal.SIGKILL, 0, 0]
+    flag.write_text("always")
+    path3 = _grid(stub_env, seeds=[0, 1, 2, 3])
     assert _cli([path3, "--no-progress"], monkeypatch) == 1
     out = capsys.readouterr().out
-    assert ("3 cells: 2 already finished, 0 finished now (0 trained, 1 retried), 1 failed"
+    assert ("4 cells: 3 already finished, 0 finished now (0 trained, 1 retried), 1 failed"
             in out)  # fmt: skip
 
 
@@ -488,7 +495,7 @@ def test_dry_run_labels_a_cell_with_its_recipe(tmp_path, capsys, warm_start, lab
 
 # ------------------------------------------------------------------ 13. size
 def test_a_huge_grid_is_capped_and_its_dry_run_streams(tmp_path, capsys):
-    path = _grid(tmp_path, seeds=list(range(1_000_000)))
+    path = _grid(tmp_path, agents=list(range(1, 101)), seeds=list(range(10_000)))
     with pytest.raises(SystemExit) as info:
         sweep_main([str(path), "--dry-run"])
     assert info.value.code == 2
@@ -499,6 +506,7 @@ def test_a_huge_grid_is_capped_and_its_dry_run_streams(tmp_path, capsys):
     assert isinstance(lines, types.GeneratorType)  # nothing built before the first line
     first = list(itertools.islice(lines, 3))
     assert first[0] == "# ppo iso K=1 seed=0: new" and first[1].startswith("relay-train ")
+    assert grid.n_cells == 1_000_000
     small = _grid(tmp_path, seeds=list(range(1_001)))
     assert sweep_main([str(small), "--dry-run"]) == 0
     captured = capsys.readouterr()

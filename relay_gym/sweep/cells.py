@@ -291,9 +291,36 @@ def _summary_counts(path: Path) -> dict[tuple[str, int, str], int] | None:
         return None
 
 
+#: eval_state's answers by the files' signature (a sweep asks about every cell more than once;
+#: a file that changes changes its signature).
+_EVAL_STATES: dict[tuple, CellState] = {}
+
+
+def _signature(cell: Cell, model: Path) -> tuple:
+    """(path, mtime in ns, size) of each file :func:`eval_state` reads (None when missing)."""
+    out = []
+    for p in (model, cell.eval_dir / "run.json", cell.eval_dir / "results.csv",
+              cell.eval_dir / EVAL_SUMMARY):  # fmt: skip
+        try:
+            st = p.stat()
+        except OSError:
+            out.append((str(p), None))
+            continue
+        out.append((str(p), st.st_mtime_ns, st.st_size))
+    return (cell.rel, cell.eval_n_states, cell.eval_agents, cell.agents, *out)
+
+
 def eval_state(cell: Cell, model: Path) -> CellState:
     """Whether the evaluation in ``eval/`` is the finished one of ``model`` (module docstring):
     ``finished``, ``evaluate`` or ``reevaluate`` with the reason."""
+    key = _signature(cell, model)
+    found = _EVAL_STATES.get(key)
+    if found is None:
+        found = _EVAL_STATES[key] = _eval_state(cell, model)
+    return found
+
+
+def _eval_state(cell: Cell, model: Path) -> CellState:
     ev = cell.eval_dir
     if not (ev / "run.json").is_file():
         if ev.is_dir() and any(ev.iterdir()) and (ev / "results.csv").exists():

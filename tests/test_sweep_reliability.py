@@ -88,6 +88,24 @@ def test_a_missing_final_model_is_never_replaced_by_a_stand_in(stub_env, monkeyp
     assert read_record(cell)["state"] == "failed"
 
 
+def test_an_evaluation_of_a_stand_in_model_is_set_aside_and_redone(stub_env):
+    path = _grid(stub_env, seeds=[0])
+    assert _sweep(path).count("finished") == 1
+    (cell,) = expand(load_grid(path))
+    run_json = cell.eval_dir / "run.json"
+    run = json.loads(run_json.read_text())
+    run["policies"][cell.rel]["path"] = str(cell.run_dir / "best_model.zip")  # a stand-in
+    run_json.write_text(json.dumps(run))
+    found = inspect(cell)
+    assert found.state == "reevaluate"
+    assert found.reason == f"{cell.eval_dir} played best_model.zip, not the final model " \
+        "final_model.zip"  # fmt: skip
+    assert _sweep(path).count("finished") == 1
+    assert (cell.run_dir.parent / "0.eval-aside-1" / "run.json").exists()
+    played = json.loads(run_json.read_text())["policies"][cell.rel]["path"]
+    assert played == str(cell.run_dir / "final_model.zip")
+
+
 # ------------------------------------------------------------------ 2. truncated results
 @pytest.mark.parametrize("cut", ["rows", "mid-line"])
 def test_truncated_results_are_seen_reported_and_repaired(stub_env, capsys, cut):

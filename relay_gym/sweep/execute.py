@@ -316,9 +316,11 @@ def run_cell(
     ``stop`` (this process) or the existence of ``stop_file`` (any process that sees the path:
     how a Ray driver stops its tasks on other nodes) stop the cell's running command.
 
-    Returns ``{"key", "state", "trained", "evaluated", "errors", "seconds"}``: ``state`` one of
-    finished, failed, interrupted; ``trained`` / ``evaluated`` whether relay-train / relay-eval
-    ran; ``seconds`` the wall time of the commands and of the whole call.
+    Returns ``{"key", "state", "trained", "evaluated", "attempts", "retried", "errors",
+    "seconds"}`` and, when a record could not be written, ``"fatal"`` (one line; the state is
+    then ``interrupted``): ``state`` one of finished, failed, interrupted; ``trained`` /
+    ``evaluated`` whether relay-train / relay-eval ran; ``attempts`` the passes this call made
+    (``retried``: more than one); ``seconds`` the wall time of the commands and of the whole call.
     """
     t0 = time.perf_counter()
     stop = stop if stop is not None else threading.Event()

@@ -7,8 +7,9 @@
 checkpoint (config.yaml, no ``checkpoints/step_*``) and refuses a folder of other files; it
 writes config.yaml, then a checkpoint ``checkpoints/step_<n>.zip`` every ``STUB_STEP_S`` seconds
 (env, default 0) for n = 1..N, and status.json ``finished`` with final_model.zip (its bytes
-name the run folder and the seed). On SIGTERM it writes status ``interrupted`` and exits 130, as
-relay-train does after its checkpoint. ``eval`` (run in OUT, as relay-sweep runs relay-eval)
+name the run folder, the seed and the steps); config.yaml records ``settings.steps``. On
+SIGTERM it writes status ``interrupted`` and exits 130, as relay-train does after its
+checkpoint. ``eval`` (run in OUT, as relay-sweep runs relay-eval)
 writes EVAL/run.json (the policy's model file and its sha256, as relay-eval records them),
 EVAL/results.csv (a line per state of ``--n-states`` at each ``--agents`` K for the policy and
 the baseline, V = idx / 10 for the policy, 0.05 + idx / 10 for the baseline) and
@@ -66,7 +67,7 @@ def train(argv: list[str]) -> int:
         for p in sorted(out.rglob("*"), reverse=True):  # a run without a checkpoint: replaced
             p.rmdir() if p.is_dir() else p.unlink()
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text("settings: {}\n")
+    (out / "config.yaml").write_text(json.dumps({"settings": {"steps": steps}}) + "\n")
     done = [int(p.stem.split("_")[1]) for p in (out / "checkpoints").glob("step_*.zip")
             if p.name.count(".") == 1]  # fmt: skip
     start = max(done, default=0)
@@ -79,7 +80,7 @@ def train(argv: list[str]) -> int:
             return 130
         time.sleep(pause)
         (out / "checkpoints" / f"step_{n:012d}.zip").write_text("")
-    (out / "final_model.zip").write_text(f"stub model {out} {_flag(argv, '--seed')}\n")
+    (out / "final_model.zip").write_text(f"stub model {out} {_flag(argv, '--seed')} {steps}\n")
     (out / "status.json").write_text(json.dumps({"state": "finished", "game_steps": steps}))
     return 0
 

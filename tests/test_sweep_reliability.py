@@ -487,6 +487,26 @@ def test_sigkill_of_the_sweep_keeps_the_launch_in_flight(stub_env):
     assert evaluated["phase"] == "eval" and "lost" not in resumed
 
 
+def test_a_grid_with_more_steps_continues_its_finished_runs(stub_env, monkeypatch, capsys):
+    assert _sweep(_grid(stub_env, seeds=[0])).count("finished") == 1
+    longer = _grid(stub_env, seeds=[0], steps=5)
+    (cell,) = expand(load_grid(longer))
+    found = inspect(cell)
+    assert (found.state, found.reason) == (
+        "resume",
+        "trained for 3 game steps, the grid asks 5: relay-train --resume continues it",
+    )
+    n_before = len(_launches(stub_env))
+    assert _sweep(longer).count("finished") == 1
+    train, evaluate = _launches(stub_env)[n_before:]
+    assert "--resume" in train and train[train.index("--steps") + 1] == "5"
+    assert evaluate[0] == "eval"  # the old evaluation (of the 3-step model) set aside
+    assert (cell.run_dir.parent / "0.eval-aside-1").is_dir() and progress(cell) == "finished"
+    shorter = _grid(stub_env, seeds=[0], steps=2)  # fewer steps than the run trained: refused
+    assert _cli([shorter, "--no-progress"], monkeypatch) == 1
+    assert "was trained for 5 game steps, the grid asks 2" in capsys.readouterr().err
+
+
 def test_report_names_seeds_that_trained_different_steps(stub_env):
     path = _grid(stub_env, seeds=[0, 1])
     assert _sweep(path).count("finished") == 2

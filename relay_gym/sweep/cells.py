@@ -19,7 +19,9 @@ machine that sees ``OUT``, knows what is left), and every file is checked, on ev
 a cell counts as done (:func:`inspect`):
 
 ``finished``
-    status.json says ``finished``, the final model (``final_model.zip``, ``.pt`` or ``.set.pt``;
+    status.json says ``finished`` for the grid's steps (config.yaml's ``settings.steps``: fewer
+    is ``resume``, relay-train continues the run to the longer ``--steps``; more is ``broken``),
+    the final model (``final_model.zip``, ``.pt`` or ``.set.pt``;
     never a stand-in) is there, ``eval/run.json`` says the evaluation played that file (its
     sha256), ``eval/results.csv`` holds exactly the grid's states (idx 0 .. n_states - 1) for the
     cell's model and the baseline at every evaluated K and nothing else, and ``summary.csv``
@@ -368,12 +370,32 @@ def eval_finished(cell: Cell) -> bool:
     return model is not None and eval_state(cell, model).state == "finished"
 
 
+def _trained_steps(cell: Cell) -> int | None:
+    """The ``steps`` the run's config.yaml records (what relay-train was asked to train for;
+    None when it cannot be read)."""
+    import yaml
+
+    try:
+        steps = yaml.safe_load((cell.run_dir / "config.yaml").read_text())["settings"]["steps"]
+    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
+        return None
+    return steps if isinstance(steps, int) and not isinstance(steps, bool) else None
+
+
 def inspect(cell: Cell) -> CellState:
     """How far the cell got, every file checked (module docstring)."""
     status, problem = _train_status(cell)
     if problem:
         return CellState("broken", f"{problem}; restore it or move the run folder aside")
     if status.get("state") == "finished":
+        asked = _trained_steps(cell)
+        if asked is not None and asked < cell.steps:
+            return CellState("resume", f"trained for {asked} game steps, the grid asks "
+                             f"{cell.steps}: relay-train --resume continues it")  # fmt: skip
+        if asked is not None and asked > cell.steps:
+            return CellState("broken", f"{cell.run_dir} was trained for {asked} game steps, "
+                             f"the grid asks {cell.steps}; give the grid its steps back or "
+                             "move the run folder aside")  # fmt: skip
         model = final_model(cell)
         if model is None:
             return CellState("broken", f"{cell.run_dir / 'final_model.*'} is missing: "

@@ -288,6 +288,15 @@ def test_unknown_set_keys_are_refused_at_the_grid_check(stub_env, monkeypatch, c
     assert _launches(stub_env) == [] and not (stub_env / "out").exists()
 
 
+def test_an_out_that_is_a_file_is_refused_in_one_line(stub_env, monkeypatch, capsys):
+    path = _grid(stub_env)
+    (stub_env / "out").write_text("a file")
+    with pytest.raises(SystemExit) as info:
+        _cli([path, "--no-progress"], monkeypatch)
+    assert info.value.code == 2
+    assert "is a file, not a folder" in capsys.readouterr().err and _launches(stub_env) == []
+
+
 @pytest.mark.parametrize("option", ["--max-concurrent", "--cpus-per-run"])
 def test_dry_run_refuses_a_concurrency_below_one(tmp_path, capsys, option):
     with pytest.raises(SystemExit) as info:

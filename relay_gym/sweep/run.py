@@ -190,6 +190,8 @@ def run_sweep(
         resolve_grid_settings(grid)
     cells = expand(grid, out)
     root = Path(cells[0].out)
+    if root.exists() and not root.is_dir():
+        raise ValueError(f"out: {str(root)!r} is a file, not a folder (the results tree)")
     lock = TreeLock(root)
     try:
         root.mkdir(parents=True, exist_ok=True)

@@ -91,8 +91,16 @@ def test_report_matches_the_evaluation_rows(local_tree, tmp_path):
     assert float(row["prob_improvement"]) == pytest.approx(wins)
     for key in ("V_mean", "success", "V_ratio"):
         assert float(row[f"{key}_lo"]) <= float(row[key]) <= float(row[f"{key}_hi"])
+    # the recipe: the warm start of the runs' resolved settings, as config.yaml records it
+    import yaml
+
+    ws = yaml.safe_load((expand(grid)[0].run_dir / "config.yaml").read_text())["settings"]
+    expert = (ws.get("warm_start") or {}).get("expert")
+    assert row["recipe"] == (f"warm start: {expert}" if expert else "from scratch")
+    name = f"ppo (warm start: {expert})" if expert else "ppo"
     md = (tmp_path / "report.md").read_text()
-    assert "| ppo | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states
+    assert md.startswith("**Complete report**: all 2 cells of the grid finished.")
+    assert f"| {name} | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states
     assert (tmp_path / "v_ratio_vs_K.png").stat().st_size > 0
     assert (tmp_path / "learning_curves.png").stat().st_size > 0
 
@@ -106,6 +114,28 @@ def test_second_sweep_on_a_finished_grid_retrains_nothing(local_tree):
     assert again.skipped == 2 and again.results == [] and again.trained == 0
     assert {c.rel: (c.run_dir / "final_model.zip").stat().st_mtime_ns for c in cells} == before
     assert {c.rel: len(read_record(c)["launches"]) for c in cells} == launches
+
+
+def test_a_moved_tree_resumes_its_evaluations(local_tree, tmp_path):
+    # the tree copied to another path: a cell whose evaluation was cut off is evaluated by
+    # relay-eval in place (the same model: same sha256, same path inside the run), the other
+    # is reused as it is, and the report reads the moved tree
+    grid, _ = local_tree
+    moved = tmp_path / "moved" / "out"
+    shutil.copytree(grid.out, moved)
+    c0, c1 = expand(grid, moved)
+    results = c1.eval_dir / "results.csv"
+    whole = results.read_bytes()
+    results.write_bytes(whole[: whole.rindex(b"\n", 0, len(whole) - 1) + 1])  # one row gone
+    (c1.eval_dir / "summary.csv").unlink()
+    assert (progress(c0), progress(c1)) == ("finished", "evaluate")
+    again = run_sweep(grid, backend="local", progress_bar=False, out=moved, check_settings=False)
+    assert again.skipped == 1 and again.count("finished") == 1, again.results
+    assert again.trained == 0 and again.results[0]["evaluated"]
+    assert results.read_bytes() == whole
+    run = json.loads((c1.eval_dir / "run.json").read_text())
+    assert run["policies"][c1.rel]["path"] == str(c1.run_dir / "final_model.zip")
+    assert sweep_main(["report", str(moved), "--bootstrap", "50", "--no-figures"]) == 0
 
 
 def test_backend_ray_without_ray_is_one_clear_error(monkeypatch, capsys, tmp_path):
@@ -219,6 +249,57 @@ def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
         time.sleep(0.5)
     assert left == []
     shutil.rmtree(ray_tmp, ignore_errors=True)
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to look for processes")
+def test_sigkill_of_a_ray_driver_leaves_no_ray_process_and_checkpoints(tmp_path):
+    pytest.importorskip("ray")
+    from relay_gym.sweep.ray_guard import GRACE_S, KILL_AFTER_S, descendants
+    from tests.test_sweep import STUB, _grid
+
+    path = _grid(tmp_path, steps=100_000)  # stand-in runs that never finish by themselves
+    cells = expand(load_grid(path))
+    ray_tmp = tempfile.mkdtemp(prefix="rsw", dir="/tmp")
+    env = {**os.environ, "STUB_STEP_S": "0.01", "RAY_TMPDIR": ray_tmp}
+    proc = subprocess.Popen([sys.executable, "-c", _RAY_KILL_SCRIPT, str(path), str(STUB)],
+                            env=env, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not all(progress(c) == "resume" for c in cells):
+            assert time.monotonic() < deadline and proc.poll() is None, "tasks did not start"
+            time.sleep(0.1)
+        started = descendants(proc.pid)  # Ray's processes, its workers and the commands
+        assert len(started) > 4
+        proc.kill()  # no handler runs, ray.shutdown neither
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + GRACE_S + KILL_AFTER_S + 30
+        while (left := [p for p, t in started.items() if (st := _stat(p)) and st == t]) and (
+            time.monotonic() < deadline
+        ):
+            time.sleep(0.5)
+        assert left == [], [_cmdline(p) for p in left]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    for cell in cells:  # the commands got SIGTERM (not SIGKILL) and checkpointed
+        assert json.loads((cell.run_dir / "status.json").read_text())["state"] == "interrupted"
+        (launch,) = read_record(cell)["launches"]
+        assert launch["rc"] is None  # the launch in flight is on record
+    shutil.rmtree(ray_tmp, ignore_errors=True)
+
+
+def _stat(pid: int) -> str | None:
+    from relay_gym.sweep.ray_guard import _stat as stat
+
+    found = stat(pid)
+    return None if found is None else found[1]
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()[:80]
+    except OSError:
+        return f"{pid} (gone)"
 
 
 @pytest.mark.parametrize(

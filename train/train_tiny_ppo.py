@@ -12,8 +12,8 @@ Example::
 
     .venv/bin/python train/train_tiny_ppo.py --agents 3 --scenario iso --steps 60000 \\
         --out docs/data/harness_demo/ppo_tiny_iso_K3.zip
-    relay-eval --policy baseline passive random docs/data/harness_demo/ppo_tiny_iso_K3.zip --scenario iso \\
-        --agents 3 --fallback baseline
+    relay-eval --policy baseline passive random docs/data/harness_demo/ppo_tiny_iso_K3.zip \\
+        --scenario iso --agents 3 --fallback baseline
 """
 
 from __future__ import annotations

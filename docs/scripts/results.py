@@ -62,7 +62,8 @@ EVAL_TABLES: dict[str, EvalTable] = {
     ),
     "harness_demo": EvalTable(
         [
-            "relay-eval --policy baseline passive random docs/data/harness_demo/ppo_tiny_iso_K3.zip --scenario iso "
+            "relay-eval --policy baseline passive random "
+            "docs/data/harness_demo/ppo_tiny_iso_K3.zip --scenario iso "
             "--agents 3 --n-states 1000 --fallback baseline --out eval/out/harness_demo"
         ],
         "eval/out/harness_demo",

@@ -96,12 +96,17 @@ def read_meta_file(
 
 
 def recipe(meta: dict[str, Any]) -> str:
-    """How the model was trained, from its metadata's ``warm_start``: ``from scratch`` (null),
+    """How the model was trained, from its metadata's ``warm_start`` (top level, or under
+    ``extra`` where relay-train writes it): ``from scratch`` (null),
     ``warm start from EXPERT`` (a dict naming it), ``unknown`` (no such field: a model saved
     before the field existed; nothing is guessed from its name)."""
-    if "warm_start" not in meta:
+    extra = meta.get("extra") or {}
+    if "warm_start" in meta:
+        ws = meta["warm_start"]
+    elif "warm_start" in extra:  # relay-train writes it beside the other run facts
+        ws = extra["warm_start"]
+    else:
         return UNKNOWN_RECIPE
-    ws = meta["warm_start"]
     if ws is None:
         return FROM_SCRATCH
     if isinstance(ws, dict) and ws.get("expert"):

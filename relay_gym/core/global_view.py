@@ -1,11 +1,6 @@
 """The global state (SPEC.md, "Observations"): one row per game, the centralized env's
 observation, the input of centralized critics and the ``"global"`` kind of the per-drone views.
-Layout (float32, lengths in R_com)::
-
-    R
-    for each drone k = 0..K-1:  x_k, y_k, [cos phi_k, sin phi_k if directional], b_k
-    [jammer x, jammer y, jammer dx, jammer dy   if the jammer is on]
-"""
+Its layout is the "Global state" table of :mod:`relay_gym.core.observations`."""
 
 from __future__ import annotations
 

@@ -1,10 +1,5 @@
-"""The local observation (the paper's MAPPO view, SPEC.md "Observations"): one row per drone k,
-(n, K, D) float32, lengths in R_com, dp_x = p_x - p_k::
-
-    dp_s, dp_r, [dp_jam, v_jam if jammer], [cos phi_k, sin phi_k if directional], b_k,
-    then for every other drone i by ascending distance from k (ties by index):
-        dp_i, [cos phi_i, sin phi_i if directional], b_i
-"""
+"""The local observation (the paper's MAPPO view, SPEC.md "Observations"), one row per drone,
+laid out as the "Local" table of :mod:`relay_gym.core.observations`."""
 
 from __future__ import annotations
 

@@ -1,10 +1,6 @@
-"""The MADDPG observation (the paper's, SPEC.md "Observations"): one row per drone k (0-based;
-the paper's k-1 shift with 1-based k), (n, K, D) float32, lengths in R_com, dp_x = p_x - p_k::
-
-    dp_e for e = k+1..K-1, s, r, 0..k-1        (the cyclic order, bases in between)
-    b_i  for i = k, k+1..K-1, 0..k-1           (own flag first)
-    [dp_jam, v_jam if jammer], [cos phi_i, sin phi_i for i = k, k+1..K-1, 0..k-1 if directional]
-"""
+"""The MADDPG observation (the paper's, SPEC.md "Observations"), one row per drone, laid out as
+the "MADDPG" table of :mod:`relay_gym.core.observations` (0-based drones: the paper's k-1 shift
+with 1-based k)."""
 
 from __future__ import annotations
 

@@ -1,27 +1,8 @@
 """The set observation and the set state (team-size invariant, SPEC.md "Observations"; the
-``"set"`` kind of the views). Lengths in R_com, dp_x = p_x - p_k, every array float32.
-
-Set observation (:func:`set_observations`): drone k's own features and the other K - 1 drones as
-an entity set, two arrays (n, K, own_dim) and (n, K, K - 1, entity_dim)::
-
-    own (per drone k):
-        dp_s (2), dp_r (2), [dp_jam (2), v_jam (2) if jammer], [cos phi_k, sin phi_k if
-        directional], b_k, link_s_k, link_k_r
-    entity (per other drone i, in ascending index i != k):
-        dp_i (2), [cos phi_i, sin phi_i if directional], b_i, |dp_i|, link_i_k, link_k_i
-
-``link_a_b`` is 1.0 when a link from a to b succeeds at the current positions, orientations and
-jammer (SPEC.md, "Communication": SINR >= SINR_0 (1 - 1e-9), from the engine's
-``link_geometry``), else 0.0; s is the sender base, r the receiver base. In the isotropic
-jammer-free game link_i_k = link_k_i = [|dp_i| <= R_com]. own_dim = 7 + 4 jammer + 2
-directional, entity_dim = 6 + 2 directional: neither depends on K. As one flat row per drone
-(``observation_size = own_dim + (K - 1) entity_dim``) the own features come first, then the
-K - 1 entity blocks: :func:`split_set_rows` undoes it.
-
-Set state (for centralized critics, :func:`set_state`): the game's globals (n, 1 + 4 jammer) =
-R, [jammer x, y, dx, dy], and one entity per drone (n, K, 3 + 2 directional) = x_k, y_k,
-[cos phi_k, sin phi_k], b_k.
-"""
+``"set"`` kind of the views), laid out as the "Set" and "Set state" tables of
+:mod:`relay_gym.core.observations`: own features and the other drones as an entity set whose
+widths own_dim and entity_dim do not depend on K, with the links that succeed now
+(``link_a_b``, from the engine's ``link_geometry`` and :mod:`relay_gym.core.comms`)."""
 
 from __future__ import annotations
 
@@ -44,12 +25,12 @@ from relay_gym.core.observation_fields import (
 
 
 def set_own_names(config: RelayConfig) -> list[str]:
-    """Names of drone k's own features in the set observation (module docstring)."""
+    """Names of drone k's own features in the set observation (the set table)."""
     return own_feature_names(config) + ["self.link_from_sender", "self.link_to_receiver"]
 
 
 def set_entity_fields(config: RelayConfig) -> list[str]:
-    """Field names of one entity (another drone) of the set observation (module docstring)."""
+    """Field names of one entity (another drone) of the set observation (the set table)."""
     return drone_fields(config, ("dx", "dy")) + ["distance", "link_to_self", "link_from_self"]
 
 
@@ -99,7 +80,7 @@ def set_observations(
     engine: RelayEngine, index: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(own, entities)`` float32 for the games at ``index`` (all if None): own (m, K, own_dim)
-    and entities (m, K, K - 1, entity_dim), laid out as the module docstring's set table.
+    and entities (m, K, K - 1, entity_dim), laid out as the set table.
     Entity j of drone k is drone ``set_others(K)[k, j]`` (ascending index, k left out), so
     renumbering the other drones reorders drone k's entities and nothing else."""
     cfg = engine.config
@@ -168,9 +149,9 @@ def set_state_names(config: RelayConfig) -> tuple[list[str], list[str]]:
 def set_state(
     engine: RelayEngine, index: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(globals, drones)`` float32: the team-size-invariant global state (module docstring),
-    (m, 1 [+ 4]) and (m, K, 3 [+ 2]); the same numbers as :func:`global_state`, with the drones
-    as a set instead of K fixed slots."""
+    """``(globals, drones)`` float32: the team-size-invariant global state (the set state
+    table), (m, 1 [+ 4]) and (m, K, 3 [+ 2]); the same numbers as :func:`global_state`, with
+    the drones as a set instead of K fixed slots."""
     cfg = engine.config
     state = global_state(engine, index)
     m, K = state.shape[0], cfg.n_agents

@@ -131,7 +131,8 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
     written, complete = report.write_report(tree, dest, n_resamples=100)
     assert not complete
     assert {p.name for p in written} == {"report.csv", "report.md", "cells.csv",
-                                         "v_ratio_vs_K.png"}  # fmt: skip
+                                         "v_ratio_vs_K.png", "marl_eval.json",
+                                         "scores.npz"}  # fmt: skip
     text = (dest / "report.csv").read_text().splitlines()
     assert text[0].startswith("algorithm,scenario,cell_K,K,trained_K,zero_shot,n_seeds,n_states")
     assert [line.split(",")[:6] for line in text[1:]] == [
@@ -179,3 +180,53 @@ def test_ratio_series_keeps_a_per_k_learner_on_one_line():
     ((label, sel),) = report.ratio_series(rows, "iso")
     assert label == "mappo" and [r["K"] for r in sel] == [1, 3, 5]
     assert report.ratio_series(rows, "dir") == []
+
+
+#: A grid of one ppo cell, K = 1, seeds 0 and 1: seed 0 finished, seed 1 evaluated but without
+#: its final model (unfinished), with values that would show if it entered the export.
+PPO_PLAN = {"algorithms": [{"name": "ppo", "algo": "ppo", "steps": 32, "eval_agents": []}],
+            "scenarios": ["iso"], "agents": [1], "seeds": [0, 1],
+            "eval": {"n_states": 2, "seed": 0}}  # fmt: skip
+PPO_TWO_SEEDS = {1: ([1.2, 2.5], [1.0, 0.5], [{0: (0.5, 1), 1: (0.7, 1)},
+                                              {0: (9.0, 0), 1: (9.0, 0)}])}  # fmt: skip
+
+
+def test_interop_files_hold_the_finished_cells_only(tmp_path, capsys):
+    from relay_gym.evaluation.interop import load_scores
+    from relay_gym.sweep.cli import report_main
+
+    out = tmp_path / "out"
+    _cell(out, "ppo", 1, PPO_TWO_SEEDS, None)
+    (out / "ppo" / "iso" / "1" / "1" / "final_model.zip").unlink()  # seed 1: not finished
+    (out / "sweep.json").write_text(json.dumps({"plan": PPO_PLAN}))
+    assert report_main([str(out), "--no-figures", "--bootstrap", "20"]) == 1  # partial
+    states = {r["seed"]: r["state"] for r in report.collect(out)[1]}
+    assert states[0] == "finished" and states[1] != "finished"
+    data = json.loads((out / "report" / "marl_eval.json").read_text())
+    assert list(data) == ["relay_gym"] and list(data["relay_gym"]) == ["iso_k1"]
+    assert list(data["relay_gym"]["iso_k1"]) == ["ppo"]
+    (run,) = data["relay_gym"]["iso_k1"]["ppo"].values()  # seed 0 alone
+    # seed 0: V 0.5, 0.7, both successes; the baseline's mean V (1.0 + 0.5) / 2 = 0.75
+    expected = {"value": [0.5, 0.7], "success": [1.0, 1.0],
+                "value_over_baseline": [0.5 / 0.75, 0.7 / 0.75]}  # fmt: skip
+    assert run["step_0"]["step_count"] == 32
+    for metrics in (run["step_0"], run["absolute_metrics"]):
+        for key, values in expected.items():
+            assert metrics[key] == pytest.approx(values, abs=1e-12)
+    tasks, scores = load_scores(out / "report" / "scores.npz")
+    assert tasks == ["iso_k1"] and set(scores) == {"V_ratio", "success"}
+    np.testing.assert_allclose(scores["V_ratio"]["ppo"], [[0.6 / 0.75]])  # one run, one task
+    np.testing.assert_allclose(scores["success"]["ppo"], [[1.0]])
+
+
+def test_plots_without_rliable_say_so_in_one_line(tree, capsys, monkeypatch):
+    from relay_gym.sweep import report_interop
+    from relay_gym.sweep.cli import report_main
+
+    monkeypatch.setattr(report_interop, "rliable_installed", lambda: False)
+    assert report_main([str(tree), "--no-figures", "--bootstrap", "20", "--plots"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "relay-sweep report: " + report_interop.RLIABLE_MISSING
+    assert "pip install" in err[0]
+    assert (tree / "report" / "scores.npz").is_file()
+    assert not (tree / "report" / "performance_profile.png").exists()

@@ -124,9 +124,10 @@ def _pair(
     )
 
 
-def _game_steps(run_dir: Path) -> int:
+def status_game_steps(run_dir: str | os.PathLike) -> int:
+    """The game steps a run folder's ``status.json`` records, else 0."""
     try:
-        steps = json.loads((run_dir / "status.json").read_text()).get("game_steps")
+        steps = json.loads((Path(run_dir) / "status.json").read_text()).get("game_steps")
     except (OSError, ValueError, AttributeError):
         return 0
     return int(steps) if isinstance(steps, int) else 0
@@ -193,7 +194,7 @@ def runs_from_sweep(tree: str | os.PathLike) -> list[RunScores]:
                                     scenario,
                                     K,
                                     *paired,
-                                    game_steps=_game_steps(run_dir),
+                                    game_steps=status_game_steps(run_dir),
                                 )
                             )
     return out
@@ -357,12 +358,20 @@ def export(
 ) -> list[Path]:
     """Write ``marl_eval.json`` and ``scores.npz`` (and with ``plots`` rliable's figures) of
     ``sources`` into ``out``; returns the written paths."""
-    runs = load_runs(sources)
+    return write_exports(load_runs(sources), out, plots=plots, reps=reps)
+
+
+def write_exports(
+    runs: Sequence[RunScores], out: str | os.PathLike, plots: bool = False, reps: int = 2000
+) -> list[Path]:
+    """Write ``marl_eval.json`` and ``scores.npz`` of ``runs`` (and with ``plots`` rliable's
+    figures) into ``out``; returns the written paths. ``ValueError`` when the learners share
+    no task (nothing is written then), ``ImportError`` for ``plots`` without rliable."""
+    tasks, scores = score_arrays(runs)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     json_path, npz_path = out / JSON_NAME, out / NPZ_NAME
     json_path.write_text(json.dumps(to_marl_eval(runs), indent=1) + "\n")
-    tasks, scores = score_arrays(runs)
     write_scores(npz_path, tasks, scores)
     written = [json_path, npz_path]
     if plots:

@@ -2,7 +2,7 @@
 
     relay-sweep GRID.yaml [--backend local|ray] [--address ADDR] [--max-concurrent N]
                 [--cpus-per-run C] [--out OUT] [--dry-run] [--force] [--no-progress]
-    relay-sweep report OUT [--report-dir DIR] [--bootstrap B] [--bootstrap-seed S]
+    relay-sweep report OUT [--report-dir DIR] [--bootstrap B] [--bootstrap-seed S] [--plots]
 
 The grid file's keys: :mod:`relay_gym.sweep.grid`; the results tree: :mod:`relay_gym.sweep.cells`;
 what a cell does (skip, resume, retry once): :mod:`relay_gym.sweep.execute`; the report:
@@ -82,6 +82,9 @@ def build_report_parser() -> argparse.ArgumentParser:
     p.add_argument("--bootstrap-seed", type=int, default=BOOTSTRAP_SEED,
                    help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--plots", action="store_true",
+                   help="also rliable's performance profile and aggregate intervals of the "
+                   "finished cells (needs the extra 'rliable')")  # fmt: skip
     p.add_argument("--grid", metavar="GRID.yaml",
                    help="the grid file (default: the grid the sweep recorded in "
                    "OUT/sweep.json)")  # fmt: skip
@@ -91,15 +94,19 @@ def build_report_parser() -> argparse.ArgumentParser:
 def report_main(argv: list[str]) -> int:
     """``relay-sweep report``; returns the exit status."""
     from relay_gym.sweep.report import write_report
+    from relay_gym.sweep.report_interop import RLIABLE_MISSING, rliable_installed
 
     parser = build_report_parser()
     args = parser.parse_args(argv)
     if args.bootstrap < 1:
         parser.error(f"--bootstrap: got {args.bootstrap}; must be >= 1")
+    plots = args.plots and rliable_installed()
+    if args.plots and not plots:
+        print(f"relay-sweep report: {RLIABLE_MISSING}", file=sys.stderr)
     try:
         written, complete = write_report(args.out, args.report_dir, n_resamples=args.bootstrap,
                                          seed=args.bootstrap_seed, figures=not args.no_figures,
-                                         grid=args.grid)  # fmt: skip
+                                         grid=args.grid, plots=plots)  # fmt: skip
     except (ValueError, OSError) as exc:
         parser.exit(2, f"relay-sweep report: error: {exc}\n")
     for path in written:

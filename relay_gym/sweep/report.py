@@ -35,7 +35,9 @@ of :data:`REPORT_COLUMNS`), ``cells.csv``, ``report.md`` (the same as a Markdown
 and the paper's MAPPO and MADDPG as black open squares and triangles,
 :mod:`relay_gym.sweep.reference`) and
 ``learning_curves.png`` (``eval/V_over_baseline`` of relay-train's periodic evaluation against
-game steps: the mean over seeds and a 95% bootstrap band, one panel per scenario and cell K).
+game steps: the mean over seeds and a 95% bootstrap band, one panel per scenario and cell K),
+and the finished cells in the field's formats (:mod:`relay_gym.sweep.report_interop`):
+``marl_eval.json``, ``scores.npz`` and, with ``plots``, rliable's figures.
 """
 
 from __future__ import annotations
@@ -541,10 +543,13 @@ def write_report(
     seed: int = BOOTSTRAP_SEED,
     figures: bool = True,
     grid: str | os.PathLike | None = None,
+    plots: bool = False,
 ) -> tuple[list[Path], bool]:
     """Write the report of the grid (``grid``, default: ``OUT/sweep.json``'s plan) in the
     results tree ``out`` (module docstring); returns its files and whether it is complete.
-    ``ValueError`` when ``out`` is not a folder or the grid is not known."""
+    With ``plots`` also rliable's figures of the finished cells (``ImportError`` without
+    rliable). ``ValueError`` when ``out`` is not a folder or the grid is not known."""
+    from relay_gym.sweep.report_interop import write_interop
     from relay_gym.sweep.run import TreeLock
 
     out = Path(out)
@@ -563,8 +568,13 @@ def write_report(
         dest.mkdir(parents=True, exist_ok=True)
         written = [dest / "report.csv", dest / "report.md", dest / "cells.csv"]
         write_csv(written[0], rows)
-        written[1].write_text(format_markdown(rows, states, holder))
+        exported, not_exported = write_interop(groups, dest, plots, n_resamples)
+        markdown = format_markdown(rows, states, holder)
+        if not_exported:
+            markdown += f"\nmarl_eval.json and scores.npz not written: {not_exported}.\n"
+        written[1].write_text(markdown)
         write_cells_csv(written[2], states)
+        written += exported
         if figures and rows:
             plot_ratio_vs_k(rows, dest / "v_ratio_vs_K.png")
             written.append(dest / "v_ratio_vs_K.png")

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from relay_gym.evaluation.stats import runs_states_summary
-from relay_gym.sweep.cells import eval_command, expand, progress, read_record, train_command
+from relay_gym.sweep.cell_state import progress, read_record
+from relay_gym.sweep.cells import eval_command, expand, train_command
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid, parse_grid
 from relay_gym.sweep.reference import reference_ratios

@@ -24,7 +24,8 @@ import pytest
 
 from relay_gym.evaluation import cli as eval_cli
 from relay_gym.evaluation.results import read_results
-from relay_gym.sweep.cells import expand, progress, read_record
+from relay_gym.sweep.cell_state import progress, read_record
+from relay_gym.sweep.cells import expand
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import load_grid
 from relay_gym.sweep.run import run_sweep

@@ -28,7 +28,8 @@ import pytest
 
 from relay_gym.evaluation.results import open_run_folder
 from relay_gym.sweep import records
-from relay_gym.sweep.cells import expand, inspect, iter_cells, progress, read_record
+from relay_gym.sweep.cell_state import inspect, progress, read_record
+from relay_gym.sweep.cells import expand, iter_cells
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid
 from relay_gym.sweep.run import TreeLock, plan_lines, run_sweep

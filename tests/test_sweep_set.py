@@ -10,7 +10,8 @@ import json
 import pytest
 
 from relay_gym.evaluation.results import read_results
-from relay_gym.sweep.cells import eval_command, expand, has_checkpoint, progress
+from relay_gym.sweep.cell_state import has_checkpoint, progress
+from relay_gym.sweep.cells import eval_command, expand
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid, parse_grid
 from relay_gym.sweep.run import run_sweep

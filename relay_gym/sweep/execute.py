@@ -1,7 +1,7 @@
 """Running one cell: relay-train (new, resumed or started again), then relay-eval, as subprocesses.
 
 :func:`run_cell` is what every scheduler calls, in a thread of the sweep (local backend) or in a
-Ray task (ray backend). It reads how far the cell got (:func:`relay_gym.sweep.cells.progress`),
+Ray task (ray backend). It reads how far the cell got (:func:`relay_gym.sweep.cell_state.progress`),
 runs the commands still needed, and on a failure tries the whole cell once more (which resumes
 from the run's checkpoints). It never raises for a failing cell: the result says ``failed`` and
 the cell's record keeps each error (the command, its exit status and the end of its output).
@@ -21,7 +21,7 @@ such a launch ``"lost": true``. Every record is written atomically
 (:func:`relay_gym.sweep.records.write_json`); a record that cannot be written (a full disk)
 stops the cell before its next command, and the result's ``fatal`` says why in one line (the
 scheduler then stops the sweep). A cell whose files are wrong in a way the sweep will not guess
-about (``broken``, :func:`relay_gym.sweep.cells.inspect`) fails at once with that one line, not
+about (``broken``, :func:`relay_gym.sweep.cell_state.inspect`) fails at once with that one line, not
 retried.
 
 Stopping: the local scheduler sets ``stop`` and calls :meth:`Processes.terminate_all`, the Ray
@@ -47,14 +47,8 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-from relay_gym.sweep.cells import (
-    Cell,
-    eval_command,
-    inspect,
-    progress,
-    read_record,
-    train_command,
-)
+from relay_gym.sweep.cell_state import inspect, progress, read_record
+from relay_gym.sweep.cells import Cell, eval_command, train_command
 from relay_gym.sweep.records import RecordError, describe_os_error, write_json
 
 #: Seconds a command gets to exit after SIGTERM before it is killed.

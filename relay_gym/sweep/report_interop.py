@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 from relay_gym.evaluation.interop import RunScores, status_game_steps, write_exports
 
 if TYPE_CHECKING:
-    from relay_gym.sweep.report import Group
+    from relay_gym.sweep.report_groups import Group
 
 #: The line ``relay-sweep report --plots`` prints when rliable is not installed.
 RLIABLE_MISSING = (

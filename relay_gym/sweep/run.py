@@ -25,7 +25,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from relay_gym.evaluation.run_lock import FolderLock
-from relay_gym.sweep.cells import Cell, eval_command, expand, inspect, progress, train_command
+from relay_gym.sweep.cell_state import inspect, progress
+from relay_gym.sweep.cells import Cell, eval_command, expand, train_command
 from relay_gym.sweep.execute import Tools, default_tools
 from relay_gym.sweep.grid import Grid
 from relay_gym.sweep.records import RecordError, describe_os_error, write_json

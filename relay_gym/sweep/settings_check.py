@@ -25,7 +25,7 @@ FROM_SCRATCH = "from scratch"
 
 
 def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
-    from relay_gym.training.settings import TrainArgs
+    from relay_gym.training.loader import TrainArgs
 
     return TrainArgs(algo=a.algo, scenario=scenario, agents=K, steps=a.steps, seed=seed,
                      view=a.view, critic=a.critic, action_type=a.action_type,

@@ -248,7 +248,7 @@ def test_python_block_runs(block: Block, scratch: Path) -> None:
 
 def _parser(argv: list[str]):  # noqa: ANN202 - an ArgumentParser
     if argv[0] == "relay-eval" and argv[1:2] == ["export"]:
-        from relay_gym.evaluation.interop import build_parser as build_export_parser
+        from relay_gym.evaluation.interop_cli import build_parser as build_export_parser
 
         return build_export_parser(), argv[2:]
     if argv[0] == "relay-eval" and argv[1:2] == ["plot"]:

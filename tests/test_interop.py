@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relay_gym.evaluation import interop
+from relay_gym.evaluation import interop, interop_cli
 from relay_gym.evaluation.cli import main as relay_eval_main
 
 HEADER = "idx,K,scenario,policy,R,success,T_del,D_tot,V,budget\n"
@@ -121,7 +121,7 @@ def test_export_round_trip_through_the_command_line(tree: Path, tmp_path: Path) 
 
 
 def test_bad_sources_are_refused_in_one_line(tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    assert interop.main([str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
+    assert interop_cli.main([str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "no results.csv" in err
     only_baseline = _write(tmp_path / "b" / "results.csv", [_line(0, 1, "iso", "baseline", 1, 1.0)])

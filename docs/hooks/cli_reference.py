@@ -17,7 +17,7 @@ import re
 PARSERS = {
     "relay-eval": ("relay_gym.evaluation.arguments", "build_parser"),
     "relay-eval plot": ("relay_gym.evaluation.plot_cli", "build_plot_parser"),
-    "relay-eval export": ("relay_gym.evaluation.interop", "build_parser"),
+    "relay-eval export": ("relay_gym.evaluation.interop_cli", "build_parser"),
     "relay-train": ("relay_gym.training.cli", "build_parser"),
     "relay-sweep": ("relay_gym.sweep.cli", "build_parser"),
 }

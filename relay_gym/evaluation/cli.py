@@ -95,14 +95,14 @@ def main(argv: list[str] | None = None) -> int:
 
     ``relay-eval plot FIGURE ...`` makes a figure (:func:`relay_gym.evaluation.plot_cli.plot_main`);
     ``relay-eval export ...`` writes marl-eval's JSON and rliable's arrays
-    (:func:`relay_gym.evaluation.interop.main`); anything else is an evaluation run."""
+    (:func:`relay_gym.evaluation.interop_cli.main`); anything else is an evaluation run."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "plot":
         from relay_gym.evaluation.plot_cli import plot_main
 
         return plot_main(argv[1:])
     if argv and argv[0] == "export":
-        from relay_gym.evaluation.interop import main as export_main
+        from relay_gym.evaluation.interop_cli import main as export_main
 
         return export_main(argv[1:])
     parser = build_parser()

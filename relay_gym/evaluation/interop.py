@@ -1,8 +1,7 @@
 """Results in the formats of the field's tools: marl-eval's JSON and rliable's score arrays.
 
-    python -m relay_gym.evaluation.interop SOURCE [SOURCE ...] --out DIR [--plots]
-    relay-eval export SOURCE [SOURCE ...] --out DIR [--plots]
-
+The command ``relay-eval export SOURCE [SOURCE ...] --out DIR [--plots]``:
+:mod:`relay_gym.evaluation.interop_cli`; the figures: :mod:`relay_gym.evaluation.interop_plots`.
 A SOURCE is a relay-sweep tree (``OUT/<name>/<scenario>/<K>/<seed>/eval/results.csv``, the
 layout :mod:`relay_gym.sweep.report` reads), or a relay-eval run folder or its ``results.csv``.
 Every played (learner, run, scenario, K) becomes one :class:`RunScores`, paired with the
@@ -28,18 +27,14 @@ Written to ``--out``:
   success rate), with ``tasks`` and ``learners`` (string arrays). Tasks are those every learner
   played; a learner's runs are those present in every one of them. :func:`load_scores` reads
   it back as ``{metric: {learner: array}}``.
-* with ``--plots`` (needs the optional extra ``rliable``): ``performance_profile.png`` (the
-  fraction of (run, task) scores above each tau of V / baseline V, with 95% bootstrap bands) and
-  ``aggregate_intervals.png`` (median, IQM, mean and optimality gap of V / baseline V, each with
-  a 95% stratified bootstrap interval).
+* with ``--plots`` (needs the optional extra ``rliable``): rliable's figures
+  (:func:`relay_gym.evaluation.interop_plots.plot_rliable`).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -288,68 +283,6 @@ def load_scores(path: str | os.PathLike) -> tuple[list[str], dict[str, dict[str,
     return tasks, scores
 
 
-def plot_rliable(
-    score_dict: dict[str, np.ndarray], out: str | os.PathLike, reps: int = 2000, seed: int = 0
-) -> list[Path]:
-    """rliable's performance profile and aggregate intervals of V / baseline V per learner
-    (``score_dict``: {learner: (runs, tasks)}), written to ``out``; returns the figures' paths.
-
-    Raises ``ImportError`` with the install line when rliable is missing."""
-    try:
-        from rliable import library as rly
-        from rliable import metrics, plot_utils
-    except ImportError as exc:
-        raise ImportError("interop: --plots needs rliable: pip install -e '.[rliable]'") from exc
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = Path(out)
-    np.random.seed(seed)  # rliable's bootstrap draws from numpy's global generator
-    all_scores = np.concatenate([a.ravel() for a in score_dict.values()])
-    tau = np.linspace(min(0.0, float(all_scores.min())), max(1.2, float(all_scores.max())), 61)
-    profiles, profile_cis = rly.create_performance_profile(score_dict, tau, reps=reps)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    plot_utils.plot_performance_profiles(
-        profiles,
-        tau,
-        performance_profile_cis=profile_cis,
-        ax=ax,
-        xlabel=r"V / baseline V ($\tau$)",
-        ylabel=r"fraction of (run, task) with score $> \tau$",
-    )
-    ax.legend(list(score_dict), loc="lower left")
-    profile_path = out / "performance_profile.png"
-    fig.savefig(profile_path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-
-    def aggregates(x: np.ndarray) -> np.ndarray:
-        return np.array(
-            [
-                metrics.aggregate_median(x),
-                metrics.aggregate_iqm(x),
-                metrics.aggregate_mean(x),
-                metrics.aggregate_optimality_gap(x),
-            ]
-        )
-
-    points, intervals = rly.get_interval_estimates(score_dict, aggregates, reps=reps)
-    fig, _ = plot_utils.plot_interval_estimates(
-        points,
-        intervals,
-        metric_names=["Median", "IQM", "Mean", "Optimality gap"],
-        algorithms=list(score_dict),
-        xlabel="V / baseline V",
-        row_height=max(0.37, 1.5 / len(score_dict)),
-        xlabel_y_coordinate=-0.3,
-    )
-    aggregate_path = out / "aggregate_intervals.png"
-    fig.savefig(aggregate_path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return [profile_path, aggregate_path]
-
-
 def export(
     sources: Sequence[str | os.PathLike],
     out: str | os.PathLike,
@@ -375,45 +308,7 @@ def write_exports(
     write_scores(npz_path, tasks, scores)
     written = [json_path, npz_path]
     if plots:
+        from relay_gym.evaluation.interop_plots import plot_rliable
+
         written += plot_rliable(scores["V_ratio"], out, reps=reps)
     return written
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="relay-eval export",
-        description="Write results as marl-eval's JSON and rliable's score arrays "
-        "(and, with --plots, rliable's performance profile and aggregate intervals).",
-    )
-    p.add_argument(
-        "sources",
-        nargs="+",
-        metavar="SOURCE",
-        help="a relay-sweep tree, or relay-eval run folders / results.csv files "
-        "(the i-th is run i)",
-    )
-    p.add_argument("--out", required=True, help="folder for marl_eval.json and scores.npz")
-    p.add_argument(
-        "--plots",
-        action="store_true",
-        help="also draw rliable's figures (needs the extra 'rliable')",
-    )
-    p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the figures")
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``relay-eval export`` and ``python -m relay_gym.evaluation.interop``."""
-    args = build_parser().parse_args(argv)
-    try:
-        written = export(args.sources, args.out, plots=args.plots, reps=args.reps)
-    except (ValueError, ImportError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    for path in written:
-        print(path)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

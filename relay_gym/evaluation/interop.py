@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from relay_gym.core.config import SCENARIOS
-from relay_gym.evaluation.results import RESULTS_NAME, read_results
+from relay_gym.evaluation.results import RESULTS_NAME, played_agents, policy_rows, read_results
 
 ENVIRONMENT = "relay_gym"
 BASELINE = "baseline"
@@ -97,25 +97,15 @@ def _pair(
     table: dict, scenario: str, K: int, policy: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """(idx, V, success, V_base) of ``policy`` on the states the baseline also played."""
-
-    def rows(label: str) -> dict[int, tuple[float, int]]:
-        sel = (table["scenario"] == scenario) & (table["K"] == K) & (table["policy"] == label)
-        return {
-            int(i): (float(v), int(s))
-            for i, v, s in zip(
-                table["idx"][sel], table["V"][sel], table["success"][sel], strict=True
-            )
-        }
-
-    mine, base = rows(policy), rows(BASELINE)
+    mine, base = policy_rows(table, scenario, K, policy), policy_rows(table, scenario, K, BASELINE)
     idx = np.array(sorted(set(mine) & set(base)), dtype=np.int64)
     if idx.size == 0:
         return None
     return (
         idx,
-        np.array([mine[i][0] for i in idx]),
-        np.array([mine[i][1] for i in idx], dtype=float),
-        np.array([base[i][0] for i in idx]),
+        np.array([mine[i][1] for i in idx]),
+        np.array([mine[i][2] for i in idx], dtype=float),
+        np.array([base[i][1] for i in idx]),
     )
 
 
@@ -178,8 +168,7 @@ def runs_from_sweep(tree: str | os.PathLike) -> list[RunScores]:
                         continue
                     table = read_results(path)
                     label = f"{name_dir.name}/{scenario}/{cell_K}/{seed}"
-                    mine = (table["scenario"] == scenario) & (table["policy"] == label)
-                    for K in sorted({int(k) for k in table["K"][mine]}):
+                    for K in played_agents(table, scenario, label):
                         paired = _pair(table, scenario, K, label)
                         if paired is not None:
                             out.append(

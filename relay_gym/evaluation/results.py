@@ -224,6 +224,27 @@ def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
     }
 
 
+def played_agents(table: dict[str, np.ndarray], scenario: str, policy: str) -> list[int]:
+    """The K, ascending, at which ``policy`` played ``scenario`` in ``table``
+    (:func:`read_results`)."""
+    mine = (table["scenario"] == scenario) & (table["policy"] == policy)
+    return sorted({int(k) for k in table["K"][mine]})
+
+
+def policy_rows(
+    table: dict[str, np.ndarray], scenario: str, K: int, policy: str
+) -> dict[int, tuple[float, float, int]]:
+    """``{idx: (R, V, success)}`` of the lines of ``policy`` at (``scenario``, ``K``) in
+    ``table`` (:func:`read_results`; R in R_com, V in the game's value units, success 1 or 0)."""
+    sel = (table["scenario"] == scenario) & (table["K"] == K) & (table["policy"] == policy)
+    return {
+        int(i): (float(r), float(v), int(s))
+        for i, r, v, s in zip(
+            table["idx"][sel], table["R"][sel], table["V"][sel], table["success"][sel], strict=True
+        )
+    }
+
+
 def _metric_column(name: str, values: tuple[str, ...]) -> np.ndarray:
     """A metric's column of results.csv as the array type the engine reports it in."""
     kind = METRIC_TYPES[name]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from relay_gym.evaluation.results import read_results
+from relay_gym.evaluation.results import played_agents, policy_rows, read_results
 from relay_gym.evaluation.stats import (
     BOOTSTRAP_SEED,
     N_RESAMPLES,
@@ -55,13 +55,6 @@ class Group:
     """How the seeds' models started (:func:`run_recipe`; several joined by ``; ``)."""
 
 
-def _rows(table: dict, scenario: str, K: int, policy: str) -> dict[int, tuple[float, float, int]]:
-    sel = (table["scenario"] == scenario) & (table["K"] == K) & (table["policy"] == policy)
-    return {int(i): (float(r), float(v), int(s)) for i, r, v, s in
-            zip(table["idx"][sel], table["R"][sel], table["V"][sel], table["success"][sel],
-                strict=True)}  # fmt: skip
-
-
 def trained_agents(run: Path, cell_K: int) -> tuple[int, ...]:
     """The K a cell's model was trained on: the keys of ``status.json``'s ``frames_per_k``
     (the set trainer's game steps per stage K), else the cell's K."""
@@ -84,16 +77,15 @@ def _cell_groups(name: str, scenario: str, cell_K: int, runs: list[tuple[int, Pa
     for seed, run in runs:
         table = read_results(run / "eval" / "results.csv")
         label = f"{name}/{scenario}/{cell_K}/{seed}"
-        mine = (table["scenario"] == scenario) & (table["policy"] == label)
         trained.update(trained_agents(run, cell_K))
         recipes[run_recipe(run)] = None
-        for K in sorted({int(k) for k in table["K"][mine]}):
+        for K in played_agents(table, scenario, label):
             seeds, runs_k, per_seed, base = per_k.setdefault(K, ([], [], [], {}))
             seeds.append(seed)
             runs_k.append(run)
-            per_seed.append(_rows(table, scenario, K, label))
+            per_seed.append(policy_rows(table, scenario, K, label))
             if not base:
-                base.update(_rows(table, scenario, K, BASELINE))
+                base.update(policy_rows(table, scenario, K, BASELINE))
     groups = []
     for K, (seeds, runs_k, per_seed, base) in sorted(per_k.items()):
         common = set(base)

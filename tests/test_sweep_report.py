@@ -230,3 +230,25 @@ def test_plots_without_rliable_say_so_in_one_line(tree, capsys, monkeypatch):
     assert "pip install" in err[0]
     assert (tree / "report" / "scores.npz").is_file()
     assert not (tree / "report" / "performance_profile.png").exists()
+
+
+def test_cells_of_one_name_played_at_the_same_k_are_learners_of_their_own(tmp_path):
+    from relay_gym.sweep.report_groups import Group
+    from relay_gym.sweep.report_interop import runs_of_groups
+
+    def group(cell_K: int, K: int, V: list[float]) -> Group:
+        return Group(name="set", scenario="iso", K=K, cell_K=cell_K, trained_K=(cell_K,),
+                     seeds=[0], runs=[tmp_path / "none"], idx=np.array([0, 1]),
+                     R=np.array([1.5, 2.5]), V=np.array([V]), success=np.array([[1.0, 0.0]]),
+                     V_base=np.array([1.0, 3.0]))  # fmt: skip
+
+    runs = runs_of_groups([group(1, 1, [2.0, 2.0]), group(1, 2, [1.0, 1.0]),
+                           group(2, 2, [4.0, 0.0])])  # fmt: skip
+    got = {(r.learner, r.task): r.V_ratio for r in runs}
+    # mean V over the baseline's mean V (1 + 3) / 2 = 2: 2 / 2, 1 / 2, 2 / 2
+    assert got == pytest.approx({("set (cell K 1)", "iso_k1"): 1.0,
+                                 ("set (cell K 1)", "iso_k2"): 0.5,
+                                 ("set (cell K 2)", "iso_k2"): 1.0})  # fmt: skip
+    assert {r.game_steps for r in runs} == {0}  # no status.json
+    (alone,) = runs_of_groups([group(2, 2, [4.0, 0.0])])
+    assert alone.learner == "set" and alone.run == "0" and alone.success_rate == 0.5

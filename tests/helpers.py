@@ -56,7 +56,7 @@ def replayed_set_v(model, ks: tuple[int, ...], n_states: int, seed: int) -> floa
     """Mean over ``ks`` of a set model's mean V replayed on ``n_states`` held-out states of
     ``seed`` per K (iso): what a set run's ``best_eval_V`` records for that model."""
     from relay_gym.core.config import RelayConfig
-    from relay_gym.evaluation.set_models import load_set_policy
+    from relay_gym.models.set_model import load_set_policy
     from relay_gym.training.heldout import HeldoutEvaluation
 
     values = []

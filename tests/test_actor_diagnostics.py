@@ -87,7 +87,7 @@ def test_the_shipped_collapsed_mappo_is_seen_as_state_independent():
     # measured independently when the K = 9 model was found not to learn: it puts probability
     # 0.50 +- 0.03 on "stay" in every state; the K = 3 model delivers (its P(stay) depends on
     # the state)
-    from relay_gym.evaluation.torch_models import load_torch_policy
+    from relay_gym.models.torch_actor import load_torch_policy
 
     result = {}
     for K in (9, 3):

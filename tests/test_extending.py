@@ -88,7 +88,7 @@ def test_a_registered_name_cannot_be_registered_twice() -> None:
 
 # ------------------------------------------------------------------------- a model format
 def test_a_new_model_format_is_one_module_and_one_record(tmp_path, monkeypatch) -> None:
-    from relay_gym.evaluation import model_formats
+    from relay_gym.models import formats as model_formats
 
     block = next(b for b in _code_blocks("python") if "ModelFormat(" in b)
     namespace: dict = {}

@@ -111,7 +111,7 @@ def test_relay_train_writes_a_team_size_invariant_model_that_plays_any_k(tmp_pat
 
     from relay_gym.core.engine import RelayEngine
     from relay_gym.core.initial_states import sample_initial_states
-    from relay_gym.evaluation.sb3_models import load_sb3_policy
+    from relay_gym.models.sb3 import load_sb3_policy
 
     run = tmp_path / "run"
     assert _tiny_set_run(run, "hyperparams.policy_kwargs.features_extractor_kwargs.hidden=8") == 0
@@ -135,7 +135,7 @@ def test_relay_train_writes_a_team_size_invariant_model_that_plays_any_k(tmp_pat
 
 
 def test_a_set_observation_under_a_flat_mlp_stays_tied_to_its_k(tmp_path) -> None:
-    from relay_gym.evaluation.sb3_models import load_sb3_policy, save_sb3_model
+    from relay_gym.models.sb3 import load_sb3_policy, save_sb3_model
 
     venv = slot_vec_env(1, n_agents=3, observation="set", seed=0)
     path = save_sb3_model(PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu"),

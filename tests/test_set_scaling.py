@@ -69,7 +69,8 @@ def test_relay_eval_plays_a_set_model_at_unseen_k(tmp_path, monkeypatch) -> None
     torch = pytest.importorskip("torch")
     from relay_gym.core.config import RelayConfig
     from relay_gym.evaluation.cli import main
-    from relay_gym.evaluation.set_models import SetActor, SetArch, save_set_model
+    from relay_gym.models.networks import SetActor, SetArch
+    from relay_gym.models.set_model import save_set_model
 
     torch.manual_seed(0)
     actor = SetActor(SetArch(jammer=False, directional=False, hidden=8, embed=8))
@@ -78,7 +79,7 @@ def test_relay_eval_plays_a_set_model_at_unseen_k(tmp_path, monkeypatch) -> None
         frames_per_k={3: 0},
     )  # fmt: skip
     monkeypatch.setenv("RELAY_SET_MODEL", str(model))
-    label = "relay_gym.evaluation.set_models:from_env"
+    label = "relay_gym.models.set_model:from_env"
     out = tmp_path / "eval"
     argv = ["--policy", label, "--agents", "2", "5", "--scenario", "iso", "--n-states", "3",
             "--out", str(out), "--no-progress"]  # fmt: skip

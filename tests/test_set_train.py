@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("torch")
 pytest.importorskip("tensorboard")
 
-from relay_gym.evaluation.set_models import load_set_policy  # noqa: E402
+from relay_gym.models.set_model import load_set_policy  # noqa: E402
 
 # 4 games x 4 steps = 16 game steps per iteration; 16 per stage: one iteration per stage
 TINY = ["--set", "n_games=4", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",

@@ -60,7 +60,7 @@ def _sigint_during_iteration(monkeypatch, n: int) -> None:  # noqa: ANN001 - pyt
 
 
 def test_set_mappo_status_sigint_resume_and_eval(tmp_path, relay_train, monkeypatch, capsys):
-    from relay_gym.evaluation.model_formats import run_folder_model
+    from relay_gym.models.formats import run_folder_model
 
     out = tmp_path / "run"
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}

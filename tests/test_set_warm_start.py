@@ -18,12 +18,10 @@ from relay_gym.core.engine import RelayEngine  # noqa: E402
 from relay_gym.core.initial_states import sample_initial_states  # noqa: E402
 from relay_gym.core.observations import set_entity_size, set_own_size  # noqa: E402
 from relay_gym.core.rollout import rollout  # noqa: E402
-from relay_gym.evaluation.set_models import (  # noqa: E402
-    SetActor,
-    SetArch,
+from relay_gym.models.networks import SetActor, SetArch, observe  # noqa: E402
+from relay_gym.models.set_model import (  # noqa: E402
     SetModelPolicy,
     load_set_policy,
-    observe,
     save_set_model,
 )
 from relay_gym.training.cli import parse_agents  # noqa: E402

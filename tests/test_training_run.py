@@ -176,7 +176,7 @@ def test_a_save_cut_off_leaves_the_previous_model(tmp_path, small_config) -> Non
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
 
-    from relay_gym.evaluation.sb3_models import save_sb3_model
+    from relay_gym.models.sb3 import save_sb3_model
     from relay_gym.training.envs import training_vec_env
 
     env = training_vec_env("slot", 2, small_config, action_type="discrete", seed=0)

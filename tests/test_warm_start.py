@@ -55,7 +55,7 @@ def test_warm_start_is_refused_where_it_does_not_apply(tmp_path, capsys) -> None
 
 
 def test_sac_warm_start_regresses_the_actor_onto_the_expert(tmp_path, capsys) -> None:
-    from relay_gym.evaluation.sb3_models import load_sb3_policy
+    from relay_gym.models.sb3 import load_sb3_policy
 
     run = tmp_path / "sac"
     args = ["--algo", "sac", "--scenario", "iso", "--agents", "1", "--steps", "40", "--seed",

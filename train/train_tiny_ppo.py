@@ -4,7 +4,7 @@ The model shares one policy over the K drones of a game (the one-slot-per-drone 
 :func:`relay_gym.envs.sb3_vec_env.slot_vec_env`,
 local observations, discrete actions) and is trained
 at the training horizon C_time = 1.0. It is saved with
-:func:`relay_gym.evaluation.sb3_models.save_sb3_model`, which writes ``NAME.zip`` and, beside it,
+:func:`relay_gym.models.sb3.save_sb3_model`, which writes ``NAME.zip`` and, beside it,
 ``NAME.meta.json`` (what ``relay-eval`` needs to play it). It is a demonstration of the model
 path through the harness, far from a trained policy.
 
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     from stable_baselines3 import PPO
 
     from relay_gym.envs.sb3_vec_env import slot_vec_env
-    from relay_gym.evaluation.sb3_models import save_sb3_model
+    from relay_gym.models.sb3 import save_sb3_model
 
     config = RelayConfig.for_scenario(args.scenario, n_agents=args.agents, horizon_factor=1.0)
     venv = slot_vec_env(

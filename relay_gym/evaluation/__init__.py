@@ -5,9 +5,8 @@ and the figures of ``relay-eval plot``.
 
 Modules: :mod:`~relay_gym.evaluation.policies` (the registry of policy factories),
 :mod:`~relay_gym.evaluation.entry_points` (``module:callable`` policies and the resolver of
-``--policy`` names), :mod:`relay_gym.models` (the model formats, a layer below the harness;
-the old module names ``sb3_models``, ``torch_models``, ``set_models``, ``model_formats``,
-``run_models`` and ``run_lock`` re-export it for the trainers),
+``--policy`` names), :mod:`relay_gym.models` (the model formats, a layer below the harness
+and the trainers),
 :mod:`~relay_gym.evaluation.results` (the per-state results file and the run description),
 :mod:`~relay_gym.evaluation.runner` (chunks of states played with ``relay_gym.core.rollout.rollout``
 or the fallback, in a process pool when the work is large), :mod:`~relay_gym.evaluation.stats`

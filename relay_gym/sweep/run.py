@@ -24,7 +24,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from relay_gym.evaluation.run_lock import FolderLock
+from relay_gym.models.folder_lock import FolderLock
 from relay_gym.sweep.cell_state import inspect, progress
 from relay_gym.sweep.cells import Cell, eval_command, expand, train_command
 from relay_gym.sweep.execute import Tools, default_tools

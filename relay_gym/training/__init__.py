@@ -36,7 +36,7 @@ Modules:
   :mod:`relay_gym.training.benchmarl_hydra`: its Hydra route.
 * :mod:`relay_gym.training.marl`: training with BenchMARL (MAPPO, MADDPG, IPPO, MASAC) for
   ``relay-train`` (its configs in :mod:`relay_gym.training.marl_config`); actors exported for
-  the harness (:mod:`relay_gym.evaluation.torch_models`).
+  the harness (:mod:`relay_gym.models.torch_actor`).
 * :mod:`relay_gym.training.set_train`: ``--algo set-mappo``, one team-size-invariant policy
   trained in stages cycling K, with the PPO update of :mod:`relay_gym.training.set_ppo`.
 * :mod:`relay_gym.training.cli`: the ``relay-train`` console script: settings, checks, the

@@ -250,9 +250,9 @@ class Lifecycle:
     def _restore_best(self) -> None:
         """The best evaluation so far: the best model's own record (status.json's for folders
         written before models carried it)."""
-        from relay_gym.evaluation.run_models import meta_file
+        from relay_gym.models.formats import meta_path
 
-        path = meta_file(self.run.model_file("best", self.adapter.model_suffix))
+        path = meta_path(self.run.model_file("best", self.adapter.model_suffix))
         try:
             best = json.loads(path.read_text())["extra"]["best"]
         except (OSError, ValueError, KeyError, TypeError):

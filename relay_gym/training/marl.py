@@ -50,7 +50,7 @@ import torch
 from benchmarl.experiment import Experiment
 from benchmarl.experiment.callback import Callback
 
-from relay_gym.evaluation.run_models import checkpoint_name
+from relay_gym.models.run_folder import checkpoint_name
 from relay_gym.training.entropy_schedule import decay_entropy
 from relay_gym.training.marl_config import (  # noqa: F401 - check: relay-train's framework check
     check,
@@ -341,7 +341,7 @@ class BenchMARLAdapter:
         return [self.game.n_agents], []
 
     def policy(self, config: Any) -> Any:
-        from relay_gym.evaluation.torch_models import TorchActorPolicy
+        from relay_gym.models.torch_actor import TorchActorPolicy
 
         meta = {"n_agents": self.game.n_agents, "scenario": self.game.scenario,
                 "observation": self.settings.observation, "view": "agent",
@@ -355,7 +355,7 @@ class BenchMARLAdapter:
         return actor if self.device == "cpu" else copy.deepcopy(actor).to("cpu")
 
     def export(self, path: Path, extra: dict[str, Any]) -> Path:
-        from relay_gym.evaluation.torch_models import save_torch_actor
+        from relay_gym.models.torch_actor import save_torch_actor
 
         s = self.settings
         return save_torch_actor(self._cpu_actor(), path, config=self.game, algorithm=s.algo,

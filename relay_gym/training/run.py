@@ -35,7 +35,7 @@ What a command may do with a folder (:meth:`RunFolder.check_new`):
 Every file is written atomically (to ``NAME.partial`` beside it, then renamed), so a full disk
 or a kill during a save leaves the previous file, never a truncated one. One writer per run
 folder: :meth:`RunFolder.lock` takes the harness's advisory lock
-(:class:`relay_gym.evaluation.run_lock.FolderLock`) on ``relay-train.lock``; a second writer is
+(:class:`relay_gym.models.folder_lock.FolderLock`) on ``relay-train.lock``; a second writer is
 refused at once.
 """
 
@@ -53,8 +53,8 @@ from typing import Any
 
 import yaml
 
-from relay_gym.evaluation.run_lock import FolderLock
-from relay_gym.evaluation.run_models import checkpoint_name
+from relay_gym.models.folder_lock import FolderLock
+from relay_gym.models.run_folder import checkpoint_name
 
 LOCK_NAME = "relay-train.lock"
 #: Checkpoint file names: ``step_<N>.zip`` (SB3), ``step_<N>.pt`` (exported actors),
@@ -298,7 +298,7 @@ class RunFolder:
 
     def checkpoint_path(self, game_steps: int, suffix: str = ".zip") -> Path:
         """The checkpoint model at ``game_steps`` (the name relay-eval finds it by:
-        :func:`relay_gym.evaluation.run_models.checkpoint_name`)."""
+        :func:`relay_gym.models.run_folder.checkpoint_name`)."""
         return self.checkpoints / checkpoint_name(game_steps, suffix)
 
     def purge_events_after(self, step: int) -> int:

@@ -158,8 +158,8 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], device: str 
 
 def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
     """Save ``model`` with the harness metadata, read from its training ``env``, atomically
-    (:func:`relay_gym.evaluation.sb3_models.save_sb3_model`)."""
-    from relay_gym.evaluation.sb3_models import save_sb3_model
+    (:func:`relay_gym.models.sb3.save_sb3_model`)."""
+    from relay_gym.models.sb3 import save_sb3_model
 
     return save_sb3_model(model, path, env, extra=extra)
 
@@ -371,7 +371,7 @@ class SB3Adapter:
         return [self.config.n_agents], []
 
     def policy(self, config: RelayConfig) -> Any:
-        from relay_gym.evaluation.sb3_models import SB3Policy
+        from relay_gym.models.sb3 import SB3Policy
 
         return SB3Policy(self.model, dict(self.meta), config)
 

@@ -1,5 +1,5 @@
 """The set trainer's learning update in one file: MAPPO-style PPO with the set actor and the
-pooled critic of :mod:`relay_gym.evaluation.set_models`, on a batch of games of one K.
+pooled critic of :mod:`relay_gym.models.networks`, on a batch of games of one K.
 
 One iteration (:func:`ppo_iteration`) plays ``n_steps`` steps of the ``n_games`` games with
 actions sampled from the actor (one actor shared by all drones), computes GAE(``gae_lambda``)
@@ -28,7 +28,7 @@ from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.budget import budget_values
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.initial_states import sample_initial_states
-from relay_gym.evaluation.set_models import SetActor, SetCritic, observe
+from relay_gym.models.networks import SetActor, SetCritic, observe
 from relay_gym.training.aids import AidedEngine, TrainingAids
 
 

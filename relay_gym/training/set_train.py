@@ -44,14 +44,8 @@ from typing import Any
 import torch
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.evaluation.set_models import (
-    SetActor,
-    SetArch,
-    SetCritic,
-    SetModelPolicy,
-    observe,
-    save_set_model,
-)
+from relay_gym.models.networks import SetActor, SetArch, SetCritic, observe
+from relay_gym.models.set_model import SetModelPolicy, save_set_model
 from relay_gym.training.run import RunFolder, partial_path
 from relay_gym.training.set_ppo import PPOSettings, Stage, ppo_iteration, reward_scale
 from relay_gym.training.settings import RunSettings

@@ -50,6 +50,7 @@ from benchmarl.experiment.callback import Callback
 from torchrl.data import Composite
 
 from relay_gym.training import marl
+from relay_gym.training.algorithms import algorithm_names
 from relay_gym.training.benchmarl_task import RelayTaskClass, task_game
 from relay_gym.training.loader import TrainArgs, resolve_settings
 
@@ -160,7 +161,9 @@ def repeated(runs: list[dict[str, float]]) -> dict[str, float]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--algos", nargs="+", default=["mappo", "maddpg"], choices=marl.MARL_ALGOS)
+    p.add_argument(
+        "--algos", nargs="+", default=["mappo", "maddpg"], choices=algorithm_names("benchmarl")
+    )
     p.add_argument("--agents", nargs="+", type=int, default=[3, 5, 9])
     p.add_argument("--iters", type=int, default=3, help="timed iterations (after one warm-up)")
     p.add_argument("--repeats", type=int, default=1, help="experiments per row (medians)")

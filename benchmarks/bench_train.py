@@ -14,12 +14,10 @@ one step (game steps x K). Torch runs one thread, as relay-train sets it.
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
 
 from relay_gym.training.envs import training_vec_env
 from relay_gym.training.loader import TrainArgs, resolve_settings
-from relay_gym.training.run import RunFolder
 from relay_gym.training.sb3_train import build_model, training_config
 
 
@@ -32,18 +30,16 @@ def bench(algo: str, view: str, K: int, steps: int) -> tuple[float, dict]:
     config = training_config(settings)
     env = training_vec_env(view, settings.n_games, config, action_type=settings.action_type,
                            seed=0)  # fmt: skip
-    with tempfile.TemporaryDirectory() as tmp:
-        run = RunFolder(tmp)
-        model = build_model(settings, env, run)  # SB3's TensorBoard logger on, as in a run
-        spg = K if view == "slot" else 1
-        warm = settings.hyperparams.get("learning_starts", 0)
-        if warm:
-            model.learn(warm + env.num_envs)  # fill the buffer to learning_starts first
-        start_steps = model.num_timesteps
-        t0 = time.perf_counter()
-        model.learn(steps * spg, reset_num_timesteps=False)
-        took = time.perf_counter() - t0
-        done = (model.num_timesteps - start_steps) / spg
+    model = build_model(settings, env)
+    spg = K if view == "slot" else 1
+    warm = settings.hyperparams.get("learning_starts", 0)
+    if warm:
+        model.learn(warm + env.num_envs)  # fill the buffer to learning_starts first
+    start_steps = model.num_timesteps
+    t0 = time.perf_counter()
+    model.learn(steps * spg, reset_num_timesteps=False)
+    took = time.perf_counter() - t0
+    done = (model.num_timesteps - start_steps) / spg
     return done / took, settings
 
 

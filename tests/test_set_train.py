@@ -66,7 +66,7 @@ def test_one_writer_with_per_k_tags_in_game_steps(tmp_path, relay_train, scalars
 
 @pytest.mark.parametrize(("setting", "message"), [
     ("hyperparams.nope=1", "unknown keys"),
-    ("hyperparams.lr=fast", "hyperparams.lr: got 'fast'; expected a number"),
+    ("hyperparams.lr=fast", "hyperparams.lr: got 'fast'; allowed: a number"),
     ("hyperparams.n_steps=0", "hyperparams.n_steps: got 0"),
     ("hyperparams.best_min_success=1.5", "best_min_success: got 1.5"),
     ("hyperparams.stage_agents=[0]", "stage_agents: got [0]"),

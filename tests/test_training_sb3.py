@@ -192,7 +192,7 @@ def test_sigterm_checkpoints_and_resume_continues_steps_and_schedules(tmp_path):
     "args,message",
     [
         (["--algo", "sac", "--action-type", "discrete"], "sac needs continuous actions"),
-        (["--algo", "sac", "--critic", "global"], "only for ppo and a2c"),
+        (["--algo", "sac", "--critic", "global"], "only for a2c and ppo"),
         (["--algo", "ppo", "--critic", "global", "--view", "game"], "only for --view slot"),
         (["--algo", "ppo", "--steps", "0"], "--steps"),
         (["--algo", "ppo", "--agents", "0"], "--agents"),

@@ -60,11 +60,44 @@ class Hyperparams:
             unknown = sorted(set(data) - set(names))
             if unknown:
                 raise ValueError(f"{where}: unknown keys {unknown}; allowed: {', '.join(names)}")
-        for name in names:
-            if name in data and not _has_type(data[name], hints[name]):
-                raise ValueError(
-                    f"{where}.{name}: got {data[name]!r}; allowed: {_type_name(hints[name])}"
-                )
+        for f in dataclasses.fields(cls):
+            if f.name not in data:
+                continue
+            value, hint = data[f.name], hints[f.name]
+            if not _has_type(value, hint):
+                raise ValueError(f"{where}.{f.name}: got {value!r}; allowed: {_type_name(hint)}")
+            lo, hi = f.metadata.get("min"), f.metadata.get("max")
+            items = value if isinstance(value, (list, tuple)) else [value]
+            numbers = [v for v in items if isinstance(v, (int, float))]
+            if any((lo is not None and v < lo) or (hi is not None and v > hi) for v in numbers):
+                bounds = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+                raise ValueError(f"{where}.{f.name}: got {value!r}; allowed: "
+                                 f"{_type_name(hint, null=False)} {bounds}")  # fmt: skip
+
+    @classmethod
+    def filled(cls, data: Mapping[str, Any], defaults: Mapping[str, Any]) -> Any:
+        """The record of ``data`` over ``defaults`` (a value of None in ``data``: the
+        default's), checked by :meth:`check`; an integral float of an integer field (``1e5``)
+        is made an int, an int of a number field a float."""
+        cls.check(data)
+        hints = typing.get_type_hints(cls)
+        values = {**defaults, **{k: v for k, v in data.items() if v is not None}}
+        return cls(**{k: _as_type(v, hints[k]) for k, v in values.items()})
+
+
+def _as_type(value: Any, hint: Any) -> Any:
+    """``value`` (of the type ``hint``: :func:`_has_type`) as that type's Python value: ints of
+    integer fields, floats of number fields, lists of list fields."""
+    args = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) \
+        else (hint,)  # fmt: skip
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float)):
+        return int(value) if int in args and float not in args else float(value)
+    if isinstance(value, (list, tuple)):
+        lists = [a for a in args if typing.get_origin(a) is list and typing.get_args(a)]
+        return [_as_type(v, typing.get_args(lists[0])[0]) for v in value] if lists else list(value)
+    return value
 
 
 def _has_type(value: Any, hint: Any) -> bool:
@@ -97,20 +130,31 @@ def _has_type(value: Any, hint: Any) -> bool:
     raise TypeError(f"hyperparameter type {hint!r} is not supported")  # pragma: no cover
 
 
-def _type_name(hint: Any) -> str:
+_PLURAL = {int: "integers", float: "numbers", bool: "booleans", str: "names"}
+
+
+def _type_name(hint: Any, null: bool = True) -> str:
+    """``hint`` in words (``"an integer (or null)"``; without the null when not ``null``)."""
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
         parts = [_type_name(h) for h in typing.get_args(hint) if h is not type(None)]
-        return " or ".join(parts) + " (or null)"
+        return " or ".join(parts) + (" (or null)" if null else "")
     if origin is list:
-        return f"a list of {_type_name(typing.get_args(hint)[0])}s"
+        return f"a list of {_PLURAL[typing.get_args(hint)[0]]}"
     if origin is dict or hint is dict:
         return "a mapping"
     return {int: "an integer", float: "a number", bool: "true or false", str: "a name"}[hint]
 
 
-def _doc(text: str) -> dict[str, str]:
-    return {"doc": text}
+def _doc(text: str = "", lo: float | None = None, hi: float | None = None) -> dict[str, Any]:
+    """A field's metadata: its docs line and the bounds :meth:`Hyperparams.check` enforces
+    (on every element of a list)."""
+    limits = {k: v for k, v in (("min", lo), ("max", hi)) if v is not None}
+    return {"doc": text, **limits} if text else limits
+
+
+def _at_least_one(text: str = "") -> Any:
+    return field(default=None, metadata=_doc(text, lo=1))
 
 
 @dataclass(frozen=True)
@@ -169,25 +213,23 @@ class SetMappoHyperparams(Hyperparams):
     elsewhere: ClassVar[dict[str, str]] = {"eval_states": "eval.n_states",
                                            "heldout_seed": "eval.seed"}  # fmt: skip
 
-    stage_agents: list[int] | None = field(
-        default=None, metadata=_doc("the K of the stages (--agents with several K)")
-    )
-    stage_steps: int | None = field(default=None, metadata=_doc("game steps per stage"))
-    n_steps: int | None = None
-    epochs: int | None = None
-    minibatches: int | None = None
+    stage_agents: list[int] | None = _at_least_one("the K of the stages (--agents with several K)")
+    stage_steps: int | None = _at_least_one("game steps per stage")
+    n_steps: int | None = _at_least_one("steps per game and iteration")
+    epochs: int | None = _at_least_one()
+    minibatches: int | None = _at_least_one()
     lr: float | None = None
     gae_lambda: float | None = None
     clip: float | None = None
     ent_coef: float | None = None
     vf_coef: float | None = None
     max_grad_norm: float | None = None
-    hidden: int | None = None
-    embed: int | None = None
-    eval_agents: list[int] | None = field(
-        default=None, metadata=_doc("K evaluated besides the trained ones (zero-shot)")
+    hidden: int | None = _at_least_one()
+    embed: int | None = _at_least_one()
+    eval_agents: list[int] | None = _at_least_one("K evaluated besides the trained ones")
+    best_min_success: float | None = field(
+        default=None, metadata=_doc("the best model's success rate at every trained K", 0, 1)
     )
-    best_min_success: float | None = None
 
 
 # ------------------------------------------------------------------------ the records
@@ -262,7 +304,7 @@ for _record in (
                     description="BenchMARL MADDPG: centralized critic on all actions"),
     AlgorithmRecord("masac", "benchmarl", "benchmarl.algorithms:MasacConfig", False, False,
                     BenchMARLHyperparams, description="BenchMARL MASAC"),
-    AlgorithmRecord("set-mappo", "set", "relay_gym.training.set_train:SetTrainer", True, True,
+    AlgorithmRecord("set-mappo", "set", "relay_gym.training.set_train:SetAdapter", True, True,
                     SetMappoHyperparams, team_sizes=True,
                     description="the set trainer: one policy across team sizes"),
 ):  # fmt: skip

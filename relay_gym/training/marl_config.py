@@ -11,13 +11,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from relay_gym.training.algorithms import algorithm_record, algorithm_records
 from relay_gym.training.entropy_schedule import EntropyDecay
 from relay_gym.training.settings import RunSettings
 
-#: The BenchMARL algorithms relay-train offers.
-MARL_ALGOS = ("mappo", "maddpg", "ippo", "masac")
-#: Keys of ``hyperparams``.
-HYPERPARAM_KEYS = ("frames_per_batch", "experiment", "algorithm", "model")
 #: ExperimentConfig fields relay-train sets from the settings (not overridable).
 FORCED_EXPERIMENT = ("loggers", "create_json", "evaluation", "render", "save_folder",
                      "max_n_frames", "max_n_iters", "checkpoint_interval", "checkpoint_at_end",
@@ -96,8 +93,12 @@ def _replace(cfg: Any, overrides: Any, where: str, forced: tuple[str, ...] = ())
 #: ``hyperparams.algorithm`` keys that relay-train reads itself (the entropy schedule of
 #: :mod:`relay_gym.training.entropy_schedule`) instead of passing them to BenchMARL's config.
 SCHEDULE_KEYS = ("entropy_decay", "entropy_floor")
-#: Algorithms whose loss has an entropy coefficient to schedule.
-ENTROPY_ALGOS = ("mappo", "ippo")
+
+
+def ppo_loss_algorithms() -> list[str]:
+    """The BenchMARL algorithms of the registry with a PPO loss (the on-policy ones): an
+    entropy coefficient to schedule and a Gaussian actor to warm-start."""
+    return [r.name for r in algorithm_records() if r.framework == "benchmarl" and r.on_policy]
 
 
 def entropy_schedule(algo: str, overrides: Any) -> EntropyDecay | None:
@@ -107,19 +108,16 @@ def entropy_schedule(algo: str, overrides: Any) -> EntropyDecay | None:
     schedule = EntropyDecay.from_algorithm(options)
     if schedule is None and "entropy_floor" in options:
         raise ValueError("hyperparams.algorithm.entropy_floor: only with entropy_decay")
-    if schedule is not None and algo not in ENTROPY_ALGOS:
+    if schedule is not None and algo not in ppo_loss_algorithms():
         raise ValueError(
             f"hyperparams.algorithm.entropy_decay: {algo} has no entropy coefficient to decay "
-            f"(only {', '.join(ENTROPY_ALGOS)})"
+            f"(only {', '.join(ppo_loss_algorithms())})"
         )
     return schedule
 
 
 def _algorithm_config(algo: str, overrides: Any) -> Any:
-    from benchmarl.algorithms import IppoConfig, MaddpgConfig, MappoConfig, MasacConfig
-
-    cls = {"mappo": MappoConfig, "maddpg": MaddpgConfig, "ippo": IppoConfig,
-           "masac": MasacConfig}[algo]  # fmt: skip
+    cls = algorithm_record(algo).library_class_object()
     entropy_schedule(algo, overrides)
     fields = {k: v for k, v in dict(overrides or {}).items() if k not in SCHEDULE_KEYS}
     return _replace(cls.get_from_yaml(), fields, "hyperparams.algorithm")
@@ -191,39 +189,29 @@ def experiment_parts(settings: RunSettings, run_dir: Path, device: str = "cpu") 
     }
 
 
-#: The BenchMARL learners a warm start can start (a PPO loss with a Gaussian actor).
-WARM_START_ALGOS = ("mappo", "ippo")
-
-
 def check(settings: RunSettings) -> None:
     """``ValueError`` for settings a BenchMARL run cannot take (the configs are built, so bad
-    names and types fail here, before the run folder is touched)."""
+    names and types fail here, before the run folder is touched). The registry's checks (the
+    record's action types and warm start, the ``hyperparams`` keys) ran before
+    (:func:`relay_gym.training.frameworks.check_settings`)."""
     algo = settings.algo
-    if algo not in MARL_ALGOS:
-        raise ValueError(f"--algo {algo!r}: not a BenchMARL algorithm ({', '.join(MARL_ALGOS)})")
+    if algorithm_record(algo).framework != "benchmarl":
+        raise ValueError(f"--algo {algo!r}: not a BenchMARL algorithm")
     if settings.observation not in ("local", "maddpg"):
         raise ValueError(
             f"observation: got {settings.observation!r}; the TorchRL agents observe 'local' "
             "or 'maddpg' (the global state is the critics' separate input)"
         )
-    if algo == "maddpg" and settings.action_type != "continuous":
-        raise ValueError("--action-type: maddpg needs continuous actions (BenchMARL's MADDPG)")
     if settings.view != "slot" or settings.critic != "local":
         raise ValueError(
             f"--view / --critic are SB3 options; {algo} has its own critic "
             "(centralized for mappo, maddpg, masac; local for ippo)"
         )
-    if settings.warm_start is not None and (
-        algo not in WARM_START_ALGOS or settings.action_type != "continuous"
-    ):
+    if settings.warm_start is not None and settings.action_type != "continuous":
         raise ValueError(
-            f"warm_start: {algo} with {settings.action_type} actions cannot take it; allowed: "
-            f"{' or '.join(WARM_START_ALGOS)} with continuous actions (or --set warm_start=null)"
+            f"warm_start: {algo} with {settings.action_type} actions cannot take it (its "
+            "Gaussian actor is fitted): give --action-type continuous, or drop --warm-start"
         )
-    unknown = sorted(set(settings.hyperparams) - set(HYPERPARAM_KEYS))
-    if unknown:
-        raise ValueError(f"hyperparams: unknown keys {unknown} for {algo}; allowed: "
-                         f"{', '.join(HYPERPARAM_KEYS)}")  # fmt: skip
     hp = settings.hyperparams
     _algorithm_config(algo, hp.get("algorithm") or {})
     _model_config(hp.get("model") or {})

@@ -1,6 +1,7 @@
-"""The SB3 side of relay-train's settings: the SB3 class of each algorithm and the keyword
-arguments of its constructor from ``hyperparams``, checked against the class's signature
-(``lin_`` schedules, rl-zoo3's exploration-noise keys, the set features extractor's keys)."""
+"""The SB3 side of relay-train's settings: the SB3 class of each algorithm (its record in
+:mod:`relay_gym.training.algorithms`) and the keyword arguments of its constructor from
+``hyperparams``, checked against the class's signature (``lin_`` schedules, rl-zoo3's
+exploration-noise keys, the set features extractor's keys)."""
 
 from __future__ import annotations
 
@@ -10,11 +11,9 @@ from typing import Any
 import numpy as np
 
 from relay_gym.core.config import RelayConfig
+from relay_gym.training.algorithms import algorithm_record, algorithm_records
 from relay_gym.training.settings import RunSettings
 
-#: relay-train algorithm name -> SB3 class name.
-SB3_ALGOS = {"ppo": "PPO", "a2c": "A2C", "sac": "SAC", "td3": "TD3"}
-ON_POLICY = ("ppo", "a2c")
 #: Hyperparameters that may be given as ``"lin_<start>"`` (rl-zoo3's notation): a value falling
 #: linearly from ``start`` to 0 over the training (SB3's ``LinearSchedule``).
 SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
@@ -26,10 +25,8 @@ NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 
 
 def sb3_class(algo: str) -> Any:
-    """The SB3 class of a relay-train algorithm name."""
-    import stable_baselines3 as sb3
-
-    return getattr(sb3, SB3_ALGOS[algo])
+    """The SB3 class of a relay-train algorithm name (its record's library class)."""
+    return algorithm_record(algo).library_class_object()
 
 
 def linear_schedule_of(name: str, value: Any) -> Any:
@@ -97,8 +94,10 @@ def sb3_hyperparams(settings: RunSettings) -> dict[str, Any]:
 def _noise_spec(algo: str, noise: dict[str, Any]) -> tuple[str, float]:
     """(type, std) of rl-zoo3's ``noise_type`` / ``noise_std``; ``ValueError`` when they are
     incomplete, malformed, or given to an algorithm without exploration noise."""
-    if algo in ON_POLICY:
-        raise ValueError(f"hyperparams.noise_type / noise_std: only for sac and td3, not {algo}")
+    if algorithm_record(algo).on_policy:
+        raise ValueError(
+            f"hyperparams.noise_type / noise_std: only for {sb3_algorithms(False)}, not {algo}"
+        )
     kind, std = noise.get("noise_type"), noise.get("noise_std")
     if kind not in NOISE_TYPES:
         raise ValueError(
@@ -108,6 +107,14 @@ def _noise_spec(algo: str, noise: dict[str, Any]) -> tuple[str, float]:
     if isinstance(std, bool) or not isinstance(std, (int, float)) or not std > 0:
         raise ValueError(f"hyperparams.noise_std: got {std!r}; expected a number > 0")
     return str(kind), float(std)
+
+
+def sb3_algorithms(on_policy: bool) -> str:
+    """The SB3 algorithms of the registry that are on-policy (or off-policy), for a message:
+    ``"ppo and a2c"``, ``"a, b and c"``."""
+    names = [r.name for r in algorithm_records() if r.framework == "sb3"
+             and r.on_policy == on_policy]  # fmt: skip
+    return " and ".join(names) if len(names) < 3 else ", ".join(names[:-1]) + " and " + names[-1]
 
 
 def action_noise_of(spec: tuple[str, float], action_dim: int) -> Any:

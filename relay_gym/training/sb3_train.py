@@ -49,12 +49,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter
 
 from relay_gym.core.config import RelayConfig
+from relay_gym.training.algorithms import algorithm_record
 from relay_gym.training.envs import training_vec_env
 from relay_gym.training.run import RunFolder
 from relay_gym.training.sb3_config import (
-    ON_POLICY,
-    SB3_ALGOS,
     action_noise_of,
+    sb3_algorithms,
     sb3_class,
     sb3_hyperparams,
     set_extractor_kwargs,
@@ -84,18 +84,14 @@ def model_meta(settings: RunSettings, config: RelayConfig) -> dict[str, Any]:
 
 
 def check(settings: RunSettings) -> None:
-    """``ValueError`` for settings SB3 cannot train; builds the model once on a one-game env
-    (no files written), so bad hyperparameter names and values fail here, before the run
-    folder is touched."""
+    """``ValueError`` for settings SB3 cannot train (the registry's checks, action types among
+    them, ran before: :func:`relay_gym.training.frameworks.check_settings`); builds the model
+    once on a one-game env (no files written), so bad hyperparameter names and values fail
+    here, before the run folder is touched."""
     algo = settings.algo
-    if algo in ("sac", "td3") and settings.action_type != "continuous":
-        raise ValueError(
-            f"--algo {algo} needs --action-type continuous (SB3's {SB3_ALGOS[algo]} has no "
-            "discrete actions)"
-        )
     if settings.critic == "global":
-        if algo not in ON_POLICY:
-            raise ValueError(f"--critic global: only for ppo and a2c, got --algo {algo}")
+        if not algorithm_record(algo).on_policy:
+            raise ValueError(f"--critic global: only for {sb3_algorithms(True)}, got --algo {algo}")
         if settings.view != "slot":
             raise ValueError(
                 "--critic global: only for --view slot (the game view's critic already sees "
@@ -107,10 +103,7 @@ def check(settings: RunSettings) -> None:
             "length depends on K; the set encoder is shared by the actor and the critic)"
         )
     if settings.warm_start is not None and settings.view != "slot":
-        raise ValueError(
-            "warm_start: only on the slot view (the defaults table's PPO and A2C entries set "
-            "it: with --view game, add --set warm_start=null)"
-        )
+        raise ValueError("warm_start: only on the slot view (with --view game, drop --warm-start)")
     hp = sb3_hyperparams(settings)
     if "buffer_size" in hp and isinstance(hp["buffer_size"], int) and hp["buffer_size"] > 1000:
         hp["buffer_size"] = 1000  # the check need not allocate the real buffer
@@ -124,7 +117,7 @@ def check(settings: RunSettings) -> None:
         raise
     except Exception as exc:  # noqa: BLE001 - SB3's asserts and type errors, in one line
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ValueError(f"hyperparams for {SB3_ALGOS[algo]}: {msg}") from None
+        raise ValueError(f"hyperparams for {_class_name(algo)}: {msg}") from None
 
 
 # ---------------------------------------------------------------------------- model
@@ -134,6 +127,11 @@ def _make_env(settings: RunSettings, config: RelayConfig, n_games: int, seed: in
         observation=settings.observation,
         with_global_state=settings.view == "slot" and settings.critic == "global", seed=seed,
     )  # fmt: skip
+
+
+def build_model(settings: RunSettings, env: Any, device: str = "cpu") -> Any:
+    """A new SB3 model of ``settings`` on ``env`` (``ValueError`` for bad hyperparameters)."""
+    return _construct(settings, env, sb3_hyperparams(settings), device)
 
 
 def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], device: str = "cpu") -> Any:
@@ -153,7 +151,12 @@ def _construct(settings: RunSettings, env: Any, hp: dict[str, Any], device: str 
         return sb3_class(settings.algo)(policy, env, seed=settings.seed, device=device, verbose=0,
                                         policy_kwargs=policy_kwargs, **hp)  # fmt: skip
     except TypeError as exc:
-        raise ValueError(f"hyperparams for {SB3_ALGOS[settings.algo]}: {exc}") from None
+        raise ValueError(f"hyperparams for {_class_name(settings.algo)}: {exc}") from None
+
+
+def _class_name(algo: str) -> str:
+    """The SB3 class's name of ``algo`` (``"PPO"``), from its record."""
+    return algorithm_record(algo).library_class.split(":")[-1]
 
 
 def save_model(model: Any, env: Any, path: Path, extra: dict) -> Path:
@@ -178,13 +181,12 @@ def _on_policy_loss(policy: Any) -> Any:
     return loss
 
 
-def _off_policy_loss(model: Any) -> Any:
+def _off_policy_loss(model: Any, stochastic: bool) -> Any:
     """SAC's and TD3's imitation loss: the actor's deterministic action to the expert's (mean
     squared error) plus every critic head to the expert's return from that (observation,
-    action) on (the expert's Q); the critic loss is reported per head."""
+    action) on (the expert's Q); the critic loss is reported per head. ``stochastic``: the
+    actor samples (its record's ``stochastic_actor``: SAC), its mean action is fitted."""
     import torch as th
-
-    stochastic = type(model).__name__ == "SAC"
 
     def loss(d: Any) -> tuple[Any, dict[str, Any]]:
         obs = d.inputs["obs"]
@@ -214,11 +216,11 @@ def imitate(model: Any, env: Any, config: RelayConfig, settings: RunSettings, ws
 
     demos = demonstrations(config, ws.n_states, seed, ws.expert, record, spec.action_type,
                            per_drone=True).to(model.device)  # fmt: skip
-    on_policy = settings.algo in ON_POLICY
-    if not on_policy and demos.actions.ndim != 2:
-        raise ValueError("warm_start: SAC and TD3 need continuous actions")
+    record = algorithm_record(settings.algo)
+    on_policy = record.on_policy
     policy = model.policy
-    loss = _on_policy_loss(policy) if on_policy else _off_policy_loss(model)
+    loss = (_on_policy_loss(policy) if on_policy
+            else _off_policy_loss(model, record.stochastic_actor))  # fmt: skip
     params = (policy.parameters() if on_policy else
               [*model.actor.parameters(), *model.critic.parameters()])  # fmt: skip
     policy.set_training_mode(True)
@@ -336,7 +338,7 @@ class SB3Adapter:
         s = self.settings
         self.env = _make_env(s, self.config, s.n_games, seed=s.seed + lifecycle.start)
         if self.model is None:
-            self.model = _construct(s, self.env, sb3_hyperparams(s), self.device)
+            self.model = build_model(s, self.env, self.device)
         else:
             self.model.set_env(self.env)
         self.model.set_logger(Logger(None, [GameStepOutput(lifecycle, self.spg)]))

@@ -10,7 +10,8 @@ training aids, driven by the overall progress = game steps done / ``--steps``).
 
 Settings: relay-train's (scenario, steps, seed, n_games, horizon_factor, aids, action_type,
 warm_start, eval, checkpoint_every, device) and the keys of ``hyperparams``, the fields of
-:class:`SetHyperparams` (``stage_agents``, default ``[agents]``; ``eval_agents``: K evaluated
+:class:`~relay_gym.training.algorithms.SetMappoHyperparams` over :data:`SET_DEFAULTS`
+(``stage_agents``, default ``[agents]``; ``eval_agents``: K evaluated
 besides the trained ones, zero-shot; ``best_min_success``: the best model is the best mean
 V / baseline V over the trained K among the evaluations at which every trained K reached this
 success rate, while none has among all; the network sizes and the PPO settings).
@@ -52,77 +53,33 @@ from relay_gym.evaluation.set_models import (
     observe,
     save_set_model,
 )
+from relay_gym.training.algorithms import SetMappoHyperparams
 from relay_gym.training.run import RunFolder, partial_path
 from relay_gym.training.set_ppo import PPOSettings, Stage, ppo_iteration, reward_scale
 from relay_gym.training.settings import RunSettings
 
-
-@dataclasses.dataclass(frozen=True)
-class SetHyperparams:
-    """``hyperparams`` of a set-mappo run (module docstring); the PPO ones are
-    :class:`~relay_gym.training.set_ppo.PPOSettings`'."""
-
-    stage_agents: tuple[int, ...] = ()
-    """K of the stages, cycled in this order (empty: the run's ``agents``)."""
-    stage_steps: int = 50_000
-    eval_agents: tuple[int, ...] = ()
-    best_min_success: float = 0.98
-    hidden: int = 64
-    embed: int = 64
-    lr: float = 3e-4
-    ppo: PPOSettings = PPOSettings()
-
-    @classmethod
-    def from_run(cls, settings: RunSettings) -> SetHyperparams:
-        """The hyperparameters of ``settings`` (``ValueError`` naming a bad or unknown key)."""
-        hp = dict(settings.hyperparams)
-        for key, instead in RELAY_TRAIN_KEYS.items():
-            if key in hp:
-                raise ValueError(
-                    f"hyperparams.{key}: set by relay-train's {instead} for --algo set-mappo "
-                    f"(e.g. --set {instead}={hp[key]!r}); remove hyperparams.{key}"
-                )
-        ppo_names = [f.name for f in dataclasses.fields(PPOSettings)]
-        allowed = [f.name for f in dataclasses.fields(cls) if f.name != "ppo"] + ppo_names
-        unknown = sorted(set(hp) - set(allowed))
-        if unknown:
-            raise ValueError(f"hyperparams: unknown keys {unknown}; allowed: {', '.join(allowed)}")
-        values = {}
-        for name in allowed:
-            if name not in hp:
-                continue
-            default = getattr(PPOSettings if name in ppo_names else cls, name)
-            values[name] = _checked(name, hp[name], default)
-        ppo = PPOSettings(**{k: values.pop(k) for k in ppo_names if k in values})
-        out = cls(**values, ppo=ppo)
-        if settings.n_games * ppo.n_steps < ppo.minibatches:
-            raise ValueError("hyperparams.minibatches: more minibatches than game steps per "
-                             "iteration (n_games * n_steps)")  # fmt: skip
-        return out
+#: The set trainer's values of the ``hyperparams`` not given (:class:`SetMappoHyperparams`'s
+#: None); the PPO ones are :class:`~relay_gym.training.set_ppo.PPOSettings`'.
+SET_DEFAULTS: dict[str, Any] = {
+    "stage_agents": [], "stage_steps": 50_000, "eval_agents": [], "best_min_success": 0.98,
+    "hidden": 64, "embed": 64, "lr": 3e-4, **dataclasses.asdict(PPOSettings()),
+}  # fmt: skip
 
 
-def _checked(name: str, value: Any, default: Any) -> Any:
-    """``value`` of ``hyperparams.<name>`` checked against its default's type."""
-    where = f"hyperparams.{name}"
-    if isinstance(default, tuple):
-        if not isinstance(value, (list, tuple)) or not all(
-            isinstance(k, int) and not isinstance(k, bool) and k >= 1 for k in value
-        ):
-            raise ValueError(f"{where}: got {value!r}; allowed: a list of integers >= 1")
-        return tuple(int(k) for k in value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{where}: got {value!r}; expected a number")
-    if isinstance(default, int):
-        if float(value) != int(value) or value < 1:
-            raise ValueError(f"{where}: got {value!r}; allowed: an integer >= 1")
-        return int(value)
-    if name == "best_min_success" and not 0.0 <= value <= 1.0:
-        raise ValueError(f"{where}: got {value!r}; allowed: a number in [0, 1]")
-    return float(value)
+def set_hyperparams(settings: RunSettings) -> SetMappoHyperparams:
+    """The ``hyperparams`` of a set-mappo run, over :data:`SET_DEFAULTS` (the registry's check:
+    ``ValueError`` naming a bad or unknown key), and more minibatches than game steps per
+    iteration refused."""
+    hp = SetMappoHyperparams.filled(settings.hyperparams, SET_DEFAULTS)
+    if settings.n_games * hp.n_steps < hp.minibatches:
+        raise ValueError("hyperparams.minibatches: more minibatches than game steps per "
+                         "iteration (n_games * n_steps)")  # fmt: skip
+    return hp
 
 
-#: ``hyperparams`` keys refused with relay-train's own setting named instead.
-RELAY_TRAIN_KEYS = {"eval_states": "eval.n_states", "heldout_seed": "eval.seed"}
+def ppo_settings(hp: SetMappoHyperparams) -> PPOSettings:
+    """The PPO update's settings of ``hp``."""
+    return PPOSettings(**{f.name: getattr(hp, f.name) for f in dataclasses.fields(PPOSettings)})
 
 
 class SetAdapter:
@@ -135,7 +92,8 @@ class SetAdapter:
         from relay_gym.training.lifecycle import run_device
 
         self.settings = settings
-        self.hp = hp = SetHyperparams.from_run(settings)
+        self.hp = hp = set_hyperparams(settings)
+        self.ppo = ppo_settings(hp)
         self.agents = list(hp.stage_agents) or [int(settings.agents)]
         self.device = run_device(settings)
         cfg1 = RelayConfig.for_scenario(settings.scenario, n_agents=1)
@@ -190,7 +148,7 @@ class SetAdapter:
         pass  # the modules are made in __init__; each stage makes its games
 
     def iteration_steps(self) -> int:
-        return self.settings.n_games * self.hp.ppo.n_steps
+        return self.settings.n_games * self.ppo.n_steps
 
     def game_steps(self) -> int:
         return self.steps
@@ -244,7 +202,7 @@ class SetAdapter:
             stage_over = False
             while not stage_over and self.steps < s.steps:
                 self.actor.train()
-                stats = ppo_iteration(self.actor, self.critic, self.optim, st, hp.ppo, self.steps,
+                stats = ppo_iteration(self.actor, self.critic, self.optim, st, self.ppo, self.steps,
                                       s.steps, self._recent.setdefault(K, deque(maxlen=100)),
                                       self.device)  # fmt: skip
                 self.steps += per_iter
@@ -283,7 +241,7 @@ class SetAdapter:
 
 def check(settings: RunSettings) -> None:
     """relay-train's framework check (``ValueError`` before the run folder is touched)."""
-    SetHyperparams.from_run(settings)
+    set_hyperparams(settings)
 
 
 def train(settings: RunSettings, run: RunFolder, options: Any) -> int:

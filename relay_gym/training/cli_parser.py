@@ -19,7 +19,8 @@ from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training.algorithms import algorithm_record, algorithm_records
 from relay_gym.training.frameworks import algorithm_names, table_defaults
 from relay_gym.training.loader import TrainArgs
-from relay_gym.training.settings import DEFAULTS_CHOICES, EXPERTS, RunSettings
+from relay_gym.training.setting_values import EXPERTS
+from relay_gym.training.settings import DEFAULTS_CHOICES, RunSettings
 
 
 class _Once(argparse.Action):

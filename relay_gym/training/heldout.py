@@ -1,7 +1,7 @@
 """Periodic evaluation during training, on held-out states, through the harness's own code.
 
 The states are ``relay_gym.evaluation.states.sample_states(config, n, [seed, K, 0])`` with the
-held-out seed of the run (default :data:`relay_gym.training.settings.HELDOUT_SEED`, not the
+held-out seed of the run (default :data:`relay_gym.training.setting_values.HELDOUT_SEED`, not the
 evaluation sets' ``EVAL_BASE_SEED``), played at the evaluation horizon C_time = 1.5 with
 :func:`relay_gym.core.rollout.rollout` (what the harness's chunks use), deterministic actions, no
 fallback. The baseline is played once on the same states, so ``V_over_baseline`` is paired:

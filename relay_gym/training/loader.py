@@ -16,12 +16,11 @@ import yaml
 from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training.algorithms import algorithm_record, warm_start_algorithms
 from relay_gym.training.frameworks import algorithm_names, table_defaults
-from relay_gym.training.setting_values import Layer
+from relay_gym.training.setting_values import EXPERTS, Layer
 from relay_gym.training.settings import (
     COMMAND_LINE_DEFAULTS,
     COMMAND_LINE_KEYS,
     DEFAULTS_CHOICES,
-    EXPERTS,
     RunSettings,
     as_choice,
     as_int,

@@ -42,8 +42,6 @@ from relay_gym.core.scenarios import SCENARIO_NAMES
 from relay_gym.training.aids import TrainingAids
 from relay_gym.training.setting_values import (  # noqa: F401 - also importable from here
     DEVICE_PATTERN,
-    EXPERTS,
-    HELDOUT_SEED,
     EvalSettings,
     WarmStartSettings,
     aids_from_dict,

@@ -38,7 +38,7 @@ from relay_gym.core.actions import ActionDecoder
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.initial_states import sample_initial_states
-from relay_gym.training.settings import EXPERTS
+from relay_gym.training.setting_values import EXPERTS
 
 #: Offset of a warm start's demonstration states from the run's seed (module docstring).
 WARM_START_SEED_OFFSET = 1_000_003

@@ -1,4 +1,5 @@
-"""The baseline warm start (relay_gym.training.imitation): demonstrations and pretraining."""
+"""The baseline warm start of SB3 models (relay_gym.training.sb3_train.imitate over
+relay_gym.training.warm_start): demonstrations and pretraining."""
 
 from __future__ import annotations
 

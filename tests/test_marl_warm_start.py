@@ -1,7 +1,7 @@
-"""The warm start of BenchMARL's MAPPO and IPPO (relay_gym.training.marl_warm_start and
-relay-train): the expert's episodes as demonstrations, the fit of actor, scale and critic to
-given targets, and the run that starts from it (frame-0 evaluation and checkpoint, no second
-imitation on resume)."""
+"""The warm start of BenchMARL's MAPPO and IPPO (relay_gym.training.marl over
+relay_gym.training.warm_start, and relay-train): the expert's episodes as demonstrations, the fit
+of actor, scale and critic to given targets, and the run that starts from it (frame-0 evaluation
+and checkpoint, no second imitation on resume)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""Continuous set actors and the set trainer's warm start (relay_gym.training.set_warm_start):
-the Gaussian head by hand, the expert's episodes as demonstrations, the fit, and relay-train's
-``--agents`` list."""
+"""Continuous set actors and the set trainer's warm start (relay_gym.training.set_train over
+relay_gym.training.warm_start): the Gaussian head by hand, the expert's episodes as
+demonstrations, the fit, and relay-train's ``--agents`` list."""
 
 from __future__ import annotations
 

@@ -157,6 +157,27 @@ def test_a_stop_checkpoints_and_the_resume_trains_exactly_the_rest(tmp_path) -> 
     assert [s for s, _ in read_scalars(run.path)["time/fps"]] == [10, 20, 30, 40, 50, 60]
 
 
+@pytest.mark.parametrize(("recorded", "scale"), [(None, 2), (3, 3)])
+def test_a_folder_logged_in_drone_slots_resumes_in_its_unit(tmp_path, recorded, scale) -> None:
+    """A folder written when SB3 logged drone-slot steps: config.yaml without
+    ``tb_steps_per_game_step`` (PPO on the slot view at K = 2: 2 TensorBoard steps per game
+    step) or with it (3, as recorded) goes on logging in that unit."""
+    settings = _settings(steps=40)
+    code, run = _run(tmp_path, settings, BaselineAdapter(stop_at=20))
+    assert code == 130
+    doc = {k: v for k, v in run.read_config().items() if k != "tb_steps_per_game_step"}
+    run.write_config(doc if recorded is None else {**doc, "tb_steps_per_game_step": recorded})
+    code, run = _run(tmp_path, settings, BaselineAdapter(), resume=True)
+    assert code == 0
+    # iterations end at 10, 20 (the new run's game steps), then 30, 40 in the old unit
+    assert [s for s, _ in read_scalars(run.path)["time/fps"]] == [10, 20, 30 * scale, 40 * scale]
+
+
 def test_the_device_setting_is_read_in_one_place() -> None:
-    assert run_device(_settings()) == "cpu"  # none given: the CPU
-    assert run_device(SimpleNamespace(device="cuda:1")) == "cuda:1"
+    import torch
+
+    gpu = torch.cuda.is_available() and torch.cuda.device_count() > 0
+    assert run_device(_settings()) == ("cuda:0" if gpu else "cpu")  # none given: auto
+    assert run_device(_settings(device="cpu")) == "cpu"
+    assert run_device(SimpleNamespace(device=None)) == "cpu"
+    assert run_device(SimpleNamespace(device="cuda:1")) == "cuda:1"  # resolved by relay-train

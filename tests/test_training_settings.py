@@ -415,7 +415,7 @@ def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
                             "set-mappo"}  # fmt: skip
     assert {n for n, r in records.items() if r.on_policy} == {"ppo", "a2c", "mappo", "ippo",
                                                               "set-mappo"}  # fmt: skip
-    # the warm start exists for SB3 (imitation.py), MAPPO / IPPO and the set trainer
+    # the warm start exists for SB3, MAPPO / IPPO and the set trainer
     assert algorithms.warm_start_algorithms() == ["a2c", "ippo", "mappo", "ppo", "sac",
                                                   "set-mappo", "td3"]  # fmt: skip
     assert algorithms.algorithm_names("sb3") == ["a2c", "ppo", "sac", "td3"]

@@ -84,7 +84,7 @@ def plan_new(args: TrainArgs, run: RunFolder) -> Plan:
     fw = framework_of(settings.algo)
     config = run.new_config(settings, sources, args.argv, fw.name)
     config["recipe"] = recipe_record(settings, sources)
-    config["tb_steps_per_game_step"] = fw.logged_steps_per_game_step(settings)
+    config["tb_steps_per_game_step"] = 1  # the lifecycle's TensorBoard counts game steps
     return Plan(settings, config, resume=False, replace=replace)
 
 

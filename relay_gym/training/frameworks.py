@@ -79,17 +79,11 @@ class Framework:
     """``"module:function"`` of ``check(settings) -> None`` (``ValueError``)."""
     extra: str
     """The pip extra that installs it (named when its import fails)."""
-    logged_steps_per_game_step: Callable[[RunSettings], int]
-    """TensorBoard steps per game step (SB3 counts one step per drone slot in the slot view)."""
 
     @property
     def algorithms(self) -> tuple[str, ...]:
         """relay-train ``--algo`` names it trains (from the algorithm records)."""
         return tuple(algorithms.algorithm_names(self.name))
-
-
-def _sb3_steps_per_game_step(settings: RunSettings) -> int:
-    return settings.agents if settings.view == "slot" else 1
 
 
 FRAMEWORKS: tuple[Framework, ...] = (
@@ -98,21 +92,18 @@ FRAMEWORKS: tuple[Framework, ...] = (
         trainer="relay_gym.training.sb3_train:train",
         check="relay_gym.training.sb3_train:check",
         extra="sb3",
-        logged_steps_per_game_step=_sb3_steps_per_game_step,
     ),
     Framework(
         name="benchmarl",
         trainer="relay_gym.training.marl:train",
         check="relay_gym.training.marl:check",
         extra="benchmarl",
-        logged_steps_per_game_step=lambda settings: 1,
     ),
     Framework(
         name="set",
         trainer="relay_gym.training.set_train:train",
         check="relay_gym.training.set_train:check",
         extra="benchmarl",
-        logged_steps_per_game_step=lambda settings: 1,
     ),
 )
 

@@ -26,8 +26,9 @@ TensorBoard: one writer on ``RUN_DIR/tb``, its x-axis game steps (one step of on
 drones) in every framework. ``time/elapsed_s`` (seconds since the run started, the warm start
 included; a resumed run adds to its earlier total) is logged first, at every evaluation and at
 the end, so wall-clock curves start before the warm start. ``status.json`` keeps it as
-``elapsed_s``. A run folder written when SB3 logged drone-slot steps keeps its unit
-(config.yaml's ``tb_steps_per_game_step``) when it resumes.
+``elapsed_s``. A run folder written when SB3 logged drone-slot steps keeps its unit when it
+resumes (config.yaml's ``tb_steps_per_game_step``, or for a folder without it the rule of
+:func:`relay_gym.evaluation.learning_curves.slots_per_game_step`).
 """
 
 from __future__ import annotations
@@ -41,9 +42,11 @@ from typing import Any, Protocol
 
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.policy import BatchPolicy
+from relay_gym.evaluation.learning_curves import slots_per_game_step
 from relay_gym.training.heldout import HeldoutEvaluation
 from relay_gym.training.monitor import RunMonitor
 from relay_gym.training.run import RunFolder
+from relay_gym.training.setting_values import resolve_device
 from relay_gym.training.settings import RunSettings
 from relay_gym.training.signals import GracefulStop, StepBar
 from relay_gym.training.warm_start import warm_start_seed
@@ -53,9 +56,11 @@ EVAL_TAGS = ("success_rate", "V_mean", "V_over_baseline", "T_del_mean", "D_tot_m
 
 
 def run_device(settings: RunSettings) -> str:
-    """The torch device a run trains on ("cpu" or "cuda:N"; the settings' ``device``, already
-    resolved, else "cpu"): the one place every framework reads it."""
-    return str(getattr(settings, "device", None) or "cpu")
+    """The torch device a run trains on ("cpu" or "cuda:N"; the settings' ``device``, which
+    relay-train has resolved, an ``auto`` resolved now, none: "cpu"): the one place every
+    framework reads it."""
+    device = str(getattr(settings, "device", None) or "cpu")
+    return resolve_device(device) if device == "auto" else device
 
 
 class TrainerAdapter(Protocol):
@@ -145,7 +150,7 @@ class Lifecycle:
         self._iteration_start = (0, time.perf_counter())
         config = run.read_config() if run.config_path.exists() else {}
         self._config = config
-        self.tb_scale = int(config.get("tb_steps_per_game_step") or 1) if resume else 1
+        self.tb_scale = slots_per_game_step(run.path) if resume else 1  # an old folder's unit
         self._elapsed_before = float(run.status().get("elapsed_s") or 0.0) if resume else 0.0
 
     # ------------------------------------------------------------------ logging

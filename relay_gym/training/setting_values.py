@@ -112,9 +112,9 @@ class EvalSettings:
 
 @dataclass(frozen=True)
 class WarmStartSettings:
-    """The warm start of a new model: SB3 on the slot view (:mod:`relay_gym.training.imitation`),
-    BenchMARL MAPPO and IPPO (:mod:`relay_gym.training.marl_warm_start`), the set trainer
-    (:mod:`relay_gym.training.set_warm_start`)."""
+    """The warm start of a new model (:mod:`relay_gym.training.warm_start`: one demonstrations
+    type, one fit loop), taken by the algorithms whose record says so: SB3 on the slot view,
+    BenchMARL MAPPO and IPPO, the set trainer."""
 
     expert: str = "baseline"
     """Whose actions are imitated: baseline | planner."""

@@ -1,10 +1,12 @@
 """relay-train's command line (relay_gym.training.cli, cli_parser): a one-value option given
 twice is refused in one line, --agents and --set add to their earlier uses; --warm-start and
---device; what --help says; config.yaml's recipe; a resume may change the device only."""
+--device (a tiny run of each framework on the CPU; cuda refused in one line without a GPU); what
+--help says; config.yaml's recipe; a resume may change the device only."""
 
 from __future__ import annotations
 
 import argparse
+import json
 
 import pytest
 import yaml
@@ -171,3 +173,48 @@ def test_parse_error_for_a_bad_agents_is_one_line() -> None:
                                "agents": ["0"]})  # fmt: skip
     with pytest.raises(ValueError, match="--agents: got '0'"):
         train_args(ns, [])
+
+
+#: A tiny run of each framework, through relay-train's main: (--algo, --agents, --steps, --set).
+TINY_RUNS = {
+    "ppo": ("1", "64", ["n_games=4", "hyperparams.n_steps=16", "hyperparams.batch_size=64",
+                        "eval.n_states=4", "eval.every=64"]),
+    "mappo": ("1", "400", ["n_games=10", "hyperparams.frames_per_batch=400", "eval.n_states=4",
+                           "eval.every=400", "checkpoint_every=400",
+                           "hyperparams.model.num_cells=[16,16]"]),
+    "set-mappo": ("1", "16", ["n_games=4", "hyperparams.stage_steps=16", "hyperparams.n_steps=4",
+                              "hyperparams.minibatches=2", "hyperparams.epochs=1",
+                              "hyperparams.hidden=8", "hyperparams.embed=8", "eval.n_states=4",
+                              "eval.every=16", "checkpoint_every=16"]),
+}  # fmt: skip
+
+
+def _tiny(algo: str, out, device: str) -> list[str]:  # noqa: ANN001
+    agents, steps, sets = TINY_RUNS[algo]
+    return ["--algo", algo, "--agents", agents, "--steps", steps, "--out", str(out),
+            "--device", device, "--set", *sets]  # fmt: skip
+
+
+@pytest.mark.parametrize("algo", sorted(TINY_RUNS))
+def test_device_cpu_trains_and_is_saved(tmp_path, relay_train, algo) -> None:
+    out = tmp_path / "r"
+    assert relay_train(*_tiny(algo, out, "cpu")) == 0
+    config = yaml.safe_load((out / "config.yaml").read_text())
+    assert config["settings"]["device"] == "cpu"
+    assert config["sources"]["set_by"]["device"] == "command line"
+    assert json.loads((out / "status.json").read_text())["state"] == "finished"
+
+
+@pytest.mark.parametrize("algo", sorted(TINY_RUNS))
+def test_device_cuda_without_a_gpu_is_refused_in_one_line(tmp_path, relay_train, capsys,
+                                                          algo) -> None:  # fmt: skip
+    import torch
+
+    if torch.cuda.is_available() and torch.cuda.device_count() > 0:
+        pytest.skip("this machine has a GPU")
+    out = tmp_path / "r"
+    assert relay_train(*_tiny(algo, out, "cuda")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["relay-train: error: --device cuda: this machine has no GPU that torch can "
+                   "use; give --device cpu or auto (a --resume may change the device)"]  # fmt: skip
+    assert not out.exists()

@@ -105,9 +105,6 @@ ALL = [b for page in PAGES for b in blocks(page)]
 PYTHON = [b for b in ALL if b.lang == "python" and b.after is None]
 BASH = [b for b in ALL if b.lang == "bash" and not b.skip]
 RUN = [b for b in ALL if b.lang == "bash" and b.run]
-#: Options that other work of this round adds to the commands; a line using one is skipped (with
-#: the reason) until the parser knows it.
-PENDING_OPTIONS = ("--warm-start",)
 
 
 def command_lines(code: str) -> list[list[str]]:
@@ -311,10 +308,6 @@ def test_command_line_parses(block: Block, argv: list[str], scratch: Path) -> No
     if any(_PLACEHOLDER.match(w) for w in argv[1:]):
         pytest.skip(f"{block.name}: a usage pattern with placeholders, not a command")
     parser, rest = _parser(argv)
-    known = {o for action in parser._actions for o in action.option_strings}
-    pending = [o for o in PENDING_OPTIONS if o in rest and o not in known]
-    if pending:
-        pytest.skip(f"{block.name}: {pending[0]} is not in this checkout's parser yet")
     try:
         args = parser.parse_args(rest)
     except SystemExit as exc:
@@ -386,9 +379,6 @@ TRAIN_LINES = [
     if argv[0] == "relay-train" and "--resume" not in argv
     and not any(_PLACEHOLDER.match(w) for w in argv[1:])
 ]  # fmt: skip
-#: Refusals of this checkout that the learner-alone defaults of this round remove (the pages
-#: describe the behaviour after it): such a line is an expected failure until they land.
-PENDING_REFUSALS = ("warm_start: only on the slot view",)
 
 
 @pytest.mark.slow
@@ -407,21 +397,14 @@ def test_relay_train_command_is_accepted(
     stops where training would start; ``--resume`` lines need a run first and are parsed only."""
     from relay_gym.training import cli
 
-    if not hasattr(cli, "execute"):
-        pytest.skip("relay-train has no separate training stage to stop at in this checkout")
-    known = {o for action in cli.build_parser()._actions for o in action.option_strings}
-    if any(o in argv and o not in known for o in PENDING_OPTIONS):
-        pytest.skip(f"{block.name}: an option not in this checkout's parser yet")
     started = []
     monkeypatch.setattr(cli, "execute", lambda plan, run, progress: started.append(plan) or 0)
     try:
         status = cli.main(argv[1:])
     except SystemExit as exc:
         status = exc.code
-    refusal = capsys.readouterr().err
-    if status != 0 and any(r in refusal for r in PENDING_REFUSALS):
-        pytest.xfail(f"{block.name}: refused until the learner-alone defaults land: {refusal}")
-    assert status == 0 and len(started) == 1, f"{block.name}: {' '.join(argv)}: refused"
+    refusal = capsys.readouterr().err.strip()
+    assert status == 0 and len(started) == 1, f"{block.name}: {' '.join(argv)}: {refusal}"
 
 
 def test_generated_tables_are_those_of_the_result_files() -> None:

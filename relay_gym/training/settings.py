@@ -97,6 +97,20 @@ def _one_of(allowed: Sequence[str]) -> Any:
     return lambda name, value, where: as_choice(name, value, allowed)
 
 
+def int_setting(default: int, doc: str, minimum: int, option: str | None = None) -> Any:
+    """A :func:`setting` holding an integer >= ``minimum``."""
+    return setting(default, doc, read=_int_at_least(minimum), option=option,
+                   allowed=f"an integer >= {minimum}")  # fmt: skip
+
+
+def choice_setting(
+    default: str, doc: str, choices: Sequence[str], option: str | None = None
+) -> Any:
+    """A :func:`setting` holding one of ``choices``."""
+    return setting(default, doc, read=_one_of(choices), option=option,
+                   allowed=", ".join(choices))  # fmt: skip
+
+
 def _read_positive(name: str, value: Any, where: str) -> float:
     return positive_float(name, value)
 
@@ -139,76 +153,39 @@ class RunSettings:
     framework check it); treat it as read-only (:meth:`hyperparams_copy` gives a copy)."""
 
     algo: str = setting(doc="the algorithm (--algo)", option="--algo", allowed="the --algo names")
-    scenario: str = setting(
-        "iso",
-        "the scenario (--scenario)",
-        read=_one_of(SCENARIO_NAMES),
-        option="--scenario",
-        allowed=", ".join(SCENARIO_NAMES),
-    )
-    agents: int = setting(
-        3,
-        "the drones K (--agents)",
-        read=_int_at_least(1),
-        option="--agents",
-        allowed="an integer >= 1",
-    )
-    steps: int = setting(
-        100_000,
-        "training length in game steps (--steps)",
-        read=_int_at_least(1),
-        option="--steps",
-        allowed="an integer >= 1",
-    )
-    seed: int = setting(
-        0, "the seed (--seed)", read=_int_at_least(0), option="--seed", allowed="an integer >= 0"
-    )
-    view: str = setting(
+    scenario: str = choice_setting("iso", "the scenario (--scenario)", SCENARIO_NAMES, "--scenario")
+    agents: int = int_setting(3, "the drones K (--agents)", 1, "--agents")
+    steps: int = int_setting(100_000, "training length in game steps (--steps)", 1, "--steps")
+    seed: int = int_setting(0, "the seed (--seed)", 0, "--seed")
+    view: str = choice_setting(
         "slot",
         "slot: one policy shared by the drones; game: one centralized "
         "policy on the global state (SB3; BenchMARL runs are slot)",
-        read=_one_of(VIEWS),
-        option="--view",
-        allowed=", ".join(VIEWS),
+        VIEWS,
+        "--view",
     )
-    critic: str = setting(
+    critic: str = choice_setting(
         "local",
         "global: the value network sees the global state (SB3 PPO / A2C on the slot view)",
-        read=_one_of(CRITICS),
-        option="--critic",
-        allowed=", ".join(CRITICS),
+        CRITICS,
+        "--critic",
     )
-    action_type: str = setting(
-        "discrete",
-        "the drones' actions",
-        read=_one_of(ACTION_TYPES),
-        option="--action-type",
-        allowed=", ".join(ACTION_TYPES),
-    )
-    observation: str = setting(
-        "local",
-        "the drone's observation",
-        read=_one_of(OBSERVATIONS),
-        allowed=", ".join(OBSERVATIONS),
-    )
-    n_games: int = setting(
-        64, "games played in parallel", read=_int_at_least(1), allowed="an integer >= 1"
-    )
+    action_type: str = choice_setting("discrete", "the drones' actions", ACTION_TYPES,
+                                      "--action-type")  # fmt: skip
+    observation: str = choice_setting("local", "the drone's observation", OBSERVATIONS)
+    n_games: int = int_setting(64, "games played in parallel", 1)
     horizon_factor: float = setting(
         1.0,
         "C_time of the training game's T_max (evaluation uses 1.5)",
         read=_read_positive,
         allowed="a number > 0",
     )
-    checkpoint_every: int = setting(
-        100_000, "game steps between checkpoints", read=_int_at_least(1), allowed="an integer >= 1"
-    )
-    threads: int = setting(
+    checkpoint_every: int = int_setting(100_000, "game steps between checkpoints", 1)
+    threads: int = int_setting(
         1,
         "torch threads of the trainer (the small networks of the "
         "defaults gain from 2 only on cores that nothing else uses)",
-        read=_int_at_least(1),
-        allowed="an integer >= 1",
+        1,
     )
     device: str = setting(
         "auto",

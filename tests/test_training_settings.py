@@ -14,7 +14,7 @@ from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 
-from relay_gym.training import frameworks
+from relay_gym.training import algorithms, frameworks
 from relay_gym.training.loader import TrainArgs, load_settings, merge_layers, resolve_settings
 from relay_gym.training.settings import EvalSettings, RunSettings, WarmStartSettings, yaml_load
 
@@ -161,8 +161,7 @@ def test_the_shipped_table_gives_each_algorithm_its_defaults() -> None:
         assert frameworks.table_defaults(algo, "iso", 3)[0].source == f"defaults.yaml {algo}.base"
 
 
-@pytest.mark.parametrize("algo", ["ppo", "a2c", "sac", "td3", "mappo", "ippo", "maddpg", "masac",
-                                  "set-mappo"])  # fmt: skip
+@pytest.mark.parametrize("algo", algorithms.algorithm_names())  # every record
 @pytest.mark.parametrize("scenario", ["iso", "dir-jam"])
 @pytest.mark.parametrize("k", [1, 3, 5, 9])
 def test_the_defaults_are_the_learner_alone(algo, scenario, k) -> None:
@@ -408,7 +407,6 @@ def test_every_shipped_recipe_file_passes_its_frameworks_checks() -> None:
 
 # ------------------------------------------------------------------------- registries
 def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
-    from relay_gym.training import algorithms
 
     records = {r.name: r for r in algorithms.algorithm_records()}
     assert set(records) == {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac",
@@ -437,14 +435,12 @@ def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
     ("sac", {"ent_coef": [1]}, "hyperparams.ent_coef"),
 ])  # fmt: skip
 def test_hyperparams_are_checked_by_the_record_s_types(algo, hyperparams, message) -> None:
-    from relay_gym.training import algorithms
 
     with pytest.raises(ValueError, match=re.escape(message)):
         algorithms.check_hyperparams(algo, hyperparams)
 
 
 def test_hyperparams_of_the_right_types_pass() -> None:
-    from relay_gym.training import algorithms
 
     algorithms.check_hyperparams(
         "set-mappo",

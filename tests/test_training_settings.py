@@ -407,7 +407,6 @@ def test_every_shipped_recipe_file_passes_its_frameworks_checks() -> None:
 
 # ------------------------------------------------------------------------- registries
 def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
-
     records = {r.name: r for r in algorithms.algorithm_records()}
     assert set(records) == {"ppo", "a2c", "sac", "td3", "mappo", "maddpg", "ippo", "masac",
                             "set-mappo"}  # fmt: skip
@@ -435,13 +434,11 @@ def test_the_algorithm_records_say_what_each_algorithm_is() -> None:
     ("sac", {"ent_coef": [1]}, "hyperparams.ent_coef"),
 ])  # fmt: skip
 def test_hyperparams_are_checked_by_the_record_s_types(algo, hyperparams, message) -> None:
-
     with pytest.raises(ValueError, match=re.escape(message)):
         algorithms.check_hyperparams(algo, hyperparams)
 
 
 def test_hyperparams_of_the_right_types_pass() -> None:
-
     algorithms.check_hyperparams(
         "set-mappo",
         {"lr": 1e-4, "stage_steps": 5e4, "clip": 1, "stage_agents": [1, 3], "eval_agents": None},

@@ -12,8 +12,8 @@ with those of the unmoved states.
 It prints, per direction: the largest relative difference of ``V``, ``D_tot``, ``budget`` and
 ``R`` over states where ``success`` and ``T_del`` agree, and the states (scenario, idx) where a
 discrete field (``success``, ``T_del``) changed, with both values. The tolerance of
-``tests/test_default_eval_unchanged.py`` and what it allows at numerical boundaries come from
-this measurement (README, Guarantees).
+``tests/evaluation/test_default_eval_unchanged.py`` and what it allows at numerical boundaries
+come from this measurement (README, Guarantees).
 """
 
 from __future__ import annotations

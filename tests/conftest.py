@@ -22,7 +22,7 @@ def _sb3_logs_in_pytest_tmp(tmp_path_factory: pytest.TempPathFactory) -> Iterato
 # ------------------------------------------------------------------------------ configs
 #: --set values of a tiny SB3 run: 4 games, 16-unit networks, evaluation and checkpoints every
 #: 200 game steps on 8 held-out states, no warm start (the defaults table's PPO / A2C entries
-#: warm-start from the planner: tests/test_warm_start.py covers it).
+#: warm-start from the planner: tests/training/test_warm_start.py covers it).
 SB3_TINY = ["eval.every=200", "eval.n_states=8", "checkpoint_every=200", "n_games=4",
             "hyperparams.policy_kwargs.net_arch=[16,16]", "warm_start=null"]  # fmt: skip
 ON_POLICY_TINY = ["hyperparams.n_steps=16", "hyperparams.batch_size=64"]

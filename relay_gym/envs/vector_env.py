@@ -43,7 +43,7 @@ class RelayVectorEnv(VectorEnv):
         The other arguments are those of :class:`RelayEnv`.
 
     Step for step this is ``gymnasium.vector.SyncVectorEnv`` over ``num_envs`` RelayEnv (the
-    test ``tests/test_vector_env_sync.py`` runs both side by side): the same observations,
+    test ``tests/envs/test_vector_env_sync.py`` runs both side by side): the same observations,
     rewards, terminated, truncated and infos, batched as SyncVectorEnv batches them
     (``info["holders"]`` (num_envs, K), ``info["delivered"]`` (num_envs,), each with its mask
     ``_holders`` / ``_delivered``; at the steps where games end ``episode_metrics``, a dict of

@@ -220,7 +220,7 @@ def _processes_mentioning(text: str) -> list[str]:
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to look for processes")
 def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
     pytest.importorskip("ray")
-    from tests.test_sweep import STUB, _grid
+    from tests.sweep.test_sweep import STUB, _grid
 
     path = _grid(tmp_path, steps=100_000)  # stand-in runs that never finish by themselves
     cells = expand(load_grid(path))
@@ -256,7 +256,7 @@ def test_sigterm_ends_a_ray_sweep_and_its_ray_instance(tmp_path):
 def test_sigkill_of_a_ray_driver_leaves_no_ray_process_and_checkpoints(tmp_path):
     pytest.importorskip("ray")
     from relay_gym.sweep.ray_guard import GRACE_S, KILL_AFTER_S, descendants
-    from tests.test_sweep import STUB, _grid
+    from tests.sweep.test_sweep import STUB, _grid
 
     path = _grid(tmp_path, steps=100_000)  # stand-in runs that never finish by themselves
     cells = expand(load_grid(path))

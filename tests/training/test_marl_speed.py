@@ -16,8 +16,7 @@ from benchmarl.experiment import Experiment  # noqa: E402
 
 from relay_gym.training import marl  # noqa: E402
 from relay_gym.training.loader import TrainArgs, resolve_settings  # noqa: E402
-
-from .conftest import MARL_OFF_POLICY, MARL_TINY  # noqa: E402
+from tests.conftest import MARL_OFF_POLICY, MARL_TINY  # noqa: E402
 
 
 def _settings(algo):

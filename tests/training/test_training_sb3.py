@@ -20,10 +20,9 @@ pytest.importorskip("stable_baselines3")
 
 from relay_gym.evaluation.cli import main as eval_main  # noqa: E402
 from relay_gym.training.cli import main as train_main  # noqa: E402
+from tests.conftest import OFF_POLICY_TINY, ON_POLICY_TINY, SB3_TINY, read_scalars  # noqa: E402
 
-from .conftest import OFF_POLICY_TINY, ON_POLICY_TINY, SB3_TINY, read_scalars  # noqa: E402
-
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = SB3_TINY
 _scalars = read_scalars
 

@@ -18,8 +18,7 @@ from relay_gym.envs.torchrl_env import GROUP, RelayTorchEnv, episode_metrics_of 
 from relay_gym.envs.vector_env import RelayVectorEnv  # noqa: E402
 from relay_gym.training.aids import TrainingAids  # noqa: E402
 from relay_gym.training.benchmarl_task import aided_engine_factory  # noqa: E402
-
-from .helpers import table_budget_by_hand  # noqa: E402
+from tests.helpers import table_budget_by_hand  # noqa: E402
 
 GAMMA = 0.99
 BUDGET_K1 = (0.008064426708540176, 0.24227644166893686, 0.447558811375325)  # SPEC.md, K = 1

@@ -221,7 +221,7 @@ def test_resume_skips_a_broken_checkpoint_and_says_so(tmp_path, relay_train, sb3
 def test_purge_drops_the_events_after_a_step(tmp_path) -> None:
     from torch.utils.tensorboard import SummaryWriter
 
-    from .conftest import read_scalars
+    from tests.conftest import read_scalars
 
     w = SummaryWriter(str(tmp_path / "tb" / "a"))
     for step in range(1, 11):

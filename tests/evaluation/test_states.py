@@ -22,7 +22,7 @@ from relay_gym.evaluation.states import (
     save_states,
 )
 
-REFERENCE_FILE = Path(__file__).resolve().parents[1] / ".." / "shared" / "reference"
+REFERENCE_FILE = Path(__file__).resolve().parents[2] / ".." / "shared" / "reference"
 REFERENCE_FILE = REFERENCE_FILE / "states_K3_first500.csv"
 
 

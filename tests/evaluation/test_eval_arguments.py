@@ -24,7 +24,7 @@ from relay_gym.evaluation.arguments import build_parser
 from relay_gym.evaluation.options import CommandParser
 from relay_gym.evaluation.plot_cli import build_plot_parser
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 MODEL_K5 = REPO / "models" / "mappo_iso_K5.pt"  # a shipped MAPPO actor: iso, K = 5
 
 

@@ -23,11 +23,10 @@ from relay_gym.evaluation.entry_points import policy_kind, resolve_policy  # noq
 from relay_gym.training import cli as train_cli  # noqa: E402
 from relay_gym.training import signals  # noqa: E402
 from relay_gym.training.benchmarl_task import RelayTask, RelayTaskClass  # noqa: E402
-
-from .conftest import MARL_OFF_POLICY as OFF_POLICY  # noqa: E402
-from .conftest import MARL_TINY as TINY  # noqa: E402
-from .conftest import read_scalars  # noqa: E402
-from .helpers import table_budget_by_hand  # noqa: E402
+from tests.conftest import MARL_OFF_POLICY as OFF_POLICY  # noqa: E402
+from tests.conftest import MARL_TINY as TINY  # noqa: E402
+from tests.conftest import read_scalars  # noqa: E402
+from tests.helpers import table_budget_by_hand  # noqa: E402
 
 
 def _train(tmp_path, name, *args):
@@ -171,7 +170,7 @@ def test_task_configs_log_info_and_bad_values():
         t.max_steps(env)
         == RelayConfig.for_scenario("dir-jam", n_agents=5, horizon_factor=1.0).max_steps
     )
-    # the hand-worked K = 1 game (tests/test_torchrl_env.py): standing still delivers at t = 2,
+    # the hand-worked K = 1 game (tests/envs/test_torchrl_env.py): standing still delivers at t = 2,
     # so every episode has success 1, T_del 2, D_tot 0 and V = gamma^2 budget(1.8; 1)
     one = RelayTask.ISO.get_task(config={"n_agents": 1})
     env = one.get_env_fun(num_envs=2, continuous_actions=False, seed=0, device="cpu")()

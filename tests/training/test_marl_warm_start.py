@@ -30,9 +30,8 @@ from relay_gym.training.warm_start import (  # noqa: E402
     demonstrations,
     fit,
 )
-
-from .conftest import MARL_TINY as TINY  # noqa: E402
-from .conftest import read_scalars  # noqa: E402
+from tests.conftest import MARL_TINY as TINY  # noqa: E402
+from tests.conftest import read_scalars  # noqa: E402
 
 
 def test_demonstrations_are_the_experts_episodes_with_their_returns() -> None:

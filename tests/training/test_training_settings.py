@@ -352,7 +352,7 @@ def test_any_yaml_value_loads_or_is_one_clear_error(pairs) -> None:
 ])  # fmt: skip
 def test_shipped_ppo_files_keep_their_warm_start(name, expert) -> None:
     # a recipe file's own warm start (ppo_bc_slot.yaml: its settings, the expert's default)
-    path = Path(__file__).resolve().parents[1] / "train" / name
+    path = Path(__file__).resolve().parents[2] / "train" / name
     s, sources = load_settings(TrainArgs(algo="ppo", hyperparams=str(path)))
     assert (None if s.warm_start is None else s.warm_start.expert) == expert
     assert not any("warm_start" in layer for layer in sources["defaults"])
@@ -371,7 +371,7 @@ def test_repeated_set_options_all_count_and_later_ones_win():
 
 
 # ------------------------------------------------------------------------- shipped recipes
-TRAIN = Path(__file__).resolve().parent.parent / "train"
+TRAIN = Path(__file__).resolve().parents[2] / "train"
 
 
 @pytest.mark.parametrize("name", ["paper_mappo.yaml", "defaults/mappo_iso_K3.yaml"])

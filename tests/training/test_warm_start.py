@@ -75,7 +75,7 @@ def test_sac_warm_start_regresses_the_actor_onto_the_expert(tmp_path, capsys) ->
 def test_an_sb3_warm_start_is_evaluated_at_step_0_and_recorded(tmp_path) -> None:
     import json
 
-    from .conftest import read_scalars
+    from tests.conftest import read_scalars
 
     run = tmp_path / "run"
     assert train_main(_tiny_warm_ppo(run, eval_states=4)) == 0

@@ -24,7 +24,7 @@ from relay_gym.evaluation import runner
 from relay_gym.evaluation.paired import summarize_paired
 from relay_gym.evaluation.results import read_results
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = ["--scenario", "iso", "--agents", "2", "--no-progress"]
 
 

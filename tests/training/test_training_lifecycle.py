@@ -19,8 +19,7 @@ from relay_gym.evaluation.policies import make_policy  # noqa: E402
 from relay_gym.training.lifecycle import Lifecycle, run_device  # noqa: E402
 from relay_gym.training.run import RunFolder  # noqa: E402
 from relay_gym.training.settings import RunSettings  # noqa: E402
-
-from .conftest import read_scalars  # noqa: E402
+from tests.conftest import read_scalars  # noqa: E402
 
 
 class BaselineAdapter:

@@ -1,7 +1,7 @@
 """relay-sweep without training: grid files, cells, the local scheduler's skip / resume / retry /
 stop logic (with the stand-in programs of tests/sweep_stub.py), and the statistics over seeds.
 
-The end-to-end sweeps with relay-train and relay-eval are in tests/test_sweep_e2e.py.
+The end-to-end sweeps with relay-train and relay-eval are in tests/sweep/test_sweep_e2e.py.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from relay_gym.sweep.grid import GridError, load_grid, parse_grid
 from relay_gym.sweep.reference import reference_ratios
 from relay_gym.sweep.run import plan_lines, run_sweep
 
-STUB = Path(__file__).with_name("sweep_stub.py")
+STUB = Path(__file__).parents[1] / "sweep_stub.py"
 TOOLS = {
     "relay-train": [sys.executable, str(STUB), "train"],
     "relay-eval": [sys.executable, str(STUB), "eval"],
@@ -155,7 +155,7 @@ def test_cli_bad_grid_exits_2(tmp_path, capsys):
 
 
 def test_shipped_grids_parse():
-    root = Path(__file__).resolve().parent.parent / "train" / "grids"
+    root = Path(__file__).resolve().parents[2] / "train" / "grids"
     full = load_grid(root / "paper_full.yaml")
     assert set(full.scenarios) == {"iso", "iso-jam", "dir", "dir-jam"}
     assert full.agents == tuple(range(1, 10)) and len(full.seeds) == 5

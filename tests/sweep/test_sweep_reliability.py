@@ -33,9 +33,9 @@ from relay_gym.sweep.cells import expand, iter_cells
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid
 from relay_gym.sweep.run import TreeLock, plan_lines, run_sweep
-from tests.test_sweep import STUB, TOOLS, _grid, _launches
+from tests.sweep.test_sweep import STUB, TOOLS, _grid, _launches
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 N_STATES = 20  # the states of _grid's evaluation
 
 

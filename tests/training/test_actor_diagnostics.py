@@ -78,9 +78,9 @@ def test_an_untrained_sb3_ppo_is_near_uniform():
     assert d["state_dependence"] < 0.05
 
 
-MODELS = Path(__file__).resolve().parents[1] / "models"
+MODELS = Path(__file__).resolve().parents[2] / "models"
 # the collapsed K = 9 model (0 % success), kept as a test input since models/ ships no failing model
-FIXTURES = Path(__file__).resolve().parent / "fixtures"
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 
 
 def test_the_shipped_collapsed_mappo_is_seen_as_state_independent():

@@ -16,7 +16,7 @@ pytest.importorskip("rl_zoo3")
 from relay_gym.evaluation.cli import main as eval_main  # noqa: E402
 from relay_gym.models.zoo import _Normalized, is_zoo_run_folder  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow

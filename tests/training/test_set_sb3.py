@@ -96,8 +96,7 @@ def test_nearest_must_be_a_positive_integer(bad) -> None:
 # ------------------------------------------------------------------ relay-train and relay-eval
 def _tiny_set_run(run, *extra: str) -> int:  # noqa: ANN001
     from relay_gym.training.cli import main as train_main
-
-    from .conftest import ON_POLICY_TINY, SB3_TINY
+    from tests.conftest import ON_POLICY_TINY, SB3_TINY
 
     return train_main(["--algo", "ppo", "--agents", "3", "--steps", "400", "--seed", "1",
                        "--out", str(run), "--no-progress", "--set", *SB3_TINY, *ON_POLICY_TINY,

@@ -26,9 +26,9 @@ from relay_gym.sweep.cells import expand, train_command
 from relay_gym.sweep.grid import load_grid
 from relay_gym.training.cli import resolve_command
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BEFORE = json.loads(
-    (Path(__file__).parent / "fixtures" / "recipes_before_issue30.json").read_text()
+    (Path(__file__).parents[1] / "fixtures" / "recipes_before_issue30.json").read_text()
 )
 MODELS = list(csv.DictReader((ROOT / "models" / "models.csv").open()))
 

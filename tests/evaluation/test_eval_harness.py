@@ -26,7 +26,7 @@ from stable_baselines3 import PPO  # noqa: E402
 from relay_gym.envs.sb3_vec_env import slot_vec_env  # noqa: E402
 from relay_gym.models.sb3 import load_sb3_policy, save_sb3_model  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENTRY = "tests.entry_point_policies:make_east"  # every drone moves +x at full speed
 
 

@@ -40,7 +40,7 @@ import pytest
 
 from relay_gym.evaluation import cli as eval_cli
 
-FIXTURE = Path(__file__).parent / "fixtures" / "default_eval_results.csv.gz"
+FIXTURE = Path(__file__).parents[1] / "fixtures" / "default_eval_results.csv.gz"
 #: Relative tolerance of V and D_tot (path lengths: see the module docstring).
 REL_TOL_PATH = 1e-6
 #: Relative tolerance of budget and R (closed-form in the state).

@@ -9,7 +9,7 @@ seeds: [0, 1]
 steps: 600
 set:
   ppo: [n_games=8, hyperparams.batch_size=64, hyperparams.n_steps=16, eval.every=300,
-        eval.n_states=8, checkpoint_every=300, warm_start=null, action_type=discrete]
+        eval.n_states=8, checkpoint_every=300, action_type=discrete]
 eval:
   n_states: 10
   seed: 20250101

@@ -11,7 +11,7 @@ seeds: [0, 1, 2]
 steps: 5000
 set:
   ppo: [n_games=8, hyperparams.batch_size=256, eval.every=1000, eval.n_states=50,
-        checkpoint_every=1000, warm_start=null, action_type=discrete]
+        checkpoint_every=1000, action_type=discrete]
 eval:
   n_states: 200
   seed: 20250101

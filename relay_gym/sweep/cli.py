@@ -13,6 +13,10 @@ Exit status: 0 when every cell is finished, 1 when some failed (their errors are
 ``.cell.json`` records) or the sweep could not write its records (a full disk: one line), 2 for
 a bad command line or grid, 128 + the signal after Ctrl-C / SIGTERM / SIGHUP. ``report``: 0 for
 a complete report, 1 for a partial one (its first line says why), 2 when there is none.
+
+Both parsers are of :class:`~relay_gym.evaluation.options.CommandParser`: an option that takes one
+value and is given twice (``--out a --out b``) is refused with one line (exit status 2), never
+cut to its last use; a flag may be repeated.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
+from relay_gym.evaluation.options import CommandParser
 from relay_gym.sweep.grid import MAX_CELLS, GridError, check_size, load_grid
 
 if TYPE_CHECKING:
@@ -29,7 +34,7 @@ if TYPE_CHECKING:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of a sweep run (``report`` has its own: :func:`build_report_parser`)."""
-    p = argparse.ArgumentParser(
+    p = CommandParser(
         prog="relay-sweep",
         description="Train and evaluate every (algorithm, scenario, K, seed) cell of a grid "
         "file: relay-train into OUT/<algorithm>/<scenario>/<K>/<seed>, then relay-eval of that "
@@ -68,7 +73,7 @@ def build_report_parser() -> argparse.ArgumentParser:
     """The parser of ``relay-sweep report``."""
     from relay_gym.evaluation.stats import BOOTSTRAP_SEED, N_RESAMPLES
 
-    p = argparse.ArgumentParser(
+    p = CommandParser(
         prog="relay-sweep report",
         description="Per (algorithm, scenario, K) of a sweep's results tree: success and V with "
         "stratified bootstrap intervals over seeds and states, IQM over seeds, V / baseline V, "

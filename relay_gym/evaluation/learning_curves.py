@@ -185,8 +185,8 @@ def learning_curve_figure(runs: list[str | os.PathLike], labels: list[str] | Non
     panels = [("eval/V_over_baseline", "V / V_baseline (held-out)", target),
               ("eval/success_rate", "success (held-out)", None)]  # fmt: skip
     for row, (tag, ylabel, hline) in enumerate(panels):
-        for col, (xname, xlabel) in enumerate([("steps", "game steps"),
-                                               ("minutes", "wall-clock minutes")]):  # fmt: skip
+        x_axes = [("steps", "game steps"), ("minutes", "wall-clock minutes since the start")]
+        for col, (xname, xlabel) in enumerate(x_axes):
             ax = axes[row][col]
             for name, c, expert in zip(names, curves, experts, strict=True):
                 if tag not in c:
@@ -204,6 +204,8 @@ def learning_curve_figure(runs: list[str | os.PathLike], labels: list[str] | Non
                            label=f"{hline:g} x the baseline's V")  # fmt: skip
             if tag == "eval/V_over_baseline":
                 ax.set_ylim(bottom=max(ax.get_ylim()[0], -0.5))
+            if xname == "minutes":  # from the run's start: a warm start's time shows before
+                ax.set_xlim(left=0.0)  # its step-0 point
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)

@@ -90,6 +90,9 @@ def test_a_registered_name_cannot_be_registered_twice() -> None:
 def test_a_new_model_format_is_one_module_and_one_record(tmp_path, monkeypatch) -> None:
     from relay_gym.models import formats as model_formats
 
+    module = next(b for b in _code_blocks("python") if "def load_policy" in b)
+    (tmp_path / "constant_format.py").write_text(module)  # the page's module, importable
+    monkeypatch.syspath_prepend(str(tmp_path))
     block = next(b for b in _code_blocks("python") if "ModelFormat(" in b)
     namespace: dict = {}
     exec(block, namespace)  # noqa: S102 - the docs page's own example

@@ -1,4 +1,9 @@
-"""MkDocs hook: the defaults table of relay-train, read from the shipped table at every build.
+"""MkDocs hook: relay-train's settings, algorithms and defaults tables, made at every build.
+
+``<!-- settings-table -->`` becomes the settings reference made from ``RunSettings``' one
+declaration (:func:`relay_gym.training.settings.settings_reference_markdown`) and
+``<!-- algorithms-table -->`` the algorithm registry's table
+(:func:`relay_gym.training.algorithms.algorithms_markdown`).
 
 A page line ``<!-- defaults-table -->`` is replaced by one Markdown table row per entry of
 ``relay_gym/training/conf/defaults.yaml``: the algorithm, where the entry applies (``base``, or
@@ -51,5 +56,15 @@ def defaults_markdown(path: Path = TABLE) -> str:
     return "\n".join(lines)
 
 
+_SETTINGS = re.compile(r"^<!-- settings-table -->$", re.MULTILINE)
+_ALGORITHMS = re.compile(r"^<!-- algorithms-table -->$", re.MULTILINE)
+
+
 def on_page_markdown(markdown: str, **kwargs: object) -> str:
+    if _SETTINGS.search(markdown) or _ALGORITHMS.search(markdown):
+        from relay_gym.training.algorithms import algorithms_markdown
+        from relay_gym.training.settings import settings_reference_markdown
+
+        markdown = _SETTINGS.sub(lambda m: settings_reference_markdown(), markdown)
+        markdown = _ALGORITHMS.sub(lambda m: algorithms_markdown(), markdown)
     return _MARK.sub(lambda m: defaults_markdown(), markdown)

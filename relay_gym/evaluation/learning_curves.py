@@ -13,9 +13,9 @@ TensorBoard's step divided by ``config.yaml``'s ``tb_steps_per_game_step`` (K fo
 view, which counts one step per drone slot; 1 otherwise), which relay-train records from its
 framework registry; for run folders written before it did, the same rule from the settings.
 
-This module reads run folders' files only: it imports neither the trainers nor their frameworks,
-only the algorithm registry (:mod:`relay_gym.training.algorithms`, which imports no training
-library) for the SB3 names (``relay-eval plot learning-curve`` and ``relay-sweep`` use it).
+This module reads run folders' files only (config.yaml names the framework that wrote the run):
+it imports nothing of the trainers, which sit a layer above the harness
+(``relay-eval plot learning-curve`` and ``relay-sweep`` use it).
 """
 
 from __future__ import annotations
@@ -58,11 +58,9 @@ def slots_per_game_step(run: Path) -> int:
     recorded = doc.get("tb_steps_per_game_step")
     if isinstance(recorded, int) and recorded >= 1:
         return recorded
-    from relay_gym.training.algorithms import algorithm_names
-
     settings = doc.get("settings") or {}
-    sb3 = algorithm_names("sb3")  # config.yaml files without tb_steps_per_game_step
-    if settings.get("view") == "slot" and str(settings.get("algo", "")).lower() in sb3:
+    # config.yaml files without tb_steps_per_game_step name their framework
+    if settings.get("view") == "slot" and doc.get("framework") == "sb3":
         return int(settings.get("agents", 1))
     return 1
 

@@ -116,7 +116,7 @@ def meta_path(path: str | Path) -> Path:
 def run_model_files() -> tuple[str, ...]:
     """The names of a run folder's final and best models of every format and of their metadata
     (what a new run removes from a folder it replaces)."""
-    names = [f"{stem}{s}" for stem in run_folder.RUN_MODEL_STEMS for s in SUFFIXES]
+    names = [f"{stem}{f.suffix}" for stem in run_folder.RUN_MODEL_STEMS for f in FORMATS]
     return tuple(dict.fromkeys(n for name in names for n in (name, meta_path(name).name)))
 
 
@@ -158,7 +158,8 @@ def _metadata_reads(path: Path) -> bool:
 def run_folder_model(path: str | Path, announce: bool = True) -> FoundModel | None:
     """The model a relay-train run folder is played by
     (:func:`relay_gym.models.run_folder.resolve_run_folder` over every format), or None."""
-    found = run_folder.resolve_run_folder(path, SUFFIXES, _metadata_reads, announce)
+    suffixes = tuple(f.suffix for f in FORMATS)  # read at call time: a registered format counts
+    found = run_folder.resolve_run_folder(path, suffixes, _metadata_reads, announce)
     if found is None:
         return None
     fmt = format_of_file(found[0])

@@ -1,0 +1,24 @@
+comment: >-
+  PPO on the game view (one centralized policy on the global state, joint discrete action),
+  isotropic, K = 1, from scratch, no aids: relay-train's PPO base entry (discrete actions,
+  64 games x 64 steps per update, 4 epochs of minibatch 1,024) with MAPPO's base settings that
+  learn at K = 1 (entropy bonus 0.01, 128 x 128 networks). Measured by the probes helper
+  (/work/notes/probes_results.md, probe d1):
+  relay-train --algo ppo --view game --scenario iso --agents 1 --steps 500000 --seed 0
+  --defaults base --hyperparams train/scratch/ppo_game_iso_K1.yaml --out RUN
+algo: ppo
+view: game
+action_type: discrete
+warm_start: null
+n_games: 64
+hyperparams:
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 4
+  learning_rate: 0.0003
+  ent_coef: 0.01
+  policy_kwargs:
+    net_arch: [128, 128]
+aids: {bonus: null, curriculum: null}
+eval: {every: 50000, n_states: 200, seed: 31415}
+checkpoint_every: 50000

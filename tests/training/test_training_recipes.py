@@ -100,4 +100,6 @@ def test_the_grids_ppo_and_a2c_cells_now_train_from_the_learners_defaults() -> N
         for cell in cells[:3]:
             s = _resolved(train_command(cell)[1:])
             assert s["warm_start"] is None and s["action_type"] == "discrete"
-            assert "learning_rate" not in s["hyperparams"]  # SB3's own, not the fine-tune 5e-5
+            # the learner's own rate (SB3's, or the from-scratch iso K = 1 and 3 entries' 3e-4),
+            # never the warm start's fine-tune 5e-5
+            assert s["hyperparams"].get("learning_rate", 3e-4) in (3e-4, "lin_3e-4")

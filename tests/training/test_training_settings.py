@@ -179,17 +179,24 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     assert ppo.hyperparams["policy_kwargs"] == {"net_arch": [64, 64]}
     a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
     assert (a2c.action_type, a2c.hyperparams) == ("discrete", {"n_steps": 8})
-    # MAPPO: the paper's aids at iso K = 1-5 (bonus for the first third, curriculum from 0.5 to
+    # PPO at iso K = 1: entropy 0.01, lr 3e-4, 128 x 128; at iso K = 3: the paper's aids
+    p1 = resolve_settings(TrainArgs(algo="ppo", agents=1))
+    assert (p1.hyperparams["ent_coef"], p1.hyperparams["learning_rate"]) == (0.01, 3e-4)
+    assert p1.aids.bonus is None and p1.warm_start is None
+    p3 = resolve_settings(TrainArgs(algo="ppo", agents=3))
+    assert p3.aids.bonus is not None and p3.hyperparams["learning_rate"] == "lin_3e-4"
+    assert p3.warm_start is None and p3.action_type == "discrete"
+    # MAPPO: the paper's aids at iso K = 1-9 (bonus for the first third, curriculum from 0.5 to
     # 2.0 over the first half), the base's discrete actions, lr 3e-4 and entropy 0.01
-    for k in (1, 3, 5):
+    for k in (1, 3, 5, 9):
         m, sources = load_settings(TrainArgs(algo="mappo", agents=k))
-        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5"]
+        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-9"]
         assert m.aids.bonus is not None and m.aids.bonus.share == pytest.approx(1 / 3)
         assert (m.aids.curriculum.start, m.aids.curriculum.end) == (0.5, 2.0)
         assert (m.action_type, m.eval.every) == ("discrete", 120_000)
         assert m.hyperparams["experiment"]["lr"] == 3e-4
         assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
-    for scenario, k in (("iso", 9), ("dir", 3)):
+    for scenario, k in (("iso", 10), ("dir", 3)):
         m = resolve_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
         assert m.aids.bonus is None and m.aids.curriculum is None
     # IPPO: the aids at iso K = 3 only
@@ -203,7 +210,7 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
 def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:
     # MAPPO: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1 come with the option
     mappo, sources = load_settings(TrainArgs(algo="mappo", agents=3, warm_start="planner"))
-    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-5",
+    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-9",
                                    "defaults.yaml mappo.warm_start.base"]  # fmt: skip
     assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
     assert (mappo.warm_start.n_states, mappo.warm_start.batch_size) == (4000, 512)

@@ -24,12 +24,48 @@ ppo:
       n_epochs: 4
       batch_size: 1024
       policy_kwargs: {net_arch: [64, 64]}
+  scenarios:
+    iso:
+      # from scratch, measured on the game view (relay-train --algo ppo --view game --scenario
+      # iso --agents 1 --steps 500000 --seed 0: 100 % and V 0.951 x the baseline's on 200
+      # held-out states in 2.1 min; with --seed 1 81.5 % at 500,000 game steps, still rising);
+      # MAPPO's base choices (entropy 0.01, 128 x 128) where PPO's base stands still
+      1:
+        hyperparams:
+          learning_rate: 0.0003
+          ent_coef: 0.01
+          policy_kwargs: {net_arch: [128, 128]}
+        eval: {every: 50000}
+        checkpoint_every: 50000
+      # from scratch with the paper's aids (train/ppo_slot_iso_K3_big.yaml, models/
+      # ppo_slot_iso_K3_aids.zip): with --steps 10000000, 97.5 % and V 0.931 x the baseline's on
+      # 200 held-out states (15.2 min); with --steps 5000000, 100 % but V 0.895 x (the aids and
+      # the learning rate are shares of --steps)
+      3:
+        critic: local
+        observation: local
+        n_games: 64
+        hyperparams:
+          n_steps: 64
+          batch_size: 2048
+          n_epochs: 5
+          learning_rate: lin_3e-4
+          gae_lambda: 0.95
+          clip_range: 0.2
+          ent_coef: 0.0
+          policy_kwargs: {net_arch: [128, 128]}
+        aids:
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 100000}
+        checkpoint_every: 100000
   warm_start:
     # --warm-start: imitating the expert's training episodes, then a cautious fine-tune
     # (train/ppo_bc_slot.yaml's settings: the shipped ppo_pl_* models with --warm-start
     # planner); slot view only
     base: &sb3_warm_start
       action_type: continuous
+      aids: null            # the from-scratch entries' aids are not the fine-tune's
       critic: local
       observation: local
       n_games: 64
@@ -108,8 +144,10 @@ mappo:
       # train/defaults/mappo_iso_K3.yaml). The reduced sweep's nine MAPPO runs (relay-sweep
       # train/grids/reduced_iso.yaml: K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver, best
       # held-out V 0.836 to 0.837 at K = 1, 1.407 to 1.452 at K = 3, 2.452 to 2.533 at K = 5;
-      # docs/probes.md, M1 (iso K = 3, --steps 1200000: best 97.0 %, V 1.384 held-out)
-      "1-5": &paper_aids
+      # docs/probes.md, M1 (iso K = 3, --steps 1200000: best 97.0 %, V 1.384 held-out). At K =
+      # 9 with --steps 9000000 (models/mappo_iso_K9.pt): 98.8 % and V 7.721 on the first 1,000
+      # fixed states (77 min on one thread)
+      "1-9": &paper_aids
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
           curriculum: {share: 0.5, start: 0.5, end: 2.0}

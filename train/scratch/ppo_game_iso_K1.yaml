@@ -7,6 +7,7 @@ comment: >-
   at 500000 81.5 % (it learned later), at --steps 1500000 100 % and V 0.950 x (1.9 min):
   relay-train --algo ppo --view game --scenario iso --agents 1 --steps 1500000 --seed 1
   --defaults base --hyperparams train/scratch/ppo_game_iso_K1.yaml --out RUN
+  With --view slot the same settings reached 100 % and V 0.957 x at --steps 1500000 (98 s).
 algo: ppo
 view: game
 action_type: discrete

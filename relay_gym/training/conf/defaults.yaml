@@ -26,10 +26,11 @@ ppo:
       policy_kwargs: {net_arch: [64, 64]}
   scenarios:
     iso:
-      # from scratch, measured on the game view (relay-train --algo ppo --view game --scenario
-      # iso --agents 1 --steps 500000 --seed 0: 100 % and V 0.951 x the baseline's on 200
-      # held-out states in 2.1 min; with --seed 1 81.5 % at 500,000 game steps, still rising);
-      # MAPPO's base choices (entropy 0.01, 128 x 128) where PPO's base stands still
+      # from scratch (train/scratch/ppo_game_iso_K1.yaml): on the game view (relay-train --algo
+      # ppo --view game --scenario iso --agents 1 --steps 1500000) 100 % and V 0.950 and 0.956 x
+      # the baseline's on 200 held-out states with seeds 1 and 2 (about 2 min each; at 500,000
+      # game steps seed 0 100 %, seed 1 81.5 %); on the slot view, seed 0, 1,500,000 game
+      # steps: 100 %, 0.957 x in 98 s. MAPPO's base choices (entropy 0.01, 128 x 128)
       1:
         hyperparams:
           learning_rate: 0.0003

@@ -9,7 +9,9 @@ run folder's name unless given after a colon), and
 models/<file>`` plays), ``algorithm``, ``framework``, ``scenario``, ``K``, ``observation``,
 ``action_type``, ``train_steps`` (game steps = frames), ``train_minutes`` (wall clock of the run
 as the queue log of ``train/run_queue.sh`` recorded it, else the SB3 trainer's ``wall_s``),
-``seed`` and ``command`` (the relay-train command of ``config.yaml``); ``eval_K`` stays empty
+``seed``, ``recipe`` (``from scratch`` or ``warm start from EXPERT``: the command's
+``--warm-start``, checked against the metadata's ``warm_start`` where it has one) and ``command``
+(the relay-train command of ``config.yaml``); ``eval_K`` stays empty
 (the K of a set model's evaluation, filled by hand). Unfinished runs are refused; the table is
 written whole and then moved into place.
 """
@@ -27,10 +29,12 @@ from pathlib import Path
 
 import yaml
 
+from relay_gym.models.envelope import FROM_SCRATCH, UNKNOWN_RECIPE, recipe
+
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
 COLUMNS = ("file", "algorithm", "framework", "scenario", "K", "observation", "action_type",
-           "train_steps", "train_minutes", "seed", "command", "eval_K")  # fmt: skip
+           "train_steps", "train_minutes", "seed", "recipe", "command", "eval_K")  # fmt: skip
 
 
 def queue_minutes(run: Path) -> str:
@@ -56,6 +60,30 @@ def _metadata_minutes(meta: dict) -> str:
     return f"{wall / 60:.1f}" if wall else ""
 
 
+def command_recipe(command: str) -> str:
+    """How the relay-train ``command`` trains: ``warm start from EXPERT`` where it has
+    ``--warm-start EXPERT`` (or ``--warm-start=EXPERT``), else ``from scratch``."""
+    argv = shlex.split(command)
+    for i, arg in enumerate(argv):
+        if arg.startswith("--warm-start="):
+            return recipe({"warm_start": {"expert": arg.partition("=")[2]}})
+        if arg == "--warm-start":
+            if i + 1 == len(argv):
+                raise ValueError(f"command {command!r}: --warm-start without an expert")
+            return recipe({"warm_start": {"expert": argv[i + 1]}})
+    return FROM_SCRATCH
+
+
+def row_recipe(command: str, meta: dict) -> str:
+    """The models.csv ``recipe`` of a model: its command's (:func:`command_recipe`);
+    ``ValueError`` where the metadata records another."""
+    text = command_recipe(command)
+    recorded = recipe(meta)
+    if recorded not in (UNKNOWN_RECIPE, text):
+        raise ValueError(f"the command says {text!r}, the model's metadata {recorded!r}")
+    return text
+
+
 def ship(run: Path, name: str) -> dict[str, str]:
     """Copy the run's final model into models/ as ``name`` and return its models.csv row."""
     status = json.loads((run / "status.json").read_text())
@@ -72,6 +100,11 @@ def ship(run: Path, name: str) -> dict[str, str]:
     shutil.copyfile(model, target)
     shutil.copyfile(meta_file, MODELS / f"{name}.meta.json")
     settings = config["settings"]
+    command = shlex.join(config["command"])
+    try:
+        how = row_recipe(command, meta)
+    except ValueError as exc:
+        raise SystemExit(f"ship_models: {run}: {exc}") from None
     return {
         "file": target.name,
         "algorithm": settings["algo"],
@@ -83,7 +116,8 @@ def ship(run: Path, name: str) -> dict[str, str]:
         "train_steps": str(status["game_steps"]),
         "train_minutes": queue_minutes(run) or _metadata_minutes(meta),
         "seed": str(settings["seed"]),
-        "command": shlex.join(config["command"]),
+        "recipe": how,
+        "command": command,
     }
 
 

@@ -26,7 +26,13 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 EVAL = REPO / "eval" / "out" / "models" / "20250101"
-GROUPS = {"MAPPO": "mappo_", "MADDPG": "maddpg_", "PPO-planner": "ppo_pl_"}
+#: Per figure label: the file-name prefix and the models.csv ``recipe`` of its models (a
+#: warm-started model is never drawn as a from-scratch one).
+GROUPS = {
+    "MAPPO": ("mappo_", "from scratch"),
+    "MADDPG": ("maddpg_", "from scratch"),
+    "PPO-planner": ("ppo_pl_", "warm start from planner"),
+}
 
 
 def relay_eval(*args: str) -> None:
@@ -34,12 +40,15 @@ def relay_eval(*args: str) -> None:
     subprocess.run([sys.executable, "-m", "relay_gym.evaluation.cli", *args], cwd=REPO, check=True)
 
 
-def merged_results(label: str, prefix: str, models: list[dict[str, str]]) -> Path | None:
-    """One results CSV of every evaluated model of a group, relabelled ``label``."""
+def merged_results(
+    label: str, prefix: str, recipe: str, models: list[dict[str, str]]
+) -> Path | None:
+    """One results CSV of every evaluated model of a group (file-name ``prefix`` and models.csv
+    ``recipe``), relabelled ``label``."""
     out = EVAL.parent / f"merged_{label}.csv"
     rows, header = [], None
     for m in models:
-        if not m["file"].startswith(prefix):
+        if not m["file"].startswith(prefix) or m["recipe"] != recipe:
             continue
         folder = EVAL / Path(m["file"]).stem
         if not (folder / "results.csv").exists():
@@ -67,20 +76,50 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     with open(REPO / "models" / "models.csv", newline="") as fh:
         models = list(csv.DictReader(fh))
-    for label, prefix in GROUPS.items():
-        csv_path = merged_results(label, prefix, models)
+    for label, (prefix, recipe) in GROUPS.items():
+        csv_path = merged_results(label, prefix, recipe, models)
         if csv_path is not None:
-            relay_eval("plot", "paired", "--results", str(csv_path), "--policy", label,
-                       "--out", str(args.out / f"paired_{label}"))  # fmt: skip
-    iso = {(m["algorithm"], int(m["K"])): m["file"] for m in models if m["scenario"] == "iso"}
+            relay_eval(
+                "plot",
+                "paired",
+                "--results",
+                str(csv_path),
+                "--policy",
+                label,
+                "--out",
+                str(args.out / f"paired_{label}"),
+            )
+    iso = {
+        (m["algorithm"], int(m["K"])): m["file"]
+        for m in models
+        if m["scenario"] == "iso" and m["recipe"] == "from scratch"
+    }
     both = [K for (a, K) in iso if a == "mappo" and ("maddpg", K) in iso]
     if both:
         K = max(both)
-        relay_eval("plot", "trajectories", "--policy", "baseline", f"models/{iso[('mappo', K)]}",
-                   f"models/{iso[('maddpg', K)]}", "--agents", str(K), "--scenario", "iso",
-                   "--states", "0", "1", "--out", str(args.out / f"trajectories_models_iso_K{K}"))
-    shown = [m for m in models if m["scenario"] == "iso"
-             and (m["algorithm"] in ("mappo", "maddpg") or m["file"].startswith("ppo_pl_"))]
+        relay_eval(
+            "plot",
+            "trajectories",
+            "--policy",
+            "baseline",
+            f"models/{iso[('mappo', K)]}",
+            f"models/{iso[('maddpg', K)]}",
+            "--agents",
+            str(K),
+            "--scenario",
+            "iso",
+            "--states",
+            "0",
+            "1",
+            "--out",
+            str(args.out / f"trajectories_models_iso_K{K}"),
+        )
+    shown = [
+        m
+        for m in models
+        if m["scenario"] == "iso"
+        and (m["algorithm"] in ("mappo", "maddpg") or m["file"].startswith("ppo_pl_"))
+    ]
     pairs = []  # (label, run folder of the command that trained it)
     for m in shown:
         words = shlex.split(m["command"])
@@ -88,9 +127,15 @@ def main(argv: list[str] | None = None) -> int:
         if (run / "tb").is_dir():
             pairs.append((Path(m["file"]).stem, run))
     if pairs:
-        relay_eval("plot", "learning-curve", *[str(r) for _, r in pairs], "--labels",
-                   *[label for label, _ in pairs], "--out",
-                   str(args.out / "learning_curve_models"))  # fmt: skip
+        relay_eval(
+            "plot",
+            "learning-curve",
+            *[str(r) for _, r in pairs],
+            "--labels",
+            *[label for label, _ in pairs],
+            "--out",
+            str(args.out / "learning_curve_models"),
+        )
     return 0
 
 

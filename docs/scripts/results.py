@@ -2,11 +2,14 @@
 
     python docs/scripts/results.py render          # = make docs-results: tables from docs/data/
     python docs/scripts/results.py run NAME [...]  # re-run NAME's commands, refresh docs/data/NAME
+                                                   # (NAME: a table, models, planner or budget)
     python docs/scripts/results.py list            # the tables
 
 ``render`` reads only files: the ``summary.csv`` and ``run.json`` that ``relay-eval`` wrote
 (copied into ``docs/data/<name>/``), ``models/models.csv`` with the models' summaries
-(``docs/data/models/<seed>/<model>.csv``), and the benchmark records under
+(``docs/data/models/<seed>/<model>.csv``), the planner's summaries on the same states (the
+teacher of the models warm-started from it: ``docs/data/planner/<seed>/summary.csv``), and the
+benchmark records under
 ``docs/data/transcribed/`` (each with its command, machine and load, commit and date). It writes one
 Markdown snippet per table into ``docs/generated/`` (the pages include them) and the README's
 headline table between its ``<!-- results:headline -->`` markers. The commands printed above each
@@ -93,6 +96,14 @@ MODELS_COMMANDS = {
     FIXED_SEED: ["python train/models_table.py"],
     HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
 }
+#: The planner on the models' states (the teacher beside every model warm-started from it).
+PLANNER_COMMANDS = {
+    seed: [f"relay-eval --policy planner --scenario all --agents 1 3 5 7 9 --n-states 1000 "
+           f"--seed {seed} --out eval/out/planner/{seed}"]
+    for seed in (FIXED_SEED, HELD_OUT_SEED)
+}  # fmt: skip
+#: models.csv's ``recipe`` of a model trained by the learner alone.
+FROM_SCRATCH = "from scratch"
 REDUCED_COMMANDS = [
     "relay-sweep train/grids/reduced_iso.yaml --max-concurrent 2",
     "relay-sweep report runs/reduced_iso --report-dir docs/sweep_reduced_iso",
@@ -179,6 +190,40 @@ def model_agents(m: dict[str, str]) -> list[int]:
     return [int(k) for k in ((m.get("eval_K") or "").split() or [m["K"]])]
 
 
+def teacher(m: dict[str, str]) -> str | None:
+    """The policy a models.csv row imitated before its own training (``planner``,
+    ``baseline``), from its ``recipe``; None for a model trained from scratch."""
+    how = m.get("recipe") or FROM_SCRATCH
+    return None if how == FROM_SCRATCH else how.rsplit(" ", 1)[-1]
+
+
+def planner_summary(seed: int) -> dict[tuple[str, int], dict]:
+    """The planner's summary rows by (scenario, K) on the seed's first 1,000 states ({} where
+    ``docs/data/planner/<seed>/summary.csv`` is missing)."""
+    path = DATA / "planner" / str(seed) / "summary.csv"
+    if not path.exists():
+        return {}
+    rows = read_summary(path)
+    return {(r["scenario"], int(r["K"])): r for r in rows if r["policy"] == "planner"}
+
+
+def _v_success(row: dict | None) -> str:
+    """``V (success %)`` of a summary row, ``-`` for none."""
+    if row is None:
+        return "-"
+    return f"{float(row['V_mean']):.3f} ({100 * float(row['success_rate']):.1f} %)"
+
+
+def teacher_cell(m: dict[str, str], K: int, seed: int, own: dict) -> str:
+    """The teacher of a warm-started model on the same states at the same K: ``NAME: V
+    (success %)`` (the baseline's from the model's own summary, the planner's from its
+    summary file; ``NAME: -`` where there is none)."""
+    name = teacher(m)
+    if name == "baseline":
+        return f"baseline: {_v_success(own.get((K, 'baseline')))}"
+    return f"{name}: {_v_success(planner_summary(seed).get((m['scenario'], K)))}"
+
+
 def _model_summaries(seed: int) -> dict[str, dict[tuple[int, str], dict]]:
     """Per model file, its summary rows by (K, policy)."""
     out = {}
@@ -193,14 +238,15 @@ def _model_summaries(seed: int) -> dict[str, dict[tuple[int, str], dict]]:
 
 def render_models(seed: int) -> str:
     """Every shipped model against the baseline (models_table.py's columns), one row per K it
-    is played at: the headline figures, then the details and the fallback (two tables, so that
-    each fits the page)."""
+    is played at: the models trained from scratch, then the warm-started ones with their
+    teacher's V and success on the same states, then the baseline's own rows; then the
+    details and the fallback (tables that each fit the page)."""
     head = ["model", "scenario", "K", "success %", "V mean [95% CI]", "dV vs baseline [95% CI]",
             "beats baseline %"]  # fmt: skip
     detail_head = ["model", "K", "V IQM [95% CI]", "T_del (succ.)", "D_tot",
                    "success % +fallback", "V mean +fallback", "dV +fallback"]  # fmt: skip
     summaries = _model_summaries(seed)
-    rows, details, baselines = [], [], {}
+    scratch, warm, details, baselines = [], [], [], {}
     for m in read_models():
         if m["file"] not in summaries:
             continue
@@ -210,69 +256,93 @@ def render_models(seed: int) -> str:
         for K in model_agents(m):
             own, fb = s[(K, label)], s[(K, f"{label}+fallback")]
             baselines[(m["scenario"], K)] = s[(K, "baseline")]
-            rows.append([
+            row = [
                 f"{name} ({m['algorithm']})", m["scenario"], str(K),
                 _ci(own, "success_rate", 1, 100.0), _ci(own, "V_mean", 3),
                 _ci(own, "dV_mean", 3, sign=True), _f(100 * own["win_share"], 1),
-            ])  # fmt: skip
+            ]  # fmt: skip
+            if teacher(m) is None:
+                scratch.append(row)
+            else:
+                warm.append([*row, teacher_cell(m, K, seed, s)])
             details.append([
                 name, str(K), _ci(own, "V_iqm", 3), _f(own["T_del_mean"], 1),
                 _f(own["D_tot_mean"], 2), _f(100 * fb["success_rate"], 1), _f(fb["V_mean"], 3),
                 _ci(fb, "dV_mean", 3, sign=True),
             ])  # fmt: skip
+    references = []
     for (scenario, K), b in sorted(baselines.items()):
-        rows.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
-                     _ci(b, "V_mean", 3), "", ""])  # fmt: skip
+        references.append(["baseline", scenario, str(K), _ci(b, "success_rate", 1, 100.0),
+                           _ci(b, "V_mean", 3)])  # fmt: skip
         details.append([f"baseline ({scenario})", str(K), _ci(b, "V_iqm", 3),
                         _f(b["T_del_mean"], 1), _f(b["D_tot_mean"], 2), "", "", ""])  # fmt: skip
     note = (
         f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
-        "relay-eval folder) and `models/models.csv`. T_del in steps (delivered episodes), "
-        "D_tot in R_com; +fallback: the baseline takes over where the model would fail."
+        f"relay-eval folder), `docs/data/planner/{seed}/summary.csv` (the planner on the same "
+        "states at K = 1-9; `planner: -` where it was not played) and `models/models.csv` "
+        "(each model's `recipe`). T_del in steps (delivered "
+        "episodes), D_tot in R_com; +fallback: the baseline takes over where the model would "
+        "fail."
     )
-    return "\n\n".join([_commands_block(MODELS_COMMANDS[seed]), _md(head, rows),
-                         "Details and the fallback:", _md(detail_head, details), note])  # fmt: skip
+    parts = [_commands_block(MODELS_COMMANDS[seed])]
+    if scratch:
+        parts += ["**The learner alone (from scratch):**", _md(head, scratch)]
+    if warm:
+        parts += ["**Warm-started** (imitated its teacher before its own training; the teacher's "
+                  "V (success) on the same states beside it):",
+                  _md([*head, "teacher: V (success)"], warm)]  # fmt: skip
+    parts += ["**The baseline** on the same states:",
+              _md(head[:5], references), "Details and the fallback:", _md(detail_head, details),
+              note]  # fmt: skip
+    return "\n\n".join(parts)
+
+
+def _iso_model(algorithm: str, K: int, recipe: str) -> str | None:
+    """The file of the shipped isotropic ``algorithm`` model of team size K trained with
+    ``recipe`` (models.csv), None if there is none."""
+    return next((m["file"] for m in read_models()
+                 if m["algorithm"] == algorithm and m["scenario"] == "iso" and m["K"] == str(K)
+                 and (m.get("recipe") or FROM_SCRATCH) == recipe), None)  # fmt: skip
 
 
 def render_paper_side_by_side() -> str:
-    """V (success) of ours on the first 1,000 fixed states next to the paper's means."""
+    """V (success) of ours on the first 1,000 fixed states next to the paper's means: the
+    learners alone, then the models warm-started from the planner beside the planner."""
     s = _model_summaries(FIXED_SEED)
+    planner = planner_summary(FIXED_SEED)
+    from_planner = "warm start from planner"
 
-    def ours(prefix: str, K: int) -> str:
-        f = next((f for f in s if f.startswith(f"{prefix}iso_K{K}.")), None)
-        if f is None:
-            return "-"
-        r = s[f][(K, f"models/{f}")]
-        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+    def ours(algorithm: str, K: int, recipe: str = FROM_SCRATCH) -> str:
+        f = _iso_model(algorithm, K, recipe)
+        return _v_success(s.get(f, {}).get((K, f"models/{f}")))
 
     def base(K: int) -> str:
-        r = next((v[(K, "baseline")] for f, v in s.items() if f.endswith(f"iso_K{K}.pt")), None)
-        if r is None:
-            return "-"
-        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+        iso = [v for f, v in s.items() if f.endswith(f"iso_K{K}.pt") or f == SET_ISO]
+        return _v_success(next((v[(K, "baseline")] for v in iso if (K, "baseline") in v), None))
 
     def one_for_all(K: int) -> str:  # the team-size-invariant model, one file for every K
-        r = s.get(SET_ISO, {}).get((K, f"models/{SET_ISO}"))
-        if r is None:
-            return "-"
-        return f"{float(r['V_mean']):.3f} ({100 * float(r['success_rate']):.1f} %)"
+        return _v_success(s.get(SET_ISO, {}).get((K, f"models/{SET_ISO}")))
 
     scratch_head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
                     "ours: MAPPO", "ours: MADDPG"]  # fmt: skip
-    warm_head = ["K", "ours: baseline", "PPO, planner warm start", "MAPPO, planner warm start",
+    warm_head = ["K", "ours: baseline", "teacher: the planner", "PPO, planner warm start",
+                 "MAPPO, planner warm start",
                  "one set model for every K (planner warm start)"]  # fmt: skip
     scratch, warm = [], []
     for K in (1, 3, 5, 7, 9):
         v, succ = PAPER["mappo"][K]
         scratch.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
-                        f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo_", K),
-                        ours("maddpg_", K)])  # fmt: skip
-        warm.append([str(K), base(K), ours("ppo_pl_", K), ours("mappo_pl_", K), one_for_all(K)])
+                        f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo", K),
+                        ours("maddpg", K)])  # fmt: skip
+        warm.append([str(K), base(K), _v_success(planner.get(("iso", K))),
+                     ours("ppo", K, from_planner), ours("mappo", K, from_planner),
+                     one_for_all(K)])  # fmt: skip
     note = ("Ours: the first 1,000 fixed evaluation states, episodes executed in the engine, "
-            "C_time = 1.5, no fallback (from `docs/data/models/`); the paper's: its own 10,000 "
-            "states per K, its baseline figures being its planner's bookkeeping. The second "
+            "C_time = 1.5, no fallback (from `docs/data/models/` and `docs/data/planner/`); the "
+            "paper's: its own 10,000 states per K, its baseline figures being its planner's "
+            "bookkeeping; `-`: no such model shipped (or not yet evaluated). The second "
             "table's models imitated the planner before their own training: they are not "
-            "from-scratch results.")  # fmt: skip
+            "from-scratch results, and their teacher's figures stand beside them.")  # fmt: skip
     return (
         "**The learner alone (from scratch)**, V (success):\n\n"
         + _md(scratch_head, scratch)
@@ -288,12 +358,14 @@ def render_training_cost() -> str:
     for m in read_models():
         frames, minutes = int(m["train_steps"]), float(m["train_minutes"])
         rate = f"{frames / (60 * minutes):,.0f}" if minutes > 0 else "-"
-        rows.append([f"`{m['file']}`", f"{frames:,}", f"{minutes:.1f}", rate])
+        how = m.get("recipe") or FROM_SCRATCH
+        rows.append([f"`{m['file']}`", how, f"{frames:,}", f"{minutes:.1f}", rate])
     note = (
         "From `models/models.csv` (each row also holds the `relay-train` command); trained "
-        "on 2 CPU cores with other work on them, so the minutes are upper bounds."
+        "on 2 CPU cores with other work on them, so the minutes are upper bounds. Recipe: from "
+        "scratch, or the expert the model imitated before its own training."
     )
-    return _md(["model", "frames", "minutes", "frames/s"], rows) + "\n\n" + note
+    return _md(["model", "recipe", "frames", "minutes", "frames/s"], rows) + "\n\n" + note
 
 
 def render_reference500() -> str:
@@ -536,6 +608,11 @@ def run(name: str) -> None:
             for command in commands:
                 _sh(command)
         collect("models")
+    elif name == "planner":
+        for commands in PLANNER_COMMANDS.values():
+            for command in commands:
+                _sh(command)
+        collect("planner")
     elif name == "budget":
         out = subprocess.run(
             shlex.split(BUDGET_COMMAND.replace("python", sys.executable, 1)),
@@ -549,7 +626,7 @@ def run(name: str) -> None:
         (DATA / "budget" / "comparison.md").write_text(table + "\n")
     else:
         raise SystemExit(f"results.py: no run for {name!r}; allowed: "
-                         f"{', '.join([*EVAL_TABLES, 'models', 'budget'])}")  # fmt: skip
+                         f"{', '.join([*EVAL_TABLES, 'models', 'planner', 'budget'])}")  # fmt: skip
 
 
 def collect(name: str) -> None:
@@ -562,6 +639,14 @@ def collect(name: str) -> None:
                 src = REPO / "eval" / "out" / "models" / str(seed) / Path(m["file"]).stem
                 if (src / "summary.csv").exists():
                     shutil.copy(src / "summary.csv", dest / (Path(m["file"]).stem + ".csv"))
+        return
+    if name == "planner":
+        for seed in PLANNER_COMMANDS:
+            dest = DATA / "planner" / str(seed)
+            dest.mkdir(parents=True, exist_ok=True)
+            for f in ("summary.csv", "run.json"):
+                shutil.copy(REPO / "eval" / "out" / "planner" / str(seed) / f, dest / f)
+            _repo_relative_paths(dest / "run.json")
         return
     t = EVAL_TABLES[name]
     dest = DATA / name

@@ -5,11 +5,12 @@
 For each row: ``relay-eval --policy models/<file> --agents K --scenario S --n-states N
 --fallback baseline --out OUT/<seed>/<file stem> --no-progress`` (the baseline is added for the
 pairing; a folder already complete is read, not played again; a team-size-invariant model is
-played at every K of its ``eval_K`` column), then one Markdown table with, per model and K,
-success, V (mean and IQM with 95 % intervals), T_del, D_tot, the paired difference to the
-baseline, the share of states where it beats the baseline, and the same with the baseline
-fallback; and the baseline's own row per (scenario, K). A folder whose summary already holds the
-model is read as it is (delete it after retraining a model). The default seed is the fixed
+played at every K of its ``eval_K`` column), then one Markdown table with, per model (named
+with its models.csv ``recipe``) and K, success, V (mean and IQM with 95 % intervals), T_del,
+D_tot, the paired difference to the baseline, the share of states where it beats the baseline,
+and the same with the baseline fallback; and the baseline's own row per (scenario, K). A folder
+whose summary already holds the model is read as it is (delete it after retraining a model). The
+default seed is the fixed
 evaluation sets'; another ``--seed`` gives states nobody has tuned to.
 """
 
@@ -73,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
             own, fb = rows[(K, label)], rows[(K, f"{label}+fallback")]
             baselines[(m["scenario"], K)] = rows[(K, "baseline")]
             lines.append(
-                f"| `{m['file']}` ({m['algorithm']}) | {m['scenario']} | {K} "
+                f"| `{m['file']}` ({m['algorithm']}, {m.get('recipe') or 'from scratch'}) "
+                f"| {m['scenario']} | {K} "
                 f"| {_ci(own, 'success_rate', 1, 100.0)} | {_ci(own, 'V_mean', 3)} "
                 f"| {_ci(own, 'V_iqm', 3)} | {float(own['T_del_mean']):.1f} "
                 f"| {float(own['D_tot_mean']):.2f} | {_ci(own, 'dV_mean', 3, sign=True)} "

@@ -10,8 +10,7 @@ with its models.csv ``recipe``) and K, success, V (mean and IQM with 95 % interv
 D_tot, the paired difference to the baseline, the share of states where it beats the baseline,
 and the same with the baseline fallback; and the baseline's own row per (scenario, K). A folder
 whose summary already holds the model is read as it is (delete it after retraining a model). The
-default seed is the fixed
-evaluation sets'; another ``--seed`` gives states nobody has tuned to.
+default seed is the fixed evaluation sets'; another ``--seed`` gives states nobody has tuned to.
 """
 
 from __future__ import annotations

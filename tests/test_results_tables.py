@@ -59,7 +59,7 @@ def test_models_table_keeps_warm_starts_apart_with_their_teacher(results, seed: 
         model = MODELS[row[0].split("`")[1]]
         expert = model["recipe"].removeprefix("warm start from ")
         assert expert in ("planner", "baseline") and row[-1].startswith(f"{expert}: ")
-        if expert == "planner" and int(row[2]) <= 9:
+        if expert == "planner":
             assert row[-1] == f"planner: {_planner_v_success(seed, row[1], int(row[2]))}"
 
 

@@ -98,8 +98,8 @@ MODELS_COMMANDS = {
 }
 #: The planner on the models' states (the teacher beside every model warm-started from it).
 PLANNER_COMMANDS = {
-    seed: [f"relay-eval --policy planner --scenario all --agents 1 3 5 7 9 --n-states 1000 "
-           f"--seed {seed} --out eval/out/planner/{seed}"]
+    seed: [f"relay-eval --policy planner --scenario all --agents 1 3 5 7 9 12 15 20 "
+           f"--n-states 1000 --seed {seed} --out eval/out/planner/{seed}"]
     for seed in (FIXED_SEED, HELD_OUT_SEED)
 }  # fmt: skip
 #: models.csv's ``recipe`` of a model trained by the learner alone.
@@ -279,7 +279,7 @@ def render_models(seed: int) -> str:
     note = (
         f"Data: `docs/data/models/{seed}/<model>.csv` (the summary.csv of each model's "
         f"relay-eval folder), `docs/data/planner/{seed}/summary.csv` (the planner on the same "
-        "states at K = 1-9; `planner: -` where it was not played) and `models/models.csv` "
+        "states; `planner: -` where it was not played) and `models/models.csv` "
         "(each model's `recipe`). T_del in steps (delivered "
         "episodes), D_tot in R_com; +fallback: the baseline takes over where the model would "
         "fail."

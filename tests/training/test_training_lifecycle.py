@@ -94,7 +94,9 @@ def _run(tmp_path: Path, settings: RunSettings, adapter: BaselineAdapter, resume
     run = RunFolder(tmp_path / "run")
     run.prepare_dirs()
     if not resume:
-        run.write_config({"settings": settings.to_dict(), "tb_steps_per_game_step": 2})
+        # as relay-train writes it (framework: an SB3 run, for the old-unit tests below)
+        run.write_config({"settings": settings.to_dict(), "framework": "sb3",
+                          "tb_steps_per_game_step": 2})  # fmt: skip
     code = Lifecycle(adapter, settings, run, resume=resume, progress_bar=False).execute()
     return code, run
 

@@ -1,5 +1,5 @@
 comment: >-
-  The paper's training aids (SPEC.md, "Training aids") with the reference code's values, counted
+  The paper's training aids (docs/game.md, "Training aids") with the reference code's values, counted
   in episodes of each game instead of shares of --steps, so a run's schedule does not depend on
   its planned length (nor moves when a run is resumed with a longer --steps): the exchange bonus
   (+0.25 receiver, +0.25 passer, +1.0 deliverer) in the first 417 episodes of each game, and the

@@ -1,5 +1,5 @@
 comment: >-
-  The paper's MADDPG recipe (SPEC.md, the paragraph after "The published figures"; the paper's
+  The paper's MADDPG recipe (docs/paper.md; the paper's
   BenchMARL fork jacobljungberg/BenchMARL, conf/experiment/base_experiment.yaml,
   conf/task/customenv/info_relay.yaml; BenchMARL's MADDPG config), as far as relay-train's
   settings express it. Run it for the paper's 9,000,000 frames:

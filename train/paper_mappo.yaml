@@ -1,5 +1,5 @@
 comment: >-
-  The paper's MAPPO recipe (SPEC.md, the paragraph after "The published figures"; the paper's
+  The paper's MAPPO recipe (docs/paper.md; the paper's
   BenchMARL fork jacobljungberg/BenchMARL, conf/experiment/base_experiment.yaml,
   conf/algorithm/mappo.yaml, conf/task/customenv/info_relay.yaml), as far as relay-train's
   settings express it. Run it for the paper's 9,000,000 frames:

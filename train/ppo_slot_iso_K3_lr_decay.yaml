@@ -1,6 +1,6 @@
 comment: >-
   PPO, one policy shared by the drones (slot view, local observations, discrete actions) with
-  the training aids of SPEC.md: exchange bonus for the first third of training, curriculum
+  the training aids of docs/game.md: exchange bonus for the first third of training, curriculum
   widening over the first half. The second K = 3 run of the README: the same with the learning rate falling to 0.
 algo: ppo
 view: slot

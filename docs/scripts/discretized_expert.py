@@ -1,6 +1,6 @@
 """relay-eval entry points: the planner or the baseline with every action replaced by the
 nearest discrete action (relay_gym.training.warm_start.discrete_actions), played as the
-continuous action that discrete index stands for (SPEC.md, "Actions"). What a discrete learner
+continuous action that discrete index stands for (docs/game.md, "Actions"). What a discrete learner
 that imitated the expert perfectly would do; docs/scaling.md uses it to choose continuous set
 actors for the warm start.
 

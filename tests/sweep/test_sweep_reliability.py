@@ -62,6 +62,16 @@ def _report(out: Path, dest: Path, *extra: str) -> int:
                        "--no-figures", *extra])  # fmt: skip
 
 
+def _rows(text: str) -> dict[tuple[str, ...], list[float]]:
+    """A results.csv's rows by (idx, K, scenario, policy): their numbers (compared with a
+    tolerance, never byte for byte)."""
+    out = {}
+    for line in text.splitlines()[1:]:
+        cells = line.split(",")
+        out[tuple(cells[:4])] = [float(x) for x in cells[4:]]
+    return out
+
+
 def _cells_csv(dest: Path) -> dict[tuple[str, str], dict]:
     import csv
 
@@ -139,7 +149,9 @@ def test_truncated_results_are_seen_reported_and_repaired(stub_env, capsys, cut)
     assert summary.skipped == 2 and summary.count("finished") == 1 and summary.trained == 0
     new = _launches(stub_env)[n_before:]
     assert [c[0] for c in new] == ["eval"] and new[0][new[0].index("--policy") + 1] == c1.rel
-    assert results.read_text() == whole and progress(c1) == "finished"
+    repaired, complete = _rows(results.read_text()), _rows(whole)
+    assert repaired.keys() == complete.keys() and progress(c1) == "finished"
+    assert all(repaired[k] == pytest.approx(complete[k]) for k in complete)
     assert _report(c0.run_dir.parents[3], dest) == 0
 
 

@@ -3,7 +3,7 @@ comment: >-
   relay-train's MADDPG defaults (the paper's MADDPG view, 60 games, 6,000 frames per batch,
   lr 3e-4, 128 x 128, exploration noise 0.8 -> 0.01 over the first third) with: 250 updates of
   batch 512 per batch (the 128,000 samples per batch of BenchMARL's 1,000 x 128 in a quarter of
-  the updates, 4 times the frames/s on this machine), the training aids of SPEC.md (exchange
+  the updates, 4 times the frames/s), the training aids of docs/game.md (exchange
   bonus for the first third, curriculum over the first half), and a replay memory of 30,000
   frames (5 batches), so the bonus era's transitions, whose rewards include the bonus, leave the
   memory soon after the bonus ends. With the 300,000-frame memory the critic kept valuing the

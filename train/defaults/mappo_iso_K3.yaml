@@ -1,7 +1,7 @@
 comment: >-
   MAPPO (BenchMARL), isotropic, K = 3, from scratch: relay-train's MAPPO defaults (local view,
   centralized critic, 120 games, 6,000 frames per batch, 4 passes of minibatch 1,000, lr 3e-4,
-  entropy 0.01, 128 x 128) with the training aids of SPEC.md (exchange bonus for the first third,
+  entropy 0.01, 128 x 128) with the training aids of docs/game.md (exchange bonus for the first third,
   curriculum over the first half; train/aids_paper.yaml), the recipe of the shipped
   models/mappo_iso_K3.pt. Probe M1 of docs/probes.md (1.2M frames, 13.2 min on the loaded
   machine): held-out success 0 % up to 360,000 frames, then 92 % at 480,000 and 98 % at 960,000

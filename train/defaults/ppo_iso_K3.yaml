@@ -1,12 +1,12 @@
 comment: >-
   PPO, slot view, isotropic, K = 3, from scratch: the configuration of the README's K = 3 run 4
   (train/ppo_slot_iso_K3_big.yaml, "### K = 3: PPO on the slot view, with and without the aids"):
-  the training aids of SPEC.md (exchange bonus for the first third, curriculum over the first
+  the training aids of docs/game.md (exchange bonus for the first third, curriculum over the first
   half), learning rate falling linearly from 3e-4 to 0, no entropy bonus, 128 x 128 networks;
   its README row is over 10M game steps. Without the aids the same configuration stands still
   (README run 5), as relay-train's plain PPO defaults did in issue 17. The aids' schedules are
   shares of --steps, so the run length matters. In docs/probes.md, P1-P3 (1M and 5M step
-  schedules, stopped at about 300,000 game steps on the loaded machine) had not learned by then,
+  schedules, stopped at about 300,000 game steps) had not learned by then,
   and P5 (--steps 1500000, 9.5 min) ended standing still (0 % success, V 0 on 300 held-out
   states). Run it as the README did:
   relay-train --algo ppo --scenario iso --agents 3 --steps 10000000 --seed 0 --out RUN

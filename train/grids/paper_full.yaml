@@ -5,7 +5,7 @@
 # then: relay-sweep report runs/paper_full
 description: >-
   Every algorithm on the paper's grid. MAPPO, MADDPG, IPPO and MASAC (BenchMARL / TorchRL) get
-  the paper's 9,000,000 frames (SPEC.md) and its training aids (train/aids_paper.yaml); the SB3
+  the paper's 9,000,000 frames (docs/paper.md) and its training aids (train/aids_paper.yaml); the SB3
   on-policy learners (PPO, A2C on the slot view) 9,000,000 game steps; the SB3 off-policy
   learners (SAC, TD3), an order of magnitude slower per step, 1,000,000.
 cost: >-

@@ -44,26 +44,17 @@ def measure(backend: str, n_cells: int, folder: Path, tag: str = "") -> dict:
     grid = load_grid(grid_path)
     tools = {"relay-train": [sys.executable, str(STUB), "train"],
              "relay-eval": [sys.executable, str(STUB), "eval"]}  # fmt: skip
+
+    def sweep_once():  # noqa: ANN202 - the scheduler alone (the settings check: once per run)
+        return run_sweep(grid, backend=backend, max_concurrent=1, progress_bar=False,
+                         tools=tools, check_settings=False)  # fmt: skip
+
     t0 = time.perf_counter()
-    s = run_sweep(
-        grid,
-        backend=backend,
-        max_concurrent=1,
-        progress_bar=False,
-        tools=tools,
-        check_settings=False,
-    )  # the scheduler alone (the settings check: once per run)
+    s = sweep_once()
     wall = time.perf_counter() - t0
     assert s.count("finished") == n_cells, s.results
     t1 = time.perf_counter()
-    again = run_sweep(
-        grid,
-        backend=backend,
-        max_concurrent=1,
-        progress_bar=False,
-        tools=tools,
-        check_settings=False,
-    )
+    again = sweep_once()
     skip_wall = time.perf_counter() - t1
     assert again.skipped == n_cells
     return {

@@ -168,13 +168,30 @@ def merge_layers(layers: Sequence[Layer]) -> tuple[dict[str, Any], dict[str, str
     for layer in layers:
         if not isinstance(layer.data, Mapping):
             raise ValueError(f"{layer.source}: expected a mapping, got {layer.data!r}")
-        merged = _merge_checked(merged, layer.data, layer.source)
+        merged = _merge_checked(merged, _one_window_per_aid(layer.data), layer.source)
         for path in leaf_paths(layer.data):
             for old in [k for k in origin if k.startswith(path + ".") or
                         path.startswith(k + ".")]:  # fmt: skip
                 del origin[old]
             origin[path] = layer.source
     return merged, origin
+
+
+def _one_window_per_aid(data: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``data`` where an aid that names its window (``share`` or ``episodes``) clears the
+    other: an aid's window is one choice, so a later layer's ``share`` replaces an earlier
+    layer's ``episodes`` rather than adding to it."""
+    aids = data.get("aids")
+    if not isinstance(aids, Mapping):
+        return data
+    fixed = dict(aids)
+    for name, aid in aids.items():
+        if isinstance(aid, Mapping):
+            given = [k for k in ("share", "episodes") if aid.get(k) is not None]
+            if len(given) == 1:
+                other = "episodes" if given[0] == "share" else "share"
+                fixed[name] = {**aid, other: None}
+    return {**data, "aids": fixed}
 
 
 def _merge_checked(base: dict[str, Any], over: Mapping[str, Any], source: str) -> dict[str, Any]:

@@ -186,19 +186,20 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     p3 = resolve_settings(TrainArgs(algo="ppo", agents=3))
     assert p3.aids.bonus is not None and p3.hyperparams["learning_rate"] == "lin_3e-4"
     assert p3.warm_start is None and p3.action_type == "discrete"
-    # MAPPO: the paper's aids at iso K = 1-9 (bonus for the first third, curriculum from 0.5 to
-    # 2.0 over the first half), the base's discrete actions, lr 3e-4 and entropy 0.01
-    for k in (1, 3, 5, 9):
-        m, sources = load_settings(TrainArgs(algo="mappo", agents=k))
-        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-9"]
-        assert m.aids.bonus is not None and m.aids.bonus.share == pytest.approx(1 / 3)
+    # MAPPO: the paper's aids in every scenario at K = 1-9, counted in episodes of each game
+    # (bonus in the first 150, curriculum from 0.5 to 2.0 over the first 250), the base's
+    # discrete actions, lr 3e-4 and entropy 0.01
+    for scenario, k in (("iso", 1), ("iso", 3), ("dir", 5), ("iso-jam", 7), ("dir-jam", 9)):
+        m, sources = load_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
+        assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.1-9"]
+        assert m.aids.bonus is not None and m.aids.bonus.share is None
+        assert (m.aids.bonus.episodes, m.aids.curriculum.episodes) == (150, 250)
         assert (m.aids.curriculum.start, m.aids.curriculum.end) == (0.5, 2.0)
-        assert (m.action_type, m.eval.every) == ("discrete", 120_000)
+        assert (m.action_type, m.eval.every, m.n_games) == ("discrete", 250_000, 120)
         assert m.hyperparams["experiment"]["lr"] == 3e-4
         assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
-    for scenario, k in (("iso", 10), ("dir", 3)):
-        m = resolve_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
-        assert m.aids.bonus is None and m.aids.curriculum is None
+    m = resolve_settings(TrainArgs(algo="mappo", scenario="iso", agents=10))
+    assert m.aids.bonus is None and m.aids.curriculum is None
     # IPPO: the aids at iso K = 3 only
     assert resolve_settings(TrainArgs(algo="ippo", agents=3)).aids.bonus is not None
     assert resolve_settings(TrainArgs(algo="ippo", agents=5)).aids.bonus is None
@@ -210,7 +211,7 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
 def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:
     # MAPPO: continuous actions, no aids, lr 3e-5, entropy 0, clip 0.1 come with the option
     mappo, sources = load_settings(TrainArgs(algo="mappo", agents=3, warm_start="planner"))
-    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.iso.1-9",
+    assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.1-9",
                                    "defaults.yaml mappo.warm_start.base"]  # fmt: skip
     assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
     assert (mappo.warm_start.n_states, mappo.warm_start.batch_size) == (4000, 512)
@@ -495,3 +496,18 @@ def test_the_algorithm_table_has_a_row_per_record() -> None:
         "`td3`"]  # fmt: skip
     maddpg = next(r for r in rows if r.startswith("| `maddpg`"))
     assert "| off | no | continuous |" in maddpg
+
+
+def test_a_later_aid_window_replaces_the_defaults_window(tmp_path) -> None:
+    # the MAPPO defaults count the bonus in episodes (150 per game); a file that gives a share
+    # of training (the first third) replaces that window instead of adding a second one
+    f = tmp_path / "shares.yaml"
+    f.write_text("aids:\n  bonus: {share: 0.25}\n  curriculum: {episodes: 40}\n")
+    s = resolve_settings(TrainArgs(algo="mappo", agents=3, hyperparams=str(f)))
+    assert (s.aids.bonus.share, s.aids.bonus.episodes) == (0.25, None)
+    assert s.aids.bonus.deliver == 1.0  # the rest of the defaults' bonus is kept
+    assert (s.aids.curriculum.share, s.aids.curriculum.episodes) == (None, 40)
+    # and a --set of episodes over a share-based file does the same
+    s = resolve_settings(TrainArgs(algo="mappo", agents=3, hyperparams=str(f),
+                                   overrides=["aids.bonus.episodes=10"]))  # fmt: skip
+    assert (s.aids.bonus.share, s.aids.bonus.episodes) == (None, 10)

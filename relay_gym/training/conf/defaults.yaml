@@ -140,19 +140,21 @@ mappo:
       algorithm: {entropy_coef: 0.01}
       model: {num_cells: [128, 128]}
   scenarios:
-    iso:
-      # tuned: the base with the paper's aids (the shipped mappo_iso_K3.pt's recipe;
-      # train/defaults/mappo_iso_K3.yaml). The reduced sweep's nine MAPPO runs (relay-sweep
-      # train/grids/reduced_iso.yaml: K = 1, 3, 5, 3 seeds each, 1.5M frames) all deliver, best
-      # held-out V 0.836 to 0.837 at K = 1, 1.407 to 1.452 at K = 3, 2.452 to 2.533 at K = 5;
-      # docs/probes.md, M1 (iso K = 3, --steps 1200000: best 97.0 %, V 1.384 held-out). At K =
-      # 9 with --steps 9000000 (models/mappo_iso_K9.pt): 98.8 % and V 7.721 on the first 1,000
-      # fixed states (77 min on one thread)
-      "1-9": &paper_aids
+    "*":
+      # tuned: the paper's aids counted in episodes of each game, not in shares of --steps, so
+      # the schedule does not depend on the planned length: the exchange bonus in each game's
+      # first 150 episodes, the curriculum band widening from rho / 2 to 2 rho over its first
+      # 250 (120 games: 18,000 and 30,000 episodes). Probes, seed 0, --steps 2500000, 200
+      # held-out states: iso K = 5 0 % until 0.5M, 97 % at 1.0M, 99 % and V 0.81 x the
+      # baseline's at 2.5M; dir K = 5 0 % until 1.0M, 97.5 % at 1.25M, 85 to 93 % and V 0.6 to
+      # 0.7 x up to 2.25M. The same onset as the share-based windows (dir K = 5 at 6M game
+      # steps: 96 % at 1.35M, 98.7 % and V 2.992 at the end, models/mappo_dir_K5.pt): V keeps
+      # rising long after the aids end, so K >= 5 wants 6M game steps (train/grids/scratch_study.yaml)
+      "1-9":
         aids:
-          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
-          curriculum: {share: 0.5, start: 0.5, end: 2.0}
-        eval: {every: 120000}
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}
+          curriculum: {share: null, episodes: 250, start: 0.5, end: 2.0}
+        eval: {every: 250000}
   warm_start:
     # --warm-start: a continuous actor that imitated the expert, then a cautious PPO fine-tune,
     # no aids (with the planner: docs/probes.md, W1 to W5: iso K = 3 at 100 % and V 1.72 on
@@ -184,7 +186,11 @@ ippo:
       # tuned: the paper's aids (train/aids_paper.yaml); docs/probes.md, I1 (relay-train --algo
       # ippo --agents 3 --steps 1500000 --hyperparams train/aids_paper.yaml: 99.7 %, V 1.527 =
       # 0.888 x the baseline's on 300 held-out states)
-      3: *paper_aids
+      3:
+        aids:
+          bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: 0.3333333333333333}
+          curriculum: {share: 0.5, start: 0.5, end: 2.0}
+        eval: {every: 120000}
   warm_start:
     # --warm-start: MAPPO's (with the planner: docs/probes.md, IW1 to IW4: iso K = 9 at 100 %
     # and V 0.99 x the baseline's on held-out states after 600,000 frames; iso K = 3, dir and

@@ -155,7 +155,9 @@ def is_sweep_tree(path: str | os.PathLike) -> bool:
 
 def runs_from_sweep(tree: str | os.PathLike) -> list[RunScores]:
     """The runs of a relay-sweep tree: learner = the grid's name, run = the seed, one task per
-    (scenario, K played); cells without an evaluation are skipped."""
+    (scenario, K played); cells without an evaluation are skipped. A cell played at a K other
+    than its own is the learner ``"<name> (trained at K=<K>)"``, so cells of one name trained
+    at different K stay apart, as in the report."""
     out = []
     for name_dir in sorted(p for p in Path(tree).iterdir() if p.is_dir() and p.name != "report"):
         for scenario in SCENARIOS:
@@ -171,9 +173,11 @@ def runs_from_sweep(tree: str | os.PathLike) -> list[RunScores]:
                     for K in played_agents(table, scenario, label):
                         paired = _pair(table, scenario, K, label)
                         if paired is not None:
+                            learner = (name_dir.name if K == cell_K else
+                                       f"{name_dir.name} (trained at K={cell_K})")  # fmt: skip
                             out.append(
                                 RunScores(
-                                    name_dir.name,
+                                    learner,
                                     str(seed),
                                     scenario,
                                     K,

@@ -99,7 +99,7 @@ def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
         if any(r["scenario"] == scenario and r["zero_shot"] == "yes" for r in rows):
             ax.scatter([], [], marker="o", facecolors="white", edgecolors="grey",
                        label="zero-shot K (open)")  # fmt: skip
-        ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":")
+        ax.axhline(1.0, color="grey", linewidth=0.8, linestyle=":", label="the baseline (1.0)")
         ax.set_title(scenario)
         ax.set_xlabel("K (drones)")
         ax.grid(alpha=0.3)

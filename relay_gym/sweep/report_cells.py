@@ -19,7 +19,7 @@ from relay_gym.sweep.settings_check import FROM_SCRATCH, recipe
 
 #: cells.csv's columns: every cell of the grid, its state, why, and what its files hold.
 CELL_COLUMNS = ["algorithm", "scenario", "K", "seed", "state", "reason", "n_states",
-                "game_steps", "recipe"]  # fmt: skip
+                "game_steps", "train_minutes", "recipe"]  # fmt: skip
 #: What :func:`cell_states` calls a cell.
 CELL_STATES = ("finished", "failed", "running", "interrupted", "unfinished", "missing")
 
@@ -89,11 +89,22 @@ def _n_states(cell: Cell) -> str:
     return " ".join(f"{K}:{int((mine & (table['K'] == K)).sum())}" for K in ks)
 
 
-def _game_steps(cell: Cell) -> str:
+def _status_field(cell: Cell, key: str) -> object:
     try:
-        return str(json.loads((cell.run_dir / "status.json").read_text())["game_steps"])
+        return json.loads((cell.run_dir / "status.json").read_text())[key]
     except (OSError, ValueError, KeyError, TypeError):
-        return ""
+        return None
+
+
+def _game_steps(cell: Cell) -> str:
+    steps = _status_field(cell, "game_steps")
+    return "" if steps is None else str(steps)
+
+
+def _train_minutes(cell: Cell) -> str:
+    """relay-train's wall clock (status.json ``elapsed_s``) in minutes, one decimal."""
+    elapsed = _status_field(cell, "elapsed_s")
+    return f"{float(elapsed) / 60:.1f}" if isinstance(elapsed, (int, float)) else ""
 
 
 def cell_states(cells: list[Cell], sweep_running: bool) -> list[dict]:
@@ -125,6 +136,7 @@ def cell_states(cells: list[Cell], sweep_running: bool) -> list[dict]:
         rows.append({"algorithm": cell.name, "scenario": cell.scenario, "K": cell.agents,
                      "seed": cell.seed, "state": state, "reason": reason,
                      "n_states": _n_states(cell), "game_steps": _game_steps(cell),
+                     "train_minutes": _train_minutes(cell),
                      "recipe": run_recipe(cell.run_dir)})  # fmt: skip
     return rows
 

@@ -24,6 +24,31 @@ def status_line(states: list[dict], holder: str | None = None) -> str:
             f"({parts}){running}. The rows below use the finished cells only.")  # fmt: skip
 
 
+def cost_lines(states: list[dict]) -> list[str]:
+    """The "Cost" section: per (algorithm, scenario, K) of the finished cells, the game steps
+    and relay-train minutes summed over seeds, then each algorithm's total."""
+    cost: dict[tuple, list[float]] = {}
+    for r in states:
+        if r["state"] == "finished" and r["game_steps"]:
+            c = cost.setdefault((r["algorithm"], r["scenario"], r["K"]), [0, 0, 0.0])
+            c[0] += 1
+            c[1] += int(r["game_steps"])
+            c[2] += float(r["train_minutes"] or 0.0)
+    if not cost:
+        return []
+    lines = ["", "Cost of the finished cells (status.json: game steps and relay-train's wall "
+             "clock, summed over seeds):", "",
+             "| algorithm | scenario | K | seeds | game steps | training minutes |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines += [f"| {a} | {s} | {k} | {n} | {steps:,} | {minutes:.1f} |"
+              for (a, s, k), (n, steps, minutes) in cost.items()]  # fmt: skip
+    for algo in dict.fromkeys(a for a, _, _ in cost):
+        mine = [c for (a, _, _), c in cost.items() if a == algo]
+        lines.append(f"| {algo} | all | all | {sum(c[0] for c in mine)} | "
+                     f"{sum(c[1] for c in mine):,} | {sum(c[2] for c in mine):.1f} |")
+    return lines
+
+
 def _label(row: dict) -> str:
     return "; ".join(labelled(row["algorithm"], r) for r in row["recipe"].split("; "))
 
@@ -67,6 +92,7 @@ def format_markdown(rows: list[dict], states: list[dict] | None = None,
         lines += ["", "Seeds that trained different game steps (status.json):"]
         lines += [f"- {a} {s} K={k}: {', '.join(sorted(v, key=lambda x: int(x or 0)))}"
                   for (a, s, k), v in uneven.items()]  # fmt: skip
+    lines += cost_lines(states)
     others = [r for r in states if r["state"] != "finished"]
     if others:
         lines += [

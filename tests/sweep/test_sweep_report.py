@@ -39,7 +39,7 @@ def _cell(out, name: str, cell_K: int, data: dict, frames_per_k: dict | None,  #
     for seed in range(n_seeds):
         run = out / name / "iso" / str(cell_K) / str(seed)
         (run / "eval").mkdir(parents=True)
-        status = {"state": "finished", "game_steps": 32}
+        status = {"state": "finished", "game_steps": 32, "elapsed_s": 90.0}
         if frames_per_k is not None:
             status["frames_per_k"] = frames_per_k
         (run / "status.json").write_text(json.dumps(status))
@@ -148,15 +148,21 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
     assert "| set_12 (warm start: planner) | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
     assert "| ppo | iso | 1 | 1 | no | 1 | 2 | 100.0 [" in md
     assert "| ppo | iso | 1 | 1 | missing | never started |" in md
+    # the cost: each finished cell trained 32 game steps in 90 s (its status.json)
+    assert "| ppo | iso | 1 | 1 | 32 | 1.5 |" in md
+    assert "| set_12 | iso | 2 | 2 | 64 | 3.0 |" in md
+    assert "| set_12 | all | all | 2 | 64 | 3.0 |" in md
     cells = (dest / "cells.csv").read_text().splitlines()
-    assert cells[0] == "algorithm,scenario,K,seed,state,reason,n_states,game_steps,recipe"
-    assert "ppo,iso,1,0,finished,,1:2,32,from scratch" in cells
-    assert "set_12,iso,2,1,finished,,1:2 2:2 3:2,32,warm start: planner" in cells
+    assert cells[0] == ("algorithm,scenario,K,seed,state,reason,n_states,game_steps,"
+                        "train_minutes,recipe")  # fmt: skip
+    assert "ppo,iso,1,0,finished,,1:2,32,1.5,from scratch" in cells
+    assert "set_12,iso,2,1,finished,,1:2 2:2 3:2,32,1.5,warm start: planner" in cells
     # the figure: one line per series; filled markers at trained K, open (white) at zero-shot
     (fig,) = figures
     ax = fig.axes[0]
     lines = {line.get_label(): line for line in ax.get_lines() if not line.get_label()[0] == "_"}
-    assert set(lines) == {"ppo", "set_12 (trained K 1 2)"}
+    assert set(lines) == {"ppo", "set_12 (trained K 1 2)", "the baseline (1.0)"}
+    np.testing.assert_allclose(lines["the baseline (1.0)"].get_ydata(), [1.0, 1.0])
     np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_xdata(), [1, 2, 3])
     np.testing.assert_allclose(lines["set_12 (trained K 1 2)"].get_ydata(),
                                [1.0 / 0.75, 4.75 / 1.75, 0.75])  # fmt: skip

@@ -43,6 +43,7 @@ import numpy as np
 
 from relay_gym.core.config import SCENARIOS
 from relay_gym.evaluation.results import RESULTS_NAME, played_agents, policy_rows, read_results
+from relay_gym.models.run_folder import read_status
 
 ENVIRONMENT = "relay_gym"
 BASELINE = "baseline"
@@ -111,10 +112,7 @@ def _pair(
 
 def status_game_steps(run_dir: str | os.PathLike) -> int:
     """The game steps a run folder's ``status.json`` records, else 0."""
-    try:
-        steps = json.loads((Path(run_dir) / "status.json").read_text()).get("game_steps")
-    except (OSError, ValueError, AttributeError):
-        return 0
+    steps = read_status(run_dir).get("game_steps")
     return int(steps) if isinstance(steps, int) else 0
 
 

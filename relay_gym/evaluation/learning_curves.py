@@ -20,7 +20,6 @@ it imports nothing of the trainers, which sit a layer above the harness
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
+
+from relay_gym.models.run_folder import read_status, slots_per_game_step
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -48,38 +49,18 @@ class Curve:
     values: np.ndarray
 
 
-def slots_per_game_step(run: Path) -> int:
-    """TensorBoard steps per game step of a run folder (module docstring), from config.yaml;
-    1 when it has none."""
-    cfg_path = Path(run) / "config.yaml"
-    if not cfg_path.exists():
-        return 1
-    doc = yaml.safe_load(cfg_path.read_text()) or {}
-    recorded = doc.get("tb_steps_per_game_step")
-    if isinstance(recorded, int) and recorded >= 1:
-        return recorded
-    settings = doc.get("settings") or {}
-    # config.yaml files without tb_steps_per_game_step name their framework
-    if settings.get("view") == "slot" and doc.get("framework") == "sb3":
-        return int(settings.get("agents", 1))
-    return 1
-
-
 def warm_start_expert(run: str | os.PathLike) -> str | None:
     """The expert a run folder's model imitated before learning (``"planner"``, ``"baseline"``),
     from status.json's or config.yaml's warm-start record or config.yaml's ``settings.warm_start``;
     None for a run from scratch (or a folder that records neither)."""
     run = Path(run)
-    try:
-        status = json.loads((run / "status.json").read_text())
-    except (OSError, ValueError):
-        status = {}
+    status = read_status(run)
     try:
         config = yaml.safe_load((run / "config.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
         config = {}
     settings = config.get("settings") if isinstance(config, dict) else None
-    for record in (status.get("warm_start") if isinstance(status, dict) else None,
+    for record in (status.get("warm_start"),
                    config.get("warm_start") if isinstance(config, dict) else None,
                    settings.get("warm_start") if isinstance(settings, dict) else None):  # fmt: skip
         if isinstance(record, dict) and record.get("expert"):

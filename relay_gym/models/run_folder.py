@@ -10,8 +10,10 @@ A run folder (:mod:`relay_gym.training.run`) is played by the first of
 for the suffixes of the model formats (:data:`relay_gym.models.formats.SUFFIXES`). When it is not
 the final model, :func:`resolve_run_folder` says which file on stderr, once per folder and process
 (``relay-eval: RUN: no final model (run interrupted at N game steps); playing best_model.zip``).
-The trainers write these names (:data:`RUN_MODEL_STEMS`, :func:`checkpoint_name`). This module
-imports no model format; :mod:`relay_gym.models.formats` builds on it.
+The trainers write these names (:data:`RUN_MODEL_STEMS`, :func:`checkpoint_name`). It is also
+the one reader of a folder's ``status.json`` (:func:`read_status`) and of the TensorBoard unit
+config.yaml records (:func:`slots_per_game_step`). This module imports no model format;
+:mod:`relay_gym.models.formats` builds on it.
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+import yaml
 
 #: The models of a run folder, in the order a run folder is played by.
 RUN_MODEL_STEMS = ("final_model", "best_model")
@@ -33,6 +38,32 @@ _ANNOUNCED: set[str] = set()
 def checkpoint_name(game_steps: int, suffix: str) -> str:
     """The file name of a run's checkpoint model at ``game_steps``: ``step_<12 digits><suffix>``."""
     return f"step_{int(game_steps):012d}{suffix}"
+
+
+def read_status(folder: str | Path) -> dict[str, Any]:
+    """A run folder's ``status.json`` mapping; empty when missing, unreadable or not a mapping."""
+    try:
+        data = json.loads((Path(folder) / "status.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def slots_per_game_step(run: str | Path) -> int:
+    """TensorBoard steps per game step of a run folder, from config.yaml: its
+    ``tb_steps_per_game_step``, else (folders written before relay-train recorded it) K for SB3
+    in the slot view, which counts one step per drone slot; 1 otherwise or without config.yaml."""
+    cfg_path = Path(run) / "config.yaml"
+    if not cfg_path.exists():
+        return 1
+    doc = yaml.safe_load(cfg_path.read_text()) or {}
+    recorded = doc.get("tb_steps_per_game_step")
+    if isinstance(recorded, int) and recorded >= 1:
+        return recorded
+    settings = doc.get("settings") or {}
+    if settings.get("view") == "slot" and doc.get("framework") == "sb3":
+        return int(settings.get("agents", 1))
+    return 1
 
 
 def resolve_run_folder(
@@ -74,10 +105,10 @@ def _announce(folder: Path, model: Path) -> None:
     if key in _ANNOUNCED:
         return
     _ANNOUNCED.add(key)
-    try:
-        status = json.loads((folder / "status.json").read_text())
+    status = read_status(folder)
+    if "state" in status and "game_steps" in status:
         state = f"run {status['state']} at {status['game_steps']} game steps"
-    except (OSError, ValueError, KeyError, TypeError):
+    else:
         state = "unfinished run"
     print(f"relay-eval: {folder}: no final model ({state}); playing "
           f"{model.relative_to(folder)}", file=sys.stderr)  # fmt: skip

@@ -4,7 +4,6 @@ the finished seeds) and their statistics (``report.csv``; :func:`summarize`)."""
 from __future__ import annotations
 
 import csv
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +18,7 @@ from relay_gym.evaluation.stats import (
     r_bins,
     runs_states_summary,
 )
+from relay_gym.models.run_folder import read_status
 from relay_gym.sweep.report_cells import cell_states, load_plan, plan_cells, run_recipe
 from relay_gym.sweep.settings_check import FROM_SCRATCH
 
@@ -58,10 +58,7 @@ class Group:
 def trained_agents(run: Path, cell_K: int) -> tuple[int, ...]:
     """The K a cell's model was trained on: the keys of ``status.json``'s ``frames_per_k``
     (the set trainer's game steps per stage K), else the cell's K."""
-    try:
-        frames = json.loads((run / "status.json").read_text()).get("frames_per_k")
-    except (OSError, ValueError, AttributeError):
-        frames = None
+    frames = read_status(run).get("frames_per_k")
     if isinstance(frames, dict) and frames:
         return tuple(sorted(int(k) for k in frames))
     return (cell_K,)

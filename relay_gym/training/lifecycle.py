@@ -28,7 +28,7 @@ included; a resumed run adds to its earlier total) is logged first, at every eva
 the end, so wall-clock curves start before the warm start. ``status.json`` keeps it as
 ``elapsed_s``. A run folder written when SB3 logged drone-slot steps keeps its unit when it
 resumes (config.yaml's ``tb_steps_per_game_step``, or for a folder without it the rule of
-:func:`relay_gym.evaluation.learning_curves.slots_per_game_step`).
+:func:`relay_gym.models.run_folder.slots_per_game_step`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from typing import Any, Protocol
 
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.policy import BatchPolicy
-from relay_gym.evaluation.learning_curves import slots_per_game_step
+from relay_gym.models.run_folder import slots_per_game_step
 from relay_gym.training.heldout import HeldoutEvaluation
 from relay_gym.training.monitor import RunMonitor
 from relay_gym.training.run import RunFolder

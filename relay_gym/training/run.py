@@ -54,7 +54,7 @@ from typing import Any
 import yaml
 
 from relay_gym.models.folder_lock import FolderLock
-from relay_gym.models.run_folder import checkpoint_name
+from relay_gym.models.run_folder import checkpoint_name, read_status
 
 LOCK_NAME = "relay-train.lock"
 #: Checkpoint file names: ``step_<N>.zip`` (SB3), ``step_<N>.pt`` (exported actors),
@@ -138,11 +138,7 @@ class RunFolder:
 
     def status(self) -> dict[str, Any]:
         """``status.json`` (empty when missing or unreadable)."""
-        try:
-            data = json.loads(self.status_path.read_text())
-        except (OSError, ValueError):
-            return {}
-        return data if isinstance(data, dict) else {}
+        return read_status(self.path)
 
     def read_config(self) -> dict[str, Any]:
         """config.yaml's mapping; ``ValueError`` when missing, empty or corrupt."""

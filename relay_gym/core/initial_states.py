@@ -22,6 +22,8 @@ from relay_gym.core.config import RelayConfig
 
 #: Half-width of the jammer area C around the segment [p_s, p_r], in R_com.
 JAMMER_AREA_RADIUS = 1.5
+#: Radius rho of the drones' start disc B(p_c, rho) in units of R (SPEC.md: rho = 0.6 R).
+START_DISC_RADIUS = 0.6
 
 
 @dataclass(frozen=True)
@@ -88,11 +90,7 @@ def sample_initial_states(config: RelayConfig, n: int, rng: np.random.Generator)
         raise ValueError(f"sample_initial_states: n must be an integer >= 0, got {n!r}")
     K, rc = config.n_agents, config.r_com
     R = rng.uniform(K * rc, (K + 4) * rc, size=n)
-    radius = 0.6 * R[:, None] * np.sqrt(rng.uniform(size=(n, K)))
-    angle = rng.uniform(0.0, 2 * np.pi, size=(n, K))
-    agent_pos = np.stack(
-        [0.5 * R[:, None] + radius * np.cos(angle), radius * np.sin(angle)], axis=-1
-    )
+    agent_pos = sample_start_disc(R[:, None], (n, K), rng)
     agent_phi = rng.uniform(0.0, 2 * np.pi, size=(n, K))
     jammer_pos = _sample_jammer_area(R, JAMMER_AREA_RADIUS * rc, rng)
     heading_offset = rng.uniform(-0.5 * np.pi, 0.5 * np.pi, size=n)
@@ -100,6 +98,14 @@ def sample_initial_states(config: RelayConfig, n: int, rng: np.random.Generator)
     heading = np.arctan2(to_centre[:, 1], to_centre[:, 0]) + heading_offset
     jammer_vel = config.sigma_j * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
     return InitialStates(R, agent_pos, agent_phi, jammer_pos, jammer_vel)
+
+
+def sample_start_disc(R: np.ndarray, size: Any, rng: np.random.Generator) -> np.ndarray:
+    """Points (*size, 2) drawn from the start disc B(p_c, 0.6 R), p_c = (R / 2, 0): radius
+    0.6 R sqrt(u), then a uniform angle (SPEC.md's law); ``R`` broadcasts against ``size``."""
+    radius = START_DISC_RADIUS * R * np.sqrt(rng.uniform(size=size))
+    angle = rng.uniform(0.0, 2 * np.pi, size=size)
+    return np.stack([0.5 * R + radius * np.cos(angle), radius * np.sin(angle)], axis=-1)
 
 
 def _sample_jammer_area(R: np.ndarray, half_width: float, rng: np.random.Generator) -> np.ndarray:

@@ -4,11 +4,11 @@ chooses the initial states the trainer passes to ``engine.reset``; the game is u
 While ``progress < share`` the drones start on the band |y| <= h/2 of the start disc
 B(p_c, rho), rho = 0.6 R, with h growing linearly from ``start * rho`` (default rho/2) at
 progress 0 to ``end * rho`` (default 2 rho: the whole disc) at ``progress = share``; each drone's
-position is drawn from the disc (SPEC.md's law: radius rho sqrt(u), uniform angle) and redrawn
-until it lies in the band (rejection sampling, so the law is the disc's law conditioned on the
-band). R, the antenna orientations and the jammer are drawn as in
-:func:`relay_gym.core.initial_states.sample_initial_states`. From ``progress >= share`` on, the
-states are the plain distribution (``sample_initial_states``).
+position is drawn from the disc (:func:`relay_gym.core.initial_states.sample_start_disc`) and
+redrawn until it lies in the band (rejection sampling: the disc's law conditioned on the band).
+R, the antenna orientations and the jammer are drawn as in
+:func:`relay_gym.core.initial_states.sample_initial_states`, which gives the plain states from
+``progress >= share`` on.
 
 With ``episodes=N`` (and ``share=None``) the widening is counted in each game's episodes instead
 of the run's progress: the i-th episode (0-based) of a game starts on the band of width
@@ -22,11 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from relay_gym.core.config import RelayConfig
-from relay_gym.core.initial_states import InitialStates, sample_initial_states
+from relay_gym.core.initial_states import (
+    START_DISC_RADIUS,
+    InitialStates,
+    sample_initial_states,
+    sample_start_disc,
+)
 from relay_gym.training.aid_schedule import check_progress, check_window, window_open
-
-#: The start disc's radius rho in units of R (SPEC.md: rho = 0.6 R).
-DISC_RADIUS = 0.6
 
 
 @dataclass(frozen=True)
@@ -100,7 +102,7 @@ class Curriculum:
 def band_half_width(width: float | np.ndarray, R: np.ndarray) -> np.ndarray:
     """(n,) h / 2 in R_com of bands of width ``width`` (h / rho; scalar or (n,)) in games of
     base distance ``R`` (n,); ``inf`` where ``width`` is (no band)."""
-    return 0.5 * width * DISC_RADIUS * R
+    return 0.5 * width * START_DISC_RADIUS * R
 
 
 def sample_band(
@@ -114,10 +116,6 @@ def sample_band(
     bad = np.abs(pos[..., 1]) > half  # (n, K)
     while bad.any():
         g, k = np.nonzero(bad)
-        m = g.shape[0]
-        radius = DISC_RADIUS * R[g] * np.sqrt(rng.uniform(size=m))
-        angle = rng.uniform(0.0, 2 * np.pi, size=m)
-        pos[g, k, 0] = 0.5 * R[g] + radius * np.cos(angle)
-        pos[g, k, 1] = radius * np.sin(angle)
+        pos[g, k] = sample_start_disc(R[g], g.shape[0], rng)
         bad[g, k] = np.abs(pos[g, k, 1]) > half[g, k]
     return InitialStates(states.R, pos, states.agent_phi, states.jammer_pos, states.jammer_vel)

@@ -294,12 +294,19 @@ class RelayEngine:
             jam_dist2 = (dj * dj).sum(axis=2)[:, None, :]  # (n, 1, rx)
         return gain, dist2, jam_dist2
 
-    def _heard_by(self, holders: np.ndarray) -> np.ndarray:
-        """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
-        a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
+    def link_success(self) -> np.ndarray:
+        """(n, K + 1, K + 1) bool: the links that succeed (SPEC.md's link rule,
+        :func:`relay_gym.core.comms.link_succeeds`) at the current positions, orientations and
+        jammer; axes as :meth:`link_geometry`'s. A new array, not a work buffer."""
         cfg = self.config
         gain, dist2, jam_dist2 = self.link_geometry()
         ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
+        return np.broadcast_to(ok, dist2.shape)
+
+    def _heard_by(self, holders: np.ndarray) -> np.ndarray:
+        """(n, K + 1) bool: which drones (then the receiver base) a link from the sender or from
+        a drone in ``holders`` (n, K) reaches, at the current positions and orientations."""
+        ok = self.link_success()
         sending = self._sending
         sending[:, 1:, 0] = holders
         return (ok & sending).any(axis=1)

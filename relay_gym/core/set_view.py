@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from relay_gym.core.comms import link_succeeds
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.engine import RelayEngine
 from relay_gym.core.global_view import global_state
@@ -67,12 +66,9 @@ def set_observation_names(config: RelayConfig, agent: int) -> list[str]:
 
 
 def _links(engine: RelayEngine, index: np.ndarray | None) -> np.ndarray:
-    """(m, K + 1, K + 1) bool link table (tx: sender, drones; rx: drones, receiver) from the
-    engine's ``link_geometry`` and the link rule of :mod:`relay_gym.core.comms`."""
-    cfg = engine.config
-    gain, dist2, jam_dist2 = engine.link_geometry()
-    ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
-    ok = np.broadcast_to(ok, dist2.shape)
+    """(m, K + 1, K + 1) bool link table (tx: sender, drones; rx: drones, receiver): the
+    engine's :meth:`~relay_gym.core.engine.RelayEngine.link_success`."""
+    ok = engine.link_success()
     return ok if index is None else ok[index]
 
 

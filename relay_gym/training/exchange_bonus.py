@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from relay_gym.core.comms import link_succeeds, sinr
+from relay_gym.core.comms import sinr
 from relay_gym.core.engine import RelayEngine
 from relay_gym.training.aid_schedule import check_window, games_in_window, window_open
 
@@ -48,15 +48,15 @@ SENDER = 0
 
 def link_table(engine: RelayEngine) -> tuple[np.ndarray, np.ndarray]:
     """SINR and link success from every transmitter to every receiver, at the engine's current
-    positions, orientations and jammer (SPEC.md, "Communication", via :mod:`relay_gym.core.comms`).
+    positions, orientations and jammer: :func:`relay_gym.core.comms.sinr` and the engine's
+    :meth:`~relay_gym.core.engine.RelayEngine.link_success`.
 
     Returns ``(sinr, ok)``, both shaped (n, K + 1, K + 1): transmitter axis = sender base (0),
     then drones 1..K; receiver axis = drones 0..K-1, then the receiver base (K).
     """
-    cfg = engine.config
+    ok = engine.link_success()
     gain, dist2, jam_dist2 = engine.link_geometry()
-    ok = link_succeeds(gain, dist2, jam_dist2, cfg.c_jam, cfg.sinr_threshold)
-    return sinr(gain, dist2, jam_dist2, cfg.c_jam), ok
+    return sinr(gain, dist2, jam_dist2, engine.config.c_jam), ok
 
 
 @dataclass(frozen=True)

@@ -6,38 +6,25 @@ Examples::
     relay-eval --policy baseline --scenario iso dir-jam --agents 1 3 5 --n-states 10000 --out DIR
     relay-eval --policy baseline --scenario iso --states states_K3.csv   # a state file
     relay-eval --policy passive random models/m.zip pkg.mod:make_policy --fallback baseline
-    relay-eval --policy planner --agents 1 3 5 7 9 --n-states 10000 --no-baseline
     relay-eval plot paired --results DIR/results.csv --policy random   # figures: relay-eval plot
 
-Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``
-with the metadata of :func:`relay_gym.models.sb3.save_sb3_model` beside them),
-TorchRL actor files (``.pt`` with their metadata), ``relay-train`` run folders (their final model)
-or Python entry points ``module:callable``. The baseline is always played too (unless
-``--no-baseline``), so that every policy is paired with it state by state.
+Policies are registered names (baseline, planner, passive, random), SB3 model files (``.zip``,
+:func:`relay_gym.models.sb3.save_sb3_model`), TorchRL actor files (``.pt``), run folders or
+entry points ``module:callable``; the baseline is played too (unless ``--no-baseline``), so every
+policy is paired with it state by state. The run folder (``results.csv``, ``results_paired.csv``,
+``summary.csv``, ``run.json``: docs/formats.md) is appended chunk by chunk; the same command
+again skips the states already there, a run with another configuration (docs/evaluation.md) or
+a second writer at once (a lock on ``DIR/relay-eval.lock``) is refused, and at the end
+``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command gives the
+same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy is
+built and one batch of its actions checked before any row is written; scenario and K, when not
+given, are the models' own. ``--backend ray [--address ADDR]`` plays the chunks as Ray tasks
+(same rows).
 
-A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended
-chunk by chunk), ``results_paired.csv`` (the same lines with the baseline's figures for the same
-state, the differences and the policy's recipe), ``summary.csv`` (one line per (scenario, K, policy)
-of this invocation, with its recipe and bootstrap intervals) and ``run.json`` (the run's
-configuration, what each policy label stands for, and the commands that wrote the folder). A run
-that is cut off and started again with the same command skips the states already in ``results.csv``;
-more scenarios, K, policies or states can be added to a folder later, but a run with another state
-source, horizon factor, budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a
-policy label that now stands for another model file, is refused (use another ``--out``). So is a
-second run on a folder another run is writing to, at once (a lock on ``DIR/relay-eval.lock``). When
-a run ends, ``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command
-gives the same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy
-is built and one batch of its actions checked before any row is written. A model's recipe is how it
-was trained, read from its metadata's ``warm_start`` (:func:`relay_gym.models.envelope.recipe`);
-scenario and K, when not given, are the models' own.
-
-``--backend ray [--address ADDR]`` plays the chunks as Ray tasks (a local Ray instance, or the
-cluster at ADDR) instead of in this process or its process pool; the rows are the same.
-
-The module is split along its seams: :mod:`relay_gym.evaluation.arguments` (parser and checks),
+This module runs :mod:`relay_gym.evaluation.arguments` (parser and checks),
 :mod:`relay_gym.evaluation.planning` (policies, states, jobs, the folder's identity),
 :mod:`relay_gym.evaluation.runner` (chunks, the local backend) and
-:mod:`relay_gym.evaluation.ray_backend` (the Ray backend); this module runs them.
+:mod:`relay_gym.evaluation.ray_backend` (the Ray backend).
 """
 
 from __future__ import annotations

@@ -1,68 +1,38 @@
 """Evaluation states: seeded samples, the fixed evaluation sets, and state files (CSV).
 
-Samples
--------
-:func:`sample_states` draws n initial states for a config from an integer seed (or a sequence
-of integers) with ``sample_initial_states(config, n, np.random.default_rng(seed))``; the draw
-order is documented in :mod:`relay_gym.core.initial_states`.
+:func:`sample_states` draws n initial states from an integer seed (or a sequence of integers)
+with ``sample_initial_states(config, n, np.random.default_rng(seed))`` (draw order:
+:mod:`relay_gym.core.initial_states`).
 
-The fixed evaluation sets
--------------------------
-The paper's protocol evaluates every policy on 10,000 fixed states per K. Here the states of K
-under a seed ``s`` (default :data:`EVAL_BASE_SEED`) form an endless sequence made of blocks of
-:data:`EVAL_BLOCK_SIZE` = 10,000 states: block ``b`` (states ``b * 10000`` to
-``b * 10000 + 9999``) is ``sample_states(config, 10000, [s, K, b])``, i.e. a 10,000-state sample
-from ``np.random.default_rng([s, K, b])``. :func:`evaluation_states` returns the first n states of
-that sequence, with their indices 0..n-1. So
+*The fixed evaluation sets* (the paper's 10,000 fixed states per K). The states of K under a seed
+``s`` (default :data:`EVAL_BASE_SEED`) are an endless sequence of blocks of
+:data:`EVAL_BLOCK_SIZE` = 10,000: block ``b`` is ``sample_states(config, 10000, [s, K, b])``;
+:func:`evaluation_states` returns its first n states, indices 0..n-1. So the fixed set of K is
+block 0 of the default seed; a smaller n is a prefix of it and a larger n extends it unchanged;
+the set of one K does not depend on which other K are requested (K is part of the seed). numpy's
+``SeedSequence`` and ``PCG64`` streams are fixed across platforms and versions, so ``R`` is the
+same everywhere; positions and the jammer's velocity go through ``sqrt``, ``cos`` and ``sin``
+and are equal across machines within a few ulps, not bit for bit. The states depend on the
+config only through K, ``r_com`` and ``sigma_j`` (not the scenario); they take milliseconds to
+make and are not cached (:func:`save_states` writes them when a file is wanted).
 
-* the fixed evaluation set of K is block 0 of :data:`EVAL_BASE_SEED`: 10,000 states, index 0..9999;
-* a smaller n is a prefix of it, a larger n extends it without changing it;
-* the set of one K does not depend on which other K are requested (K is part of the seed) and
-  sets of different K are independent streams;
-* the draws do not depend on the machine: numpy's ``SeedSequence`` and ``PCG64`` streams are
-  fixed across platforms and numpy versions, and sampling uses only ``uniform`` draws. ``R`` is a
-  scaled draw and the same everywhere; positions and the jammer's velocity go through ``sqrt``,
-  ``cos`` and ``sin``, whose last bit may differ between CPUs and numpy builds (SIMD paths), so
-  across machines they are equal within a few ulps, not bit for bit.
+*State files.* :func:`load_states` reads two CSV formats, detected from the header:
 
-The states depend on the config only through K, ``r_com`` and ``sigma_j`` (the jammer's speed);
-the scenario (directional, jammer) does not change them. They are made on demand in a few
-milliseconds (10,000 states for K = 9), so they are not cached; :func:`save_states` writes them to
-a file when one is wanted.
+* relay-gym's (:func:`save_states`, :func:`relay_gym_header`): ``idx,K,R,agent1_x,agent1_y,
+  agent1_phi,...,agentK_phi,jammer_x,jammer_y,jammer_dx,jammer_dy``: ``idx`` a unique integer
+  >= 0 (the key of the results), ``K`` the same on every line and equal to the number of agent
+  triplets, the bases at (0, 0) and (R, 0), angles in radians in [0, 2 pi), the jammer's
+  displacement per step, lengths in R_com; floats in ``repr``, so save and load are exact;
+* the public reference code's (:func:`reference_header`, e.g. ``states_K3_first500.csv``):
+  ``idx,R,Rcom,Ra,p_tx_x,p_tx_y,p_rx_x,p_rx_y,jammer_*,agent*,sigma,beta,seed,K``; ``p_tx`` and
+  ``p_rx`` must be (0, 0) and (R, 0); ``Ra`` (0.6 R) and ``seed`` are not used; ``Rcom``,
+  ``sigma`` and ``beta`` come back as ``r_com``, ``sigma_j``, ``gamma`` in
+  :attr:`StateFile.params`.
 
-State files
------------
-Two CSV formats are read; :func:`load_states` detects which from the header.
-
-*relay-gym format* (written by :func:`save_states`): one header line, then one line per state::
-
-    idx,K,R,agent1_x,agent1_y,agent1_phi,...,agentK_x,agentK_y,agentK_phi,jammer_x,jammer_y,jammer_dx,jammer_dy
-
-``idx`` is a non-negative integer, unique in the file (the key under which results are kept);
-``K`` the number of drones (the same on every line, equal to the number of agent column
-triplets); ``R`` the base distance (sender at (0, 0), receiver at (R, 0)); ``agentk_x``,
-``agentk_y``, ``agentk_phi`` drone k's position and antenna orientation (radians, in
-[0, 2 pi)); ``jammer_x``, ``jammer_y`` the jammer's position and ``jammer_dx``, ``jammer_dy`` its
-displacement per step. Lengths are in the config's length unit (R_com = 1 by default). Floats are
-written with Python's ``repr`` (the shortest decimal that reads back as the same double), so a
-save/load round trip is exact.
-
-*reference format* (the public reference code's, e.g. ``shared/reference/states_K3_first500.csv``)::
-
-    idx,R,Rcom,Ra,p_tx_x,p_tx_y,p_rx_x,p_rx_y,jammer_x,jammer_y,jammer_dx,jammer_dy,
-    agent1_x,agent1_y,agent1_phi,...,agentK_x,agentK_y,agentK_phi,sigma,beta,seed,K
-
-``Rcom`` is the communication range, ``Ra`` the radius of the drones' start disc (0.6 R, not
-used), ``p_tx`` / ``p_rx`` the sender and receiver (they must be (0, 0) and (R, 0)), ``sigma`` the
-jammer speed, ``beta`` the discount factor, ``seed`` the reference code's seed (not used), ``K``
-the number of drones. ``Rcom``, ``sigma`` and ``beta`` are returned as game parameters
-(``r_com``, ``sigma_j``, ``gamma``) in :attr:`StateFile.params`.
-
-A file whose header is neither layout, whose lines have the wrong number of fields, whose ``K``
-column disagrees with its agent columns, or whose values are not finite numbers is refused with a
-``ValueError`` naming the file and the problem. What depends on the game (a jammer in its area C
-and no faster than sigma_j, in the jammed scenarios only) is checked per game by
-:func:`check_state_file`, naming the state's idx.
+A wrong header or field count, a ``K`` that disagrees with the agent columns, or values that are
+not finite numbers are refused with a ``ValueError`` naming the file and the problem; what
+depends on the game (a jammer in its area C and no faster than sigma_j, jammed scenarios only)
+is checked per game by :func:`check_state_file`, naming the state's idx.
 """
 
 from __future__ import annotations

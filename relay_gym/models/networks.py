@@ -1,58 +1,35 @@
 """Team-size-invariant drone policies on the set observation: the networks, their files, and
 the harness policy that plays them at any K (needs torch).
 
-Networks
---------
 :class:`SetEncoder` is a DeepSets encoder (Zaheer et al. 2017) of one drone's set observation
 (:func:`relay_gym.core.observations.set_observations`): phi (an MLP) embeds every other drone's
-entity row, the embeddings are pooled by their **mean and max** over the set (both independent of
-the set's size, unlike a sum), and rho (an MLP) maps [own features, pooled] to the drone's
-embedding. An empty set (K = 1) pools to zeros. No weight depends on K, so one state dict runs at
-every K, and the output is invariant to the order of the other drones.
+entity row, the embeddings are pooled by their **mean and max** (independent of the set's size,
+unlike a sum; an empty set, K = 1, pools to zeros), and rho (an MLP) maps [own features, pooled]
+to the drone's embedding. No weight depends on K, so one state dict runs at every K, and the
+output is invariant to the order of the other drones. Offsets are squashed first, so drones far
+apart at large K stay in the range seen at small K: every 2-D offset p (dp_s, dp_r, dp_jam, dp_i)
+becomes (p / (1 + |p|), log(1 + |p|)), the entity distance d becomes log(1 + d); other fields
+pass as they are. (BenchMARL 1.5.2's ``Deepsets`` is not used: it is built for one group size,
+has no rule for K = 1 and lives inside BenchMARL's experiment machinery.)
 
-Offsets are squashed before the networks see them, so drones far apart at large K stay inside
-the range of inputs seen at small K: every 2-D offset p (dp_s, dp_r, dp_jam, dp_i) becomes
-(p / (1 + |p|), log(1 + |p|)) and the entity distance |dp_i| becomes log(1 + |dp_i|); every other
-field is passed as it is.
-
-* :class:`SetActor`: the shared per-drone policy for every drone, (..., K, A): with discrete
-  actions the logits over SPEC.md's discrete actions (9 isotropic, 27 directional); with
-  continuous ones the mean of a Gaussian over SPEC.md's continuous action (A = 2, or 3 when
-  directional; the engine clips it), with one learned log standard deviation per component.
-* :class:`SetCritic`: a centralized critic that pools the drones: each drone's own encoder
-  embedding, mean- and max-pooled over the K drones, then an MLP: one value per game (...,).
-
-BenchMARL 1.5.2's ``Deepsets`` model was the first candidate; it is not used because it checks
-its set input against the group size it was built for (so it is rebuilt per K), has no rule for
-an empty set (K = 1: its mean is NaN, its max fails) and lives inside BenchMARL's experiment
-machinery; the encoder here is the same phi / pool / rho structure in plain torch.
-
-SB3's features extractor
-------------------------
-:class:`SetFeaturesExtractor` is the same encoder over each slot's flat ``"set"`` row for
-Stable-Baselines3 (slot view)::
-
-    from stable_baselines3 import PPO
-    from relay_gym import slot_vec_env
-    from relay_gym.models.networks import set_policy_kwargs
-
-    venv = slot_vec_env(64, n_agents=5, observation="set", action_type="discrete")
-    model = PPO("MlpPolicy", venv, policy_kwargs=set_policy_kwargs(venv.config))
-
-``relay-train --algo ppo --view slot --set observation=set`` builds its model this way;
-``hyperparams.policy_kwargs.features_extractor_kwargs`` reaches the extractor's ``hidden``,
-``embed`` and ``nearest``. A slot's row is ``own_dim + (K - 1) entity_dim`` long
-(:func:`relay_gym.core.observations.split_set_rows`); the extractor splits it by the row's own
-length, so its weights, and those of SB3's heads on top of its ``embed`` features, do not depend
-on K: a policy built at one K plays rows of any other K
-(:class:`relay_gym.models.sb3_policy.SB3Policy` widens the model's observation space to the
-played K). Only without the appended global state (``with_global_state=False``), whose length is
-K-shaped. Which other drones a drone pools: ``nearest=None`` (the default), all K - 1 others
-(every SB3 batch comes from one VecEnv of one K, so this is exactly what a set padded to a maximum
-size and masked would pool, without the padding or a largest K); ``nearest=M``, the M others
-nearest to the drone (by the entity's ``distance`` field; all of them when K - 1 <= M).
-``docs/scaling.md`` ("SB3: which others a drone pools") has the measurement that chose the
-default.
+* :class:`SetActor`: the shared per-drone policy, (..., K, A): discrete, the logits over SPEC.md's
+  discrete actions (9 isotropic, 27 directional); continuous, the mean of a Gaussian over its
+  continuous action (A = 2, or 3 directional; the engine clips it) with one learned log standard
+  deviation per component.
+* :class:`SetCritic`: a centralized critic: each drone's encoder embedding, mean- and max-pooled
+  over the K drones, then an MLP: one value per game (...,).
+* :class:`SetFeaturesExtractor`: the same encoder over each slot's flat ``"set"`` row for
+  Stable-Baselines3's slot view (``PPO("MlpPolicy", venv, policy_kwargs=set_policy_kwargs(
+  venv.config))``, as ``relay-train --algo ppo --view slot --set observation=set`` builds it;
+  ``hyperparams.policy_kwargs.features_extractor_kwargs`` reaches ``hidden``, ``embed`` and
+  ``nearest``). It splits a row (``own_dim + (K - 1) entity_dim``,
+  :func:`relay_gym.core.observations.split_set_rows`) by the row's own length, so its weights
+  and those of SB3's heads do not depend on K and a policy built at one K plays any other
+  (:class:`relay_gym.models.sb3_policy.SB3Policy` widens the observation space), provided the
+  K-shaped global state is not appended (``with_global_state=False``). ``nearest=None`` (default)
+  pools all K - 1 others (one SB3 batch is one K, so this equals a padded, masked set);
+  ``nearest=M`` the M nearest by the entity's ``distance`` (all when K - 1 <= M); the measurement
+  that chose the default: ``docs/scaling.md`` ("SB3: which others a drone pools").
 
 The files of set actors are :mod:`relay_gym.models.set_model`.
 """

@@ -1,55 +1,42 @@
 """Stable-Baselines3 models as harness policies: saved with metadata, loaded as a BatchPolicy.
 
-Files
------
-``save_sb3_model(model, "dir/name.zip", env)`` writes two files side by side, reading the game and
-the observation layout (:class:`~relay_gym.core.observation_spec.ObservationSpec`) from ``env``:
+``save_sb3_model(model, "dir/name.zip", env)`` writes the model (``model.save``) and, beside it,
+``dir/name.meta.json`` (:func:`meta_path`), what the harness needs to play it, read from ``env``
+(the game and the :class:`~relay_gym.core.observation_spec.ObservationSpec`)::
 
-* ``dir/name.zip``: the model, as ``model.save`` writes it;
-* ``dir/name.meta.json``: what the harness needs to play it (:func:`meta_path`)::
+    {"format": "relay-gym-sb3", "version": 1, "algorithm": "PPO",
+     "view": "slot" | "game", "scenario": "iso", "n_agents": 3,
+     "observation": "local" | "maddpg" | "global", "with_global_state": false,
+     "action_type": "continuous" | "discrete", "horizon_factor": 1.0,
+     "obs_dim": 19, "team_size_invariant": false, "n_agents_seen": [3],
+     "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {},
+     "warm_start": null | {"expert": "planner", ...}}
 
-      {"format": "relay-gym-sb3", "version": 1, "algorithm": "PPO",
-       "view": "slot" | "game", "scenario": "iso", "n_agents": 3,
-       "observation": "local" | "maddpg" | "global", "with_global_state": false,
-       "action_type": "continuous" | "discrete", "horizon_factor": 1.0,
-       "obs_dim": 19, "team_size_invariant": false, "n_agents_seen": [3],
-       "game": {...RelayConfig fields...}, "sb3_version": "2.x", "extra": {},
-       "warm_start": null | {"expert": "planner", ...}}
+``view`` "slot" is :func:`relay_gym.envs.sb3_vec_env.slot_vec_env` (one slot per drone, one
+shared policy; the drone's ``observation``, then the global state when ``with_global_state``);
+"game" is :func:`relay_gym.envs.sb3_vec_env.game_vec_env` (one slot per game: global state in,
+joint action out).
 
-``view`` "slot" is :func:`relay_gym.envs.sb3_vec_env.slot_vec_env` (one slot per drone, one policy
-shared by all drones; the slot's observation is the drone's ``observation``, followed by the
-game's global state when ``with_global_state``); "game" is
-:func:`relay_gym.envs.sb3_vec_env.game_vec_env` (one slot per game: global state in, joint action
-out; ``observation`` is then "global").
+:func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C, SAC,
+TD3, DDPG, DQN, or those of :data:`CONTRIB_ALGORITHMS` with sb3-contrib installed) as an
+:class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO); a path may also be a
+relay-train run folder (:mod:`relay_gym.models.run_folder`) or an rl-zoo3 one
+(:mod:`relay_gym.models.zoo`, with its VecNormalize statistics). Each step it builds, for every
+active game, exactly the observation the model was trained on (:mod:`relay_gym.core.observations`)
+and calls ``model.predict`` once for the batch.
 
-Playing
--------
-:func:`load_sb3_policy` loads the model with the SB3 class named by ``algorithm`` (PPO, A2C,
-SAC, TD3, DDPG, DQN, or the sb3-contrib ones of :data:`CONTRIB_ALGORITHMS` when sb3-contrib is
-installed) and returns an :class:`SB3Policy` (:class:`RecurrentSB3Policy` for RecurrentPPO).
-A path may be a relay-train run folder (its ``final_model.zip``, else ``best_model.zip``, else
-its newest checkpoint: :mod:`relay_gym.models.run_folder`) or an rl-zoo3 run
-folder (:mod:`relay_gym.models.zoo`, with its VecNormalize statistics). Each step it
-builds, for every game still active, exactly the observation the model was trained on, from the
-engine's state with :mod:`relay_gym.core.observations`, and calls ``model.predict`` once for
-the whole batch.
+The layouts depend on K and the scenario (K - 1 neighbour blocks, K + 1 offsets, K drone blocks,
+jammer and antenna fields, K action rows), so :func:`load_sb3_policy` refuses another K or
+scenario with a ``ValueError`` naming the trained and the requested one; other game parameters
+(horizon factor, sigma_p, budget, ...) are accepted. The exception is a **team-size-invariant**
+model (``"team_size_invariant": true``; ``"n_agents_seen"`` the K it was trained at): a slot-view
+model on the ``"set"`` observation with
+:class:`relay_gym.models.networks.SetFeaturesExtractor` (:func:`team_size_invariant`), which
+plays any K of its scenario.
 
-K and scenario
---------------
-The local view has K - 1 neighbour blocks, the MADDPG view K + 1 offsets, the global state K
-drone blocks, jammer and antenna fields come and go with the scenario, and the joint action of
-the game view has K rows. So these layouts do not transfer to another K or scenario, and
-:func:`load_sb3_policy` refuses such a config with a ``ValueError`` naming the trained and the
-requested K or scenario. The exception is a **team-size-invariant** model (metadata
-``"team_size_invariant": true``, with ``"n_agents_seen"``, the K it was trained at): a slot-view
-model on the ``"set"`` observation whose features extractor is
-:class:`relay_gym.models.networks.SetFeaturesExtractor` (:func:`team_size_invariant`). It plays
-any K of its scenario. Other game parameters (horizon factor, sigma_p, budget, ...) do not change
-the layout and are accepted.
-
-Actions are deterministic by default; ``deterministic=False`` samples from the model's
-distribution with torch's generator forked and seeded from the policy's own seed at each step, so
-stochastic runs are reproducible and the global torch state is left untouched.
+Actions are deterministic by default; ``deterministic=False`` samples with torch's generator
+forked and seeded from the policy's own seed at each step: reproducible, and the global torch
+state is left untouched.
 """
 
 from __future__ import annotations

@@ -2,46 +2,24 @@
 table.
 
 :data:`FRAMEWORKS` lists a :class:`Framework` per library; which algorithms each trains comes
-from the algorithm records (:mod:`relay_gym.training.algorithms`, their ``framework``). Adding
-an algorithm to a framework is one record there (and, if it needs defaults of its own, an entry
-in the defaults table); adding a framework is one :class:`Framework` entry and its trainer
-module, which provides
+from the algorithm records (:mod:`relay_gym.training.algorithms`, their ``framework``). Adding a
+framework is one :class:`Framework` entry and its trainer module, which provides
+``check(settings: RunSettings) -> None`` (``ValueError`` for settings it cannot train, run before
+anything is written) and ``train(settings: RunSettings, run: RunFolder, options: TrainOptions)
+-> int`` (the exit status: :mod:`relay_gym.training.monitor`), named ``"module:function"`` and
+imported only when a run of that framework starts.
 
-* ``check(settings: RunSettings) -> None``: ``ValueError`` for settings it cannot train (run
-  before anything is written to the run folder), and
-* ``train(settings: RunSettings, run: RunFolder, options: TrainOptions) -> int``: the exit
-  status (:mod:`relay_gym.training.monitor`).
-
-Both are named ``"module:function"`` and imported only when a run of that framework starts.
-
-The defaults table
-------------------
-``relay_gym/training/conf/defaults.yaml`` (:data:`DEFAULTS_TABLE`), in the manner of rl-zoo3's
-``hyperparams/<algo>.yml``, holds per-(algorithm, scenario, K) defaults::
-
-    ppo:                         # an algorithm of the registry
-      base:                      # settings for every scenario and K (the algorithm's defaults)
-        action_type: discrete
-        hyperparams: {n_steps: 64, ...}
-      scenarios:                 # optional
-        iso:                     # a scenario (iso, iso-jam, dir, dir-jam) or "*" (any)
-          3: {...}               # K = 3
-          "5-9": {...}           # 5 <= K <= 9
-          "10+": {...}           # K >= 10
-          "*": {...}             # any K
-
-With ``--warm-start EXPERT`` the algorithm's ``warm_start`` section is merged after the
-entries above, in the same manner: the fine-tune settings that only make sense after an
-imitation of the expert (``warm_start: {base: ..., scenarios: ...}``).
-
-Every entry is a partial settings mapping (:class:`relay_gym.training.settings.RunSettings`:
-any key but algo, scenario, agents, steps and seed). For a run of (algo, scenario, K) the
-entries that match are merged from the most general to the most specific, so the most specific
-wins key by key: ``base``; then scenario ``"*"`` before the named scenario; within each, K key
-``"*"``, then open ranges ``"A+"``, then closed ranges ``"A-B"`` (wider before narrower), then
-the exact ``K``. The result goes under ``--hyperparams`` and ``--set``; ``config.yaml`` records
-the entries used (``sources.defaults``, e.g. ``defaults.yaml ppo.base``,
-``defaults.yaml ppo.iso.3``) and, per key, which layer set it (``sources.set_by``).
+*The defaults table* ``relay_gym/training/conf/defaults.yaml`` (:data:`DEFAULTS_TABLE`; its
+layout and merge order: docs/training.md, "The defaults table") holds per-(algorithm, scenario,
+K) partial settings mappings (any key but algo, scenario, agents, steps and seed): ``base``, then
+``scenarios`` keyed by scenario or ``"*"`` and by K: ``"*"``, ``"A+"``, ``"A-B"`` or K. They are
+merged from the most general to the most specific, which wins key by key: ``base``; scenario
+``"*"`` before the named one; within each, K ``"*"``, open ranges, closed ranges (wider before
+narrower), the exact K. With ``--warm-start EXPERT`` the algorithm's ``warm_start`` section
+(``{base: ..., scenarios: ...}``, the fine-tune settings after an imitation) is merged after
+them in the same manner. The result goes under ``--hyperparams`` and ``--set``; ``config.yaml``
+records the entries used (``sources.defaults``, e.g. ``defaults.yaml ppo.iso.3``) and, per key,
+which layer set it (``sources.set_by``).
 """
 
 from __future__ import annotations

@@ -1,36 +1,28 @@
-"""Baseline fallback: the baseline takes over where a policy would fail (paper, "Results").
+"""Baseline fallback: the baseline takes over where a policy would fail (paper, "Results":
+"because the system is deterministic, success or failure can be determined at any time; if a
+state leads to failure, the baseline, which guarantees delivery on time, can be used").
 
-The paper: "because the system is deterministic, success or failure can be determined at any
-time; if a state leads to failure, the baseline, which guarantees delivery on time, can be used".
-:func:`fallback_rollout` makes that concrete:
+:func:`fallback_rollout` plays the policy from every state (one batched engine), recording
+``engine.snapshot()`` before every step (snapshot s: the state after s steps). States where it
+delivers keep their episode (takeover step -1). Where it fails, a *takeover at step s* restores
+snapshot s (the policy's steps 0..s-1 and their costs and path kept) and lets a fresh
+``BaselinePolicy(config)`` plan from there (``reset_batch``: holders count as retrieved) and play
+to the end, within the same T_max; the fallback episode is the takeover at the *last* step s that
+still delivers, with the combined episode's metrics as the engine counts them.
 
-1. The policy is played from every state (one batched engine), and the engine's state is
-   recorded with ``engine.snapshot()`` before every step (snapshot s is the state after s steps).
-2. States where the policy delivers keep their own episode (takeover step -1).
-3. For a state where it fails, a *takeover at step s* restores snapshot s (policy's steps 0..s-1
-   played, its costs and path length kept) and lets a fresh ``BaselinePolicy(config)`` plan from
-   there (``reset_batch``: holders count as retrieved) and play to the end of the episode, within
-   the same T_max. The fallback episode is the takeover at the *last* step s that still delivers;
-   its metrics (success, T_del, D_tot, V, budget) are those of the combined episode, as the
-   engine counts them.
+Takeover at s = 0 is the baseline alone, which delivers everywhere (its guarantee); s = T_max
+fails. ``search="bisect"`` (default) bisects [0, T_max] per state, all failing states batched in
+one engine per round (about log2(T_max) rollouts), keeping a delivering takeover at lo and a
+failing one at hi: the step returned is verified to deliver and the next verified to fail, but if
+success is not monotone in s it is *a* such step, not necessarily the last. ``search="scan"``
+tries every s from T_max - 1 down and returns the last exactly, at about T_max / log2(T_max)
+times the cost. A state where even s = 0 fails keeps the policy's episode and step -1. The game
+must be deterministic (no transition noise), else the replay is not the game.
 
-Finding s. Takeover at s = 0 is the baseline alone, which delivers in every state (the
-baseline's guarantee); takeover at s = T_max leaves no step and fails. ``search="bisect"``
-(default) bisects [0, T_max] per state, all failing states batched in one engine per round
-(about log2(T_max) baseline rollouts): it keeps an interval (lo, hi) with a delivering takeover
-at lo and a failing one at hi, so the step it returns is verified to deliver and the one after
-it verified to fail. If success is not monotone in s (a later takeover delivers after an earlier
-one failed), bisection returns *a* step with that property, not necessarily the last;
-``search="scan"`` tries every s from T_max - 1 down and returns the last delivering step
-exactly, at about T_max / log2(T_max) times the cost. A state where even s = 0 fails (the
-baseline's guarantee broken) keeps the policy's own episode and takeover step -1.
-
-The game must be deterministic (no transition noise), else the replay is not the game.
-
-The fallback policy is the baseline by default; ``make_baseline`` (and ``fallback_rows``'
-``fallback`` name, ``relay-eval --fallback NAME``) takes any policy that plans from a mid-game
-state, e.g. the planner (:mod:`relay_gym.planner`): it scores its candidates, the baseline
-among them, from the snapshot, so it delivers from every snapshot the baseline delivers from.
+``make_baseline`` (``fallback_rows``' ``fallback``, ``relay-eval --fallback NAME``) takes any
+policy that plans from a mid-game state instead of the baseline, e.g. the planner
+(:mod:`relay_gym.planner`), which scores its candidates, the baseline among them, from the
+snapshot, so it delivers from every snapshot the baseline delivers from.
 """
 
 from __future__ import annotations

@@ -1,33 +1,25 @@
 """Results in the formats of the field's tools: marl-eval's JSON and rliable's score arrays.
 
-The command ``relay-eval export SOURCE [SOURCE ...] --out DIR [--plots]``:
-:mod:`relay_gym.evaluation.interop_cli`; the figures: :mod:`relay_gym.evaluation.interop_plots`.
-A SOURCE is a relay-sweep tree (``OUT/<name>/<scenario>/<K>/<seed>/eval/results.csv``, the
-layout :mod:`relay_gym.sweep.report` reads), or a relay-eval run folder or its ``results.csv``.
-Every played (learner, run, scenario, K) becomes one :class:`RunScores`, paired with the
-baseline on the same states of the same file:
-
-* in a sweep tree the learner is the grid's name, the run its seed, and the task the scenario
-  and the K played (a team-size-invariant cell evaluated at several K gives a task per K);
-* in relay-eval results every policy but the baseline is a learner, and the i-th SOURCE is run i
-  (give one run folder per seed, each with the same labels).
-
-Written to ``--out``:
+The command ``relay-eval export SOURCE [SOURCE ...] --out DIR [--plots]`` is
+:mod:`relay_gym.evaluation.interop_cli`, the figures :mod:`relay_gym.evaluation.interop_plots`;
+sources and files are described on docs/howto/interop.md. A SOURCE is a relay-sweep tree
+(``OUT/<name>/<scenario>/<K>/<seed>/eval/results.csv``: the learner is the grid's name, the run
+its seed, a task per scenario and K played) or a relay-eval run folder or its ``results.csv``
+(every policy but the baseline is a learner, the i-th SOURCE is run i). Every played (learner,
+run, scenario, K) becomes one :class:`RunScores`, paired with the baseline on the same states of
+the same file. Written to ``--out``:
 
 * ``marl_eval.json``: ``{"relay_gym": {task: {learner: {"run_<i>": {"step_0": {...},
-  "absolute_metrics": {...}}}}}}``, marl-eval's raw-data layout. Each metric is the list of
-  per-episode values on the evaluation states (one episode per state), in lower case as
-  marl-eval reads names: ``value`` (the paper's V), ``success`` (1 or 0) and
-  ``value_over_baseline`` (a state's V divided by the baseline's mean V over the same states,
-  so its mean is the run's V / baseline V). ``step_count`` is the
-  run's game steps where the run folder's ``status.json`` records them, else 0. Task names are
+  "absolute_metrics": {...}}}}}}``, marl-eval's raw-data layout: per metric the list of
+  per-episode values (one per state), ``value`` (V), ``success`` (1 or 0) and
+  ``value_over_baseline`` (a state's V over the baseline's mean V on the same states);
+  ``step_count`` the game steps of the run folder's ``status.json``, else 0; tasks
   ``<scenario>_k<K>`` (``iso_k3``: marl-eval lower-cases every name).
-* ``scores.npz``: rliable's inputs, one ``(runs, tasks)`` array per metric and learner under the
-  key ``"<metric>:<learner>"`` (metrics ``V_ratio``: mean V / baseline mean V; ``success``: the
-  success rate), with ``tasks`` and ``learners`` (string arrays). Tasks are those every learner
-  played; a learner's runs are those present in every one of them. :func:`load_scores` reads
-  it back as ``{metric: {learner: array}}``.
-* with ``--plots`` (needs the optional extra ``rliable``): rliable's figures
+* ``scores.npz``: rliable's inputs, one ``(runs, tasks)`` array per metric (``V_ratio``: mean V /
+  baseline mean V; ``success``) and learner under ``"<metric>:<learner>"``, with ``tasks`` and
+  ``learners``; the tasks every learner played, a learner's runs those present in all of them.
+  :func:`load_scores` reads it back as ``{metric: {learner: array}}``.
+* with ``--plots`` (the ``rliable`` extra): rliable's figures
   (:func:`relay_gym.evaluation.interop_plots.plot_rliable`).
 """
 

@@ -1,34 +1,23 @@
 """Play policies on state sets in chunks: the work of a ``relay-eval`` run.
 
 A run is a list of :class:`Job` (one scenario, K and policy on one state set). Each job's states
-are cut into fixed chunks of :data:`CHUNK_SIZE` consecutive states (fixed by position in the set,
-not by what is already done, so a resumed run plays exactly the chunks an uninterrupted run would
-and a stochastic policy draws the same actions). A chunk is played with
-:func:`relay_gym.core.rollout.rollout` (one batched engine for the whole chunk); its rows are
-appended
-to the results file as soon as it finishes, so an interrupted run loses at most the chunks in
-flight. Chunks whose states are all in the file are skipped. With more than one worker the chunks
-run in a process pool.
+are cut into chunks of :data:`CHUNK_SIZE` consecutive states, fixed by position in the set (so a
+resumed run plays exactly the chunks an uninterrupted one would, and a stochastic policy draws
+the same actions). A chunk is one :func:`relay_gym.core.rollout.rollout`; its rows are appended
+to the results file as soon as it ends (an interrupted run loses at most the chunks in flight),
+and a chunk whose states are all in the file is skipped. A chunk's policy is made in the process
+that plays it (:func:`relay_gym.evaluation.entry_points.resolve_policy`); with ``fallback`` it is
+played by :func:`relay_gym.evaluation.fallback.fallback_rows`: two rows per state, under the
+policy's label and under ``<label>+fallback``.
 
-A chunk's policy is made in the process that plays it, from its name
-(:func:`relay_gym.evaluation.entry_points.resolve_policy`: registered names, SB3 model files,
-``module:callable``). With ``fallback`` a chunk is played by
-:func:`relay_gym.evaluation.fallback.fallback_rows` and writes two rows per state: the policy's
-own episode under its label and the episode with the baseline taking over under
-``<label>+fallback``.
-
-Before any chunk is played, :func:`check_job_policy` builds each job's policy and validates one
-batch of its actions (shape, dtype, finiteness) on the job's first states, so a broken policy is
-refused before a single row is written. Any failure of a policy, when it is built, reset or
-played, becomes a ``ValueError`` naming the policy, the game and the phase
-(:func:`policy_error`), never a traceback.
-
-Workers ignore SIGINT and SIGTERM (the main process handles both and stops the pool) and end by
-themselves within :data:`PARENT_POLL_S` seconds of their parent's death, also a SIGKILL.
-
-Backends (:data:`BACKENDS`): ``local`` plays the chunks in this process or its process pool;
-``ray`` submits each chunk as a Ray task (:mod:`relay_gym.evaluation.ray_backend`). A chunk's rows
-do not depend on where it was played (the same function, one torch thread in every worker).
+Before any chunk, :func:`check_job_policy` builds each job's policy and validates one batch of
+its actions (shape, dtype, finiteness) on the job's first states; any failure of a policy (built,
+reset or played) becomes a ``ValueError`` naming the policy, the game and the phase
+(:func:`policy_error`), never a traceback. Workers ignore SIGINT and SIGTERM (the main process
+stops the pool) and end within :data:`PARENT_POLL_S` seconds of their parent's death, a SIGKILL
+too. Backends (:data:`BACKENDS`): ``local`` (this process or its process pool) and ``ray`` (a Ray
+task per chunk: :mod:`relay_gym.evaluation.ray_backend`); the rows do not depend on where a chunk
+was played (the same function, one torch thread in every worker).
 """
 
 from __future__ import annotations

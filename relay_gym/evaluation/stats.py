@@ -1,32 +1,17 @@
 """Statistics of per-state results: point estimates, stratified bootstrap intervals, paired
 comparisons with the baseline (numpy only, seeded).
 
-Point estimates
----------------
-``mean``, ``median`` and ``iqm``, the interquartile mean of rliable (Agarwal et al. 2021): the
-mean of the middle 50% of the sorted values. With n values, sorted value i (0-based) stands for
-the quantile interval [i / n, (i + 1) / n]; its weight is the length of that interval's overlap
-with [0.25, 0.75], divided by 0.5. When n is divisible by 4 this drops exactly the lowest and
-highest n / 4 values (IQM of 1..8 = mean of 3, 4, 5, 6 = 4.5); otherwise the two boundary
-values enter with fractional weights (IQM of 1..5 = (0.15 * 2 + 0.2 * 3 + 0.15 * 4) / 0.5 = 3).
-
-Confidence intervals
---------------------
-Percentile intervals of a stratified bootstrap: each resample draws, within every stratum, as
-many states (with replacement) as the stratum holds, so the mix of strata (for instance the
-dense and sparse games, or the R-bins of :func:`r_bins`) is the same in every resample. The
-interval is the (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of the statistic over
-``n_resamples`` resamples (default 2,000), drawn from ``np.random.default_rng(seed)`` (default
-seed 0), so the same call gives the same interval. A constant sample has a zero-width interval;
-so does a stratified sample that is constant within each stratum.
-
-Paired comparisons
-------------------
-For a policy and the baseline played on the same states, the difference per state is
-``policy - baseline``; its mean (with its bootstrap interval, resampling states, so pairs stay
-together) is the mean paired difference. The policy *beats* the baseline in a state when its V
-is strictly greater; ties (equal V, e.g. both passive in a trivial state) count as not beating,
-and their share is reported separately as ``tie_share``.
+What each figure estimates and what its interval covers: docs/explanation/statistics.md. In
+short: ``iqm`` is rliable's interquartile mean (Agarwal et al. 2021): sorted value i of n stands
+for the quantile interval [i / n, (i + 1) / n] and is weighted by its overlap with [0.25, 0.75],
+divided by 0.5 (IQM of 1..8 = 4.5; of 1..5 = (0.15 * 2 + 0.2 * 3 + 0.15 * 4) / 0.5 = 3).
+Intervals are percentile intervals of a stratified bootstrap (within every stratum, e.g. the
+R-bins of :func:`r_bins`, as many states with replacement as it holds): the (1 - confidence) / 2
+and (1 + confidence) / 2 quantiles over ``n_resamples`` (default 2,000) resamples from
+``np.random.default_rng(seed)`` (default 0), so the same call gives the same interval; a sample
+constant within each stratum has a zero-width one. A paired difference is ``policy - baseline``
+per state, resampled by state so pairs stay together; a policy *beats* the baseline where its V
+is strictly greater, and ties are reported apart (``tie_share``).
 """
 
 from __future__ import annotations

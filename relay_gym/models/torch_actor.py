@@ -1,34 +1,25 @@
 """TorchRL / BenchMARL actors as harness policies: saved with metadata, loaded as a BatchPolicy.
 
-Files
------
-``save_torch_actor(actor, "dir/name.pt", ...)`` writes two files side by side:
+``save_torch_actor(actor, "dir/name.pt", ...)`` writes the actor module (a TensorDict module
+reading ``("agents", "observation")`` and writing ``("agents", "action")``, pickled by
+``torch.save``: tens of KiB) and, beside it, ``dir/name.meta.json``, what the harness needs::
 
-* ``dir/name.pt``: the actor module (a TensorDict module reading ``("agents", "observation")``
-  and writing ``("agents", "action")``), as ``torch.save`` pickles it (tens of KiB);
-* ``dir/name.meta.json``: what the harness needs to play it::
+    {"format": "relay-gym-torch", "version": 1, "algorithm": "mappo", "framework": "benchmarl",
+     "scenario": "iso", "n_agents": 3, "observation": "local" | "maddpg",
+     "action_type": "continuous" | "discrete", "obs_dim": 11, "horizon_factor": 1.0,
+     "game": {...RelayConfig fields...}, "torch_version": "2.13.0", "extra": {...},
+     "warm_start": null | {"expert": "planner", ...}}
 
-      {"format": "relay-gym-torch", "version": 1, "algorithm": "mappo", "framework": "benchmarl",
-       "scenario": "iso", "n_agents": 3, "observation": "local" | "maddpg",
-       "action_type": "continuous" | "discrete", "obs_dim": 11, "horizon_factor": 1.0,
-       "game": {...RelayConfig fields...}, "torch_version": "2.13.0", "extra": {...},
-       "warm_start": null | {"expert": "planner", ...}}
+A relay-train run folder of a TorchRL algorithm is played by its ``final_model.pt``, else
+``best_model.pt``, else the newest checkpoint (:mod:`relay_gym.models.run_folder`).
 
-A relay-train run folder of a TorchRL algorithm holds ``final_model.pt`` (and ``best_model.pt``,
-``checkpoints/step_<N>.pt``), each with its ``.meta.json``; ``relay-eval --policy RUN_DIR`` plays
-``final_model.pt``, else ``best_model.pt``, else the newest checkpoint
-(:mod:`relay_gym.models.run_folder`).
-
-Playing
--------
-:class:`TorchActorPolicy` builds, for the games still active, each drone's observation of the kind
-the actor was trained on (:func:`relay_gym.core.observations.agent_observations`) and calls the
-actor once for the batch: deterministic actions by default (TorchRL's ``DETERMINISTIC``
-exploration type: the distribution's mode, no exploration noise), or sampled
-(``deterministic=False``) with torch's generator forked and seeded from the policy's own seed at
-each step, so stochastic runs are reproducible and the global torch state is untouched.
-As with SB3 models, the layout fixes K and the scenario: another K or scenario is refused.
-Loading unpickles the module (``weights_only=False``): load only files you trust.
+:class:`TorchActorPolicy` builds each active drone's observation of the trained kind
+(:func:`relay_gym.core.observations.agent_observations`) and calls the actor once per batch:
+deterministic by default (TorchRL's ``DETERMINISTIC`` exploration type: the distribution's mode,
+no noise), or sampled (``deterministic=False``) with torch's generator forked and seeded from the
+policy's own seed at each step (reproducible; the global torch state untouched). As with SB3
+models, another K or scenario is refused. Loading unpickles the module (``weights_only=False``):
+load only files you trust.
 """
 
 from __future__ import annotations

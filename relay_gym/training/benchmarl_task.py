@@ -5,37 +5,19 @@ One task per scenario record (:data:`relay_gym.core.scenarios.SCENARIO_RECORDS`)
 enum built from the records. Their YAML configs ship in this package
 (``relay_gym/training/conf/task/relay/*.yaml``, written from the records by
 :func:`task_config_text`, ``python -m relay_gym.training.benchmarl_task --write-configs``) with
-the fields
-
-    scenario        "iso", "iso-jam", "dir" or "dir-jam" (fixed by the task)
-    n_agents        K, any K >= 1
-    horizon_factor  C_time of T_max (training: 1.0)
-    observation     "local" (the paper's MAPPO view) or "maddpg" (the paper's MADDPG view)
-    aids            {"bonus": ..., "curriculum": ...} (relay_gym.training.aids.TrainingAids)
+the fields ``scenario`` (fixed by the task), ``n_agents`` (any K >= 1), ``horizon_factor`` (C_time
+of T_max; training: 1.0), ``observation`` ("local", the paper's MAPPO view, or "maddpg") and
+``aids`` (``{"bonus": ..., "curriculum": ...}``, :class:`relay_gym.training.aids.TrainingAids`).
 
 Each builds a :class:`relay_gym.envs.torchrl_env.RelayTorchEnv` of BenchMARL's ``num_envs``
 games, with discrete or continuous actions as the algorithm prefers, the group ``"agents"`` (the
 K drones), the global state as BenchMARL's ``state`` (centralized critics), and
 :meth:`RelayTaskClass.log_info` adds the true game's episode metrics of the collected batch to
 BenchMARL's logs (``collection/relay/success_rate``, ``.../V_mean``, ``.../T_del_mean``,
-``.../D_tot_mean``).
-
-Python route::
-
-    from benchmarl.algorithms import MappoConfig
-    from benchmarl.experiment import Experiment, ExperimentConfig
-    from benchmarl.models.mlp import MlpConfig
-    from relay_gym.training.benchmarl_task import RelayTask
-
-    task = RelayTask.ISO.get_from_yaml()          # the shipped config, then change it:
-    task.config.update(n_agents=5)
-    experiment = Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(),
-                            model_config=MlpConfig.get_from_yaml(), seed=0,
-                            config=ExperimentConfig.get_from_yaml())
-    experiment.run()
-
-Importing this module also registers the tasks in BenchMARL's ``task_config_registry``, which is
-what the Hydra route (:mod:`relay_gym.training.benchmarl_hydra`) needs.
+``.../D_tot_mean``). The Python route (``RelayTask.ISO.get_from_yaml()``, then BenchMARL's
+``Experiment``) is on docs/views/torchrl.md. Importing this module also registers the tasks in
+BenchMARL's ``task_config_registry``, which the Hydra route
+(:mod:`relay_gym.training.benchmarl_hydra`) needs.
 """
 
 from __future__ import annotations

@@ -1,40 +1,23 @@
 """Run folders of ``relay-train``, shared by every framework's trainer.
 
-Layout of ``RUN_DIR``::
-
-    config.yaml               settings, where they came from, command, versions, resumes,
-                              the warm start's record (null: from scratch)
-    relay-train.lock          the writer's lock (one writer per run folder)
-    status.json               {"state": ..., "game_steps": N, "best_eval_V": V | null,
-                               "elapsed_s": s, "warm_start": {...} | null, ...}
-    tb/                       TensorBoard event files of one writer, x-axis game steps (one
-                              run, continued by --resume)
-    checkpoints/step_<N>.<suffix>      the model at N game steps (+ .meta.json): .zip (SB3,
-                                       also its training state), .pt (BenchMARL), .set.pt
-    checkpoints/checkpoint_<N>.pt      the training state of BenchMARL and the set trainer
-    best_model.<suffix>       the best model by evaluation V on the held-out states (+ .meta.json)
-    final_model.<suffix>      the model at the end of training (+ .meta.json)
-
-N is written with 12 digits; folders written before (BenchMARL's ``checkpoint_<N>.pt`` without
-them) still resume.
+Their layout (:data:`RUN_FILES`: ``config.yaml``, ``relay-train.lock``, ``status.json``, ``tb/``,
+``checkpoints/step_<N>.<suffix>`` and ``checkpoint_<N>.pt``, ``best_model.<suffix>``,
+``final_model.<suffix>``) is on docs/formats.md. N is written with 12 digits; folders written
+before (BenchMARL's ``checkpoint_<N>.pt`` without them) still resume.
 
 States (``status.json``): ``running`` (a writer holds the lock; a ``running`` folder whose lock
 is free was killed), ``interrupted`` (SIGINT / SIGTERM / SIGHUP: a checkpoint was written),
 ``failed`` (an error while training; the message is in ``error``), ``finished``.
 
-What a command may do with a folder (:meth:`RunFolder.check_new`):
+What a command may do with a folder (:meth:`RunFolder.check_new`): empty or missing, a new run;
+a run without a checkpoint (failed or stopped before its first), a new run replaces it (its
+known files are removed) and ``--resume`` restarts it from step 0 with its saved settings; a run
+with a checkpoint, only ``--resume``; a finished run is never overwritten (``--resume`` with a
+longer ``--steps`` continues it); a file, or a folder of other files, is refused.
 
-* empty or missing: a new run;
-* a run without a checkpoint (it failed or was stopped before its first one): a new run
-  replaces it (its known files are removed), and ``--resume`` restarts it from step 0 with its
-  saved settings;
-* a run with a checkpoint: only ``--resume``;
-* a finished run: never overwritten (``--resume`` with a longer ``--steps`` continues it);
-* a file, or a folder of other files: refused.
-
-Every file is written atomically (to ``NAME.partial`` beside it, then renamed), so a full disk
-or a kill during a save leaves the previous file, never a truncated one. One writer per run
-folder: :meth:`RunFolder.lock` takes the harness's advisory lock
+Every file is written atomically (to ``NAME.partial``, then renamed), so a full disk or a kill
+during a save leaves the previous file, never a truncated one. One writer per folder:
+:meth:`RunFolder.lock` takes the harness's advisory lock
 (:class:`relay_gym.models.folder_lock.FolderLock`) on ``relay-train.lock``; a second writer is
 refused at once.
 """

@@ -132,13 +132,9 @@ def plot_learning_curves(
     both paths. Every panel's legend names each run, each warm-started run's step-0 point
     ("after the warm start (expert: planner)", the run's name first when there are several) and
     the dashed line at ``target`` x the baseline's V on the V panels (none when None)."""
-    fig = learning_curve_figure(runs, labels, target)
-    stem = Path(out_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = [stem.with_name(f"{stem.name}.{fmt}") for fmt in ("png", "pdf")]
-    for path in paths:
-        fig.savefig(path)
-    return paths
+    from relay_gym.evaluation.figures import _save
+
+    return _save(learning_curve_figure(runs, labels, target), out_stem)
 
 
 def warm_start_label(expert: str, run_name: str | None = None) -> str:
@@ -150,16 +146,14 @@ def warm_start_label(expert: str, run_name: str | None = None) -> str:
 def learning_curve_figure(runs: list[str | os.PathLike], labels: list[str] | None = None,
                           target: float | None = V_TARGET) -> Figure:  # fmt: skip
     """The figure of :func:`plot_learning_curves` (not written)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from relay_gym.evaluation.figures import _new_figure
 
     if labels is not None and len(labels) != len(runs):
         raise ValueError(f"--labels: got {len(labels)} labels for {len(runs)} runs")
     curves = [read_curves(r) for r in runs]
     experts = [warm_start_expert(r) for r in runs]
     names = labels or [Path(r).name for r in runs]
-    fig = Figure(figsize=(10.0, 6.4), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = _new_figure(10.0, 6.4)
     axes = fig.subplots(2, 2)
     panels = [("eval/V_over_baseline", "V / V_baseline (held-out)", target),
               ("eval/success_rate", "success (held-out)", None)]  # fmt: skip

@@ -102,18 +102,11 @@ def build_plot_parser() -> argparse.ArgumentParser:
         metavar="IDX",
         help="indices of evaluation states (columns; default: 0 1)",
     )
-    p.add_argument(
-        "--out",
-        default="trajectories",
-        metavar="STEM",
-        help="output stem: writes STEM.png and STEM.pdf (default: trajectories)",
-    )
+    _stem(p, "trajectories")
     game_args(p, [3], one_k=True)
 
     p = sub.add_parser("histograms", help="value histograms of one policy for several K")
-    p.add_argument(
-        "--policy", default="baseline", metavar="NAME", help="policy (default: baseline)"
-    )
+    _one_policy(p)
     p.add_argument(
         "--n-states",
         type=int,
@@ -121,12 +114,7 @@ def build_plot_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="first N evaluation states per K (default: 1000)",
     )
-    p.add_argument(
-        "--out",
-        default="value_histograms",
-        metavar="STEM",
-        help="output stem: writes STEM.png and STEM.pdf (default: value_histograms)",
-    )
+    _stem(p, "value_histograms")
     game_args(p, [2, 10, 20], one_k=False)
 
     p = sub.add_parser("budget", help="budget(R; K) against R for several K")
@@ -146,17 +134,10 @@ def build_plot_parser() -> argparse.ArgumentParser:
         help="budget sources (default: both)",
     )
     p.add_argument("--linear", action="store_true", help="linear instead of log y axis")
-    p.add_argument(
-        "--out",
-        default="budget",
-        metavar="STEM",
-        help="output stem: writes STEM.png and STEM.pdf (default: budget)",
-    )
+    _stem(p, "budget")
 
     p = sub.add_parser("gif", help="an animated GIF of one episode")
-    p.add_argument(
-        "--policy", default="baseline", metavar="NAME", help="policy (default: baseline)"
-    )
+    _one_policy(p)
     p.add_argument("--state", type=int, default=0, metavar="IDX", help="evaluation state index")
     p.add_argument("--fps", type=int, default=8, help="frames per second (default: 8)")
     p.add_argument(
@@ -171,10 +152,7 @@ def build_plot_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="relay-train run folders")
     p.add_argument("--labels", nargs="+", default=None, help="legend labels (default: names)")
-    p.add_argument(
-        "--out", default="learning_curve", metavar="STEM",
-        help="output stem: writes STEM.png and STEM.pdf (default: learning_curve)",
-    )  # fmt: skip
+    _stem(p, "learning_curve")
 
     p = sub.add_parser(
         "scaling",
@@ -189,6 +167,18 @@ def build_plot_parser() -> argparse.ArgumentParser:
                    help="K the first policy was trained on (circled)")  # fmt: skip
     p.add_argument("--out", default="scaling", metavar="STEM", help="output stem (PNG and PDF)")
     return parser
+
+
+_POLICY_HELP = "policy (default: baseline)"
+
+
+def _stem(p: argparse.ArgumentParser, default: str) -> None:
+    help_ = f"output stem: writes STEM.png and STEM.pdf (default: {default})"
+    p.add_argument("--out", default=default, metavar="STEM", help=help_)
+
+
+def _one_policy(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", default="baseline", metavar="NAME", help=_POLICY_HELP)
 
 
 def _fill_game(args: argparse.Namespace, names: list[str]) -> None:

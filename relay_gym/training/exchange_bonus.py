@@ -1,35 +1,27 @@
 """The exchange bonus of SPEC.md ("Training aids", the reward iteration): extra reward for the
 message's hand-overs, paid to the trainer beside the game's reward (never into it, nor into V
-or the per-episode metrics).
+or the per-episode metrics); docs/explanation/aids.md says why.
 
-While ``progress < share`` (default 1/3 of training) each step pays, per drone:
-
-* ``receive`` (+0.25) to a drone that gets the message at this step (b_k goes 0 -> 1), whether
-  from the sender base or from a drone;
-* ``passed`` (+0.25) to the drone that passed it to that receiver;
-* ``deliver`` (+1.0) to the drone that delivers it to the receiver base (w goes 0 -> 1).
-
-From ``progress >= share`` on, every bonus is 0 and the training reward is the game's reward.
-
-*Windows in episodes.* With ``episodes=N`` (and ``share=None``) the bonus is paid instead in the
-first N episodes of each game of the training engine (each environment instance, as the paper's
-runs counted it), whatever the run's progress: game g pays while fewer than N of its episodes
-have started before the current one (:mod:`relay_gym.training.aid_schedule`).
+While ``progress < share`` (default 1/3 of training) each step pays, per drone: ``receive``
+(+0.25) to a drone that gets the message (b_k goes 0 -> 1), from the sender base or a drone;
+``passed`` (+0.25) to the drone that passed it to that receiver; ``deliver`` (+1.0) to the drone
+that delivers it (w goes 0 -> 1). Then every bonus is 0. With ``episodes=N`` (and
+``share=None``) it is paid instead in the first N episodes of each game of the training engine
+(each environment instance, as the paper's runs counted it), whatever the run's progress
+(:mod:`relay_gym.training.aid_schedule`).
 
 *Credit.* ``credit="team"`` (default) sums the step's bonuses of all drones into the team reward,
 which every drone receives; ``credit="drone"`` pays each drone the team's game reward plus its own
-bonus (``StepResult.drone_reward``, (n, K); the team reward of a centralized learner is still
-the game reward plus all bonuses). SPEC.md allows either; the run's configuration names which.
+bonus (``StepResult.drone_reward``, (n, K); a centralized learner's team reward is still the game
+reward plus all bonuses). SPEC.md allows either; the run's configuration names which.
 
-*Who passed.* The engine only says that a link from the sender base or from some holder
-H_t (holders before the step) reaches the drone; several may. The bonus credits exactly one
-transmitter per receiving drone (and per delivery): among the candidates whose link succeeds at
-the positions, orientations and jammer after the move (the ones the engine used), the one with
-the largest SINR at the receiver; ties go to the sender base first, then to the lowest drone
-index. When that transmitter is the sender base, no drone gets the ``passed`` bonus (the
-receiver still gets ``receive``). A delivery by the sender base itself (possible only when
-R <= R_com) pays no ``deliver`` bonus. In the isotropic, jammer-free game the largest SINR is
-the nearest candidate.
+*Who passed.* The engine only says that a link from the sender base or some holder H_t reaches
+the drone; the bonus credits exactly one transmitter per receiving drone (and per delivery):
+among the candidates whose link succeeds after the move (as the engine's rule used them), the
+one with the largest SINR at the receiver (the nearest, isotropic and jammer-free); ties go to
+the sender base, then the lowest drone index. No ``passed`` bonus when it is the sender base
+(the receiver still gets ``receive``), and a delivery by the sender base itself (R <= R_com)
+pays no ``deliver``.
 """
 
 from __future__ import annotations

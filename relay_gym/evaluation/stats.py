@@ -108,6 +108,16 @@ def bootstrap_distribution(
     return _resampled(x, lambda block: stat(block)[:, None], 1, strata, n_resamples, seed)[:, 0]
 
 
+def _check_resampling(confidence: float = 0.95, n_resamples: object = N_RESAMPLES) -> None:
+    """``ValueError`` unless 0 < ``confidence`` < 1 and ``n_resamples`` is an integer >= 1."""
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
+        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
+    if n_resamples < 1:
+        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+
+
 def _resampled(
     x: np.ndarray,
     statistics: Callable[[np.ndarray], np.ndarray],
@@ -121,10 +131,7 @@ def _resampled(
     n = x.shape[0]
     if n == 0:
         raise ValueError("bootstrap: values is empty")
-    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
-        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
-    if n_resamples < 1:
-        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    _check_resampling(n_resamples=n_resamples)
     groups = _strata_index(strata, n)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     out = np.empty((int(n_resamples), n_statistics))
@@ -145,8 +152,7 @@ def bootstrap_ci(
     seed: int | np.random.Generator = BOOTSTRAP_SEED,
 ) -> tuple[float, float]:
     """Percentile ``confidence`` interval (low, high) of ``statistic`` by stratified bootstrap."""
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    _check_resampling(confidence)
     dist = bootstrap_distribution(values, statistic, strata, n_resamples, seed)
     lo, hi = np.quantile(dist, [(1 - confidence) / 2, (1 + confidence) / 2])
     return float(lo), float(hi)
@@ -189,8 +195,7 @@ def describe(
         for name in statistics:
             row[name] = row[f"{name}_lo"] = row[f"{name}_hi"] = math.nan
         return row
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    _check_resampling(confidence)
     on_sorted = _sorted_statistics(statistics)
     needs_sort = any(name != "mean" for name in statistics)
 
@@ -302,12 +307,7 @@ def runs_states_summary(
     base = _as_sample(V_base, "V_base")
     if base.shape != (N,):
         raise ValueError(f"V_base: got shape {base.shape}; expected ({N},), one per state")
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
-    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
-        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
-    if n_resamples < 1:
-        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    _check_resampling(confidence, n_resamples)
     better = (V > base).astype(np.float64) + 0.5 * (V == base)
     weights = iqm_weights(S)
 

@@ -1,19 +1,15 @@
 """The harness's figures (matplotlib's Agg canvas, no pyplot): PNG and PDF, the animation a GIF.
 
-* :func:`plot_paired`: policy versus baseline, state by state, one figure per metric (V, T_del,
-  D_tot), one panel per (scenario, K): a scatter of the policy's figure (y) against the
-  baseline's (x) for the same state, with the diagonal y = x. A scatter keeps the pairing that
-  box plots side by side would lose: a point above the diagonal is a state where the policy's
-  figure is higher, and the share of states where the policy is better (higher V, lower T_del,
-  lower D_tot; ties not counted) and the mean difference are printed in each panel. Failed
-  episodes sit at T_del = T_max.
+* :func:`plot_paired`: policy versus baseline, one figure per metric (V, T_del, D_tot), one panel
+  per (scenario, K): a scatter of the policy's figure (y) against the baseline's (x) on the same
+  state, with the diagonal y = x (a scatter keeps the pairing that box plots would lose); each
+  panel prints the share of states where the policy is better (higher V, lower T_del, lower
+  D_tot; ties not counted) and the mean difference. Failed episodes sit at T_del = T_max.
 * :func:`plot_trajectories`: rollouts of chosen states (columns) by chosen policies (rows), drawn
-  with :func:`relay_gym.envs.render.draw_scene` (bases and ranges,
-  jammer area and path, drone paths,
-  stars where a drone picked the message up, i.e. where hand-overs happened).
+  with :func:`relay_gym.envs.render.draw_scene` (bases and ranges, jammer area and path, drone
+  paths, stars where a drone picked the message up).
 * :func:`plot_value_histograms`: the distribution of V for several K (the paper: baseline,
-  K = 2, 10, 20), as densities of V and of the standardised V (V - mean) / std, so that the
-  shapes can be compared across K whatever their location and scale.
+  K = 2, 10, 20), as densities of V and of the standardised V (V - mean) / std.
 * :func:`plot_budget`: budget(R; K) against R in [K, K + 4] R_com for several K, from the
   paper's table (K <= 20) and, where it can be made, the budget derived from the baseline.
 * :func:`animate_episode`: an animated GIF of one episode (matplotlib's PillowWriter).

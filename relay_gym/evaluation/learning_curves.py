@@ -3,19 +3,13 @@
 
 Four panels: the periodic evaluation's ``eval/V_over_baseline`` (paired with the baseline on the
 held-out states) and ``eval/success_rate``, each against game steps and against wall-clock
-minutes. The wall clock is relay-train's ``time/elapsed_s`` (seconds since the run started, the
-warm start included; a resumed run's pause left out), logged with every evaluation; for run
-folders written before it was, the minutes since the run's first logged event (a resumed run's
-pause included). A warm-started run (:func:`warm_start_expert`) has its step-0 evaluation, the
-model right after the warm start, drawn with a marker of its own and named in the legend. Game
-steps are
-TensorBoard's step divided by ``config.yaml``'s ``tb_steps_per_game_step`` (K for SB3 in the slot
-view, which counts one step per drone slot; 1 otherwise), which relay-train records from its
-framework registry; for run folders written before it did, the same rule from the settings.
-
-This module reads run folders' files only (config.yaml names the framework that wrote the run):
-it imports nothing of the trainers, which sit a layer above the harness
-(``relay-eval plot learning-curve`` and ``relay-sweep`` use it).
+minutes: relay-train's ``time/elapsed_s`` (since the run started, the warm start included, a
+resumed run's pause left out), or for folders written before it was logged, the minutes since
+the run's first event (a pause included). A warm-started run's step-0 evaluation
+(:func:`warm_start_expert`) has a marker of its own, named in the legend. Game steps are
+TensorBoard's step divided by :func:`relay_gym.models.run_folder.slots_per_game_step`. This
+module reads run folders' files only and imports nothing of the trainers (``relay-eval plot
+learning-curve`` and ``relay-sweep`` use it).
 """
 
 from __future__ import annotations

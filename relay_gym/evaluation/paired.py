@@ -40,21 +40,12 @@ def pair_with_baseline(
     (T_max for a failed episode). The baseline's own rows get differences 0.
     """
     is_base = results["policy"] == baseline
-    lookup = {
-        (s, int(k), int(i)): j
-        for j, (s, k, i) in enumerate(
-            zip(results["scenario"], results["K"], results["idx"], strict=True)
-        )
-        if is_base[j]
-    }
     n = results["idx"].shape[0]
-    match = np.array(
-        [
-            lookup.get((s, int(k), int(i)), -1)
-            for s, k, i in zip(results["scenario"], results["K"], results["idx"], strict=True)
-        ],
-        dtype=np.int64,
-    ).reshape(n)  # (n,) row of the baseline's result for the same state, -1 if none
+    keys = list(zip(np.asarray(results["scenario"]).tolist(), np.asarray(results["K"]).tolist(),
+                    np.asarray(results["idx"]).tolist(), strict=True))  # fmt: skip
+    lookup = {key: j for j, key in enumerate(keys) if is_base[j]}
+    # (n,) row of the baseline's result for the same state, -1 if none
+    match = np.array([lookup.get(key, -1) for key in keys], dtype=np.int64).reshape(n)
     found = match >= 0
     out = dict(results)
     for col, src in (("success_base", "success"), ("V_base", "V"), ("T_del_base", "T_del"),

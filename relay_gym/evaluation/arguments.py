@@ -186,20 +186,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="B",
         help=f"bootstrap resamples of the summary's intervals (default: {N_RESAMPLES})",
     )
-    parser.add_argument(
-        "--bootstrap-seed",
-        type=int,
-        default=BOOTSTRAP_SEED,
-        help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})",
-    )
+    parser.add_argument("--bootstrap-seed", type=int, default=BOOTSTRAP_SEED,
+                        help=f"seed of the bootstrap (default: {BOOTSTRAP_SEED})")  # fmt: skip
     parser.add_argument(
         "--no-progress",
         action="store_true",
         help="no progress bar (by default: states done and an estimate of the time left)",
     )
-    parser.add_argument(
-        "--markdown", action="store_true", help="print the summary as a Markdown table as well"
-    )
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the summary as a Markdown table as well")  # fmt: skip
     return parser
 
 

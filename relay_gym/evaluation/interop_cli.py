@@ -21,19 +21,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Write results as marl-eval's JSON and rliable's score arrays "
         "(and, with --plots, rliable's performance profile and aggregate intervals).",
     )
-    p.add_argument(
-        "sources",
-        nargs="+",
-        metavar="SOURCE",
-        help="a relay-sweep tree, or relay-eval run folders / results.csv files "
-        "(the i-th is run i)",
-    )
+    p.add_argument("sources", nargs="+", metavar="SOURCE",
+                   help="a relay-sweep tree, or relay-eval run folders / results.csv files "
+                   "(the i-th is run i)")  # fmt: skip
     p.add_argument("--out", required=True, help="folder for marl_eval.json and scores.npz")
-    p.add_argument(
-        "--plots",
-        action="store_true",
-        help="also draw rliable's figures (needs the extra 'rliable')",
-    )
+    p.add_argument("--plots", action="store_true",
+                   help="also draw rliable's figures (needs the extra 'rliable')")  # fmt: skip
     p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the figures")
     return p
 

@@ -70,9 +70,5 @@ def add_game_options(parser: argparse.ArgumentParser) -> None:
         default="table",
         help="budget source: the paper's table (default; K <= 20) or derived from the baseline",
     )
-    parser.add_argument(
-        "--policy-seed",
-        type=int,
-        default=0,
-        help="seed of stochastic policies such as random (default: 0)",
-    )
+    parser.add_argument("--policy-seed", type=int, default=0,
+                        help="seed of stochastic policies such as random (default: 0)")  # fmt: skip

@@ -79,60 +79,30 @@ def build_plot_parser() -> argparse.ArgumentParser:
     p.add_argument("--baseline", default="baseline", help="the reference label (default: baseline)")
     p.add_argument("--scenario", nargs="+", metavar="NAME", help="scenarios (default: all found)")
     p.add_argument("--agents", nargs="+", type=int, metavar="K", help="K (default: all found)")
-    p.add_argument(
-        "--out",
-        metavar="STEM",
-        help="output stem (default: paired_<policy> beside the CSV); writes "
-        "STEM_V, STEM_T_del, STEM_D_tot .png and .pdf",
-    )
+    p.add_argument("--out", metavar="STEM",
+                   help="output stem (default: paired_<policy> beside the CSV); writes "
+                   "STEM_V, STEM_T_del, STEM_D_tot .png and .pdf")  # fmt: skip
 
     p = sub.add_parser("trajectories", help="rollouts of chosen states, policies side by side")
-    p.add_argument(
-        "--policy",
-        nargs="+",
-        default=["baseline"],
-        metavar="NAME",
-        help="policies (rows): names, model .zip files or module:callable",
-    )
-    p.add_argument(
-        "--states",
-        nargs="+",
-        type=int,
-        default=[0, 1],
-        metavar="IDX",
-        help="indices of evaluation states (columns; default: 0 1)",
-    )
+    p.add_argument("--policy", nargs="+", default=["baseline"], metavar="NAME",
+                   help="policies (rows): names, model .zip files or module:callable")  # fmt: skip
+    p.add_argument("--states", nargs="+", type=int, default=[0, 1], metavar="IDX",
+                   help="indices of evaluation states (columns; default: 0 1)")  # fmt: skip
     _stem(p, "trajectories")
     game_args(p, [3], one_k=True)
 
     p = sub.add_parser("histograms", help="value histograms of one policy for several K")
     _one_policy(p)
-    p.add_argument(
-        "--n-states",
-        type=int,
-        default=1000,
-        metavar="N",
-        help="first N evaluation states per K (default: 1000)",
-    )
+    p.add_argument("--n-states", type=int, default=1000, metavar="N",
+                   help="first N evaluation states per K (default: 1000)")  # fmt: skip
     _stem(p, "value_histograms")
     game_args(p, [2, 10, 20], one_k=False)
 
     p = sub.add_parser("budget", help="budget(R; K) against R for several K")
-    p.add_argument(
-        "--agents",
-        nargs="+",
-        type=int,
-        default=[1, 3, 5, 10, 20],
-        metavar="K",
-        help="numbers of drones K (default: 1 3 5 10 20)",
-    )
-    p.add_argument(
-        "--sources",
-        nargs="+",
-        choices=["table", "derived"],
-        default=["table", "derived"],
-        help="budget sources (default: both)",
-    )
+    p.add_argument("--agents", nargs="+", type=int, default=[1, 3, 5, 10, 20], metavar="K",
+                   help="numbers of drones K (default: 1 3 5 10 20)")  # fmt: skip
+    p.add_argument("--sources", nargs="+", choices=["table", "derived"],
+                   default=["table", "derived"], help="budget sources (default: both)")  # fmt: skip
     p.add_argument("--linear", action="store_true", help="linear instead of log y axis")
     _stem(p, "budget")
 
@@ -140,9 +110,8 @@ def build_plot_parser() -> argparse.ArgumentParser:
     _one_policy(p)
     p.add_argument("--state", type=int, default=0, metavar="IDX", help="evaluation state index")
     p.add_argument("--fps", type=int, default=8, help="frames per second (default: 8)")
-    p.add_argument(
-        "--out", default="episode.gif", metavar="PATH", help="output GIF (default: episode.gif)"
-    )
+    p.add_argument("--out", default="episode.gif", metavar="PATH",
+                   help="output GIF (default: episode.gif)")  # fmt: skip
     game_args(p, [3], one_k=True)
 
     p = sub.add_parser(

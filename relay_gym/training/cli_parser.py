@@ -82,108 +82,53 @@ def build_parser() -> argparse.ArgumentParser:
         "failed while training, 2 refused (nothing written), 130 interrupted.",
     )
     once = {"action": _Once, "default": None}
-    p.add_argument(
-        "--algo", required=True, choices=algorithm_names(), help="algorithm", action=_Once
-    )
-    p.add_argument(
-        "--view",
-        choices=["slot", "game"],
-        **once,
-        help="slot: one policy shared by the drones; game: one centralized policy on "
-        "the global state (default: the defaults table's, else slot)",
-    )
-    p.add_argument(
-        "--critic",
-        choices=["local", "global"],
-        **once,
-        help="global: the value network sees the global state, the actor only the "
-        "drone's observation (PPO/A2C, slot view; default: local)",
-    )
-    p.add_argument(
-        "--scenario",
-        choices=list(SCENARIO_NAMES),
-        **once,
-        help="default: iso (--resume: the run's)",
-    )
-    p.add_argument(
-        "--agents",
-        nargs="+",
-        action="extend",
-        default=None,
-        metavar="K",
-        help="drones K (default: 3; --resume: the run's); several K, as a list or a "
-        "range A-B (e.g. 1 3 5 or 1-9), train one team-size-invariant policy on all "
-        "of them (--algo set-mappo: its stages cycle the K in this order); a repeated "
-        "--agents adds its K",
-    )
-    p.add_argument(
-        "--action-type",
-        choices=list(ACTION_TYPES),
-        **once,
-        help="default: the defaults table's: " + _default_action_types(),
-    )
-    p.add_argument(
-        "--steps",
-        type=int,
-        metavar="N",
-        **once,
-        help="training length in game steps, in all (default: 100000; --resume: the "
-        "run's, or a longer one)",
-    )
+    p.add_argument("--algo", required=True, choices=algorithm_names(), help="algorithm",
+                   action=_Once)  # fmt: skip
+    p.add_argument("--view", choices=["slot", "game"], **once,
+                   help="slot: one policy shared by the drones; game: one centralized policy on "
+                   "the global state (default: the defaults table's, else slot)")  # fmt: skip
+    p.add_argument("--critic", choices=["local", "global"], **once,
+                   help="global: the value network sees the global state, the actor only the "
+                   "drone's observation (PPO/A2C, slot view; default: local)")  # fmt: skip
+    p.add_argument("--scenario", choices=list(SCENARIO_NAMES), **once,
+                   help="default: iso (--resume: the run's)")  # fmt: skip
+    p.add_argument("--agents", nargs="+", action="extend", default=None, metavar="K",
+                   help="drones K (default: 3; --resume: the run's); several K, as a list or a "
+                   "range A-B (e.g. 1 3 5 or 1-9), train one team-size-invariant policy on all "
+                   "of them (--algo set-mappo: its stages cycle the K in this order); a repeated "
+                   "--agents adds its K")  # fmt: skip
+    p.add_argument("--action-type", choices=list(ACTION_TYPES), **once,
+                   help="default: the defaults table's: " + _default_action_types())  # fmt: skip
+    p.add_argument("--steps", type=int, metavar="N", **once,
+                   help="training length in game steps, in all (default: 100000; --resume: the "
+                   "run's, or a longer one)")  # fmt: skip
     p.add_argument("--seed", type=int, **once, help="seed (default: 0; --resume: the run's)")
     p.add_argument("--out", required=True, metavar="RUN_DIR", action=_Once, help="run folder")
-    p.add_argument(
-        "--warm-start",
-        choices=list(EXPERTS),
-        metavar="{planner,baseline}",
-        **once,
-        help=_warm_start_help(),
-    )
-    p.add_argument(
-        "--device",
-        metavar="DEVICE",
-        **once,
-        help="where the networks train: auto (default: cuda:0 when torch sees a GPU, "
-        "else cpu), cpu, cuda or cuda:N; refused when that device is absent; saved "
-        "in config.yaml, and a --resume may change it",
-    )
-    p.add_argument(
-        "--hyperparams",
-        metavar="FILE",
-        **once,
-        help="YAML settings file (e.g. train/ppo_slot_iso_K3.yaml)",
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="extend",
-        nargs="+",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override settings, dotted keys, YAML values (e.g. "
-        "hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32); a repeated --set "
-        "adds its overrides, later ones win",
-    )
-    p.add_argument(
-        "--defaults",
-        choices=DEFAULTS_CHOICES,
-        action=_Once,
-        default="tuned",
-        help="the defaults table's entries a new run takes: tuned (default: the "
-        "algorithm's base entry, then its entries for the scenario and K, each a "
-        "learner-side setting such as the paper's aids for MAPPO at iso K = 1-5; "
-        "never a warm start) or base (the algorithm's base entry alone: the first "
-        "round's defaults, what the models of models/models.csv marked so were "
-        "trained with); with --warm-start, the same choice applies to its section; a "
-        "new run only: --resume continues with the run's saved settings",
-    )
-    p.add_argument(
-        "--resume",
-        action="store_true",
-        help="continue the run in RUN_DIR from its newest checkpoint, with its saved "
-        "settings (a changed option is refused; --steps may grow, --device may "
-        "change)",
-    )
+    p.add_argument("--warm-start", choices=list(EXPERTS), metavar="{planner,baseline}", **once,
+                   help=_warm_start_help())  # fmt: skip
+    p.add_argument("--device", metavar="DEVICE", **once,
+                   help="where the networks train: auto (default: cuda:0 when torch sees a GPU, "
+                   "else cpu), cpu, cuda or cuda:N; refused when that device is absent; saved "
+                   "in config.yaml, and a --resume may change it")  # fmt: skip
+    p.add_argument("--hyperparams", metavar="FILE", **once,
+                   help="YAML settings file (e.g. train/ppo_slot_iso_K3.yaml)")  # fmt: skip
+    p.add_argument("--set", dest="overrides", action="extend", nargs="+", default=[],
+                   metavar="KEY=VALUE",
+                   help="override settings, dotted keys, YAML values (e.g. "
+                   "hyperparams.learning_rate=1e-4 aids.bonus=null n_games=32); a repeated --set "
+                   "adds its overrides, later ones win")  # fmt: skip
+    p.add_argument("--defaults", choices=DEFAULTS_CHOICES, action=_Once, default="tuned",
+                   help="the defaults table's entries a new run takes: tuned (default: the "
+                   "algorithm's base entry, then its entries for the scenario and K, each a "
+                   "learner-side setting such as the paper's aids for MAPPO at iso K = 1-5; "
+                   "never a warm start) or base (the algorithm's base entry alone: the first "
+                   "round's defaults, what the models of models/models.csv marked so were "
+                   "trained with); with --warm-start, the same choice applies to its section; a "
+                   "new run only: --resume continues with the run's saved settings")  # fmt: skip
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in RUN_DIR from its newest checkpoint, with its saved "
+                   "settings (a changed option is refused; --steps may grow, --device may "
+                   "change)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p  # fmt: skip
 

@@ -264,10 +264,6 @@ class RunSettings:
         return copy.deepcopy(dict(self.hyperparams))
 
     @property
-    def is_slot_view(self) -> bool:
-        return self.view == "slot"
-
-    @property
     def recipe(self) -> str:
         """``"from scratch"`` or ``"warm start from the planner"`` (:func:`recipe_label`)."""
         return recipe_label(self.warm_start)

@@ -213,3 +213,19 @@ def test_budget_check_values():
     assert float(table_budget(1.0, 1)) == pytest.approx(0.6979, abs=5e-5)
     assert float(table_budget(5.0, 1)) == pytest.approx(1.8606, abs=5e-5)
     assert float(table_budget(9.0, 9)) == pytest.approx(13.7359, abs=5e-5)
+
+
+def test_link_success_table_of_a_still_chain():
+    # Isotropic, no jammer: a link succeeds iff its length is <= R_com = 1 (gain 1, SINR_0 = 1).
+    # K = 2, R = 2.5, drones at (0.9, 0) and (1.8, 0). Transmitters: sender (0, 0), drone 0,
+    # drone 1; receivers: drone 0, drone 1, the receiver (2.5, 0). Lengths:
+    #   sender:  0.9 (yes), 1.8 (no), 2.5 (no)
+    #   drone 0: 0   (yes), 0.9 (yes), 1.6 (no)
+    #   drone 1: 0.9 (yes), 0   (yes), 0.7 (yes)
+    # The set view and the exchange bonus read this same table (RelayEngine.link_success).
+    config = RelayConfig(n_agents=2)
+    engine = RelayEngine(config, 1)
+    state = {"R": 2.5, "agent_pos": [[0.9, 0.0], [1.8, 0.0]]}
+    engine.reset(initial_state_from_dict(config, state))
+    expected = [[True, False, False], [True, True, False], [True, True, True]]
+    assert engine.link_success()[0].tolist() == expected

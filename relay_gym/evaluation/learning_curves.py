@@ -3,24 +3,17 @@
 
 Four panels: the periodic evaluation's ``eval/V_over_baseline`` (paired with the baseline on the
 held-out states) and ``eval/success_rate``, each against game steps and against wall-clock
-minutes. The wall clock is relay-train's ``time/elapsed_s`` (seconds since the run started, the
-warm start included; a resumed run's pause left out), logged with every evaluation; for run
-folders written before it was, the minutes since the run's first logged event (a resumed run's
-pause included). A warm-started run (:func:`warm_start_expert`) has its step-0 evaluation, the
-model right after the warm start, drawn with a marker of its own and named in the legend. Game
-steps are
-TensorBoard's step divided by ``config.yaml``'s ``tb_steps_per_game_step`` (K for SB3 in the slot
-view, which counts one step per drone slot; 1 otherwise), which relay-train records from its
-framework registry; for run folders written before it did, the same rule from the settings.
-
-This module reads run folders' files only (config.yaml names the framework that wrote the run):
-it imports nothing of the trainers, which sit a layer above the harness
-(``relay-eval plot learning-curve`` and ``relay-sweep`` use it).
+minutes: relay-train's ``time/elapsed_s`` (since the run started, the warm start included, a
+resumed run's pause left out), or for folders written before it was logged, the minutes since
+the run's first event (a pause included). A warm-started run's step-0 evaluation
+(:func:`warm_start_expert`) has a marker of its own, named in the legend. Game steps are
+TensorBoard's step divided by :func:`relay_gym.models.run_folder.slots_per_game_step`. This
+module reads run folders' files only and imports nothing of the trainers (``relay-eval plot
+learning-curve`` and ``relay-sweep`` use it).
 """
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +21,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
+
+from relay_gym.models.run_folder import read_status, slots_per_game_step
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -48,38 +43,18 @@ class Curve:
     values: np.ndarray
 
 
-def slots_per_game_step(run: Path) -> int:
-    """TensorBoard steps per game step of a run folder (module docstring), from config.yaml;
-    1 when it has none."""
-    cfg_path = Path(run) / "config.yaml"
-    if not cfg_path.exists():
-        return 1
-    doc = yaml.safe_load(cfg_path.read_text()) or {}
-    recorded = doc.get("tb_steps_per_game_step")
-    if isinstance(recorded, int) and recorded >= 1:
-        return recorded
-    settings = doc.get("settings") or {}
-    # config.yaml files without tb_steps_per_game_step name their framework
-    if settings.get("view") == "slot" and doc.get("framework") == "sb3":
-        return int(settings.get("agents", 1))
-    return 1
-
-
 def warm_start_expert(run: str | os.PathLike) -> str | None:
     """The expert a run folder's model imitated before learning (``"planner"``, ``"baseline"``),
     from status.json's or config.yaml's warm-start record or config.yaml's ``settings.warm_start``;
     None for a run from scratch (or a folder that records neither)."""
     run = Path(run)
-    try:
-        status = json.loads((run / "status.json").read_text())
-    except (OSError, ValueError):
-        status = {}
+    status = read_status(run)
     try:
         config = yaml.safe_load((run / "config.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
         config = {}
     settings = config.get("settings") if isinstance(config, dict) else None
-    for record in (status.get("warm_start") if isinstance(status, dict) else None,
+    for record in (status.get("warm_start"),
                    config.get("warm_start") if isinstance(config, dict) else None,
                    settings.get("warm_start") if isinstance(settings, dict) else None):  # fmt: skip
         if isinstance(record, dict) and record.get("expert"):
@@ -151,13 +126,9 @@ def plot_learning_curves(
     both paths. Every panel's legend names each run, each warm-started run's step-0 point
     ("after the warm start (expert: planner)", the run's name first when there are several) and
     the dashed line at ``target`` x the baseline's V on the V panels (none when None)."""
-    fig = learning_curve_figure(runs, labels, target)
-    stem = Path(out_stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = [stem.with_name(f"{stem.name}.{fmt}") for fmt in ("png", "pdf")]
-    for path in paths:
-        fig.savefig(path)
-    return paths
+    from relay_gym.evaluation.figures import _save
+
+    return _save(learning_curve_figure(runs, labels, target), out_stem)
 
 
 def warm_start_label(expert: str, run_name: str | None = None) -> str:
@@ -169,16 +140,14 @@ def warm_start_label(expert: str, run_name: str | None = None) -> str:
 def learning_curve_figure(runs: list[str | os.PathLike], labels: list[str] | None = None,
                           target: float | None = V_TARGET) -> Figure:  # fmt: skip
     """The figure of :func:`plot_learning_curves` (not written)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from relay_gym.evaluation.figures import _new_figure
 
     if labels is not None and len(labels) != len(runs):
         raise ValueError(f"--labels: got {len(labels)} labels for {len(runs)} runs")
     curves = [read_curves(r) for r in runs]
     experts = [warm_start_expert(r) for r in runs]
     names = labels or [Path(r).name for r in runs]
-    fig = Figure(figsize=(10.0, 6.4), dpi=110)
-    FigureCanvasAgg(fig)
+    fig = _new_figure(10.0, 6.4)
     axes = fig.subplots(2, 2)
     panels = [("eval/V_over_baseline", "V / V_baseline (held-out)", target),
               ("eval/success_rate", "success (held-out)", None)]  # fmt: skip

@@ -1,32 +1,17 @@
 """Statistics of per-state results: point estimates, stratified bootstrap intervals, paired
 comparisons with the baseline (numpy only, seeded).
 
-Point estimates
----------------
-``mean``, ``median`` and ``iqm``, the interquartile mean of rliable (Agarwal et al. 2021): the
-mean of the middle 50% of the sorted values. With n values, sorted value i (0-based) stands for
-the quantile interval [i / n, (i + 1) / n]; its weight is the length of that interval's overlap
-with [0.25, 0.75], divided by 0.5. When n is divisible by 4 this drops exactly the lowest and
-highest n / 4 values (IQM of 1..8 = mean of 3, 4, 5, 6 = 4.5); otherwise the two boundary
-values enter with fractional weights (IQM of 1..5 = (0.15 * 2 + 0.2 * 3 + 0.15 * 4) / 0.5 = 3).
-
-Confidence intervals
---------------------
-Percentile intervals of a stratified bootstrap: each resample draws, within every stratum, as
-many states (with replacement) as the stratum holds, so the mix of strata (for instance the
-dense and sparse games, or the R-bins of :func:`r_bins`) is the same in every resample. The
-interval is the (1 - confidence) / 2 and (1 + confidence) / 2 quantiles of the statistic over
-``n_resamples`` resamples (default 2,000), drawn from ``np.random.default_rng(seed)`` (default
-seed 0), so the same call gives the same interval. A constant sample has a zero-width interval;
-so does a stratified sample that is constant within each stratum.
-
-Paired comparisons
-------------------
-For a policy and the baseline played on the same states, the difference per state is
-``policy - baseline``; its mean (with its bootstrap interval, resampling states, so pairs stay
-together) is the mean paired difference. The policy *beats* the baseline in a state when its V
-is strictly greater; ties (equal V, e.g. both passive in a trivial state) count as not beating,
-and their share is reported separately as ``tie_share``.
+What each figure estimates and what its interval covers: docs/explanation/statistics.md. In
+short: ``iqm`` is rliable's interquartile mean (Agarwal et al. 2021): sorted value i of n stands
+for the quantile interval [i / n, (i + 1) / n] and is weighted by its overlap with [0.25, 0.75],
+divided by 0.5 (IQM of 1..8 = 4.5; of 1..5 = (0.15 * 2 + 0.2 * 3 + 0.15 * 4) / 0.5 = 3).
+Intervals are percentile intervals of a stratified bootstrap (within every stratum, e.g. the
+R-bins of :func:`r_bins`, as many states with replacement as it holds): the (1 - confidence) / 2
+and (1 + confidence) / 2 quantiles over ``n_resamples`` (default 2,000) resamples from
+``np.random.default_rng(seed)`` (default 0), so the same call gives the same interval; a sample
+constant within each stratum has a zero-width one. A paired difference is ``policy - baseline``
+per state, resampled by state so pairs stay together; a policy *beats* the baseline where its V
+is strictly greater, and ties are reported apart (``tie_share``).
 """
 
 from __future__ import annotations
@@ -123,6 +108,16 @@ def bootstrap_distribution(
     return _resampled(x, lambda block: stat(block)[:, None], 1, strata, n_resamples, seed)[:, 0]
 
 
+def _check_resampling(confidence: float = 0.95, n_resamples: object = N_RESAMPLES) -> None:
+    """``ValueError`` unless 0 < ``confidence`` < 1 and ``n_resamples`` is an integer >= 1."""
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
+        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
+    if n_resamples < 1:
+        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+
+
 def _resampled(
     x: np.ndarray,
     statistics: Callable[[np.ndarray], np.ndarray],
@@ -136,10 +131,7 @@ def _resampled(
     n = x.shape[0]
     if n == 0:
         raise ValueError("bootstrap: values is empty")
-    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
-        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
-    if n_resamples < 1:
-        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    _check_resampling(n_resamples=n_resamples)
     groups = _strata_index(strata, n)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     out = np.empty((int(n_resamples), n_statistics))
@@ -160,8 +152,7 @@ def bootstrap_ci(
     seed: int | np.random.Generator = BOOTSTRAP_SEED,
 ) -> tuple[float, float]:
     """Percentile ``confidence`` interval (low, high) of ``statistic`` by stratified bootstrap."""
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    _check_resampling(confidence)
     dist = bootstrap_distribution(values, statistic, strata, n_resamples, seed)
     lo, hi = np.quantile(dist, [(1 - confidence) / 2, (1 + confidence) / 2])
     return float(lo), float(hi)
@@ -204,8 +195,7 @@ def describe(
         for name in statistics:
             row[name] = row[f"{name}_lo"] = row[f"{name}_hi"] = math.nan
         return row
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
+    _check_resampling(confidence)
     on_sorted = _sorted_statistics(statistics)
     needs_sort = any(name != "mean" for name in statistics)
 
@@ -317,12 +307,7 @@ def runs_states_summary(
     base = _as_sample(V_base, "V_base")
     if base.shape != (N,):
         raise ValueError(f"V_base: got shape {base.shape}; expected ({N},), one per state")
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: got {confidence!r}; allowed: a number in (0, 1)")
-    if isinstance(n_resamples, bool) or not isinstance(n_resamples, (int, np.integer)):
-        raise ValueError(f"n_resamples: got {n_resamples!r}; allowed: an integer >= 1")
-    if n_resamples < 1:
-        raise ValueError(f"n_resamples: got {n_resamples}; allowed: an integer >= 1")
+    _check_resampling(confidence, n_resamples)
     better = (V > base).astype(np.float64) + 0.5 * (V == base)
     weights = iqm_weights(S)
 

@@ -14,7 +14,6 @@ comment: >-
   200 held-out states (seed 27182):
   relay-train --algo mappo --scenario dir --agents 5 --steps 6000000 --seed 0 --defaults base
   --hyperparams train/aids_episodes.yaml --set eval.every=150000 --out RUN
-  Caveat: a --resume restarts every game's episode count (the counters are not checkpointed).
 n_games: 120
 aids:
   bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 417}

@@ -34,6 +34,10 @@ API summary
     engine.last_bonus                             # (n, K) the step's per-drone bonuses
     engine.value, engine.episode_metrics()        # unchanged: the true game's V and metrics
 
+    # a resumed run continues the episode windows: each game's finished episodes are saved
+    done = engine.episodes_done()                 # (n,) int, in the checkpoint
+    engine.resume_episodes(done)                  # in the resumed run, before its resets
+
 Where each part lives: :mod:`relay_gym.training.exchange_bonus` (the bonus and who gets it),
 :mod:`relay_gym.training.curriculum` (the band states), :mod:`relay_gym.training.aid_schedule`
 (the windows: a share of training or a number of episodes per game); this module combines them
@@ -58,6 +62,11 @@ from relay_gym.training.exchange_bonus import SENDER, ExchangeBonus, link_table
 __all__ = [
     "SENDER",
     "AidedEngine",
+    "aid_state",
+    "counts_episodes",
+    "episodes_extra",
+    "read_episodes",
+    "resume_batch",
     "Curriculum",
     "ExchangeBonus",
     "TrainingAids",
@@ -114,6 +123,74 @@ class TrainingAids:
         return self.bonus is not None or self.curriculum is not None
 
 
+def counts_episodes(aids: TrainingAids) -> bool:
+    """Whether an aid of ``aids`` has a window counted in episodes per game (its schedule then
+    depends on each game's episode count, not only on the training progress)."""
+    return any(a is not None and a.episodes is not None for a in (aids.bonus, aids.curriculum))
+
+
+def aid_state(
+    aids: TrainingAids, progress: float, episodes: np.ndarray | None = None
+) -> dict[str, float]:
+    """The aids' state at training progress ``progress`` over the games whose current episodes
+    are ``episodes`` (0-based; a game not yet started counts as episode 0): ``shaping_on``,
+    the share of those games whose exchange bonus is paid (0 when it is off), and
+    ``curriculum_progress``, the mean over them of the share of the band's widening done
+    (:meth:`Curriculum.widening_done`; 1 when the curriculum is off or over). With no games
+    (``episodes`` None or empty) an aid counted in episodes has no value and is left out."""
+    e = None if episodes is None else np.maximum(np.asarray(episodes, dtype=np.int64), 0)
+    known = e is not None and e.size > 0
+    e = e if known else np.zeros(1, dtype=np.int64)  # a share window reads no episode number
+    bonus, cur = aids.bonus, aids.curriculum
+    out: dict[str, float] = {}
+    if bonus is None:
+        out["shaping_on"] = 0.0
+    elif bonus.episodes is None or known:
+        out["shaping_on"] = float(np.mean(bonus.games_paid(progress, e)))
+    if cur is None:
+        out["curriculum_progress"] = 1.0
+    elif cur.episodes is None or known:
+        out["curriculum_progress"] = float(cur.widening_done(progress, e))
+    return out
+
+
+#: The key of a checkpoint's model metadata (``extra``) holding its games' finished episodes.
+EPISODES_KEY = "aid_episodes"
+#: The warning of a resume from a checkpoint without them ({steps}: its game steps).
+NO_EPISODES = ("the checkpoint at {steps:,} game steps has no episode counts (written before "
+               "they were kept): every game's count restarts at 0, so the aids counted in "
+               "episodes act again")  # fmt: skip
+
+
+def episodes_extra(counts: Mapping[str, Any]) -> dict[str, Any]:
+    """``{EPISODES_KEY: {batch: [finished episodes of each game]}}`` for a checkpoint's model
+    metadata (no batch yet: an empty mapping, which a resume reads as nothing to continue)."""
+    return {EPISODES_KEY: {str(k): [int(x) for x in v] for k, v in counts.items()}}
+
+
+def read_episodes(model: Any) -> dict[str, np.ndarray] | None:
+    """The counts :func:`episodes_extra` put into the metadata of the model file ``model``
+    (None when it holds none)."""
+    import json
+
+    from relay_gym.models.formats import meta_path
+
+    try:
+        counts = json.loads(meta_path(model).read_text())["extra"][EPISODES_KEY]
+        return {str(k): np.asarray(v, dtype=np.int64).reshape(-1) for k, v in counts.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+
+
+def resume_batch(engine: AidedEngine, counts: Mapping[str, Any], batch: str) -> None:
+    """``engine.resume_episodes(counts[batch])``; ``ValueError`` naming the batches the counts
+    have when ``batch`` is not one."""
+    if batch not in counts:
+        raise ValueError(f"resume: the checkpoint's episode counts are of {sorted(counts)}, "
+                         f"not of {batch!r}")  # fmt: skip
+    engine.resume_episodes(counts[batch])
+
+
 class AidedEngine(RelayEngine):
     """A :class:`RelayEngine` with the training aids applied (module docstring).
 
@@ -127,7 +204,8 @@ class AidedEngine(RelayEngine):
     ``episode_number`` (n,) the 0-based number of each game's current episode (counted by
     ``reset``: the episode windows of the aids), ``last_bonus`` (n, K) and ``last_game_reward``
     (n,) of the latest step. With ``credit="drone"`` the step's ``StepResult.drone_reward`` is
-    the game reward plus each drone's own bonus.
+    the game reward plus each drone's own bonus. :meth:`episodes_done` and
+    :meth:`resume_episodes` carry the episode counts over a checkpoint.
     """
 
     def __init__(
@@ -163,14 +241,30 @@ class AidedEngine(RelayEngine):
         super().reset(states, index)
 
     def aid_shares(self) -> dict[str, float]:
-        """The aids' state over the games now: ``shaping_on`` (share of games whose bonus is
-        paid) and ``curriculum_progress`` (mean over games of the share of the band's widening
-        done; 1 when the curriculum is off or over)."""
-        bonus, cur = self.aids.bonus, self.aids.curriculum
-        e = np.maximum(self.episode_number, 0)
-        paid = 0.0 if bonus is None else float(np.mean(bonus.games_paid(self._progress, e)))
-        done = 1.0 if cur is None else cur.widening_done(self._progress, e)
-        return {"shaping_on": paid, "curriculum_progress": done}
+        """The aids' state over the games now (:func:`aid_state`): ``shaping_on`` (share of
+        games whose bonus is paid) and ``curriculum_progress`` (mean over games of the share
+        of the band's widening done; 1 when the curriculum is off or over)."""
+        return aid_state(self.aids, self._progress, self.episode_number)
+
+    def episodes_done(self) -> np.ndarray:
+        """(n,) int: the episodes each game has finished (the one in progress not counted; a
+        game that has ended and awaits its reset counts it): what a checkpoint saves."""
+        return self.episode_number + self.done.astype(np.int64)
+
+    def resume_episodes(self, done: Any) -> None:
+        """Continue each game's episode count after ``done`` (n,) finished episodes (a
+        checkpoint's :meth:`episodes_done`): game g's next reset starts its episode number
+        ``done[g]``. Call it before the games' first reset, or reset them all afterwards
+        (an episode in progress would keep number ``done[g] - 1``). ``ValueError`` for a
+        wrong length or a negative count."""
+        counts = np.asarray(done)
+        ok = counts.shape == (self.n_envs,) and np.issubdtype(counts.dtype, np.integer)
+        if not ok or (counts < 0).any():
+            raise ValueError(
+                f"AidedEngine.resume_episodes: got {counts.size} counts ({counts.dtype}) for "
+                f"{self.n_envs} games; allowed: one integer >= 0 per game"
+            )
+        self.episode_number = counts.astype(np.int64) - 1
 
     def step(
         self, dp: np.ndarray, dphi: np.ndarray | None = None, rng: np.random.Generator | None = None

@@ -18,7 +18,8 @@ through one run in a locked run folder (:mod:`relay_gym.training.run`):
    logs the aids' scalars and the speed, evaluates on the held-out states every ``eval.every``
    game steps (the best model by held-out V is exported as ``best_model``), writes a checkpoint
    every ``checkpoint_every`` game steps or when SIGINT / SIGTERM / SIGHUP asked the run to stop,
-   and tells the adapter whether to go on.
+   and tells the adapter whether to go on. A checkpoint's model keeps the training games'
+   episode counts (``extra.aid_episodes``), which a resume gives back before training.
 5. At the end: a checkpoint and an evaluation at the last game step, ``final_model``, and
    status ``finished`` (or ``interrupted`` at the stop's checkpoint: exit 130).
 
@@ -43,6 +44,7 @@ from typing import Any, Protocol
 from relay_gym.core.config import RelayConfig
 from relay_gym.core.policy import BatchPolicy
 from relay_gym.evaluation.learning_curves import slots_per_game_step
+from relay_gym.training.aids import NO_EPISODES, counts_episodes, episodes_extra, read_episodes
 from relay_gym.training.heldout import HeldoutEvaluation
 from relay_gym.training.monitor import RunMonitor
 from relay_gym.training.run import RunFolder
@@ -64,7 +66,8 @@ def run_device(settings: RunSettings) -> str:
 
 
 class TrainerAdapter(Protocol):
-    """What a framework gives the lifecycle (module docstring)."""
+    """What a framework gives the lifecycle (module docstring); optionally ``aid_episodes()``
+    ({batch: (n,) its games' finished episodes}) and ``resume_aid_episodes(counts)``."""
 
     #: The suffix of its model files (``.zip``, ``.pt``, ``.set.pt``).
     model_suffix: str
@@ -147,6 +150,7 @@ class Lifecycle:
         self._heldout: dict[int, HeldoutEvaluation] = {}
         self._last_eval = -1
         self._last_checkpoint = -1
+        self._resumed_episodes: dict[str, Any] | None = None
         self._iteration_start = (0, time.perf_counter())
         config = run.read_config() if run.config_path.exists() else {}
         self._config = config
@@ -181,7 +185,7 @@ class Lifecycle:
         self.tick(g)
         g0, t0 = self._iteration_start
         now = time.perf_counter()
-        for tag, value in self.monitor.aid_scalars(g0).items():  # the aids the batch saw
+        for tag, value in self.monitor.aid_scalars(g0, self.aid_episodes()).items():
             self.log(tag, value, g)
         self.log("time/fps", (g - g0) / max(now - t0, 1e-9), g)
         self._iteration_start = (g, now)
@@ -193,7 +197,7 @@ class Lifecycle:
 
     def checkpoint(self, game_steps: int) -> None:
         """The adapter's checkpoint at ``game_steps``; status ``running`` there."""
-        self.adapter.save_state(self.run, game_steps, self.extra())
+        self.adapter.save_state(self.run, game_steps, self.checkpoint_extra())
         self._last_checkpoint = int(game_steps)
         self.monitor.checkpoint_done(game_steps)
 
@@ -201,6 +205,25 @@ class Lifecycle:
         """What every model the run saves records in its metadata's ``extra``."""
         return {**self.monitor.extra(), "wall_s": round(self.elapsed(), 1),
                 "warm_start": self.warm_record}  # fmt: skip
+
+    def aid_episodes(self) -> dict[str, Any]:
+        """The adapter's training games' finished episodes by batch ({} with no aid on)."""
+        get = getattr(self.adapter, "aid_episodes", None)
+        return {} if get is None or not self.settings.aids.any else dict(get())
+
+    def checkpoint_extra(self) -> dict[str, Any]:
+        """:meth:`extra` and, while an aid is on, the games' episode counts (checkpoints)."""
+        return {**self.extra(), **(episodes_extra(self.aid_episodes()) if self.settings.aids.any
+                                   else {})}  # fmt: skip
+
+    def _resume_episodes(self) -> None:
+        """Hand the resumed checkpoint's episode counts to the adapter (module docstring)."""
+        resume = getattr(self.adapter, "resume_aid_episodes", None)
+        if self._resumed_episodes is not None and resume is not None and self.settings.aids.any:
+            resume(self._resumed_episodes)
+        elif self.resume and counts_episodes(self.settings.aids):
+            print(f"relay-train: warning: {NO_EPISODES.format(steps=self.start)}",
+                  file=sys.stderr)  # fmt: skip
 
     def _status_extra(self) -> dict[str, Any]:
         return {**self.adapter.status_extra(), "elapsed_s": round(self.elapsed(), 1),
@@ -272,6 +295,8 @@ class Lifecycle:
             print(f"relay-train: resuming {self.run.path} from {path.name} ({steps:,} game "
                   "steps)", file=sys.stderr)  # fmt: skip
             self.run.purge_events_after(steps * self.tb_scale)
+            model = self.run.checkpoint_path(steps, self.adapter.model_suffix)
+            self._resumed_episodes = read_episodes(model)
             return steps
         raise ValueError(f"--resume: no checkpoint in {str(self.run.checkpoints)!r} loads "
                          f"({len(candidates)} tried)")  # fmt: skip
@@ -338,6 +363,7 @@ class Lifecycle:
         self._record_config()  # TensorBoard's unit before the first event
         self.log("time/elapsed_s", self.elapsed(), start)
         self.adapter.build(self)
+        self._resume_episodes()
         self._announce_rounding()
         self.monitor.set_running(start)
         imitated = not self.resume and s.warm_start is not None

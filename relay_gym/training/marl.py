@@ -282,7 +282,7 @@ class BenchMARLAdapter:
         parts = experiment_parts(self.settings, lifecycle.run.path, self.device)
         if self.restore is not None:
             parts["config"] = dataclasses.replace(parts["config"], restore_file=str(self.restore))
-        self._extra = lifecycle.extra
+        self._extra = lifecycle.checkpoint_extra  # also BenchMARL's own save at the end
         with quiet_benchmarl():
             self.experiment = RunExperiment(**parts, callbacks=[RelayCallback(self, lifecycle)],
                                             run_dir=lifecycle.run.path,
@@ -364,6 +364,25 @@ class BenchMARLAdapter:
 
     def status_extra(self) -> dict[str, Any]:
         return {}
+
+    def _engine(self) -> Any:
+        """The aided engine of the collector's games (BenchMARL's test env is never played)."""
+        from relay_gym.training.benchmarl_task import _base
+
+        return _base(self.experiment.collector.env).engine
+
+    def aid_episodes(self) -> dict[str, Any]:
+        """The training games' finished episodes (the aids' episode windows)."""
+        engine = self._engine()
+        return {"games": engine.episodes_done()} if hasattr(engine, "episodes_done") else {}
+
+    def resume_aid_episodes(self, counts: dict[str, Any]) -> None:
+        """Continue them: the collector's games, started when it was made, start again with
+        the counts' episode numbers (and the curriculum's band of those)."""
+        from relay_gym.training.aids import resume_batch
+
+        resume_batch(self._engine(), counts, "games")
+        self.experiment.collector.reset()
 
 
 def train(settings: RunSettings, run: RunFolder, options: Any) -> int:

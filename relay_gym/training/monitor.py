@@ -19,9 +19,12 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
+import numpy as np
+
+from relay_gym.training.aids import aid_state
 from relay_gym.training.run import RunFolder
 from relay_gym.training.settings import RunSettings
 
@@ -71,23 +74,18 @@ class RunMonitor:
         g = self.game_steps if game_steps is None else game_steps
         return min(max(g / self.total, 0.0), 1.0)
 
-    def aid_scalars(self, game_steps: int | None = None) -> dict[str, float]:
-        """``train/shaping_on`` (1 while the exchange bonus is paid) and
-        ``train/curriculum_progress`` (fraction of the curriculum's widening done; 1 when it
-        is off or over) at ``game_steps``; an aid counted in episodes per game is left out."""
-        p = self.progress(game_steps)
-        bonus, cur = self.settings.aids.bonus, self.settings.aids.curriculum
-        out = {}
-        # an aid whose window is counted in episodes per game (share None) has no single
-        # value for the run: left out
-        if bonus is None or getattr(bonus, "share", 0) is not None:
-            out["train/shaping_on"] = float(bonus is not None and bonus.active(p))
-        share = None if cur is None else getattr(cur, "share", 0)
-        if cur is None or share == 0:
-            out["train/curriculum_progress"] = 1.0
-        elif share is not None:
-            out["train/curriculum_progress"] = min(p / share, 1.0)
-        return out
+    def aid_scalars(
+        self, game_steps: int | None = None, episodes: Mapping[str, Any] | None = None
+    ) -> dict[str, float]:
+        """``train/shaping_on`` (the share of the training games whose exchange bonus is paid:
+        1 or 0 for a window in shares of ``--steps``) and ``train/curriculum_progress`` (the
+        mean share of the curriculum's widening done; 1 when it is off or over) at
+        ``game_steps``, over the games whose current episodes are ``episodes`` (the trainer's
+        counts by batch of games, all batches together; :func:`relay_gym.training.aids.
+        aid_state`); an aid counted in episodes is left out when there are none."""
+        games = np.concatenate([np.ravel(v) for v in episodes.values()]) if episodes else None
+        state = aid_state(self.settings.aids, self.progress(game_steps), games)
+        return {f"train/{name}": value for name, value in state.items()}
 
     # ---------------------------------------------------------------- cadences
     def advance(self, game_steps: int) -> None:

@@ -49,6 +49,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter
 
 from relay_gym.core.config import RelayConfig
+from relay_gym.training.aids import resume_batch
 from relay_gym.training.algorithms import algorithm_record
 from relay_gym.training.envs import training_vec_env
 from relay_gym.training.run import RunFolder
@@ -382,6 +383,12 @@ class SB3Adapter:
 
     def status_extra(self) -> dict[str, Any]:
         return {}
+
+    def aid_episodes(self) -> dict[str, Any]:  # the aids' episode windows (the lifecycle's)
+        return {"games": self.env.engine.episodes_done()}
+
+    def resume_aid_episodes(self, counts: dict[str, Any]) -> None:  # before learn's first reset
+        resume_batch(self.env.engine, counts, "games")
 
 
 def train(settings: RunSettings, run: RunFolder, options: Any) -> int:

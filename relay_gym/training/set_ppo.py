@@ -53,10 +53,12 @@ def reward_scale(config: RelayConfig) -> float:
 
 
 class Stage:
-    """The training games of one K: an aided engine, its state generator and decoder."""
+    """The training games of one K: an aided engine, its state generator and decoder;
+    ``episodes`` (n_games,) continues the games' episode counts (the aids' episode windows) from
+    an earlier stage of that K or a checkpoint (:meth:`AidedEngine.resume_episodes`)."""
 
     def __init__(self, config: RelayConfig, n_games: int, action_type: str, aids: TrainingAids,
-                 seed: int) -> None:  # fmt: skip
+                 seed: int, episodes: Any = None) -> None:  # fmt: skip
         self.K = config.n_agents
         self.config = config
         self.n_games = n_games
@@ -64,6 +66,8 @@ class Stage:
         self.rng = np.random.default_rng([seed, self.K])
         self.decoder = ActionDecoder(config, action_type, name="set actor")
         self.scale = reward_scale(config)
+        if episodes is not None:
+            self.engine.resume_episodes(episodes)
         self.engine.reset(sample_initial_states(config, n_games, self.rng))
         self.episode_return = np.zeros(n_games)
 

@@ -6,7 +6,9 @@ steps (one step of one game, all K drones), rounded up to whole iterations of ``
 n_steps`` game steps, until ``--steps`` game steps in all. The actor, the critic and their Adam
 state are the same modules in every stage (their weights do not depend on K); each stage builds
 its own batch of ``n_games`` games of its K (:class:`relay_gym.training.aids.AidedEngine`: the
-training aids, driven by the overall progress = game steps done / ``--steps``).
+training aids, driven by the overall progress = game steps done / ``--steps``); game g of K's
+batch goes on counting its episodes from K's last stage (the aids' episode windows), and the
+checkpoints keep those counts.
 
 Settings: relay-train's (scenario, steps, seed, n_games, horizon_factor, aids, action_type,
 warm_start, eval, checkpoint_every, device) and the keys of ``hyperparams``, the fields of
@@ -102,6 +104,9 @@ class SetAdapter:
         self.stage_done = 0
         self.frames_per_k: dict[int, int] = {}
         self._recent: dict[int, deque] = {}
+        #: Finished episodes of each game of K's batch at its last stage's end (or checkpoint).
+        self.episodes: dict[int, Any] = {}
+        self._stage: Stage | None = None
 
     def config(self, K: int) -> RelayConfig:
         """The training game at K drones (the run's scenario and C_time)."""
@@ -137,6 +142,18 @@ class SetAdapter:
         finally:
             tmp.unlink(missing_ok=True)
         self.export(run.checkpoint_path(game_steps, self.model_suffix), extra)
+
+    def aid_episodes(self) -> dict[str, Any]:
+        """The games' finished episodes per K (``K<k>``; the stage's games now)."""
+        live = {} if self._stage is None else {self._stage.K: self._stage.engine.episodes_done()}
+        return {f"K{k}": v for k, v in sorted({**self.episodes, **live}.items())}
+
+    def resume_aid_episodes(self, counts: dict[str, Any]) -> None:
+        """Continue them (each K's next stage starts from its counts)."""
+        for key, value in counts.items():
+            if not (key.startswith("K") and key[1:].isdigit()):
+                raise ValueError(f"resume: episode counts of {key!r}; expected K<k> keys")
+            self.episodes[int(key[1:])] = value
 
     def build(self, lifecycle: Any) -> None:
         pass  # the modules are made in __init__; each stage makes its games
@@ -189,8 +206,8 @@ class SetAdapter:
         per_iter = self.iteration_steps()
         while self.steps < s.steps:
             K = self.agents[self.stage % len(self.agents)]
-            st = Stage(self.config(K), s.n_games, s.action_type, s.aids,
-                       s.seed * 1000 + self.stage)  # fmt: skip
+            st = self._stage = Stage(self.config(K), s.n_games, s.action_type, s.aids,
+                                     s.seed * 1000 + self.stage, self.episodes.get(K))  # fmt: skip
             print(f"relay-train: stage {self.stage}: K = {K} from {self.steps:,} game steps",
                   file=sys.stderr)  # fmt: skip
             stage_over = False
@@ -211,6 +228,7 @@ class SetAdapter:
                     lifecycle.log("train/stage_K", K, self.steps)
                     self.stage += 1
                     self.stage_done = 0
+                    self.episodes[K], self._stage = st.engine.episodes_done(), None
                 if not lifecycle.after_iteration(self.steps):
                     return
 

@@ -96,7 +96,7 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
         scenario=scenario,
         agents=K,
         seed=seed,
-        steps=a.steps,
+        steps=a.steps_at(K),
         hyperparams=str(a.hyperparams) if a.hyperparams else None,
         overrides=a.overrides,
         view=a.view,

@@ -1,7 +1,8 @@
 """``relay-sweep``: run a grid of relay-train runs and their evaluations, and report on it.
 
     relay-sweep GRID.yaml [--backend local|ray] [--address ADDR] [--max-concurrent N]
-                [--cpus-per-run C] [--out OUT] [--dry-run] [--force] [--no-progress]
+                [--cpus-per-run C] [--out OUT] [--only KEY=VALUE ...] [--dry-run] [--force]
+                [--no-progress]
     relay-sweep report OUT [--report-dir DIR] [--bootstrap B] [--bootstrap-seed S] [--plots]
 
 The grid file's keys: :mod:`relay_gym.sweep.grid`; the results tree: :mod:`relay_gym.sweep.cells`;
@@ -9,6 +10,7 @@ what a cell does (skip, resume, retry once): :mod:`relay_gym.sweep.execute`; the
 :mod:`relay_gym.sweep.report`. Before anything runs (also with ``--dry-run``) the grid file, the
 options and every cell's relay-train settings are checked (one line, exit status 2), and a grid
 of more than :data:`~relay_gym.sweep.grid.MAX_CELLS` cells is refused unless ``--force``.
+``--only`` restricts the cells run this time (:mod:`relay_gym.sweep.selection`).
 Exit status: 0 when every cell is finished, 1 when some failed (their errors are in their
 ``.cell.json`` records) or the sweep could not write its records (a full disk: one line), 2 for
 a bad command line or grid, 128 + the signal after Ctrl-C / SIGTERM / SIGHUP. ``report``: 0 for
@@ -57,6 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="CPUs per cell: its threads (OMP_NUM_THREADS), relay-eval's workers, "
                    "the Ray task's num_cpus (default: 1)")  # fmt: skip
     p.add_argument("--out", metavar="OUT", help="results tree (default: the grid's 'out')")
+    p.add_argument("--only", action="append", default=[], metavar="KEY=VALUE",
+                   help="run only the cells with these values (keys: name, scenario, K, seed; "
+                   "values: a comma list); repeatable: uses of one key add, different keys "
+                   "must all match; the other cells are left as they are")  # fmt: skip
     p.add_argument(
         "--dry-run",
         action="store_true",
@@ -136,10 +142,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--max-concurrent: got {args.max_concurrent}; must be >= 1")
     if args.cpus_per_run < 1:
         parser.error(f"--cpus-per-run: got {args.cpus_per_run}; must be >= 1")
+    from relay_gym.sweep.selection import parse_only
     from relay_gym.sweep.settings_check import resolve_grid_settings
 
     try:
         grid = load_grid(args.grid)
+        only = parse_only(args.only, grid)
         warning = check_size(grid, args.force)
         settings = resolve_grid_settings(grid)
     except GridError as exc:
@@ -154,19 +162,22 @@ def main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
     from relay_gym.sweep.cells import iter_cells
-    from relay_gym.sweep.run import SweepInterrupted, plan_lines, run_sweep
+    from relay_gym.sweep.run import NOT_SELECTED, SweepInterrupted, plan_lines, run_sweep
 
     if args.dry_run:
-        for line in plan_lines(iter_cells(grid, args.out), settings):
+        selected = 0
+        for line in plan_lines(iter_cells(grid, args.out), settings, only):
+            selected += line.startswith("# ") and not line.endswith(NOT_SELECTED)
             print(line)
         root = Path(args.out if args.out is not None else grid.out).resolve()
-        print(f"relay-sweep: {grid.n_cells} cells in {root} (dry run: nothing started)")
+        chosen = "" if only is None else f", {selected} selected by {only.describe()}"
+        print(f"relay-sweep: {grid.n_cells} cells in {root}{chosen} (dry run: nothing started)")
         return 0
     try:
         summary = run_sweep(grid, backend=args.backend, address=args.address,
                             max_concurrent=args.max_concurrent, cpus_per_run=args.cpus_per_run,
                             progress_bar=not args.no_progress, out=args.out,
-                            check_settings=False)  # fmt: skip
+                            check_settings=False, only=only)  # fmt: skip
     except ValueError as exc:
         parser.exit(2, f"relay-sweep: error: {exc}\n")
     except SweepInterrupted as exc:
@@ -197,9 +208,10 @@ def main(argv: list[str] | None = None) -> int:
 def summary_line(summary: SweepSummary) -> str:
     """The sweep's counts in one line (:meth:`SweepSummary.counts`)."""
     c = summary.counts()
+    left = f", {c['not_selected']} not selected (--only)" if c["not_selected"] else ""
     return (f"relay-sweep: {c['cells']} cells: {c['already_finished']} already finished, "
             f"{c['finished_now']} finished now ({c['trained']} trained, {c['retried']} retried), "
-            f"{c['failed']} failed, {c['interrupted']} interrupted")  # fmt: skip
+            f"{c['failed']} failed, {c['interrupted']} interrupted{left}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
     scenarios: [iso]             # iso, iso-jam, dir, dir-jam
     agents: [1, 3, 5]            # K
     seeds: [0, 1, 2]
-    steps: 1000000               # game steps per run, or a mapping {algorithm: steps}
+    steps: 1000000               # game steps per run, or {algorithm: steps}; steps: a number
+                                 # or one per K, {1: 1000000, 3: 2000000} (grid_values)
     hyperparams: {ppo: ../ppo_slot_iso_K3.yaml}     # optional: algorithm -> file
     set: {ppo: [n_games=32, aids.bonus=null]}       # optional: algorithm -> --set overrides
     eval: {n_states: 10000, seed: 20250101}         # optional (these are the defaults)
@@ -51,6 +52,7 @@ import yaml
 from relay_gym.core.config import ACTION_TYPES
 from relay_gym.core.scenarios import SCENARIO_NAMES as SCENARIOS
 from relay_gym.evaluation.states import EVAL_BASE_SEED
+from relay_gym.sweep.grid_values import GridError, fail, int_list, positive, seeds, steps_value
 from relay_gym.training.algorithms import algorithm_names
 from relay_gym.training.settings import DEFAULTS_CHOICES
 
@@ -88,10 +90,6 @@ MAX_CELLS = 10_000
 WARN_CELLS = 1_000
 
 
-class GridError(ValueError):
-    """A grid file that cannot be run; the message names the file and the key."""
-
-
 @dataclass(frozen=True)
 class Algorithm:
     """One algorithm of the grid: its label, relay-train's ``--algo`` and its options."""
@@ -99,6 +97,7 @@ class Algorithm:
     name: str
     algo: str
     steps: int
+    """Game steps per run (with ``steps_per_k``: the largest of them)."""
     hyperparams: Path | None = None
     overrides: tuple[str, ...] = ()
     view: str | None = None
@@ -108,6 +107,16 @@ class Algorithm:
     """K at which relay-eval plays the cells' models (empty: each cell's own K)."""
     defaults: str | None = None
     """relay-train's ``--defaults`` (None: not given, the tuned table)."""
+    steps_per_k: tuple[tuple[int, int], ...] = ()
+    """(K, game steps) when ``steps`` was given per K (empty: ``steps`` at every K)."""
+
+    def steps_at(self, K: int) -> int:
+        """Game steps of the runs at K."""
+        return dict(self.steps_per_k).get(K, self.steps)
+
+    def steps_record(self) -> int | dict[str, int]:
+        """``steps`` as sweep.json's plan keeps it: the number, or ``{"K": steps}``."""
+        return {str(K): n for K, n in self.steps_per_k} if self.steps_per_k else self.steps
 
 
 @dataclass(frozen=True)
@@ -130,46 +139,15 @@ class Grid:
         return len(self.algorithms) * len(self.scenarios) * len(self.agents) * len(self.seeds)
 
 
-def _fail(path: Path, key: str, message: str) -> GridError:
-    return GridError(f"grid {str(path)!r}: {key}: {message}")
-
-
-def _int_list(path: Path, key: str, value: Any, low: int) -> tuple[int, ...]:
-    items = value if isinstance(value, list) else [value]
-    if not items:
-        raise _fail(path, key, "is empty; give at least one value")
-    out = []
-    for v in items:
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            raise _fail(path, key, f"got {v!r}; every entry must be an integer >= {low}")
-        out.append(v)
-    if len(set(out)) != len(out):
-        raise _fail(path, key, f"got {out}; an entry appears twice")
-    return tuple(out)
-
-
-def _seeds(path: Path, value: Any) -> tuple[int, ...]:
-    if not isinstance(value, list):
-        raise _fail(path, "seeds", f"got {value!r}; a list of seeds: [{value!r}] for that seed "
-                    "alone, [0, 1, 2] for three seeds")  # fmt: skip
-    return _int_list(path, "seeds", value, 0)
-
-
-def _steps(path: Path, key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise _fail(path, key, f"got {value!r}; must be an integer >= 1")
-    return value
-
-
 def _per_algorithm(path: Path, data: Mapping, key: str, names: list[str]) -> dict[str, Any]:
     value = data.get(key)
     if value is None:
         return {}
     if not isinstance(value, Mapping):
-        raise _fail(path, key, f"got {value!r}; must be a mapping from algorithm to a value")
+        raise fail(path, key, f"got {value!r}; must be a mapping from algorithm to a value")
     unknown = [k for k in value if k not in names]
     if unknown:
-        raise _fail(path, key, f"names {unknown}, not in algorithms ({', '.join(names)})")
+        raise fail(path, key, f"names {unknown}, not in algorithms ({', '.join(names)})")
     return dict(value)
 
 
@@ -181,7 +159,7 @@ def _overrides(path: Path, key: str, value: Any) -> tuple[str, ...]:
     items = value if isinstance(value, list) else [value]
     for v in items:
         if not isinstance(v, str) or "=" not in v or v.startswith("="):
-            raise _fail(path, key, f"got {v!r}; an override is 'key=value' (relay-train --set)")
+            raise fail(path, key, f"got {v!r}; an override is 'key=value' (relay-train --set)")
     return tuple(items)
 
 
@@ -195,54 +173,52 @@ def _hyperparams(path: Path, key: str, value: Any) -> Path | None:
     if value is None:
         return None
     if not isinstance(value, str):
-        raise _fail(path, key, f"got {value!r}; must be the path of a YAML file")
+        raise fail(path, key, f"got {value!r}; must be the path of a YAML file")
     file = Path(value) if os.path.isabs(value) else (path.parent / value)
     if not file.is_file():
-        raise _fail(path, key, f"file {value!r} not found (paths are relative to the grid file)")
+        raise fail(path, key, f"file {value!r} not found (paths are relative to the grid file)")
     return file.resolve()
 
 
 def _choice(path: Path, key: str, value: Any, allowed: tuple[str, ...]) -> str | None:
     if value is not None and value not in allowed:
-        raise _fail(path, key, f"got {value!r}; allowed: {', '.join(allowed)}")
+        raise fail(path, key, f"got {value!r}; allowed: {', '.join(allowed)}")
     return value
 
 
-def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
+def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Algorithm, ...]:
     entries = data["algorithms"]
     if not isinstance(entries, list) or not entries:
-        raise _fail(path, "algorithms", "must be a non-empty list")
+        raise fail(path, "algorithms", "must be a non-empty list")
     raw: list[dict[str, Any]] = []
     for i, entry in enumerate(entries):
         where = f"algorithms[{i}]"
         if isinstance(entry, str):
             entry = {"algo": entry}
         if not isinstance(entry, Mapping):
-            raise _fail(path, where, f"got {entry!r}; an algorithm name or a mapping")
+            raise fail(path, where, f"got {entry!r}; an algorithm name or a mapping")
         unknown = [k for k in entry if k not in ALGORITHM_KEYS]
         if unknown:
-            raise _fail(
-                path, where, f"unknown keys {unknown}; allowed: {', '.join(ALGORITHM_KEYS)}"
-            )
+            raise fail(path, where, f"unknown keys {unknown}; allowed: {', '.join(ALGORITHM_KEYS)}")
         algo = entry.get("algo")
         if algo not in ALGORITHMS:
-            raise _fail(path, where, f"algo {algo!r}; allowed: {', '.join(ALGORITHMS)}")
+            raise fail(path, where, f"algo {algo!r}; allowed: {', '.join(ALGORITHMS)}")
         name = entry.get("name", algo)
         if not isinstance(name, str) or not NAME_PATTERN.match(name):
-            raise _fail(
+            raise fail(
                 path,
                 where,
                 f"name {name!r}; a folder name of letters, digits and _ . + - "
                 "that starts with a letter or digit",
             )
         if name.lower() in RESERVED_NAMES:
-            raise _fail(path, where, f"name {name!r} is reserved (the tree's "
+            raise fail(path, where, f"name {name!r} is reserved (the tree's "
                         f"{', '.join(RESERVED_NAMES)}); choose another")  # fmt: skip
         raw.append({**entry, "name": name})
     names = [e["name"] for e in raw]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise _fail(path, "algorithms", f"{dup} appear twice; give each entry its own name")
+        raise fail(path, "algorithms", f"{dup} appear twice; give each entry its own name")
     steps_top = data["steps"]
     steps_map = _per_algorithm(path, data, "steps", names) if isinstance(steps_top, Mapping) else {}
     hyper_map = _per_algorithm(path, data, "hyperparams", names)
@@ -251,18 +227,20 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
     for e in raw:
         n = e["name"]
         if "steps" in e:
-            steps = _steps(path, f"algorithms[{n}].steps", e["steps"])
+            key, value = f"algorithms[{n}].steps", e["steps"]
         elif isinstance(steps_top, Mapping):
             if n not in steps_map:
-                raise _fail(path, "steps", f"no entry for {n!r} (steps is a mapping)")
-            steps = _steps(path, f"steps.{n}", steps_map[n])
+                raise fail(path, "steps", f"no entry for {n!r} (steps is a mapping)")
+            key, value = f"steps.{n}", steps_map[n]
         else:
-            steps = _steps(path, "steps", steps_top)
+            key, value = "steps", steps_top
+        steps, per_k = steps_value(path, key, value, agents)
         out.append(
             Algorithm(
                 name=n,
                 algo=e["algo"],
                 steps=steps,
+                steps_per_k=per_k,
                 hyperparams=_hyperparams(
                     path, f"hyperparams.{n}", e.get("hyperparams", hyper_map.get(n))
                 ),
@@ -278,7 +256,7 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
                     path, f"algorithms[{n}].action_type", e.get("action_type"), tuple(ACTION_TYPES)
                 ),
                 eval_agents=(
-                    _int_list(path, f"algorithms[{n}].eval_agents", e["eval_agents"], 1)
+                    int_list(path, f"algorithms[{n}].eval_agents", e["eval_agents"], 1)
                     if e.get("eval_agents") is not None
                     else ()
                 ),
@@ -300,39 +278,40 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
         )
     unknown = [k for k in data if k not in GRID_KEYS]
     if unknown:
-        raise _fail(path, "top level", f"unknown keys {unknown}; allowed: {', '.join(GRID_KEYS)}")
+        raise fail(path, "top level", f"unknown keys {unknown}; allowed: {', '.join(GRID_KEYS)}")
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:
-        raise _fail(path, "top level", f"missing keys {missing}")
+        raise fail(path, "top level", f"missing keys {missing}")
     scen = data["scenarios"]
     scenarios = tuple(scen if isinstance(scen, list) else [scen])
     if not scenarios:
-        raise _fail(path, "scenarios", "is empty; give at least one scenario")
+        raise fail(path, "scenarios", "is empty; give at least one scenario")
     for s in scenarios:
         _choice(path, "scenarios", s, tuple(SCENARIOS))
     if len(set(scenarios)) != len(scenarios):
-        raise _fail(path, "scenarios", f"got {list(scenarios)}; an entry appears twice")
+        raise fail(path, "scenarios", f"got {list(scenarios)}; an entry appears twice")
     ev = data.get("eval", {})
     if "eval" in data and (not isinstance(ev, Mapping) or not ev):
-        raise _fail(path, "eval", f"got {ev!r}; a mapping with any of the keys "
+        raise fail(path, "eval", f"got {ev!r}; a mapping with any of the keys "
                     f"{', '.join(EVAL_KEYS)} (leave eval out for the defaults)")  # fmt: skip
     if not isinstance(ev, Mapping) or any(k not in EVAL_KEYS for k in ev):
-        raise _fail(path, "eval", f"got {ev!r}; a mapping with the keys {', '.join(EVAL_KEYS)}")
+        raise fail(path, "eval", f"got {ev!r}; a mapping with the keys {', '.join(EVAL_KEYS)}")
     ev = {**DEFAULT_EVAL, **ev}
-    n_states = _steps(path, "eval.n_states", ev["n_states"])
+    n_states = positive(path, "eval.n_states", ev["n_states"])
     seed = ev["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise _fail(path, "eval.seed", f"got {seed!r}; must be an integer >= 0")
+        raise fail(path, "eval.seed", f"got {seed!r}; must be an integer >= 0")
     out = data.get("out", DEFAULT_OUT)
     if not isinstance(out, str) or not out:
-        raise _fail(path, "out", f"got {out!r}; must be a folder path")
+        raise fail(path, "out", f"got {out!r}; must be a folder path")
+    agents = int_list(path, "agents", data["agents"], 1)
     return Grid(
         path=path,
         out=Path(out),
-        algorithms=_algorithms(path, data),
+        algorithms=_algorithms(path, data, agents),
         scenarios=scenarios,
-        agents=_int_list(path, "agents", data["agents"], 1),
-        seeds=_seeds(path, data["seeds"]),
+        agents=agents,
+        seeds=seeds(path, data["seeds"]),
         eval_n_states=n_states,
         eval_seed=seed,
         extra={k: data[k] for k in ("description", "cost") if k in data},

@@ -63,10 +63,15 @@ def plan_cells(out: str | os.PathLike, plan: dict) -> list[Cell]:
     root = str(Path(out).resolve())
     ev = plan["eval"]
     return [Cell(out=root, name=a["name"], algo=a["algo"], scenario=s, agents=K, seed=seed,
-                 steps=a["steps"], eval_n_states=ev["n_states"], eval_seed=ev["seed"],
-                 eval_agents=tuple(a.get("eval_agents") or ()))
+                 steps=_plan_steps(a["steps"], K), eval_n_states=ev["n_states"],
+                 eval_seed=ev["seed"], eval_agents=tuple(a.get("eval_agents") or ()))
             for a in plan["algorithms"] for s in plan["scenarios"] for K in plan["agents"]
             for seed in plan["seeds"]]  # fmt: skip
+
+
+def _plan_steps(steps: int | dict, K: int) -> int:
+    """A plan's ``steps`` at K: one number, or ``{"K": steps}`` (steps given per K)."""
+    return int(steps[str(K)]) if isinstance(steps, dict) else int(steps)
 
 
 def _last_error(record: dict) -> str:

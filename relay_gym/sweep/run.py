@@ -18,7 +18,7 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +38,8 @@ SWEEP_RECORD = "sweep.json"
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 #: The driver's lock on the results tree: one sweep per tree at a time.
 SWEEP_LOCK = "relay-sweep.lock"
+#: What the plan of a dry run says of a cell ``--only`` leaves out (the end of its line).
+NOT_SELECTED = ": not selected (--only)"
 SWEEP_REFUSAL = (
     "{folder}: another relay-sweep (pid {pid}) is running on this results tree; wait for it or "
     "use another out"
@@ -72,6 +74,8 @@ class SweepSummary:
     interrupted: bool = False
     fatal: str | None = None
     """Why the sweep stopped on its own (a record it could not write), one line; else None."""
+    not_selected: int = 0
+    """Cells ``--only`` left out (untouched)."""
 
     def count(self, state: str) -> int:
         return sum(r["state"] == state for r in self.results)
@@ -92,7 +96,8 @@ class SweepSummary:
         return {"cells": self.n_cells, "already_finished": self.skipped,
                 "finished_now": self.count("finished"), "trained": self.trained,
                 "retried": self.retried, "failed": self.count("failed"),
-                "interrupted": self.count("interrupted")}  # fmt: skip
+                "interrupted": self.count("interrupted"),
+                "not_selected": self.not_selected}  # fmt: skip
 
     @property
     def commands_s(self) -> float:
@@ -117,19 +122,23 @@ def default_concurrency(cpus_per_run: int) -> int:
     return max(1, (os.cpu_count() or 1) // max(1, cpus_per_run))
 
 
-def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = None
-               ) -> Iterator[str]:  # fmt: skip
+def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = None,
+               only: Callable[[Cell], bool] | None = None) -> Iterator[str]:  # fmt: skip
     """The commands a sweep would run next, one cell per line group (``--dry-run``), cell by
     cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
     -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
-    labels each cell with its recipe (``mappo (warm start: planner)``)."""
+    labels each cell with its recipe (``mappo (warm start: planner)``); a cell ``only`` (the
+    ``--only`` selection) leaves out gets one line, :data:`NOT_SELECTED`."""
     for cell in cells:
-        found = inspect(cell)
-        state = found.state
         label = cell.label()
         if settings is not None and (cell.name, cell.scenario, cell.agents) in settings:
             ws = getattr(settings[(cell.name, cell.scenario, cell.agents)], "warm_start", None)
             label = label.replace(cell.name, labelled(cell.name, recipe(ws)), 1)
+        if only is not None and not only(cell):
+            yield f"# {label}{NOT_SELECTED}"
+            continue
+        found = inspect(cell)
+        state = found.state
         yield f"# {label}: {state}" + (f" ({found.reason})" if found.reason else "")
         if state in ("finished", "broken"):
             continue
@@ -141,7 +150,7 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
 def grid_plan(grid: Grid) -> dict:
     """What of the grid defines its cells and their evaluations (sweep.json's ``plan``)."""
     return {
-        "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps,
+        "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps_record(),
                         "eval_agents": list(a.eval_agents)} for a in grid.algorithms],
         "scenarios": list(grid.scenarios),
         "agents": list(grid.agents),
@@ -170,8 +179,11 @@ def run_sweep(
     tools: Tools | None = None,
     out: str | os.PathLike | None = None,
     check_settings: bool = True,
+    only: Callable[[Cell], bool] | None = None,
 ) -> SweepSummary:
-    """Run the grid's unfinished cells (module docstring). ``tools`` replaces the relay-train /
+    """Run the grid's unfinished cells (module docstring); with ``only`` (the ``--only``
+    selection, :mod:`relay_gym.sweep.selection`) those it selects, the others untouched and
+    counted as not selected. ``tools`` replaces the relay-train /
     relay-eval programs (benchmarks); ``out`` the grid's results tree. ``check_settings``
     resolves every cell's relay-train settings first
     (:func:`relay_gym.sweep.settings_check.resolve_grid_settings`: a
@@ -204,7 +216,7 @@ def run_sweep(
         return summary
     try:
         return _run_locked(grid, cells, root, backend, address, max_concurrent, cpus_per_run,
-                           progress_bar, tools, t0)  # fmt: skip
+                           progress_bar, tools, t0, only)  # fmt: skip
     finally:
         lock.release()
 
@@ -220,10 +232,13 @@ def _run_locked(
     progress_bar: bool,
     tools: Tools | None,
     t0: float,
+    only: Callable[[Cell], bool] | None = None,
 ) -> SweepSummary:
-    todo = [c for c in cells if progress(c) != "finished"]
-    summary = SweepSummary(n_cells=len(cells), skipped=len(cells) - len(todo))
-    bar = tqdm(total=len(cells), initial=summary.skipped, unit="cell", desc="relay-sweep",
+    chosen = cells if only is None else [c for c in cells if only(c)]
+    todo = [c for c in chosen if progress(c) != "finished"]
+    summary = SweepSummary(n_cells=len(cells), skipped=len(chosen) - len(todo),
+                           not_selected=len(cells) - len(chosen))  # fmt: skip
+    bar = tqdm(total=len(chosen), initial=summary.skipped, unit="cell", desc="relay-sweep",
                disable=not progress_bar, dynamic_ncols=True)  # fmt: skip
     lock = threading.Lock()
 

@@ -27,7 +27,7 @@ FROM_SCRATCH = "from scratch"
 def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
     from relay_gym.training.loader import TrainArgs
 
-    return TrainArgs(algo=a.algo, scenario=scenario, agents=K, steps=a.steps, seed=seed,
+    return TrainArgs(algo=a.algo, scenario=scenario, agents=K, steps=a.steps_at(K), seed=seed,
                      view=a.view, critic=a.critic, action_type=a.action_type,
                      hyperparams=str(a.hyperparams) if a.hyperparams else None,
                      overrides=list(a.overrides),

@@ -17,6 +17,8 @@ SWEEP = [("--backend", "local", "ray"), ("--address", "auto", "host:6379"),
          ("--out", "a", "b")]  # fmt: skip
 REPORT = [("--report-dir", "a", "b"), ("--bootstrap", "10", "20"),
           ("--bootstrap-seed", "1", "2"), ("--grid", "g.yaml", "h.yaml")]  # fmt: skip
+#: Options whose uses add up (each use is kept): ``--only``.
+ADDING = {"--only"}
 CASES = [("relay-sweep", sweep_cli.build_parser, ["grid.yaml"], *c) for c in SWEEP] + [
     ("relay-sweep report", sweep_cli.build_report_parser, ["out"], *c) for c in REPORT
 ]
@@ -27,7 +29,7 @@ def _valued_options(parser: argparse.ArgumentParser) -> set[str]:
 
 
 def test_the_cases_cover_every_option_that_takes_a_value() -> None:
-    assert _valued_options(sweep_cli.build_parser()) == {c[0] for c in SWEEP}
+    assert _valued_options(sweep_cli.build_parser()) == {c[0] for c in SWEEP} | ADDING
     assert _valued_options(sweep_cli.build_report_parser()) == {c[0] for c in REPORT}
     assert isinstance(sweep_cli.build_parser(), CommandParser)
     assert isinstance(sweep_cli.build_report_parser(), CommandParser)
@@ -46,6 +48,11 @@ def test_a_repeated_option_is_refused_in_one_line(command, build, base, opt, fir
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1] == (f"{command}: error: {opt}: given twice ({shown(first)}, then "
                        f"{shown(second)}); give it once")  # fmt: skip
+
+
+def test_only_keeps_every_use() -> None:
+    args = sweep_cli.build_parser().parse_args(["grid.yaml", "--only", "K=1", "--only", "seed=2"])
+    assert args.only == ["K=1", "seed=2"]
 
 
 def shown(text: str) -> str:

@@ -419,7 +419,8 @@ def test_counts_separate_finished_trained_retried_and_failed(stub_env, monkeypat
             "0 failed, 0 interrupted") in out  # fmt: skip
     counts = json.loads((stub_env / "out" / "sweep.json").read_text())["counts"]
     assert counts == {"cells": 2, "already_finished": 0, "finished_now": 2, "trained": 2,
-                      "retried": 1, "failed": 0, "interrupted": 0}  # fmt: skip
+                      "retried": 1, "failed": 0, "interrupted": 0,
+                      "not_selected": 0}  # fmt: skip
     flag.write_text("kill once")  # relay-train killed by SIGKILL, then retried
     path3 = _grid(stub_env, seeds=[0, 1, 2])
     assert _cli([path3, "--no-progress"], monkeypatch) == 0

@@ -1,0 +1,174 @@
+"""relay-sweep for a study run over many sessions: ``steps`` per K in grid files, ``--only``
+to run some of the cells this time, and a cell whose files were committed to git without its
+checkpoints (a "landed" cell) counted as finished and skipped. The stand-in programs of
+tests/sweep_stub.py do the training and the evaluation."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from relay_gym.sweep.cell_state import inspect, progress
+from relay_gym.sweep.cells import expand, train_command
+from relay_gym.sweep.cli import main as sweep_main
+from relay_gym.sweep.grid import GridError, load_grid
+from relay_gym.sweep.report_cells import plan_cells
+from relay_gym.sweep.run import grid_plan, run_sweep
+from relay_gym.sweep.selection import parse_only
+from tests.sweep.test_sweep import TOOLS, _grid, _launches
+
+
+@pytest.fixture
+def stub_env(tmp_path, monkeypatch):
+    monkeypatch.setenv("STUB_LOG", str(tmp_path / "stub.log"))
+    monkeypatch.delenv("STUB_FAIL", raising=False)
+    monkeypatch.delenv("STUB_STEP_S", raising=False)
+    return tmp_path
+
+
+def _steps_of(grid) -> dict[tuple, int]:  # noqa: ANN001 - a Grid
+    return {(c.name, c.agents): c.steps for c in expand(grid) if c.seed == 0}
+
+
+# ---------------------------------------------------------------------- steps per K
+def test_steps_per_k_at_the_top_level_and_in_an_entry(tmp_path) -> None:
+    algos = ["ppo", {"name": "a2c_k", "algo": "a2c", "steps": {1: 4, 2: 6}}]
+    grid = load_grid(_grid(tmp_path, algorithms=algos, agents=[1, 2], seeds=[0],
+                           steps={"ppo": {"1": 3, "2": 5}, "a2c_k": 9}))  # fmt: skip
+    # the entry's own steps win over the top level's (JSON's keys are text: "1" is K = 1)
+    assert _steps_of(grid) == {("ppo", 1): 3, ("ppo", 2): 5, ("a2c_k", 1): 4, ("a2c_k", 2): 6}
+    cmd = train_command(next(c for c in expand(grid) if c.key == ("ppo", "iso", 2, 0)))
+    assert cmd[cmd.index("--steps") + 1] == "5"
+    # sweep.json's plan keeps the steps per K, and the report's cells read them back
+    plan = json.loads(json.dumps(grid_plan(grid)))
+    assert plan["algorithms"][0]["steps"] == {"1": 3, "2": 5}
+    cells = plan_cells(tmp_path / "out", plan)
+    assert {(c.name, c.agents): c.steps for c in cells} == _steps_of(grid)
+    # one number per algorithm, as before
+    plain = load_grid(_grid(tmp_path, agents=[1, 2], steps={"ppo": 7}))
+    assert set(_steps_of(plain).values()) == {7}
+
+
+@pytest.mark.parametrize(
+    "steps,message",
+    [
+        ({"ppo": {1: 3}}, "steps.ppo: no steps for K = 2; give every K of agents (1, 2)"),
+        ({"ppo": {1: 3, "two": 5}}, "steps.ppo: key 'two'; a mapping of steps per K"),
+        ({"ppo": {1: 3, 2: 0}}, "steps.ppo.2: got 0; must be an integer >= 1"),
+    ],
+)
+def test_steps_per_k_missing_or_bad_is_refused_in_one_line(tmp_path, steps, message) -> None:
+    path = _grid(tmp_path, agents=[1, 2], steps=steps)
+    with pytest.raises(GridError) as exc:
+        load_grid(path)
+    assert message in str(exc.value) and str(path) in str(exc.value)
+    assert "\n" not in str(exc.value)
+
+
+def test_an_entrys_own_steps_per_k_name_its_key(tmp_path) -> None:
+    path = _grid(tmp_path, agents=[1, 3], algorithms=[{"algo": "ppo", "steps": {3: 10}}])
+    with pytest.raises(GridError, match=r"algorithms\[ppo\]\.steps: no steps for K = 1"):
+        load_grid(path)
+
+
+def test_a_sweep_with_steps_per_k_trains_each_k_its_steps(stub_env) -> None:
+    grid = load_grid(_grid(stub_env, agents=[1, 2], seeds=[0], steps={"ppo": {1: 2, 2: 4}}))
+    assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 2
+    for cell in expand(grid):
+        config = json.loads((cell.run_dir / "config.yaml").read_text())  # JSON is YAML
+        assert config["settings"]["steps"] == {1: 2, 2: 4}[cell.agents]
+        assert progress(cell) == "finished"
+
+
+# ---------------------------------------------------------------------- --only
+def test_only_selects_cells_and_leaves_the_others_untouched(stub_env) -> None:
+    grid = load_grid(_grid(stub_env, agents=[1, 2, 3], seeds=[0, 1]))  # 6 cells
+    only = parse_only(["K=1,3", "seed=1"], grid)  # K in {1, 3} and seed 1: 2 cells
+    summary = run_sweep(grid, progress_bar=False, tools=TOOLS, only=only)
+    assert summary.count("finished") == 2 and summary.not_selected == 4
+    trained = sorted((c[c.index("--agents") + 1], c[c.index("--seed") + 1])
+                     for c in _launches(stub_env) if c[0] == "train")  # fmt: skip
+    assert trained == [("1", "1"), ("3", "1")]
+    left = [c for c in expand(grid) if c.key not in {("ppo", "iso", 1, 1), ("ppo", "iso", 3, 1)}]
+    assert all(progress(c) == "new" and not c.run_dir.exists() for c in left)
+    counts = json.loads((stub_env / "out" / "sweep.json").read_text())["counts"]
+    assert (counts["cells"], counts["finished_now"], counts["not_selected"]) == (6, 2, 4)
+    # uses of one key add: K=2 then K=1 is K in {1, 2}; the finished K = 1 cell is skipped
+    again = run_sweep(grid, progress_bar=False, tools=TOOLS,
+                      only=parse_only(["K=2", "K=1", "seed=1"], grid))  # fmt: skip
+    assert (again.skipped, again.count("finished"), again.not_selected) == (1, 1, 4)
+
+
+def test_only_on_the_command_line_and_in_the_dry_run(stub_env, capsys) -> None:
+    path = _grid(stub_env, agents=[1, 2], seeds=[0])
+    assert sweep_main([str(path), "--dry-run", "--only", "K=2"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "# ppo iso K=1 seed=0: not selected (--only)" in out
+    assert "# ppo iso K=2 seed=0: new" in out
+    assert sum(line.startswith("relay-train") for line in out) == 1
+    assert out[-1].endswith("2 cells in " + str((stub_env / "out").resolve()) + ", 1 selected "
+                            "by --only K=2 (dry run: nothing started)")  # fmt: skip
+    assert _launches(stub_env) == []
+
+
+@pytest.mark.parametrize(
+    "only,message",
+    [
+        ("k=1", "unknown key 'k'; allowed: name, scenario, K, seed"),
+        ("K=4", "K '4' is not in the grid"),
+        ("scenario=iso,dir", "scenario 'dir' is not in the grid"),
+        ("name=mappo", "allowed: ppo"),
+        ("seed", "expected KEY=VALUE"),
+    ],
+)
+def test_only_refuses_unknown_keys_and_values_in_one_line(stub_env, capsys, only, message):
+    path = _grid(stub_env, agents=[1, 2], seeds=[0])
+    with pytest.raises(SystemExit) as exc:
+        sweep_main([str(path), "--dry-run", "--only", only])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    if only == "K=4":
+        assert err.endswith("allowed: 1, 2")
+
+
+# ---------------------------------------------------------------------- landed cells
+def _git(*args: str, cwd: Path) -> None:
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=cwd,
+                   check=True, capture_output=True)  # fmt: skip
+
+
+def test_a_landed_cell_without_checkpoints_is_finished_and_skipped(stub_env) -> None:
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    grid = load_grid(_grid(stub_env, seeds=[0], steps=3))
+    (cell,) = expand(grid)
+    assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 1
+    run = cell.run_dir
+    # the rest of what relay-train leaves, and files being written when it was copied
+    (run / "final_model.meta.json").write_text("{}")
+    (run / "tb").mkdir()
+    (run / "tb" / "events.out.tfevents.1").write_text("events")
+    (run / "checkpoints" / "step_000000000004.partial.zip").write_text("")
+    (cell.eval_dir / "results.csv.partial").write_text("")
+    # the tree committed without checkpoints/ and *.partial files, then cloned elsewhere
+    tree = stub_env / "out"
+    (tree / ".gitignore").write_text("checkpoints/\n*.partial*\nrelay-sweep.lock\n")
+    _git("init", "-q", cwd=tree)
+    _git("add", ".", cwd=tree)
+    _git("commit", "-qm", "landed", cwd=tree)
+    clone = stub_env / "clone"
+    _git("clone", "-q", str(tree), str(clone), cwd=stub_env)
+    (landed,) = expand(grid, clone)
+    assert not (landed.run_dir / "checkpoints").exists()
+    assert sorted(p.name for p in landed.run_dir.parent.iterdir()) == ["0", "0.cell.json", "0.log"]
+    assert not list(clone.rglob("*.partial*"))
+    assert inspect(landed).state == "finished"
+    before = len(_launches(stub_env))
+    summary = run_sweep(grid, progress_bar=False, tools=TOOLS, out=clone)
+    assert (summary.skipped, summary.results) == (1, [])
+    assert len(_launches(stub_env)) == before  # nothing started

@@ -52,7 +52,15 @@ import yaml
 from relay_gym.core.config import ACTION_TYPES
 from relay_gym.core.scenarios import SCENARIO_NAMES as SCENARIOS
 from relay_gym.evaluation.states import EVAL_BASE_SEED
-from relay_gym.sweep.grid_values import GridError, fail, int_list, positive, seeds, steps_value
+from relay_gym.sweep.grid_values import (
+    GridError,
+    fail,
+    int_list,
+    positive,
+    scenario_list,
+    seeds,
+    steps_value,
+)
 from relay_gym.training.algorithms import algorithm_names
 from relay_gym.training.settings import DEFAULTS_CHOICES
 
@@ -75,7 +83,7 @@ GRID_KEYS = (
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
-                  "eval_agents", "defaults")  # fmt: skip
+                  "eval_agents", "defaults", "scenarios", "agents")  # fmt: skip
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -109,6 +117,10 @@ class Algorithm:
     """relay-train's ``--defaults`` (None: not given, the tuned table)."""
     steps_per_k: tuple[tuple[int, int], ...] = ()
     """(K, game steps) when ``steps`` was given per K (empty: ``steps`` at every K)."""
+    scenarios: tuple[str, ...] = ()
+    """The entry's own scenarios (empty: the grid's)."""
+    agents: tuple[int, ...] = ()
+    """The entry's own K (empty: the grid's)."""
 
     def steps_at(self, K: int) -> int:
         """Game steps of the runs at K."""
@@ -133,10 +145,19 @@ class Grid:
     eval_seed: int = DEFAULT_EVAL["seed"]
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def scenarios_of(self, a: Algorithm) -> tuple[str, ...]:
+        """The scenarios of ``a``'s cells: its own, else the grid's."""
+        return a.scenarios or self.scenarios
+
+    def agents_of(self, a: Algorithm) -> tuple[int, ...]:
+        """The K of ``a``'s cells: its own, else the grid's."""
+        return a.agents or self.agents
+
     @property
     def n_cells(self) -> int:
-        """Runs in the grid: algorithms x scenarios x K x seeds."""
-        return len(self.algorithms) * len(self.scenarios) * len(self.agents) * len(self.seeds)
+        """Runs in the grid: per algorithm, its scenarios x K x seeds."""
+        return sum(len(self.scenarios_of(a)) * len(self.agents_of(a)) for a in self.algorithms
+                   ) * len(self.seeds)  # fmt: skip
 
 
 def _per_algorithm(path: Path, data: Mapping, key: str, names: list[str]) -> dict[str, Any]:
@@ -234,7 +255,13 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
             key, value = f"steps.{n}", steps_map[n]
         else:
             key, value = "steps", steps_top
-        steps, per_k = steps_value(path, key, value, agents)
+        own_scenarios = ()
+        if e.get("scenarios") is not None:
+            own_scenarios = scenario_list(path, f"algorithms[{n}].scenarios", e["scenarios"],
+                                          SCENARIOS)  # fmt: skip
+        own_agents = (int_list(path, f"algorithms[{n}].agents", e["agents"], 1)
+                      if e.get("agents") is not None else ())  # fmt: skip
+        steps, per_k = steps_value(path, key, value, own_agents or agents)
         out.append(
             Algorithm(
                 name=n,
@@ -263,6 +290,8 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
                 defaults=_choice(
                     path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS_CHOICES
                 ),
+                scenarios=own_scenarios,
+                agents=own_agents,
             )
         )
     return tuple(out)
@@ -282,14 +311,7 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if missing:
         raise fail(path, "top level", f"missing keys {missing}")
-    scen = data["scenarios"]
-    scenarios = tuple(scen if isinstance(scen, list) else [scen])
-    if not scenarios:
-        raise fail(path, "scenarios", "is empty; give at least one scenario")
-    for s in scenarios:
-        _choice(path, "scenarios", s, tuple(SCENARIOS))
-    if len(set(scenarios)) != len(scenarios):
-        raise fail(path, "scenarios", f"got {list(scenarios)}; an entry appears twice")
+    scenarios = scenario_list(path, "scenarios", data["scenarios"], SCENARIOS)
     ev = data.get("eval", {})
     if "eval" in data and (not isinstance(ev, Mapping) or not ev):
         raise fail(path, "eval", f"got {ev!r}; a mapping with any of the keys "

@@ -9,7 +9,7 @@ mapping from K to one, ``{1: 1000000, 3: 2000000, 5: 3000000}``, which must give
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +21,19 @@ class GridError(ValueError):
 def fail(path: Path, key: str, message: str) -> GridError:
     """The :class:`GridError` of ``key`` in the grid file ``path``."""
     return GridError(f"grid {str(path)!r}: {key}: {message}")
+
+
+def scenario_list(path: Path, key: str, value: Any, allowed: Sequence[str]) -> tuple[str, ...]:
+    """One scenario name or a non-empty list of distinct ones, each of ``allowed``."""
+    items = tuple(value if isinstance(value, list) else [value])
+    if not items:
+        raise fail(path, key, "is empty; give at least one scenario")
+    for s in items:
+        if s not in allowed:
+            raise fail(path, key, f"got {s!r}; allowed: {', '.join(allowed)}")
+    if len(set(items)) != len(items):
+        raise fail(path, key, f"got {list(items)}; an entry appears twice")
+    return items
 
 
 def int_list(path: Path, key: str, value: Any, low: int) -> tuple[int, ...]:

@@ -44,8 +44,10 @@ def cost_lines(states: list[dict]) -> list[str]:
               for (a, s, k), (n, steps, minutes) in cost.items()]  # fmt: skip
     for algo in dict.fromkeys(a for a, _, _ in cost):
         mine = [c for (a, _, _), c in cost.items() if a == algo]
-        lines.append(f"| {algo} | all | all | {sum(c[0] for c in mine)} | "
-                     f"{sum(c[1] for c in mine):,} | {sum(c[2] for c in mine):.1f} |")
+        lines.append(
+            f"| {algo} | all | all | {sum(c[0] for c in mine)} | "
+            f"{sum(c[1] for c in mine):,} | {sum(c[2] for c in mine):.1f} |"
+        )
     return lines
 
 

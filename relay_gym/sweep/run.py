@@ -151,7 +151,9 @@ def grid_plan(grid: Grid) -> dict:
     """What of the grid defines its cells and their evaluations (sweep.json's ``plan``)."""
     return {
         "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps_record(),
-                        "eval_agents": list(a.eval_agents)} for a in grid.algorithms],
+                        "eval_agents": list(a.eval_agents),
+                        "scenarios": list(grid.scenarios_of(a)),
+                        "agents": list(grid.agents_of(a))} for a in grid.algorithms],
         "scenarios": list(grid.scenarios),
         "agents": list(grid.agents),
         "seeds": list(grid.seeds),

@@ -44,7 +44,10 @@ def _value(cell: Cell, key: str) -> str | int:
 def _grid_values(grid: Grid, key: str) -> tuple:
     if key == "name":
         return tuple(a.name for a in grid.algorithms)
-    return {"scenario": grid.scenarios, "K": grid.agents, "seed": grid.seeds}[key]
+    if key == "seed":
+        return grid.seeds
+    of = grid.scenarios_of if key == "scenario" else grid.agents_of
+    return tuple(dict.fromkeys(v for a in grid.algorithms for v in of(a)))
 
 
 def parse_only(items: Sequence[str], grid: Grid) -> Selection | None:

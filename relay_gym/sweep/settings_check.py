@@ -36,8 +36,8 @@ def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
 
 def _entries(grid: Grid) -> Iterator[tuple[Algorithm, str, int]]:
     for a in grid.algorithms:
-        for scenario in grid.scenarios:
-            for K in grid.agents:
+        for scenario in grid.scenarios_of(a):
+            for K in grid.agents_of(a):
                 yield a, scenario, K
 
 

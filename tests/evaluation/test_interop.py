@@ -140,14 +140,21 @@ def test_a_cell_played_at_another_K_is_its_own_learner(tmp_path: Path) -> None:
     # "s" trained at K = 3 and also played at K = 5 (zero-shot); "s" trained at K = 5 as well:
     # at iso_k5 the two are different learners, as in the report, never two runs of one
     t = tmp_path / "sweep"
-    lines = [_line(0, 3, "iso", "baseline", 1, 2.0), _line(0, 3, "iso", "s/iso/3/0", 1, 1.0),
-             _line(0, 5, "iso", "baseline", 1, 4.0), _line(0, 5, "iso", "s/iso/3/0", 1, 1.0)]
+    lines = [
+        _line(0, 3, "iso", "baseline", 1, 2.0),
+        _line(0, 3, "iso", "s/iso/3/0", 1, 1.0),
+        _line(0, 5, "iso", "baseline", 1, 4.0),
+        _line(0, 5, "iso", "s/iso/3/0", 1, 1.0),
+    ]
     _write(t / "s" / "iso" / "3" / "0" / "eval" / "results.csv", lines)
     _cell(t, "s", "iso", 5, 0, [3.0], [4.0], [1])
     runs = interop.load_runs([t])
     got = sorted((r.learner, r.task, r.run) for r in runs)
-    assert got == [("s", "iso_k3", "0"), ("s", "iso_k5", "0"),
-                   ("s (trained at K=3)", "iso_k5", "0")]
+    assert got == [
+        ("s", "iso_k3", "0"),
+        ("s", "iso_k5", "0"),
+        ("s (trained at K=3)", "iso_k5", "0"),
+    ]
     by = {(r.learner, r.task): r for r in runs}
     assert float(np.mean(by["s", "iso_k5"].V)) == pytest.approx(3.0)
     assert float(np.mean(by["s (trained at K=3)", "iso_k5"].V)) == pytest.approx(1.0)

@@ -172,3 +172,39 @@ def test_a_landed_cell_without_checkpoints_is_finished_and_skipped(stub_env) -> 
     summary = run_sweep(grid, progress_bar=False, tools=TOOLS, out=clone)
     assert (summary.skipped, summary.results) == (1, [])
     assert len(_launches(stub_env)) == before  # nothing started
+
+
+# ------------------------------------------------------------- an entry's own cells
+def test_an_entry_may_have_its_own_scenarios_and_k(tmp_path) -> None:
+    # ppo on the grid's 2 scenarios x 2 K; maddpg on iso only at K = 1, 3, 5 (its steps per K
+    # need only its own K): 4 + 3 cells per seed, 2 seeds
+    algos = ["ppo", {"algo": "maddpg", "scenarios": ["iso"], "agents": [1, 3, 5],
+                     "steps": {1: 10, 3: 30, 5: 50}}]  # fmt: skip
+    grid = load_grid(_grid(tmp_path, algorithms=algos, scenarios=["iso", "dir"], agents=[1, 2]))
+    cells = expand(grid)
+    assert grid.n_cells == len(cells) == 14
+    maddpg = sorted({(c.scenario, c.agents, c.steps) for c in cells if c.name == "maddpg"})
+    assert maddpg == [("iso", 1, 10), ("iso", 3, 30), ("iso", 5, 50)]
+    assert {(c.scenario, c.agents) for c in cells if c.name == "ppo"} == {
+        ("iso", 1), ("iso", 2), ("dir", 1), ("dir", 2)}  # fmt: skip
+    # the report's cells from sweep.json's plan are the same cells
+    plan = json.loads(json.dumps(grid_plan(grid)))
+    assert sorted(c.key for c in plan_cells(tmp_path / "out", plan)) == sorted(
+        c.key for c in cells)  # fmt: skip
+    # --only K=5 selects maddpg's K = 5 (a K of an entry, not of the grid's list)
+    assert parse_only(["K=5"], grid) is not None
+
+
+@pytest.mark.parametrize(
+    "entry,message",
+    [
+        ({"algo": "ppo", "scenarios": ["iso", "moon"]},
+         "algorithms[ppo].scenarios: got 'moon'; allowed: iso, iso-jam, dir, dir-jam"),
+        ({"algo": "ppo", "scenarios": []}, "algorithms[ppo].scenarios: is empty"),
+        ({"algo": "ppo", "agents": [1, 1]}, "algorithms[ppo].agents: got [1, 1]; an entry appears"),
+        ({"algo": "ppo", "agents": [0]}, "algorithms[ppo].agents: got 0; every entry must be"),
+    ],
+)  # fmt: skip
+def test_an_entrys_own_lists_are_checked(tmp_path, entry, message) -> None:
+    with pytest.raises(GridError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_grid(_grid(tmp_path, algorithms=[entry]))

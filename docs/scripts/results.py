@@ -180,6 +180,9 @@ def render_eval(name: str) -> str:
     rows = read_summary(DATA / name / "summary.csv")
     if t.policies:
         rows = [r for r in rows if r["policy"] in t.policies]
+    # A model's file name, not its path (the command above has it): a path is one unbreakable
+    # word that widens the table past the page.
+    rows = [{**r, "policy": r["policy"].rsplit("/", 1)[-1]} for r in rows]
     return "\n\n".join(
         [_commands_block(t.commands), format_paired_markdown(rows), _run_note(DATA / name)]
     )
@@ -679,17 +682,30 @@ def _reference_means(dest: Path) -> None:
 
 
 def main(argv: list[str]) -> int:
-    if not argv or argv[0] not in ("render", "run", "list", "collect"):
-        print(__doc__)
-        return 2
-    if argv[0] == "render":
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("render", help="every table from the result files (= make docs-results)")
+    sub.add_parser("list", help="the tables")
+    names = [*EVAL_TABLES, "models", "planner"]
+    sub.add_parser("run", help="play NAME's commands again, refresh docs/data/NAME").add_argument(
+        "names", nargs="+", choices=[*names, "budget"]
+    )
+    sub.add_parser("collect", help="copy NAME's run folder's files into docs/data/").add_argument(
+        "names", nargs="+", choices=names
+    )
+    args = parser.parse_args(argv)
+    if args.command == "render":
         return render()
-    if argv[0] == "list":
+    if args.command == "list":
         for name in renderers():
             print(name)
-    elif argv[0] in ("run", "collect"):
-        for name in argv[1:]:
-            (run if argv[0] == "run" else collect)(name)
+    else:
+        for name in args.names:
+            (run if args.command == "run" else collect)(name)
     return 0
 
 

@@ -8,16 +8,20 @@
   built and checked on a few states) before anything would be written;
 * every ``relay-train`` line (but ``--resume``) goes through relay-train's own checks, settings
   resolved and the framework's check passed, up to where training would start;
-* a ``bash`` block marked ``run`` is executed as printed (after its replacements: small budgets),
-  and any other ``bash`` block holds only commands that parse, or is marked a usage pattern;
+* a ``bash`` block marked ``run`` is executed as printed (after its replacements: small budgets);
+  any other ``bash`` block holds only commands that are checked without running them: a script's
+  or module's arguments go through its own parser (``python X``), ``pip install`` through pip's,
+  with the extras and pinned versions of the environment, ``make`` targets dry-run, ``ray``
+  through Ray's parser, test and ``sbatch`` files exist; a usage pattern with placeholders is a
+  ``text`` block, never a ``bash`` one;
+* no table of the site is wider than the page at 1,400 px (its columns' least widths);
 * the navigation lists only pages that exist, and the build fails on a missing one;
 * no page is over 2,000 words, the hand-written pages hold under 20,000 in all, the README stays
   at most 250 lines, and no page points outside the repository or speaks of the machine the
   project was built on.
 
 A page marks its blocks with HTML comments just above the fence (invisible on the site):
-``<!-- docs-test: replace OLD => NEW -->`` (applied before running), ``<!-- docs-test: skip -->``
-(a usage pattern: a python block is compiled, not run; a bash block is neither parsed nor run),
+``<!-- docs-test: replace OLD => NEW -->`` (applied before running),
 ``<!-- docs-test: run -->`` (a bash block is executed), ``<!-- docs-test: needs MODULE -->``
 (skipped where MODULE is not installed) and ``<!-- docs-test: after PAGE -->`` (runs in the
 scratch folder of PAGE's ``run`` blocks, after them).
@@ -48,7 +52,6 @@ class Block:
     lang: str
     code: str
     replace: list[tuple[str, str]] = field(default_factory=list)
-    skip: bool = False
     run: bool = False
     needs: list[str] = field(default_factory=list)
     after: str | None = None
@@ -81,9 +84,7 @@ def blocks(page: Path) -> list[Block]:
             i += 1
         block = Block(page, start, m.group("lang"), "\n".join(body) + "\n")
         for what in pending:
-            if what == "skip":
-                block.skip = True
-            elif what == "run":
+            if what == "run":
                 block.run = True
             elif what.startswith("needs "):
                 block.needs.append(what[len("needs ") :].strip())
@@ -103,7 +104,7 @@ def blocks(page: Path) -> list[Block]:
 
 ALL = [b for page in PAGES for b in blocks(page)]
 PYTHON = [b for b in ALL if b.lang == "python" and b.after is None]
-BASH = [b for b in ALL if b.lang == "bash" and not b.skip]
+BASH = [b for b in ALL if b.lang == "bash"]
 RUN = [b for b in ALL if b.lang == "bash" and b.run]
 
 
@@ -233,9 +234,8 @@ def _run_python(block: Block) -> None:
     for old, new in block.replace:
         code = code.replace(old, new)
     compiled = compile(code, block.name, "exec")
-    if not block.skip:
-        _needs(block)
-        exec(compiled, {"__name__": "__docs__"})
+    _needs(block)
+    exec(compiled, {"__name__": "__docs__"})
 
 
 @pytest.mark.parametrize("block", PYTHON, ids=lambda b: b.name)
@@ -305,8 +305,8 @@ COMMAND_LINES = [(b, argv) for b in BASH for argv in command_lines(b.code) if ar
 def test_command_line_parses(block: Block, argv: list[str], scratch: Path) -> None:
     if argv[0] == "relay-sweep":
         pytest.importorskip("relay_gym.sweep.cli")
-    if any(_PLACEHOLDER.match(w) for w in argv[1:]):
-        pytest.skip(f"{block.name}: a usage pattern with placeholders, not a command")
+    patterns = [w for w in argv[1:] if _PLACEHOLDER.match(w)]
+    assert not patterns, f"{block.name}: placeholders {patterns}: a usage pattern is a text block"
     parser, rest = _parser(argv)
     try:
         args = parser.parse_args(rest)
@@ -322,19 +322,195 @@ def test_command_line_parses(block: Block, argv: list[str], scratch: Path) -> No
         _preflight(args)
 
 
-#: Commands a ``run`` block may use besides the project's own (to show what was written).
-SHELL_COMMANDS = ("ls", "cat", "head")
+#: Commands a ``run`` block must not execute (they change the environment or need a cluster):
+#: a block of them is checked without running.
+NEVER_RUN = ("pip", "make", "ray", "sbatch")
+#: ``python -m MODULE`` lines checked in their own way rather than through the module's parser.
+_OWN_CHECK_MODULES = ("venv", "pytest")
+
+
+def _strip_prefix(argv: list[str]) -> list[str]:
+    """``taskset -c CPUS COMMAND`` as COMMAND (taskset must exist)."""
+    if argv[:2] == ["taskset", "-c"] and len(argv) > 3:
+        import shutil
+
+        assert shutil.which("taskset"), "taskset is not installed"
+        return argv[3:]
+    return argv
+
+
+def _script_lines() -> list[list[str]]:
+    """The ``python SCRIPT ...`` and ``python -m MODULE ...`` lines of the blocks not run."""
+    out = []
+    for block in BASH:
+        for argv in map(_strip_prefix, command_lines(block.code)):
+            if block.run or argv[0] != "python" or len(argv) < 2:
+                continue
+            if argv[1] == "-m" and argv[2] in _OWN_CHECK_MODULES:
+                continue
+            out.append(argv)
+    return out
+
+
+#: Runs each script or module of argv 1 up to its argument parser's verdict, in one process.
+_PARSE_ONLY = """
+import argparse, json, runpy, sys
+class Parsed(BaseException):
+    pass
+_parse = argparse.ArgumentParser.parse_args
+def parse_args(self, args=None, namespace=None):
+    _parse(self, args, namespace)
+    raise Parsed()
+argparse.ArgumentParser.parse_args = parse_args
+lines, out, verdicts = json.loads(sys.argv[1]), sys.argv[2], []
+for argv in lines:
+    module = argv[1] == "-m"
+    sys.argv = [argv[2], *argv[3:]] if module else argv[1:]
+    try:
+        if module:
+            runpy.run_module(argv[2], run_name="__main__", alter_sys=True)
+        else:
+            runpy.run_path(argv[1], run_name="__main__")
+        verdicts.append("ran without parsing its arguments")
+    except Parsed:
+        verdicts.append("ok")
+    except SystemExit as exc:
+        verdicts.append(f"refused (exit {exc.code})")
+    except BaseException as exc:
+        verdicts.append(repr(exc))
+open(out, "w").write(json.dumps(verdicts))
+"""
+
+
+def _source(argv: list[str]) -> str:
+    if argv[1] != "-m":
+        path = REPO / argv[1]
+        assert path.is_file(), f"{argv[1]}: no such script"
+        return path.read_text()
+    import importlib.util
+
+    spec = importlib.util.find_spec(argv[2])
+    assert spec is not None and spec.origin, f"{argv[2]}: no such module"
+    return Path(spec.origin).read_text()
+
+
+@pytest.fixture(scope="module")
+def parsed_scripts(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    """Every script line's verdict: its own argument parser's, stopped before it runs."""
+    import json
+    import subprocess
+
+    lines = _script_lines()
+    for argv in lines:  # never start one that would run without an argparse parser to stop it
+        assert "parse_args(" in _source(argv), f"{' '.join(argv)}: parses no arguments"
+    tmp = tmp_path_factory.mktemp("parse")
+    for name in ("models", "train", "docs", "benchmarks"):
+        (tmp / name).symlink_to(REPO / name)
+    out = tmp / "verdicts.json"
+    done = subprocess.run([sys.executable, "-c", _PARSE_ONLY, json.dumps(lines), str(out)],
+                          cwd=tmp, env=_shell_env(tmp), capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert out.exists(), done.stderr[-3000:]
+    return {" ".join(a): v for a, v in zip(lines, json.loads(out.read_text()), strict=True)}
+
+
+def _check_pip(argv: list[str]) -> None:
+    """pip's own parser accepts the line; each extra is one of pyproject.toml's and each pinned
+    package is installed at that version."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from packaging.requirements import Requirement
+    from pip._internal.commands import create_command
+
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        tomllib = pytest.importorskip("tomli")
+    assert argv[1] == "install", f"{' '.join(argv)}: only pip install is checked"
+    try:
+        options, args = create_command("install").parse_args(argv[2:])
+    except SystemExit:
+        raise AssertionError(f"{' '.join(argv)}: refused by pip's parser") from None
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    for req in [*options.editables, *args]:
+        if req.startswith("."):
+            named = re.findall(r"[\w-]+", req.partition("[")[2])
+            assert set(named) <= set(extras), f"{req}: extras {set(named) - set(extras)} unknown"
+            continue
+        r = Requirement(req)
+        try:
+            have = version(r.name)
+        except PackageNotFoundError:
+            raise AssertionError(f"{req}: {r.name} is not installed here") from None
+        assert r.specifier.contains(have, prereleases=True), f"{req}: {have} installed"
+
+
+def _check_ray(argv: list[str]) -> None:
+    import click
+    from ray.scripts.scripts import cli
+
+    command = cli.get_command(None, argv[1])
+    assert command is not None, f"ray {argv[1]}: no such command"
+    try:
+        command.make_context(argv[1], argv[2:])
+    except click.ClickException as exc:
+        raise AssertionError(f"{' '.join(argv)}: {exc}") from None
+
+
+def _check_line(argv: list[str], venvs: list[str], parsed: dict[str, str]) -> None:
+    import subprocess
+
+    line = " ".join(argv)
+    if argv[0] == "python" and argv[1:3] == ["-m", "venv"]:
+        venvs.append(argv[-1])
+    elif argv[0] == "python" and argv[1:3] == ["-m", "pytest"]:
+        files = [a for a in argv[3:] if not a.startswith("-")]
+        for f in files:
+            assert (REPO / f).is_file() and "def test_" in (REPO / f).read_text(), f"{f}: no tests"
+    elif argv[0] == "python":
+        assert parsed[line] == "ok", f"{line}: {parsed[line]}"
+    elif argv[0] == "source":
+        assert argv[1].removesuffix("/bin/activate") in venvs, f"{line}: no such venv made above"
+    elif argv[0] == "pip":
+        _check_pip(argv)
+    elif argv[0] == "make":
+        done = subprocess.run(["make", "-n", "-C", str(REPO), *argv[1:]], capture_output=True,
+                              text=True, timeout=60)  # fmt: skip
+        assert done.returncode == 0, f"{line}: {done.stderr.strip()}"
+    elif argv[0] == "ray":
+        _check_ray(argv)
+    elif argv[0] == "sbatch":
+        script = REPO / argv[1]
+        assert script.is_file(), f"{line}: no such script"
+        assert subprocess.run(["bash", "-n", str(script)]).returncode == 0, f"{line}: bad syntax"
+        assert all((REPO / a).is_file() for a in argv[2:]), f"{line}: a file is missing"
+    elif argv[0] == "export":
+        assert all(re.fullmatch(r"[A-Z_][A-Z0-9_]*=\S*", a) for a in argv[1:]), line
+    else:
+        raise AssertionError(f"{line}: neither run nor checked: mark the block run")
 
 
 @pytest.mark.parametrize("block", BASH, ids=lambda b: b.name)
-def test_every_bash_command_is_tested(block: Block) -> None:
-    """A bash block is run, or holds only commands whose lines the parsers check; anything else
-    (installs, TensorBoard, Ray, Slurm) is marked as a usage pattern."""
-    if "generated" in block.page.relative_to(REPO).parts:
-        pytest.skip("the commands of docs/scripts/results.py's registry, which its run executes")
-    allowed = COMMANDS + (SHELL_COMMANDS if block.run else ())
-    others = sorted({argv[0] for argv in command_lines(block.code) if argv[0] not in allowed})
-    assert not others, f"{block.name}: {others} neither run nor parsed: mark the block run or skip"
+def test_every_bash_command_is_tested(block: Block, parsed_scripts: dict[str, str]) -> None:
+    """A bash block is run, or each of its commands is checked without running: the project's
+    commands by their parsers (test_command_line_parses), the others here."""
+    venvs: list[str] = []
+    for argv in map(_strip_prefix, command_lines(block.code)):
+        if block.run:
+            assert argv[0] not in NEVER_RUN, f"{block.name}: {argv[0]} is never run here"
+        elif argv[0] not in COMMANDS:
+            _check_line(argv, venvs, parsed_scripts)
+
+
+#: A ``text`` block's line that starts with a project command must hold a placeholder (it is a
+#: usage pattern); one without is a command and belongs in a ``bash`` block, where it is tested.
+@pytest.mark.parametrize("block", [b for b in ALL if b.lang == "text"], ids=lambda b: b.name)
+def test_a_text_block_command_is_a_pattern(block: Block) -> None:
+    for line in block.code.splitlines():
+        words = line.split()
+        if words and words[0] in COMMANDS:
+            assert any(_PLACEHOLDER.match(w) for w in words[1:]), f"{block.name}: {line!r}"
 
 
 def _shell_env(tmp: Path) -> dict[str, str]:
@@ -448,3 +624,54 @@ def test_the_defaults_table_page_lists_every_entry(tmp_path: Path) -> None:
     ]
     page = hook.on_page_markdown("a\n<!-- defaults-table -->\nb")
     assert page.startswith("a\n| algorithm | applies to | settings |") and page.endswith("\nb")
+
+
+#: The site's text column at a 1,400 px window (the narrowest, in a tab or an admonition), a
+#: column's least width (Material's 5rem), a cell's padding and a character of table text, in px.
+PAGE_WIDTH, MIN_COLUMN, PADDING, CHAR = 851, 100, 24, 7.4
+SITE_TABLES = [p for p in PAGES if "data" not in p.relative_to(REPO).parts
+               and not (p.name == "report.md" and p.parent.name.startswith("sweep_"))]  # fmt: skip
+
+
+def table_widths(text: str) -> list[tuple[int, float]]:
+    """Each Markdown table of ``text``: its first line and its least width in px, the sum of its
+    columns' least widths. A column is as wide as its longest word of plain text (a code span
+    breaks anywhere on the site, a word only at a space), and never under :data:`MIN_COLUMN`."""
+    lines, out, i = text.splitlines(), [], 0
+    rule = re.compile(r"^\s*\|?\s*:?-{3,}")
+    while i < len(lines):
+        if not (
+            lines[i].lstrip().startswith("|") and i + 1 < len(lines) and rule.match(lines[i + 1])
+        ):
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and lines[j].lstrip().startswith("|"):
+            j += 1
+        rows = [re.split(r"(?<!\\)\|", line.strip().strip("|")) for line in lines[i:j]]
+        longest: dict[int, int] = {}
+        for row in rows[:1] + rows[2:]:
+            for c, cell in enumerate(row):
+                plain = re.sub(
+                    r"`[^`]*`|<[^>]+>", " ", re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", cell)
+                )
+                longest[c] = max([longest.get(c, 0), *map(len, plain.split())])
+        out.append((i + 1, sum(max(MIN_COLUMN, CHAR * n + PADDING) for n in longest.values())))
+        i = j
+    return out
+
+
+def test_table_width_estimate() -> None:
+    """By hand: 3 columns of short words are 3 x 100 px; a 43-character word is 43 x 7.4 + 24."""
+    table = "| a | b | c |\n|---|---|---|\n| 1 | `a_very_long_code_span_that_breaks` | x |\n"
+    assert table_widths(table) == [(1, 300)]
+    wide = "| a | b |\n|---|---|\n| 1 | docs/data/harness_demo/ppo_tiny_iso_K3.zip+ |\n"
+    assert table_widths(wide) == [(1, pytest.approx(100 + 43 * 7.4 + 24))]
+
+
+@pytest.mark.parametrize("page", SITE_TABLES, ids=lambda p: str(p.relative_to(REPO)))
+def test_no_table_is_wider_than_the_page(page: Path) -> None:
+    """At 1,400 px a table wider than the text column scrolls sideways: split it (results.py's
+    split_wide_tables), or shorten its words."""
+    wide = [(line, round(w)) for line, w in table_widths(page.read_text()) if w > PAGE_WIDTH]
+    assert not wide, f"{page.relative_to(REPO)}: tables (line, px) over {PAGE_WIDTH} px: {wide}"

@@ -161,8 +161,31 @@ def _md(head: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
+def _wrapped(command: str, width: int = 92) -> str:
+    """``command`` on continuation lines of at most ``width`` characters (a one-line command
+    wider than the page scrolls sideways), an option kept with its values where they fit; one
+    with quotes stays as it is."""
+    if len(command) <= width or "'" in command or '"' in command:
+        return command
+    groups: list[list[str]] = []
+    for word in command.split():
+        if word.startswith("-") or not groups:
+            groups.append([word])
+        else:
+            groups[-1].append(word)
+    lines = [""]
+    for group in groups:
+        fits = len(lines[-1]) + len(" ".join(group)) + 3 <= width
+        for word in group if fits or len(" ".join(group)) + 7 > width else ["", *group]:
+            if not word or (lines[-1].strip() and len(lines[-1]) + len(word) + 3 > width):
+                lines.append("   ")
+            if word:
+                lines[-1] += f" {word}" if lines[-1] else word
+    return " \\\n".join(lines)
+
+
 def _commands_block(commands: list[str]) -> str:
-    return "```bash\n" + "\n".join(commands) + "\n```"
+    return "```bash\n" + "\n".join(map(_wrapped, commands)) + "\n```"
 
 
 def _run_note(folder: Path) -> str:

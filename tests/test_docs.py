@@ -672,6 +672,14 @@ def test_table_width_estimate() -> None:
 @pytest.mark.parametrize("page", SITE_TABLES, ids=lambda p: str(p.relative_to(REPO)))
 def test_no_table_is_wider_than_the_page(page: Path) -> None:
     """At 1,400 px a table wider than the text column scrolls sideways: split it (results.py's
-    split_wide_tables), or shorten its words."""
-    wide = [(line, round(w)) for line, w in table_widths(page.read_text()) if w > PAGE_WIDTH]
+    split_wide_tables), or shorten its words; the tables the build's hooks make included."""
+    import importlib.util
+
+    text = page.read_text()
+    for hook in ("defaults_table", "module_table"):  # the tables the build makes (settings, ...)
+        spec = importlib.util.spec_from_file_location(hook, REPO / f"docs/hooks/{hook}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        text = module.on_page_markdown(text)
+    wide = [(line, round(w)) for line, w in table_widths(text) if w > PAGE_WIDTH]
     assert not wide, f"{page.relative_to(REPO)}: tables (line, px) over {PAGE_WIDTH} px: {wide}"

@@ -161,8 +161,31 @@ def _md(head: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
+def _wrapped(command: str, width: int = 92) -> str:
+    """``command`` on continuation lines of at most ``width`` characters (a one-line command
+    wider than the page scrolls sideways), an option kept with its values where they fit; one
+    with quotes stays as it is."""
+    if len(command) <= width or "'" in command or '"' in command:
+        return command
+    groups: list[list[str]] = []
+    for word in command.split():
+        if word.startswith("-") or not groups:
+            groups.append([word])
+        else:
+            groups[-1].append(word)
+    lines = [""]
+    for group in groups:
+        fits = len(lines[-1]) + len(" ".join(group)) + 3 <= width
+        for word in group if fits or len(" ".join(group)) + 7 > width else ["", *group]:
+            if not word or (lines[-1].strip() and len(lines[-1]) + len(word) + 3 > width):
+                lines.append("   ")
+            if word:
+                lines[-1] += f" {word}" if lines[-1] else word
+    return " \\\n".join(lines)
+
+
 def _commands_block(commands: list[str]) -> str:
-    return "```bash\n" + "\n".join(commands) + "\n```"
+    return "```bash\n" + "\n".join(map(_wrapped, commands)) + "\n```"
 
 
 def _run_note(folder: Path) -> str:
@@ -180,6 +203,9 @@ def render_eval(name: str) -> str:
     rows = read_summary(DATA / name / "summary.csv")
     if t.policies:
         rows = [r for r in rows if r["policy"] in t.policies]
+    # A model's file name, not its path (the command above has it): a path is one unbreakable
+    # word that widens the table past the page.
+    rows = [{**r, "policy": r["policy"].rsplit("/", 1)[-1]} for r in rows]
     return "\n\n".join(
         [_commands_block(t.commands), format_paired_markdown(rows), _run_note(DATA / name)]
     )
@@ -679,17 +705,30 @@ def _reference_means(dest: Path) -> None:
 
 
 def main(argv: list[str]) -> int:
-    if not argv or argv[0] not in ("render", "run", "list", "collect"):
-        print(__doc__)
-        return 2
-    if argv[0] == "render":
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("render", help="every table from the result files (= make docs-results)")
+    sub.add_parser("list", help="the tables")
+    names = [*EVAL_TABLES, "models", "planner"]
+    sub.add_parser("run", help="play NAME's commands again, refresh docs/data/NAME").add_argument(
+        "names", nargs="+", choices=[*names, "budget"]
+    )
+    sub.add_parser("collect", help="copy NAME's run folder's files into docs/data/").add_argument(
+        "names", nargs="+", choices=names
+    )
+    args = parser.parse_args(argv)
+    if args.command == "render":
         return render()
-    if argv[0] == "list":
+    if args.command == "list":
         for name in renderers():
             print(name)
-    elif argv[0] in ("run", "collect"):
-        for name in argv[1:]:
-            (run if argv[0] == "run" else collect)(name)
+    else:
+        for name in args.names:
+            (run if args.command == "run" else collect)(name)
     return 0
 
 

@@ -24,14 +24,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+from relay_gym.models.envelope import FROM_SCRATCH, recipe_label
+
 REPO = Path(__file__).resolve().parents[1]
 EVAL = REPO / "eval" / "out" / "models" / "20250101"
 #: Per figure label: the file-name prefix and the models.csv ``recipe`` of its models (a
 #: warm-started model is never drawn as a from-scratch one).
 GROUPS = {
-    "MAPPO": ("mappo_", "from scratch"),
-    "MADDPG": ("maddpg_", "from scratch"),
-    "PPO-planner": ("ppo_pl_", "warm start from planner"),
+    "MAPPO": ("mappo_", FROM_SCRATCH),
+    "MADDPG": ("maddpg_", FROM_SCRATCH),
+    "PPO-planner": ("ppo_pl_", recipe_label("planner")),
 }
 
 
@@ -92,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     iso = {
         (m["algorithm"], int(m["K"])): m["file"]
         for m in models
-        if m["scenario"] == "iso" and m["recipe"] == "from scratch"
+        if m["scenario"] == "iso" and m["recipe"] == FROM_SCRATCH
     }
     both = [K for (a, K) in iso if a == "mappo" and ("maddpg", K) in iso]
     if both:

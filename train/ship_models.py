@@ -29,7 +29,7 @@ from pathlib import Path
 
 import yaml
 
-from relay_gym.models.envelope import FROM_SCRATCH, UNKNOWN_RECIPE, recipe
+from relay_gym.models.envelope import FROM_SCRATCH, UNKNOWN_RECIPE, recipe, recipe_label
 
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
@@ -66,11 +66,11 @@ def command_recipe(command: str) -> str:
     argv = shlex.split(command)
     for i, arg in enumerate(argv):
         if arg.startswith("--warm-start="):
-            return recipe({"warm_start": {"expert": arg.partition("=")[2]}})
+            return recipe_label(arg.partition("=")[2])
         if arg == "--warm-start":
             if i + 1 == len(argv):
                 raise ValueError(f"command {command!r}: --warm-start without an expert")
-            return recipe({"warm_start": {"expert": argv[i + 1]}})
+            return recipe_label(argv[i + 1])
     return FROM_SCRATCH
 
 

@@ -35,6 +35,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from relay_gym.models.envelope import FROM_SCRATCH, recipe_label
+
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / "docs" / "data"
 GENERATED = REPO / "docs" / "generated"
@@ -102,8 +104,6 @@ PLANNER_COMMANDS = {
            f"--n-states 1000 --seed {seed} --out eval/out/planner/{seed}"]
     for seed in (FIXED_SEED, HELD_OUT_SEED)
 }  # fmt: skip
-#: models.csv's ``recipe`` of a model trained by the learner alone.
-FROM_SCRATCH = "from scratch"
 REDUCED_COMMANDS = [
     "relay-sweep train/grids/reduced_iso.yaml --max-concurrent 2",
     "relay-sweep report runs/reduced_iso --report-dir docs/sweep_reduced_iso",
@@ -310,7 +310,7 @@ def render_paper_side_by_side() -> str:
     learners alone, then the models warm-started from the planner beside the planner."""
     s = _model_summaries(FIXED_SEED)
     planner = planner_summary(FIXED_SEED)
-    from_planner = "warm start from planner"
+    from_planner = recipe_label("planner")
 
     def ours(algorithm: str, K: int, recipe: str = FROM_SCRATCH) -> str:
         f = _iso_model(algorithm, K, recipe)

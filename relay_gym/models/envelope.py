@@ -8,14 +8,14 @@ libraries that wrote it, ``extra`` (the trainer's own, e.g. game steps and seed)
 saved since the warm start became an explicit choice, ``warm_start``: ``null`` (trained from
 scratch) or a dict naming the ``expert`` it imitated first (``planner`` or ``baseline``). Each
 format adds its own fields (:mod:`relay_gym.models.formats`). :func:`recipe` reads the warm start
-back in the words of relay-eval's ``recipe`` column.
+back in the words of :func:`recipe_label`, the one spelling of a recipe wherever a result travels.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,24 @@ NOT_RECORDED: Any = type("NotRecorded", (), {"__repr__": lambda self: "NOT_RECOR
 #: relay-eval's recipe of a model trained from scratch, and of one whose metadata does not say.
 FROM_SCRATCH = "from scratch"
 UNKNOWN_RECIPE = "unknown"
+
+
+def recipe_label(warm_start: Any) -> str:
+    """How a model is (or was) trained, in the words every writer uses (the model metadata's
+    :func:`recipe`, models.csv, config.yaml's ``recipe.label``, relay-eval's ``recipe`` columns,
+    relay-sweep's labels and report): ``from scratch`` for None or False, else ``warm start from
+    EXPERT``. ``warm_start`` is an expert's name, a mapping with ``expert`` (as config.yaml
+    records the setting), an object with ``.expert`` (a ``WarmStartSettings``) or True; an expert
+    left out is ``baseline``, the setting's default."""
+    if warm_start is None or warm_start is False:
+        return FROM_SCRATCH
+    if isinstance(warm_start, str):
+        expert = warm_start
+    elif isinstance(warm_start, Mapping):
+        expert = warm_start.get("expert") or "baseline"
+    else:
+        expert = getattr(warm_start, "expert", None) or "baseline"
+    return f"warm start from {expert}"
 
 
 def envelope(
@@ -109,8 +127,8 @@ def recipe(meta: dict[str, Any]) -> str:
         return UNKNOWN_RECIPE
     if ws is None:
         return FROM_SCRATCH
-    if isinstance(ws, dict) and ws.get("expert"):
-        return f"warm start from {ws['expert']}"
+    if isinstance(ws, dict) and isinstance(ws.get("expert"), str) and ws["expert"]:
+        return recipe_label(ws["expert"])
     return UNKNOWN_RECIPE
 
 

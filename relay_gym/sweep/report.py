@@ -9,10 +9,10 @@ that agrees), ``failed`` (with the reason), ``running`` (a sweep holds the tree'
 Only finished cells enter the figures. When a cell is not finished or a sweep holds the lock,
 the report is partial: ``report.md``'s first line says so and why, and ``relay-sweep report``
 exits with status 1. ``cells.csv`` lists every cell (:data:`CELL_COLUMNS`), with the states
-per seed its evaluation holds and its recipe (``from scratch`` or ``warm start: <expert>``, from
-the run's config.yaml ``settings.warm_start``); ``report.md`` lists every cell that is not
-finished. A row's algorithm is labelled with its recipe in ``report.md`` (``mappo (warm start:
-planner)``) and ``report.csv`` has it as ``recipe``.
+per seed its evaluation holds and its recipe (``from scratch`` or ``warm start from EXPERT``,
+from the run's config.yaml ``settings.warm_start``); ``report.md`` lists every cell that is not
+finished. A row's algorithm is labelled with its recipe in ``report.md`` (``mappo (warm start
+from planner)``) and ``report.csv`` has it as ``recipe``.
 
 It reads every finished cell's evaluation (``OUT/<name>/<scenario>/<K>/<seed>/eval/results.csv``:
 the cell's model under the label ``<name>/<scenario>/<K>/<seed>`` and the baseline, on the same

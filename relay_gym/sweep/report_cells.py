@@ -25,7 +25,7 @@ CELL_STATES = ("finished", "failed", "running", "interrupted", "unfinished", "mi
 
 
 def run_recipe(run: Path) -> str:
-    """``from scratch`` or ``warm start: <expert>``: the ``warm_start`` of the run's resolved
+    """``from scratch`` or ``warm start from EXPERT``: the ``warm_start`` of the run's resolved
     settings (config.yaml's ``settings``)."""
     import yaml
 

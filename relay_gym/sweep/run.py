@@ -122,7 +122,7 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
     """The commands a sweep would run next, one cell per line group (``--dry-run``), cell by
     cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
     -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
-    labels each cell with its recipe (``mappo (warm start: planner)``)."""
+    labels each cell with its recipe (``mappo (warm start from planner)``)."""
     for cell in cells:
         found = inspect(cell)
         state = found.state

@@ -9,19 +9,18 @@ train time. The seeds of a cell share its settings, so they are loaded once per
 (entry, scenario, K). A framework that is not installed skips its own checks (the cell then
 fails at train time with relay-train's message).
 
-:func:`recipe` names how a cell's model starts: ``from scratch`` or ``warm start: <expert>``
-(the resolved ``warm_start`` setting, however it was given).
+:func:`recipe` names how a cell's model starts: ``from scratch`` or ``warm start from EXPERT``
+(:func:`relay_gym.models.envelope.recipe_label` of the resolved ``warm_start`` setting, however
+it was given).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from typing import Any
 
+from relay_gym.models.envelope import FROM_SCRATCH, recipe_label
 from relay_gym.sweep.grid import Algorithm, Grid, GridError
-
-#: The recipe of a cell whose model is not warm-started.
-FROM_SCRATCH = "from scratch"
 
 
 def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
@@ -71,21 +70,13 @@ def _framework_check(settings: Any) -> None:
 
 
 def recipe(warm_start: Any) -> str:
-    """``from scratch`` or ``warm start: <expert>`` for a resolved ``warm_start`` setting (a
+    """``from scratch`` or ``warm start from EXPERT`` for a resolved ``warm_start`` setting (a
     :class:`~relay_gym.training.settings.WarmStartSettings`, its mapping as config.yaml records
-    it, None, or an expert's name)."""
-    if warm_start is None or warm_start is False:
-        return FROM_SCRATCH
-    if isinstance(warm_start, str):
-        return f"warm start: {warm_start}"
-    if isinstance(warm_start, Mapping):
-        expert = warm_start.get("expert", "baseline")
-    else:
-        expert = getattr(warm_start, "expert", "baseline")
-    return f"warm start: {expert}"
+    it, None, or an expert's name): :func:`relay_gym.models.envelope.recipe_label`."""
+    return recipe_label(warm_start)
 
 
 def labelled(name: str, recipe_text: str) -> str:
-    """A cell's algorithm label with its recipe: ``mappo (warm start: planner)``; a model
+    """A cell's algorithm label with its recipe: ``mappo (warm start from planner)``; a model
     trained from scratch keeps its bare name."""
     return name if recipe_text == FROM_SCRATCH else f"{name} ({recipe_text})"

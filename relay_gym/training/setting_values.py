@@ -1,6 +1,6 @@
 """The value types of the settings: YAML numbers, the one-line checks of a value, the parts of a
-run's settings (:class:`EvalSettings`, :class:`WarmStartSettings`, the aids), the device and
-the recipe's name (:mod:`relay_gym.training.settings` declares the run's fields with them)."""
+run's settings (:class:`EvalSettings`, :class:`WarmStartSettings`, the aids) and the device
+(:mod:`relay_gym.training.settings` declares the run's fields with them)."""
 
 from __future__ import annotations
 
@@ -196,17 +196,6 @@ def resolve_device(device: str) -> str:
             "or auto (a --resume may change the device)"
         )
     return f"cuda:{index}"
-
-
-def recipe_label(warm_start: WarmStartSettings | Mapping[str, Any] | None) -> str:
-    """How a model was trained, in words, from its ``warm_start`` setting (a
-    :class:`WarmStartSettings`, its mapping as config.yaml records it, or None):
-    ``"from scratch"`` or ``"warm start from the planner"`` / ``"... the baseline"``."""
-    if warm_start is None or warm_start is False:
-        return "from scratch"
-    expert = warm_start.get("expert", "baseline") if isinstance(warm_start, Mapping) else (
-        warm_start.expert)  # fmt: skip
-    return f"warm start from the {expert}"
 
 
 @dataclass(frozen=True)

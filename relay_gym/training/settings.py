@@ -39,6 +39,7 @@ import yaml
 
 from relay_gym.core.config import ACTION_TYPES
 from relay_gym.core.scenarios import SCENARIO_NAMES
+from relay_gym.models.envelope import recipe_label
 from relay_gym.training.aids import TrainingAids
 from relay_gym.training.setting_values import (  # noqa: F401 - also importable from here
     DEVICE_PATTERN,
@@ -53,7 +54,6 @@ from relay_gym.training.setting_values import (  # noqa: F401 - also importable 
     dotted,
     field_names,
     positive_float,
-    recipe_label,
     resolve_device,
     yaml_load,
 )
@@ -269,7 +269,8 @@ class RunSettings:
 
     @property
     def recipe(self) -> str:
-        """``"from scratch"`` or ``"warm start from the planner"`` (:func:`recipe_label`)."""
+        """``"from scratch"`` or ``"warm start from planner"``
+        (:func:`relay_gym.models.envelope.recipe_label`)."""
         return recipe_label(self.warm_start)
 
 

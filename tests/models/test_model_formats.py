@@ -168,6 +168,23 @@ def test_the_recipe_comes_from_the_metadata_alone() -> None:
         "warm start from planner"
     )
     assert recipe({"algorithm": "mappo"}) == "unknown"  # written before the field existed
+    assert recipe({"extra": {"warm_start": {"expert": "baseline"}}}) == "warm start from baseline"
+    assert recipe({"warm_start": {"n_states": 5}}) == "unknown"  # no expert named: not guessed
+
+
+def test_one_recipe_spelling_for_every_form_of_the_warm_start() -> None:
+    """The one label (issue 30): the spelling models.csv ships, whatever form the warm start
+    takes (a name, config.yaml's mapping, a settings object, the option's True)."""
+    from types import SimpleNamespace
+
+    from relay_gym.models.envelope import recipe_label
+
+    assert recipe_label(None) == recipe_label(False) == "from scratch"
+    assert recipe_label("planner") == "warm start from planner"
+    assert recipe_label({"expert": "planner", "n_states": 1500}) == "warm start from planner"
+    assert recipe_label(SimpleNamespace(expert="baseline")) == "warm start from baseline"
+    # an expert left out is the setting's default, the baseline
+    assert recipe_label({"epochs": 4}) == recipe_label(True) == "warm start from baseline"
 
 
 def test_the_envelope_records_a_warm_start_only_when_told(tmp_path) -> None:

@@ -97,8 +97,8 @@ def test_report_matches_the_evaluation_rows(local_tree, tmp_path):
 
     ws = yaml.safe_load((expand(grid)[0].run_dir / "config.yaml").read_text())["settings"]
     expert = (ws.get("warm_start") or {}).get("expert")
-    assert row["recipe"] == (f"warm start: {expert}" if expert else "from scratch")
-    name = f"ppo (warm start: {expert})" if expert else "ppo"
+    assert row["recipe"] == (f"warm start from {expert}" if expert else "from scratch")
+    name = f"ppo (warm start from {expert})" if expert else "ppo"
     md = (tmp_path / "report.md").read_text()
     assert md.startswith("**Complete report**: all 2 cells of the grid finished.")
     assert f"| {name} | iso | 1 | 1 | no | 2 | 20 |" in md  # K, trained K, zero-shot, seeds, states

@@ -544,7 +544,7 @@ def test_report_names_seeds_that_trained_different_steps(stub_env):
 # ------------------------------------------------------------------ labels: the recipe
 @pytest.mark.parametrize(
     ("warm_start", "label"),
-    [("warm_start.expert=baseline", "ppo (warm start: baseline)"), ("warm_start=null", "ppo")],
+    [("warm_start.expert=baseline", "ppo (warm start from baseline)"), ("warm_start=null", "ppo")],
 )
 def test_dry_run_labels_a_cell_with_its_recipe(tmp_path, capsys, warm_start, label):
     pytest.importorskip("stable_baselines3")

@@ -140,18 +140,18 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
         ["set_12", "iso", "2", "2", "1 2", "no"], ["set_12", "iso", "2", "3", "1 2", "yes"],
     ]  # fmt: skip
     assert [line.split(",")[-1] for line in text[1:]] == ["from scratch"] + [
-        "warm start: planner"] * 3  # fmt: skip
+        "warm start from planner"] * 3  # fmt: skip
     md = (dest / "report.md").read_text()
     assert md.splitlines()[0].startswith("**Partial report**: 3 of 8 cells of the grid finished "
                                          "(0 failed, 0 running, 0 interrupted, 0 unfinished, "
                                          "5 missing)")  # fmt: skip
-    assert "| set_12 (warm start: planner) | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
+    assert "| set_12 (warm start from planner) | iso | 3 | 1 2 | yes | 2 | 2 | 75.0 [" in md
     assert "| ppo | iso | 1 | 1 | no | 1 | 2 | 100.0 [" in md
     assert "| ppo | iso | 1 | 1 | missing | never started |" in md
     cells = (dest / "cells.csv").read_text().splitlines()
     assert cells[0] == "algorithm,scenario,K,seed,state,reason,n_states,game_steps,recipe"
     assert "ppo,iso,1,0,finished,,1:2,32,from scratch" in cells
-    assert "set_12,iso,2,1,finished,,1:2 2:2 3:2,32,warm start: planner" in cells
+    assert "set_12,iso,2,1,finished,,1:2 2:2 3:2,32,warm start from planner" in cells
     # the figure: one line per series; filled markers at trained K, open (white) at zero-shot
     (fig,) = figures
     ax = fig.axes[0]

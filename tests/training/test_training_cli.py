@@ -100,7 +100,7 @@ def test_config_yaml_records_the_warm_start_recipe(tmp_path) -> None:
             str(tmp_path / "r")]  # fmt: skip
     plan = plan_new(train_args(build_parser().parse_args(argv), argv), RunFolder(tmp_path / "r"))
     recipe = plan.config["recipe"]
-    assert recipe["label"] == "warm start from the planner"
+    assert recipe["label"] == "warm start from planner"
     assert recipe["warm_start"]["expert"] == "planner" and recipe["warm_start"]["n_states"] == 4000
     # the fine-tune settings that came with the option (defaults.yaml mappo.warm_start.base)
     assert recipe["fine_tune"]["action_type"] == "continuous"

@@ -214,7 +214,7 @@ def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:
                                    "defaults.yaml mappo.warm_start.base"]  # fmt: skip
     assert mappo.warm_start is not None and mappo.warm_start.expert == "planner"
     assert (mappo.warm_start.n_states, mappo.warm_start.batch_size) == (4000, 512)
-    assert mappo.recipe == "warm start from the planner"
+    assert mappo.recipe == "warm start from planner"
     assert mappo.action_type == "continuous" and mappo.aids.bonus is None
     assert mappo.hyperparams["experiment"]["lr"] == 3e-5
     assert mappo.hyperparams["experiment"]["on_policy_minibatch_size"] == 1000

@@ -15,10 +15,11 @@ TorchRL actor files (``.pt`` with their metadata), ``relay-train`` run folders (
 or Python entry points ``module:callable``. The baseline is always played too (unless
 ``--no-baseline``), so that every policy is paired with it state by state.
 
-A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, appended
-chunk by chunk), ``results_paired.csv`` (the same lines with the baseline's figures for the same
-state, the differences and the policy's recipe), ``summary.csv`` (one line per (scenario, K, policy)
-of this invocation, with its recipe and bootstrap intervals) and ``run.json`` (the run's
+A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, with the
+policy's recipe, appended chunk by chunk), ``results_paired.csv`` (the same lines with the
+baseline's figures for the same state, the differences and the policy's recipe), ``summary.csv``
+(one line per (scenario, K, policy) of this invocation, with its recipe and bootstrap intervals)
+and ``run.json`` (the run's
 configuration, what each policy label stands for, and the commands that wrote the folder). A run
 that is cut off and started again with the same command skips the states already in ``results.csv``;
 more scenarios, K, policies or states can be added to a folder later, but a run with another state
@@ -128,6 +129,8 @@ def _plan_and_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         parser.exit(2, f"relay-eval: error: {exc}\n")
     for note in results.notes:
         print(f"relay-eval: {note}", file=sys.stderr)
+    results.recipes = label_recipes(results.policies)  # every line says how its model trained
+    results.recipes.update({fallback_name(label): r for label, r in results.recipes.items()})
     try:
         return _run(args, parser, jobs, out, results)
     finally:
@@ -221,8 +224,7 @@ def _run(
     elapsed = time.perf_counter() - t0
     results.write_sorted()  # the same bytes whatever order the chunks finished in
     table = read_results(out / RESULTS_NAME)
-    recipes = label_recipes(results.policies)
-    recipes.update({fallback_name(label): r for label, r in recipes.items()})
+    recipes = results.recipes
     _write_paired(out / PAIRED_NAME, table, recipes)
     groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]
     rows = summarize_paired(

@@ -1,11 +1,15 @@
 """The per-state results file of a run folder and the run's description (``run.json``).
 
-``results.csv`` has the header :data:`RESULT_COLUMNS` and one line per played state::
+``results.csv`` has the header :data:`RESULTS_HEADER` and one line per played state::
 
-    idx,K,scenario,policy,R,success,T_del,D_tot,V,budget
+    idx,K,scenario,policy,R,success,T_del,D_tot,V,budget,recipe
 
 ``idx`` is the state's index in its state set, ``success`` 1 or 0, ``T_del`` in steps (T_max
-when not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact). Lines are appended
+when not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact), ``recipe`` how the
+policy's model was trained (:attr:`ResultsFile.recipes`; empty for a policy that is not a model).
+A file written before the ``recipe`` column (header :data:`RESULT_COLUMNS`) is still read and
+resumed (its lines are appended without it) and gains the column when a run completes
+(:meth:`ResultsFile.write_sorted`). Lines are appended
 chunk by chunk and flushed, so a run that is cut off keeps every finished chunk; a line cut in
 half by the interruption is dropped when the file is opened again. A line is identified by its
 key (scenario, K, policy, idx); a rerun skips the keys already in the file. When a run is done the
@@ -41,8 +45,11 @@ from relay_gym.core.engine import METRIC_NAMES, METRIC_TYPES
 from relay_gym.models.atomic import write_text_atomically
 from relay_gym.models.folder_lock import FolderLock
 
-#: The per-state columns: the state's key and R, then the engine's episode metrics.
+#: The per-state columns: the state's key and R, then the engine's episode metrics (the whole
+#: header of a results.csv written before the ``recipe`` column).
 RESULT_COLUMNS = ("idx", "K", "scenario", "policy", "R") + METRIC_NAMES
+#: results.csv's header: the per-state columns, then the policy's recipe.
+RESULTS_HEADER = RESULT_COLUMNS + ("recipe",)
 RESULTS_NAME = "results.csv"
 RUN_NAME = "run.json"
 
@@ -64,6 +71,7 @@ def format_rows(
     scenario: str, K: int, policy: str, idx: np.ndarray, R: np.ndarray, metrics: dict
 ) -> list[tuple[Key, str]]:
     """(key, CSV line) per state of a played chunk; ``metrics`` as ``rollout`` returns them.
+    The line holds :data:`RESULT_COLUMNS`; :meth:`ResultsFile.append` adds the recipe.
 
     Raises ``ValueError`` for a scenario or policy label that a CSV field cannot hold as is."""
     for name, label in (("scenario", scenario), ("policy", policy)):
@@ -99,13 +107,14 @@ def _check_number(where: str, name: str, text: str, kind: type, low: float | Non
     return value
 
 
-def parse_row(line: str, where: str) -> Key:
-    """The key of one results line, after checking every field; ``ValueError`` naming ``where``
-    and the column otherwise (R > 0, success 0 or 1, T_del and D_tot >= 0, V and budget finite)."""
+def parse_row(line: str, where: str, columns: tuple[str, ...] = RESULTS_HEADER) -> Key:
+    """The key of one results line of a file with the header ``columns``, after checking every
+    field; ``ValueError`` naming ``where`` and the column otherwise (R > 0, success 0 or 1, T_del
+    and D_tot >= 0, V and budget finite; the recipe is free text)."""
     f = line.split(",")
-    if len(f) != len(RESULT_COLUMNS):
-        raise ValueError(f"{where}: {len(f)} fields; expected {len(RESULT_COLUMNS)}")
-    row = dict(zip(RESULT_COLUMNS, f, strict=True))
+    if len(f) != len(columns):
+        raise ValueError(f"{where}: {len(f)} fields; expected {len(columns)}")
+    row = dict(zip(columns, f, strict=True))
     if row["scenario"] not in SCENARIOS:
         raise ValueError(f"{where}: column 'scenario' is {row['scenario']!r}; allowed: "
                          f"{', '.join(SCENARIOS)}")  # fmt: skip
@@ -130,12 +139,17 @@ class ResultsFile:
 
     ``notes`` lists the repairs made when the file was opened (for the user to see); ``lock``
     is the run folder's lock when :func:`open_run_folder` opened it (released by :meth:`close`).
+    ``recipes`` (label -> how its model was trained) gives each appended line its recipe.
     """
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, recipes: dict[str, str] | None = None) -> None:
         self.path = Path(path)
         #: label -> what it stands for, of every run in the folder (run.json's ``policies``)
         self.policies: dict[str, dict[str, Any]] = {}
+        #: label -> its recipe ("" for a label it lacks)
+        self.recipes: dict[str, str] = dict(recipes or {})
+        #: the file's header: :data:`RESULTS_HEADER`, or :data:`RESULT_COLUMNS` for an older file
+        self.columns: tuple[str, ...] = RESULTS_HEADER
         self.done: set[Key] = set()
         self.notes: list[str] = []
         self.lock: FolderLock | None = None
@@ -143,7 +157,7 @@ class ResultsFile:
             self._repair_and_scan()
         else:
             with open(self.path, "w") as fh:
-                fh.write(",".join(RESULT_COLUMNS) + "\n")
+                fh.write(",".join(RESULTS_HEADER) + "\n")
 
     def _repair_and_scan(self) -> None:
         text = self.path.read_text()
@@ -151,15 +165,16 @@ class ResultsFile:
             text = text[: text.rfind("\n") + 1]
             self.path.write_text(text)
         lines = text.splitlines()
-        if not lines or lines[0] != ",".join(RESULT_COLUMNS):
+        if not lines or lines[0] not in (",".join(RESULTS_HEADER), ",".join(RESULT_COLUMNS)):
             raise ValueError(
                 f"{self.path}: not a relay-eval results file (header "
-                f"{lines[0] if lines else ''!r}; expected {','.join(RESULT_COLUMNS)!r})"
+                f"{lines[0] if lines else ''!r}; expected {','.join(RESULTS_HEADER)!r})"
             )
+        self.columns = tuple(lines[0].split(","))
         kept: dict[Key, tuple[int, str]] = {}  # key -> (line number, line) of its first line
         removed = 0
         for line_no, line in enumerate(lines[1:], start=2):
-            key = parse_row(line, f"{self.path}, line {line_no}")
+            key = parse_row(line, f"{self.path}, line {line_no}", self.columns)
             if key in kept:
                 first_no, first = kept[key]
                 if first != line:
@@ -181,14 +196,30 @@ class ResultsFile:
 
     def _replace(self, lines: list[str]) -> None:
         """Replace the file by the header and ``lines``, atomically (a temporary file, fsynced)."""
-        text = ",".join(RESULT_COLUMNS) + "\n" + "".join(line + "\n" for line in lines)
+        text = ",".join(self.columns) + "\n" + "".join(line + "\n" for line in lines)
         write_text_atomically(self.path, text, fsync=True)
 
     def write_sorted(self) -> None:
-        """Rewrite the file with its lines sorted by key (scenario, K, policy, idx)."""
+        """Rewrite the file with its lines sorted by key (scenario, K, policy, idx); an older
+        file's lines gain their recipe (:attr:`recipes`)."""
         lines = self.path.read_text().splitlines()[1:]
-        keyed = [(parse_row(line, str(self.path)), line) for line in lines]
+        keyed = [(parse_row(line, str(self.path), self.columns), line) for line in lines]
+        if self.columns != RESULTS_HEADER:
+            keyed = [(key, line + self._recipe_field(key[2], RESULTS_HEADER))
+                     for key, line in keyed]  # fmt: skip
+            self.columns = RESULTS_HEADER
         self._replace([line for _, line in sorted(keyed)])
+
+    def _recipe_field(self, label: str, columns: tuple[str, ...]) -> str:
+        """``,RECIPE`` of ``label`` for a line of a file with ``columns`` ("" without the
+        column); ``ValueError`` for a recipe a CSV field cannot hold as is."""
+        if "recipe" not in columns:
+            return ""
+        text = self.recipes.get(label, "")
+        if any(c in text for c in ',"\n\r'):
+            raise ValueError(f"results: recipe {text!r} of {label!r} must not contain commas, "
+                             "quotes or line breaks")  # fmt: skip
+        return "," + text
 
     def close(self) -> None:
         """Release the run folder's lock (if this file holds it)."""
@@ -198,7 +229,8 @@ class ResultsFile:
 
     def append(self, rows: list[tuple[Key, str]]) -> int:
         """Append the rows whose key is not written yet; flush to disk; return how many."""
-        new = [(key, line) for key, line in rows if key not in self.done]
+        new = [(key, line + self._recipe_field(key[2], self.columns))
+               for key, line in rows if key not in self.done]  # fmt: skip
         if new:
             with open(self.path, "a") as fh:
                 fh.write("".join(line + "\n" for _, line in new))
@@ -209,11 +241,13 @@ class ResultsFile:
 
 
 def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
-    """Every line of a results file as column arrays (numbers as numbers)."""
-    lines = Path(path).read_text().splitlines()[1:]
-    fields = [line.split(",") for line in lines if line.count(",") == len(RESULT_COLUMNS) - 1]
-    cols = list(zip(*fields, strict=True)) if fields else [()] * len(RESULT_COLUMNS)
-    raw = dict(zip(RESULT_COLUMNS, cols, strict=True))
+    """Every line of a results file as column arrays (numbers as numbers); ``recipe`` is ""
+    on every line of a file written before the column."""
+    head, *lines = Path(path).read_text().splitlines() or [""]
+    columns = RESULT_COLUMNS if head == ",".join(RESULT_COLUMNS) else RESULTS_HEADER
+    fields = [line.split(",") for line in lines if line.count(",") == len(columns) - 1]
+    cols = list(zip(*fields, strict=True)) if fields else [()] * len(columns)
+    raw = dict(zip(columns, cols, strict=True))
     return {
         "idx": np.array(raw["idx"], dtype=np.int64),
         "K": np.array(raw["K"], dtype=np.int64),
@@ -221,6 +255,7 @@ def read_results(path: str | os.PathLike) -> dict[str, np.ndarray]:
         "policy": np.array(raw["policy"], dtype=str),
         "R": np.array(raw["R"], dtype=np.float64),
         **{name: _metric_column(name, raw[name]) for name in METRIC_NAMES},
+        "recipe": np.array(raw.get("recipe", [""] * len(fields)), dtype=str),
     }
 
 

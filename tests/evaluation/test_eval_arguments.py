@@ -153,6 +153,10 @@ def test_the_summary_says_how_each_model_was_trained(tmp_path, capsys) -> None:
         paired = {(Path(r["policy"]).stem, r["recipe"]) for r in csv.DictReader(fh)}
     assert paired == {("baseline", ""), ("scratch", "from scratch"),
                       ("student", "warm start from planner"), ("old", "unknown")}  # fmt: skip
+    # results.csv: every state's line says the same, 2 states x 4 labels
+    with open(out / "results.csv", newline="") as fh:
+        lines = [(Path(r["policy"]).stem, r["recipe"]) for r in csv.DictReader(fh)]
+    assert len(lines) == 8 and set(lines) == paired
 
 
 def test_an_unknown_label_lists_the_labels_present(tmp_path, capsys) -> None:

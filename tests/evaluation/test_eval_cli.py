@@ -49,7 +49,8 @@ def test_passive_on_hand_states(tmp_path, capsys):
     assert eval_cli.main(argv + ["--out", str(out), "--no-progress", "--markdown"]) == 0
     rows = _read_csv(out / "results.csv")
     assert list(rows[0]) == ["idx", "K", "scenario", "policy", "R", "success", "T_del", "D_tot",
-                             "V", "budget"]  # fmt: skip
+                             "V", "budget", "recipe"]  # fmt: skip
+    assert {r["recipe"] for r in rows} == {""}  # passive is no model: no recipe, as in summary
     assert len(rows) == 4
     budget2 = A1 * 4 + B1 * 2 + C1  # = 0.96436940...
     budget3 = A1 * 9 + B1 * 3 + C1

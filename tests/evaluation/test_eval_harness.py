@@ -211,7 +211,7 @@ def test_paired_csv_and_summary_against_the_rows(tmp_path) -> None:
     rows = _rows(out / "results.csv")
     base = {(r["scenario"], r["K"], r["idx"]): r for r in rows if r["policy"] == "baseline"}
     paired = _rows(out / "results_paired.csv")
-    assert list(paired[0])[:10] == list(rows[0])
+    assert list(paired[0])[:10] + ["recipe"] == list(rows[0])  # the recipe last in both
     assert list(paired[0])[10:] == [
         "success_base",
         "V_base",

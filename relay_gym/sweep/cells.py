@@ -50,6 +50,8 @@ class Cell:
     """K the evaluation plays the model at (empty: ``agents``)."""
     defaults: str | None = None
     """relay-train's ``--defaults`` (None: not given)."""
+    warm_start: str | None = None
+    """relay-train's ``--warm-start`` expert (None: not given)."""
 
     @property
     def key(self) -> tuple[str, str, int, int]:
@@ -106,6 +108,7 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
         eval_seed=grid.eval_seed,
         eval_agents=a.eval_agents,
         defaults=a.defaults,
+        warm_start=a.warm_start,
     )
 
 
@@ -133,8 +136,8 @@ def train_command(cell: Cell, resume: bool = False) -> list[str]:
            "--out", str(cell.run_dir)]  # fmt: skip
     for flag, value in (("--view", cell.view), ("--critic", cell.critic),
                         ("--action-type", cell.action_type),
-                        ("--hyperparams", cell.hyperparams),
-                        ("--defaults", cell.defaults)):  # fmt: skip
+                        ("--hyperparams", cell.hyperparams), ("--defaults", cell.defaults),
+                        ("--warm-start", cell.warm_start)):  # fmt: skip
         if value:
             cmd += [flag, value]
     if cell.overrides:

@@ -14,10 +14,12 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
-``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``: so one
-algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
-``defaults: base`` trains the cells with relay-train's ``--defaults base`` (the algorithm's base
-entry of the defaults table alone, the first round's defaults; default ``tuned``).
+``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``,
+``warm_start``: so one algorithm can appear twice with different settings (``{name: ppo_game,
+algo: ppo, view: game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
+base`` (the algorithm's base entry of the defaults table alone, the first round's defaults;
+default ``tuned``). ``warm_start: planner`` (or ``baseline``) trains them with relay-train's
+``--warm-start planner``: the recipe, said in the command and in the report's labels.
 ``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
 cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
 ``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
@@ -52,6 +54,7 @@ from relay_gym.core.config import ACTION_TYPES
 from relay_gym.core.scenarios import SCENARIO_NAMES as SCENARIOS
 from relay_gym.evaluation.states import EVAL_BASE_SEED
 from relay_gym.training.algorithms import algorithm_names
+from relay_gym.training.setting_values import EXPERTS
 from relay_gym.training.settings import DEFAULTS_CHOICES
 
 #: relay-train's --algo names (the algorithm registry, which imports no training framework).
@@ -73,7 +76,7 @@ GRID_KEYS = (
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
-                  "eval_agents", "defaults")  # fmt: skip
+                  "eval_agents", "defaults", "warm_start")  # fmt: skip
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -108,6 +111,8 @@ class Algorithm:
     """K at which relay-eval plays the cells' models (empty: each cell's own K)."""
     defaults: str | None = None
     """relay-train's ``--defaults`` (None: not given, the tuned table)."""
+    warm_start: str | None = None
+    """relay-train's ``--warm-start`` expert (None: not given)."""
 
 
 @dataclass(frozen=True)
@@ -250,6 +255,7 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
     out = []
     for e in raw:
         n = e["name"]
+        w, ks = f"algorithms[{n}]", e.get("eval_agents")
         if "steps" in e:
             steps = _steps(path, f"algorithms[{n}].steps", e["steps"])
         elif isinstance(steps_top, Mapping):
@@ -270,21 +276,12 @@ def _algorithms(path: Path, data: Mapping) -> tuple[Algorithm, ...]:
                     *_overrides(path, f"set.{n}", set_map.get(n)),
                     *_overrides(path, f"algorithms[{n}].set", e.get("set")),
                 ),
-                view=_choice(path, f"algorithms[{n}].view", e.get("view"), ("slot", "game")),
-                critic=_choice(
-                    path, f"algorithms[{n}].critic", e.get("critic"), ("local", "global")
-                ),
-                action_type=_choice(
-                    path, f"algorithms[{n}].action_type", e.get("action_type"), tuple(ACTION_TYPES)
-                ),
-                eval_agents=(
-                    _int_list(path, f"algorithms[{n}].eval_agents", e["eval_agents"], 1)
-                    if e.get("eval_agents") is not None
-                    else ()
-                ),
-                defaults=_choice(
-                    path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS_CHOICES
-                ),
+                view=_choice(path, f"{w}.view", e.get("view"), ("slot", "game")),
+                critic=_choice(path, f"{w}.critic", e.get("critic"), ("local", "global")),
+                action_type=_choice(path, f"{w}.action_type", e.get("action_type"), ACTION_TYPES),
+                eval_agents=() if ks is None else _int_list(path, f"{w}.eval_agents", ks, 1),
+                defaults=_choice(path, f"{w}.defaults", e.get("defaults"), DEFAULTS_CHOICES),
+                warm_start=_choice(path, f"{w}.warm_start", e.get("warm_start"), EXPERTS),
             )
         )
     return tuple(out)

@@ -30,7 +30,7 @@ def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
                      view=a.view, critic=a.critic, action_type=a.action_type,
                      hyperparams=str(a.hyperparams) if a.hyperparams else None,
                      overrides=list(a.overrides),
-                     defaults=a.defaults or "tuned")  # fmt: skip
+                     defaults=a.defaults or "tuned", warm_start=a.warm_start)  # fmt: skip
 
 
 def _entries(grid: Grid) -> Iterator[tuple[Algorithm, str, int]]:

@@ -127,12 +127,35 @@ def test_grid_expands_to_every_cell_with_its_commands(tmp_path):
         ({"eval": {"n_states": 10, "episodes": 3}}, "eval: got"),
         ({"seedz": [0]}, "unknown keys ['seedz']"),
         ({"algorithms": [{"algo": "ppo", "defaults": "old"}]}, "defaults: got 'old'"),
+        (
+            {"algorithms": [{"algo": "ppo", "warm_start": "oracle"}]},
+            "algorithms[ppo].warm_start: got 'oracle'; allowed: baseline, planner",
+        ),
+        ({"algorithms": [{"algo": "ppo", "warm_start": True}]}, "warm_start: got True"),
     ],
 )
 def test_grid_errors_name_the_key(tmp_path, change, message):
     with pytest.raises(GridError, match=None) as info:
         load_grid(_grid(tmp_path, **change))
     assert message in str(info.value) and "grid.yaml" in str(info.value)
+
+
+def test_grid_warm_start_is_relay_trains_option(tmp_path):
+    grid = parse_grid({"out": str(tmp_path / "o"), "scenarios": ["iso"], "agents": [3],
+                       "seeds": [0], "steps": 100,
+                       "algorithms": [{"name": "ppo_pl", "algo": "ppo", "warm_start": "planner"},
+                                      {"name": "a2c_bc", "algo": "a2c", "warm_start": "baseline"},
+                                      "ppo"]},
+                      tmp_path / "grid.yaml")  # fmt: skip
+    pl, bc, scratch = expand(grid)
+    assert (pl.warm_start, bc.warm_start, scratch.warm_start) == ("planner", "baseline", None)
+    assert train_command(pl) == [
+        "relay-train", "--algo", "ppo", "--scenario", "iso", "--agents", "3", "--steps", "100",
+        "--seed", "0", "--out", str(tmp_path / "o" / "ppo_pl" / "iso" / "3" / "0"),
+        "--warm-start", "planner", "--no-progress"]  # fmt: skip
+    cmd = train_command(bc, resume=True)  # a resume says it too (relay-train checks it)
+    assert cmd[cmd.index("--warm-start") + 1] == "baseline" and cmd[-1] == "--resume"
+    assert "--warm-start" not in train_command(scratch)
 
 
 def test_grid_missing_keys_and_bad_yaml(tmp_path):
@@ -167,6 +190,9 @@ def test_shipped_grids_parse():
     assert len(reduced.seeds) == 3 and len(reduced.algorithms) == 3
     # both ran (or are to run) with the first round's defaults: MAPPO from scratch with the aids
     assert all(a.defaults == "base" for a in reduced.algorithms)
+    # the reduced study's PPO is warm-started from the planner by the grid's own key
+    assert [(a.name, a.warm_start, a.overrides) for a in reduced.algorithms] == [
+        ("mappo", None, ()), ("ppo_slot", "planner", ()), ("maddpg", None, ())]  # fmt: skip
     assert {a.algo for a in full.algorithms if a.defaults == "base"} == {"mappo", "ippo"}
 
 

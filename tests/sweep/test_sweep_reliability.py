@@ -553,6 +553,51 @@ def test_dry_run_labels_a_cell_with_its_recipe(tmp_path, capsys, warm_start, lab
     assert f"# {label} iso K=1 seed=0: new\n" in capsys.readouterr().out
 
 
+def test_a_cells_results_are_read_with_or_without_the_recipe_column(tmp_path):
+    from relay_gym.sweep.cell_state import _result_keys
+
+    old_header = "idx,K,scenario,policy,R,success,T_del,D_tot,V,budget"
+    line = "0,1,iso,ppo/iso/1/0,1.5,1,10,1.0,0.5,4.0"
+    old, new = tmp_path / "old.csv", tmp_path / "new.csv"
+    old.write_text(f"{old_header}\n{line}\n")  # an evaluation written before the column
+    new.write_text(f"{old_header},recipe\n{line},warm start from planner\n")
+    key = ("iso", 1, "ppo/iso/1/0", 0)
+    assert _result_keys(old) == _result_keys(new) == ({key}, False, "")
+    new.write_text(f"{old_header},recipe\n{line}\n")  # a line without the header's recipe
+    assert _result_keys(new)[2] == f"{new}, line 2: not a results line"
+
+
+def test_dry_run_shows_the_grids_warm_start_in_the_label_and_the_command(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")
+    path = _grid(tmp_path, seeds=[0], algorithms=[{"algo": "ppo", "warm_start": "planner"}])
+    assert sweep_main([str(path), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "# ppo (warm start from planner) iso K=1 seed=0: new\n" in out
+    assert " --warm-start planner --no-progress\n" in out
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ({"algo": "maddpg", "warm_start": "planner"}, "--warm-start: maddpg takes no warm start"),
+        (
+            {"algo": "ppo", "warm_start": "planner", "set": ["warm_start.expert=baseline"]},
+            "--warm-start planner: --set warm_start.expert=baseline names the expert 'baseline'",
+        ),
+    ],
+)
+def test_a_warm_start_relay_train_would_refuse_is_one_line_at_the_grid_check(
+    tmp_path, capsys, entry, message
+):
+    path = _grid(tmp_path, seeds=[0], algorithms=[entry])
+    with pytest.raises(SystemExit) as info:
+        sweep_main([str(path), "--dry-run"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and err.count("\n") == 1
+    assert f"algorithms[{entry['algo']}] at iso K=1: relay-train would refuse the cell: " in err
+    assert message in err
+
+
 # ------------------------------------------------------------------ 13. size
 def test_a_huge_grid_is_capped_and_its_dry_run_streams(tmp_path, capsys):
     path = _grid(tmp_path, agents=list(range(1, 101)), seeds=list(range(10_000)))

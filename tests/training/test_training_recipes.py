@@ -87,7 +87,12 @@ def test_the_shipped_grids_cells_train_what_they_trained(grid_name) -> None:
         key = f"{grid_name}:{cell.name}/{cell.scenario}/{cell.agents}"
         if cell.seed != 0 or key not in BEFORE:
             continue
-        assert _resolved(train_command(cell)[1:]) == BEFORE[key], key
+        argv = train_command(cell)[1:]
+        settings = _resolved(argv)
+        assert settings == BEFORE[key], key
+        # the warm start is the grid's explicit choice, said in the cell's command (issue 30)
+        assert ("--warm-start" in argv) == (settings["warm_start"] is not None), key
+        assert not any(o.startswith("warm_start") for o in cell.overrides), key
         checked += 1
     assert checked == {"reduced_iso.yaml": 9, "paper_full.yaml": 24}[grid_name]
 

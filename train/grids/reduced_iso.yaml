@@ -7,7 +7,7 @@
 description: >-
   MAPPO with the paper's aids (train/aids_paper.yaml) for 1,500,000 frames (the shipped K = 3
   iso-jam/dir models' length); PPO on the slot view warm-started from the planner
-  (train/ppo_bc_slot.yaml, warm_start.expert=planner; the best shipped PPO, ppo_pl_iso_K*) for
+  (train/ppo_bc_slot.yaml, --warm-start planner; the best shipped PPO, ppo_pl_iso_K*) for
   300,000 game steps; MADDPG with the aids for 500,000 frames (the shipped maddpg_iso_K3/K5).
 cost: >-
   Measured (docs/sweep.md): 75 minutes of wall clock for the 27 cells with 2 at a time on a
@@ -16,14 +16,15 @@ cost: >-
 out: runs/reduced_iso
 # defaults: base: the cells ran before relay-train's defaults table had tuned entries for these
 # algorithms; with the tuned ones they would train otherwise. ppo_slot is warm-started from the
-# planner by its file and warm_start.expert (a grid has no --warm-start key).
+# planner (warm_start: relay-train's --warm-start; the same settings as the set:
+# [warm_start.expert=planner] the cells ran with).
 algorithms:
   - {algo: mappo, defaults: base}
   - name: ppo_slot
     algo: ppo
     view: slot
     hyperparams: ../ppo_bc_slot.yaml
-    set: [warm_start.expert=planner]
+    warm_start: planner
     defaults: base
   - {algo: maddpg, defaults: base}
 scenarios: [iso]

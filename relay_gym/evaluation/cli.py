@@ -18,19 +18,18 @@ or Python entry points ``module:callable``. The baseline is always played too (u
 A run folder ``DIR`` holds ``results.csv`` (one line per played state and policy label, with the
 policy's recipe, appended chunk by chunk), ``results_paired.csv`` (the same lines with the
 baseline's figures for the same state, the differences and the policy's recipe), ``summary.csv``
-(one line per (scenario, K, policy) of this invocation, with its recipe and bootstrap intervals)
-and ``run.json`` (the run's
-configuration, what each policy label stands for, and the commands that wrote the folder). A run
-that is cut off and started again with the same command skips the states already in ``results.csv``;
-more scenarios, K, policies or states can be added to a folder later, but a run with another state
-source, horizon factor, budget, game parameters, ``--stochastic`` or ``--fallback`` setting, or a
-policy label that now stands for another model file, is refused (use another ``--out``). So is a
-second run on a folder another run is writing to, at once (a lock on ``DIR/relay-eval.lock``). When
-a run ends, ``results.csv`` is rewritten sorted by (scenario, K, policy, idx), so the same command
-gives the same bytes whatever the workers' timing. SIGTERM stops a run as Ctrl-C does. Every policy
-is built and one batch of its actions checked before any row is written. A model's recipe is how it
-was trained, read from its metadata's ``warm_start`` (:func:`relay_gym.models.envelope.recipe`);
-scenario and K, when not given, are the models' own.
+(one line per (scenario, K, policy) of this invocation, with its recipe and bootstrap intervals) and
+``run.json`` (the run's configuration, what each policy label stands for, and the commands that
+wrote the folder). A run that is cut off and started again with the same command skips the states
+already in ``results.csv``; more scenarios, K, policies or states can be added to a folder later,
+but a run with another state source, horizon factor, budget, game parameters, ``--stochastic`` or
+``--fallback`` setting, or a policy label that now stands for another model file, is refused (use
+another ``--out``). So is a second run on a folder another run is writing to, at once (a lock on
+``DIR/relay-eval.lock``). When a run ends, ``results.csv`` is rewritten sorted by (scenario, K,
+policy, idx), so the same command gives the same bytes whatever the workers' timing. SIGTERM stops a
+run as Ctrl-C does. Every policy is built and one batch of its actions checked before any row is
+written. A model's recipe is how it was trained, read from its metadata's ``warm_start``
+(:func:`relay_gym.models.envelope.recipe`); scenario and K, when not given, are the models' own.
 
 ``--backend ray [--address ADDR]`` plays the chunks as Ray tasks (a local Ray instance, or the
 cluster at ADDR) instead of in this process or its process pool; the rows are the same.

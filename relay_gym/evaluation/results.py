@@ -4,17 +4,17 @@
 
     idx,K,scenario,policy,R,success,T_del,D_tot,V,budget,recipe
 
-``idx`` is the state's index in its state set, ``success`` 1 or 0, ``T_del`` in steps (T_max
-when not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact), ``recipe`` how the
-policy's model was trained (:attr:`ResultsFile.recipes`; empty for a policy that is not a model).
-A file written before the ``recipe`` column (header :data:`RESULT_COLUMNS`) is still read and
-resumed (its lines are appended without it) and gains the column when a run completes
-(:meth:`ResultsFile.write_sorted`). Lines are appended
-chunk by chunk and flushed, so a run that is cut off keeps every finished chunk; a line cut in
-half by the interruption is dropped when the file is opened again. A line is identified by its
-key (scenario, K, policy, idx); a rerun skips the keys already in the file. When a run is done the
-file is rewritten sorted by key (:meth:`ResultsFile.write_sorted`), so the same rows give the same
-bytes whatever order the chunks finished in.
+``idx`` is the state's index in its state set, ``success`` 1 or 0, ``T_del`` in steps (T_max when
+not delivered), ``D_tot`` in R_com, floats in Python's ``repr`` (exact), ``recipe`` how the policy's
+model was trained (:attr:`ResultsFile.recipes`; empty for a policy that is not a model). A file
+written before the ``recipe`` column (header :data:`RESULT_COLUMNS`) is still read and resumed (its
+lines are appended without it) and gains the column when a run completes
+(:meth:`ResultsFile.write_sorted`). Lines are appended chunk by chunk and flushed, so a run that is
+cut off keeps every finished chunk; a line cut in half by the interruption is dropped when the file
+is opened again. A line is identified by its key (scenario, K, policy, idx); a rerun skips the keys
+already in the file. When a run is done the file is rewritten sorted by key
+(:meth:`ResultsFile.write_sorted`), so the same rows give the same bytes whatever order the chunks
+finished in.
 
 Opening a file checks every line (:func:`parse_row`: field count, integer and finite columns,
 known scenario, 0/1 success), and a key written twice is repaired (identical lines: the copies are

@@ -115,6 +115,8 @@ def _plan_and_run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         parser.exit(2, f"relay-eval: error: {exc}\n")
     for note in results.notes:
         print(f"relay-eval: {note}", file=sys.stderr)
+    results.recipes = label_recipes(results.policies)  # every line says how its model trained
+    results.recipes.update({fallback_name(label): r for label, r in results.recipes.items()})
     try:
         return _run(args, parser, jobs, out, results)
     finally:
@@ -208,8 +210,7 @@ def _run(
     elapsed = time.perf_counter() - t0
     results.write_sorted()  # the same bytes whatever order the chunks finished in
     table = read_results(out / RESULTS_NAME)
-    recipes = label_recipes(results.policies)
-    recipes.update({fallback_name(label): r for label, r in recipes.items()})
+    recipes = results.recipes
     _write_paired(out / PAIRED_NAME, table, recipes)
     groups = [(j.scenario, j.config.n_agents, label, j.idx) for j in jobs for label in j.labels()]
     rows = summarize_paired(

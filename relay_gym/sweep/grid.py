@@ -15,10 +15,12 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
-``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``: so one
-algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
-``defaults: base`` trains the cells with relay-train's ``--defaults base`` (the algorithm's base
-entry of the defaults table alone, the first round's defaults; default ``tuned``).
+``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``,
+``warm_start``: so one algorithm can appear twice with different settings (``{name: ppo_game,
+algo: ppo, view: game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
+base`` (the algorithm's base entry of the defaults table alone, the first round's defaults;
+default ``tuned``). ``warm_start: planner`` (or ``baseline``) trains them with relay-train's
+``--warm-start planner``: the recipe, said in the command and in the report's labels.
 ``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
 cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
 ``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
@@ -62,6 +64,7 @@ from relay_gym.sweep.grid_values import (
     steps_value,
 )
 from relay_gym.training.algorithms import algorithm_names
+from relay_gym.training.setting_values import EXPERTS
 from relay_gym.training.settings import DEFAULTS_CHOICES
 
 #: relay-train's --algo names (the algorithm registry, which imports no training framework).
@@ -83,7 +86,7 @@ GRID_KEYS = (
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
-                  "eval_agents", "defaults", "scenarios", "agents")  # fmt: skip
+                  "eval_agents", "defaults", "scenarios", "agents", "warm_start")  # fmt: skip
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -121,6 +124,8 @@ class Algorithm:
     """The entry's own scenarios (empty: the grid's)."""
     agents: tuple[int, ...] = ()
     """The entry's own K (empty: the grid's)."""
+    warm_start: str | None = None
+    """relay-train's ``--warm-start`` expert (None: not given)."""
 
     def steps_at(self, K: int) -> int:
         """Game steps of the runs at K."""
@@ -247,6 +252,7 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
     out = []
     for e in raw:
         n = e["name"]
+        w, ks = f"algorithms[{n}]", e.get("eval_agents")
         if "steps" in e:
             key, value = f"algorithms[{n}].steps", e["steps"]
         elif isinstance(steps_top, Mapping):
@@ -255,12 +261,10 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
             key, value = f"steps.{n}", steps_map[n]
         else:
             key, value = "steps", steps_top
-        own_scenarios = ()
-        if e.get("scenarios") is not None:
-            own_scenarios = scenario_list(path, f"algorithms[{n}].scenarios", e["scenarios"],
-                                          SCENARIOS)  # fmt: skip
-        own_agents = (int_list(path, f"algorithms[{n}].agents", e["agents"], 1)
-                      if e.get("agents") is not None else ())  # fmt: skip
+        own_scenarios = () if e.get("scenarios") is None else scenario_list(
+            path, f"{w}.scenarios", e["scenarios"], SCENARIOS)  # fmt: skip
+        own_agents = () if e.get("agents") is None else int_list(
+            path, f"{w}.agents", e["agents"], 1)  # fmt: skip
         steps, per_k = steps_value(path, key, value, own_agents or agents)
         out.append(
             Algorithm(
@@ -275,21 +279,12 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
                     *_overrides(path, f"set.{n}", set_map.get(n)),
                     *_overrides(path, f"algorithms[{n}].set", e.get("set")),
                 ),
-                view=_choice(path, f"algorithms[{n}].view", e.get("view"), ("slot", "game")),
-                critic=_choice(
-                    path, f"algorithms[{n}].critic", e.get("critic"), ("local", "global")
-                ),
-                action_type=_choice(
-                    path, f"algorithms[{n}].action_type", e.get("action_type"), tuple(ACTION_TYPES)
-                ),
-                eval_agents=(
-                    int_list(path, f"algorithms[{n}].eval_agents", e["eval_agents"], 1)
-                    if e.get("eval_agents") is not None
-                    else ()
-                ),
-                defaults=_choice(
-                    path, f"algorithms[{n}].defaults", e.get("defaults"), DEFAULTS_CHOICES
-                ),
+                view=_choice(path, f"{w}.view", e.get("view"), ("slot", "game")),
+                critic=_choice(path, f"{w}.critic", e.get("critic"), ("local", "global")),
+                action_type=_choice(path, f"{w}.action_type", e.get("action_type"), ACTION_TYPES),
+                eval_agents=() if ks is None else int_list(path, f"{w}.eval_agents", ks, 1),
+                defaults=_choice(path, f"{w}.defaults", e.get("defaults"), DEFAULTS_CHOICES),
+                warm_start=_choice(path, f"{w}.warm_start", e.get("warm_start"), EXPERTS),
                 scenarios=own_scenarios,
                 agents=own_agents,
             )

@@ -127,7 +127,7 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
     """The commands a sweep would run next, one cell per line group (``--dry-run``), cell by
     cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
     -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
-    labels each cell with its recipe (``mappo (warm start: planner)``); a cell ``only`` (the
+    labels each cell with its recipe (``mappo (warm start from planner)``); a cell ``only`` (the
     ``--only`` selection) leaves out gets one line, :data:`NOT_SELECTED`."""
     for cell in cells:
         label = cell.label()

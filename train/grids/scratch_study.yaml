@@ -1,18 +1,45 @@
-# The paper's scaling study from scratch (no imitation at any stage): MAPPO in the four
-# scenarios at K = 1, 3, 5, 7, 9, each cell evaluated beside the baseline on the first 1,000
-# fixed states. Its finished cells are committed under study/scratch, so a later session's
-# relay-sweep skips them and relay-sweep report rebuilds the tables from what has landed:
+# The paper's scaling study from scratch (no imitation at any stage), each cell evaluated
+# beside the baseline on the first 1,000 fixed states. Its finished cells are committed under
+# study/scratch (model, metadata, TensorBoard curve, evaluation; not the checkpoints), so a
+# later session's relay-sweep skips them and the report is rebuilt from what has landed:
 #   relay-sweep train/grids/scratch_study.yaml --max-concurrent 2
+#   relay-sweep train/grids/scratch_study.yaml --only name=maddpg --only K=1,3   # some cells
 #   relay-sweep report study/scratch
 description: >-
-  MAPPO from relay-train's defaults (the learner alone; the paper's aids counted in episodes
-  of each game, relay_gym/training/conf/defaults.yaml mappo.*.1-9).
+  MAPPO in the four scenarios at K = 1, 3, 5, 7, 9 from relay-train's defaults (the learner
+  alone: the paper's aids counted in episodes of each game, defaults.yaml mappo.*.1-9);
+  MADDPG in iso and iso-jam at K = 1, 3, 5 with train/scratch/maddpg_iso.yaml (the tuned
+  iso K = 1 and 3 entries: 250 updates per batch, the curriculum without the bonus); SAC and
+  PPO (slot view) in iso at K = 1, 3, 5 from their defaults.
+cost: >-
+  MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario, 92M in
+  all (the issue's cap for the MAPPO column is 45M: not met by per-K runs). relay-sweep
+  report's Cost table gives what each finished cell took.
 out: study/scratch
-algorithms: [mappo]
+algorithms:
+  - mappo
+  - name: maddpg
+    algo: maddpg
+    scenarios: [iso, iso-jam]
+    agents: [1, 3, 5]
+    hyperparams: ../scratch/maddpg_iso.yaml
+  - name: sac
+    algo: sac
+    scenarios: [iso]
+    agents: [1, 3, 5]
+  - name: ppo_slot
+    algo: ppo
+    view: slot
+    scenarios: [iso]
+    agents: [1, 3, 5]
 scenarios: [iso, iso-jam, dir, dir-jam]
-agents: [3]
+agents: [1, 3, 5, 7, 9]
 seeds: [0]
-steps: 4000000
+steps:                                     # game steps per K
+  mappo: {1: 1000000, 3: 4000000, 5: 6000000, 7: 6000000, 9: 6000000}
+  maddpg: {1: 480000, 3: 1440000, 5: 2400000}
+  sac: {1: 30000, 3: 200000, 5: 300000}
+  ppo_slot: {1: 1500000, 3: 10000000, 5: 10000000}
 eval:
   n_states: 1000
   seed: 20250101

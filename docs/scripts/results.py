@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from relay_gym.evaluation.paper_results import PAPER_BASELINE, PAPER_RESULTS
 from relay_gym.models.envelope import FROM_SCRATCH, recipe_label
 
 REPO = Path(__file__).resolve().parents[2]
@@ -109,15 +110,6 @@ REDUCED_COMMANDS = [
     "relay-sweep report runs/reduced_iso --report-dir docs/sweep_reduced_iso",
 ]
 BUDGET_COMMAND = "python -m relay_gym.baseline.budget_plot --out docs/figures/budget_vs_R.png"
-
-#: The paper's published means over its own 10,000 states per K (isotropic, jammer-free; its
-#: baseline figures are its planner's bookkeeping): V, and success in % where published.
-PAPER = {
-    "baseline": {1: 0.878, 3: 1.702, 5: 3.246, 7: 5.605, 9: 8.644},
-    "mappo": {1: (0.849, 99.6), 3: (1.650, 99.2), 5: (3.214, 98.9), 7: (5.335, 99.6),
-              9: (7.009, 93.2)},
-    "maddpg": {1: 0.870, 3: 1.462, 5: 2.478, 7: 2.931, 9: 0.315},
-}  # fmt: skip
 
 
 # ---------------------------------------------------------------------------- reading
@@ -356,10 +348,10 @@ def render_paper_side_by_side() -> str:
                  "one set model for every K (planner warm start)"]  # fmt: skip
     scratch, warm = [], []
     for K in (1, 3, 5, 7, 9):
-        v, succ = PAPER["mappo"][K]
-        scratch.append([str(K), f"{PAPER['baseline'][K]:.3f}", f"{v:.3f} ({succ} %)",
-                        f"{PAPER['maddpg'][K]:.3f}", base(K), ours("mappo", K),
-                        ours("maddpg", K)])  # fmt: skip
+        v, succ = PAPER_RESULTS["iso"]["MAPPO"][K]
+        scratch.append([str(K), f"{PAPER_BASELINE['iso'][K]:.3f}", f"{v:.3f} ({succ} %)",
+                        f"{PAPER_RESULTS['iso']['MADDPG'][K][0]:.3f}", base(K),
+                        ours("mappo", K), ours("maddpg", K)])  # fmt: skip
         warm.append([str(K), base(K), _v_success(planner.get(("iso", K))),
                      ours("ppo", K, from_planner), ours("mappo", K, from_planner),
                      one_for_all(K)])  # fmt: skip

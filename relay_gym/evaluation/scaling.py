@@ -24,43 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: SPEC.md's table of the reference code's means, K = 1, 3, 5, 7, 9: scenario -> learner ->
-#: {K: (V, success % or None)}; "-" entries are left out.
-PAPER_RESULTS: dict[str, dict[str, dict[int, tuple[float, float | None]]]] = {
-    "iso": {
-        "MAPPO": {1: (0.849, 99.6), 3: (1.650, 99.2), 5: (3.214, 98.9), 7: (5.335, 99.6),
-                  9: (7.009, 93.2)},
-        "MADDPG": {1: (0.870, 100.0), 3: (1.462, 100.0), 5: (2.478, 100.0), 7: (2.931, 99.8),
-                   9: (0.315, 94.8)},
-    },
-    "iso-jam": {
-        "MAPPO": {7: (4.726, 100.0), 9: (4.847, 91.1)},
-        "MADDPG": {1: (0.533, 84.3), 3: (0.397, 87.3), 5: (0.833, 96.9)},
-    },
-    "dir": {"MAPPO": {3: (1.238, 99.9), 5: (1.572, 99.8), 7: (1.968, 100.0)}},
-    "dir-jam": {
-        "MAPPO": {1: (0.575, 100.0), 3: (0.862, 99.1), 5: (0.793, 99.3), 7: (4.663, 99.0),
-                  9: (2.073, 99.3)},
-    },
-}  # fmt: skip
-#: SPEC.md's baseline (planner bookkeeping) means of the reference code, K = 1, 3, 5, 7, 9.
-PAPER_BASELINE: dict[str, dict[int, float]] = {
-    "iso": {1: 0.878, 3: 1.702, 5: 3.246, 7: 5.605, 9: 8.644},
-    "iso-jam": {1: 0.733, 3: 1.485, 5: 3.002, 7: 5.273, 9: 8.254},
-    "dir": {1: 0.919, 3: 1.794, 5: 3.521, 7: 6.146, 9: 9.688},
-    "dir-jam": {1: 0.766, 3: 1.566, 5: 3.167, 7: 5.595, 9: 8.847},
-}
-
-
-def paper_points(scenario: str) -> dict[str, dict[int, tuple[float, float | None]]]:
-    """learner -> {K: (V / paper baseline V, success in [0, 1] or None)} for ``scenario``."""
-    base = PAPER_BASELINE[scenario]
-    out: dict[str, dict[int, tuple[float, float | None]]] = {}
-    for learner, by_k in PAPER_RESULTS.get(scenario, {}).items():
-        out[learner] = {
-            K: (v / base[K], None if s is None else s / 100.0) for K, (v, s) in by_k.items()
-        }
-    return out
+from relay_gym.evaluation.paper_results import paper_points
 
 
 def read_many(paths: Sequence[str | os.PathLike]) -> dict[str, np.ndarray]:

@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from relay_gym.core.config import SCENARIOS
+from relay_gym.evaluation.paper_results import paper_ratios
 from relay_gym.evaluation.stats import BOOTSTRAP_SEED, N_RESAMPLES, bootstrap_ci
-from relay_gym.sweep.reference import REFERENCE_LEARNERS, reference_ratios
 
 if TYPE_CHECKING:
     from relay_gym.sweep.report_groups import Group
@@ -91,8 +91,8 @@ def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
                     ax.scatter([r["K"] for r in pts], [r["V_ratio"] for r in pts], marker="o",
                                facecolors="white" if zero_shot else color, edgecolors=color,
                                zorder=3)  # fmt: skip
-        for learner, marker in zip(REFERENCE_LEARNERS, ("s", "^"), strict=True):
-            pts = reference_ratios(learner, scenario)
+        for learner, marker in (("MAPPO", "s"), ("MADDPG", "^")):
+            pts = paper_ratios(learner, scenario)
             if pts:
                 ax.scatter([k for k, _ in pts], [v for _, v in pts], marker=marker,
                            facecolors="none", edgecolors="k", label=f"paper {learner}")  # fmt: skip

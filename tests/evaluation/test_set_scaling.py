@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from relay_gym.evaluation.paper_results import paper_points
 from relay_gym.evaluation.results import RESULT_COLUMNS, read_results
-from relay_gym.evaluation.scaling import paper_points, scaling_rows
+from relay_gym.evaluation.scaling import scaling_rows
 
 # (idx, K, scenario, policy, R, success, T_del, D_tot, V, budget)
 ROWS = [

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from relay_gym.evaluation.paper_results import paper_ratios
 from relay_gym.evaluation.stats import runs_states_summary
 from relay_gym.sweep.cell_state import progress, read_record
 from relay_gym.sweep.cells import eval_command, expand, train_command
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid, parse_grid
-from relay_gym.sweep.reference import reference_ratios
 from relay_gym.sweep.run import plan_lines, run_sweep
 
 STUB = Path(__file__).parents[1] / "sweep_stub.py"
@@ -387,11 +387,12 @@ def test_runs_states_rejects_bad_shapes():
         runs_states_summary(np.zeros((2, 3)), np.zeros((3, 2)), np.zeros(3))
 
 
-def test_reference_ratios_from_spec_table():
-    pts = dict(reference_ratios("MAPPO", "iso"))
+def test_paper_ratios_from_the_published_table():
+    pts = dict(paper_ratios("MAPPO", "iso"))
     assert pts[1] == pytest.approx(0.849 / 0.878) and pts[9] == pytest.approx(7.009 / 8.644)
-    assert [k for k, _ in reference_ratios("MAPPO", "dir")] == [3, 5, 7]
-    assert reference_ratios("MADDPG", "dir") == []
+    assert [k for k, _ in paper_ratios("MAPPO", "dir")] == [3, 5, 7]
+    assert paper_ratios("MADDPG", "dir") == []
+    assert [k for k, _ in paper_ratios("MADDPG", "iso-jam")] == [1, 3, 5]
 
 
 def test_a_second_sweep_on_the_same_tree_is_refused(stub_env):

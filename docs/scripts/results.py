@@ -543,6 +543,57 @@ def split_wide_tables(text: str, keep: int = 3, group: int | None = None) -> str
     return "\n".join(out)
 
 
+STUDY_COMMANDS = [
+    "relay-sweep train/grids/scratch_study.yaml --max-concurrent 2",
+    "relay-sweep report study/scratch",
+]
+
+
+def render_study() -> str:
+    """The from-scratch study's landed cells (``study/scratch/report/``): each cell against
+    its bar (:func:`relay_gym.evaluation.paper_results.cell_target`), then what it cost."""
+    from relay_gym.evaluation.paper_results import cell_target
+    from relay_gym.sweep.grid import load_grid
+
+    report = REPO / "study" / "scratch" / "report"
+    if not (report / "report.csv").exists():
+        return "No cell of the study has landed yet."
+    algo = {a.name: a.algo for a in load_grid(REPO / "train/grids/scratch_study.yaml").algorithms}
+    with open(report / "report.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["zero_shot"] == "no"]
+    with open(report / "cells.csv", newline="") as fh:
+        cells = [c for c in csv.DictReader(fh) if c["state"] == "finished"]
+
+    def ci(r: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
+        v, lo, hi = (float(r[k]) * scale for k in (key, f"{key}_lo", f"{key}_hi"))
+        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+    results, met = [], 0
+    for r in rows:
+        least, v_min, what = cell_target(algo[r["algorithm"]], r["scenario"], int(r["K"]),
+                                         float(r["V_base"]))  # fmt: skip
+        ok = float(r["success"]) * 100 >= least and float(r["V_mean"]) >= v_min
+        met += ok
+        results.append([r["algorithm"], r["scenario"], r["K"], r["n_seeds"],
+                        ci(r, "success", 100.0, 1), ci(r, "V_mean"), f"{float(r['V_ratio']):.3f}",
+                        what, "yes" if ok else "**no**"])  # fmt: skip
+    cost = [[c["algorithm"], c["scenario"], c["K"], c["seed"], f"{int(c['game_steps']):,}",
+             c["train_minutes"]] for c in cells]  # fmt: skip
+    note = (
+        f"{met} of {len(results)} landed cells meet their bar. Data: "
+        "`study/scratch/report/report.csv` and `cells.csv` (relay-sweep report over the "
+        "landed cells); the first 1,000 fixed states, C_time = 1.5, no fallback. Minutes: "
+        "relay-train's wall clock with two cells training at once on two cores."
+    )
+    return "\n\n".join([
+        _commands_block(STUDY_COMMANDS),
+        _md(["learner", "scenario", "K", "seeds", "success %", "V mean", "V / baseline V",
+             "bar", "met"], results),
+        _md(["learner", "scenario", "K", "seed", "game steps", "training minutes"], cost),
+        note,
+    ])  # fmt: skip
+
+
 def renderers() -> dict[str, Callable[[], str]]:
     out: dict[str, Callable[[], str]] = {n: (lambda n=n: render_eval(n)) for n in EVAL_TABLES}
     out.pop("reference500")
@@ -555,6 +606,7 @@ def renderers() -> dict[str, Callable[[], str]]:
         "budget": render_budget,
         "budget_table": render_budget_table,
         "reduced_iso": lambda: render_sweep_report("sweep_reduced_iso", REDUCED_COMMANDS),
+        "scratch_study": render_study,
     })  # fmt: skip
     for path in sorted((DATA / "transcribed").glob("*.json")):
         out.setdefault(path.stem, lambda n=path.stem: render_transcribed(n))

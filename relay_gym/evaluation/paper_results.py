@@ -49,3 +49,25 @@ def paper_points(scenario: str) -> dict[str, dict[int, tuple[float, float | None
 def paper_ratios(learner: str, scenario: str) -> list[tuple[int, float]]:
     """(K, the paper's V / its baseline's V) for ``learner`` in ``scenario``, K ascending."""
     return sorted((K, v) for K, (v, _) in paper_points(scenario).get(learner, {}).items())
+
+
+#: A study cell's bar where the paper has no figure: success in % (SAC and PPO 95, others 98)
+#: and this share of the baseline's V on the same states.
+NO_FIGURE_SUCCESS = {"sac": 95.0, "ppo": 95.0}
+NO_FIGURE_V_RATIO = 0.85
+
+
+def cell_target(algo: str, scenario: str, K: int, baseline_V: float) -> tuple[float, float, str]:
+    """(the least success in %, the least V, what they are) for a from-scratch ``algo`` cell:
+    with the paper's figure for MAPPO or MADDPG, its V and its success (98 % where it is above
+    98 %); without one, 98 % (SAC and PPO 95 %) and 0.85 x ``baseline_V``, the baseline's V on
+    the same states."""
+    learner = {"mappo": "MAPPO", "maddpg": "MADDPG"}.get(algo)
+    figure = PAPER_RESULTS.get(scenario, {}).get(learner or "", {}).get(K)
+    if figure is not None:
+        v, success = figure
+        least = 98.0 if success is None or success > 98.0 else success
+        return least, v, f"the paper's {learner}: V {v:.3f}, success {least:g} %"
+    least = NO_FIGURE_SUCCESS.get(algo, 98.0)
+    v = NO_FIGURE_V_RATIO * baseline_V
+    return least, v, f"{least:g} %, V >= {NO_FIGURE_V_RATIO} x the baseline's ({v:.3f})"

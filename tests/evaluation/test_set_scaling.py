@@ -89,3 +89,19 @@ def test_relay_eval_plays_a_set_model_at_unseen_k(tmp_path, monkeypatch) -> None
     mine = res["policy"] == label
     assert sorted(set(res["K"][mine].tolist())) == [2, 5]
     assert np.count_nonzero(mine) == 6
+
+
+def test_study_cell_targets_from_the_published_table() -> None:
+    from relay_gym.evaluation.paper_results import cell_target
+
+    # MAPPO iso K = 3: the paper's V 1.650 and its 99.2 % capped at 98 %
+    assert cell_target("mappo", "iso", 3, 1.7)[:2] == (98.0, 1.650)
+    # MAPPO iso K = 9: 93.2 % is below 98 %, so the bar is 93.2 %
+    assert cell_target("mappo", "iso", 9, 8.0)[:2] == (93.2, 7.009)
+    # MADDPG iso-jam K = 1: 84.3 % and V 0.533
+    assert cell_target("maddpg", "iso-jam", 1, 0.7)[:2] == (84.3, 0.533)
+    # no figure: MAPPO iso-jam K = 3 98 % and 0.85 x 1.455; SAC and PPO 95 %
+    least, v, _ = cell_target("mappo", "iso-jam", 3, 1.455)
+    assert (least, v) == (98.0, pytest.approx(1.23675))
+    assert cell_target("sac", "iso", 1, 0.9)[:2] == (95.0, pytest.approx(0.765))
+    assert cell_target("ppo", "iso", 3, 2.0)[0] == 95.0

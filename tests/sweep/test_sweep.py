@@ -61,14 +61,6 @@ def _finished_training(cell) -> None:  # noqa: ANN001 - a Cell
     (cell.run_dir / "final_model.zip").write_text("a model")
 
 
-@pytest.fixture
-def stub_env(tmp_path, monkeypatch):
-    monkeypatch.setenv("STUB_LOG", str(tmp_path / "stub.log"))
-    monkeypatch.delenv("STUB_FAIL", raising=False)
-    monkeypatch.delenv("STUB_STEP_S", raising=False)
-    return tmp_path
-
-
 # ---------------------------------------------------------------------- grid files
 def test_grid_expands_to_every_cell_with_its_commands(tmp_path):
     hp = tmp_path / "hp.yaml"

@@ -22,14 +22,6 @@ from relay_gym.sweep.selection import parse_only
 from tests.sweep.test_sweep import TOOLS, _grid, _launches
 
 
-@pytest.fixture
-def stub_env(tmp_path, monkeypatch):
-    monkeypatch.setenv("STUB_LOG", str(tmp_path / "stub.log"))
-    monkeypatch.delenv("STUB_FAIL", raising=False)
-    monkeypatch.delenv("STUB_STEP_S", raising=False)
-    return tmp_path
-
-
 def _steps_of(grid) -> dict[tuple, int]:  # noqa: ANN001 - a Grid
     return {(c.name, c.agents): c.steps for c in expand(grid) if c.seed == 0}
 

@@ -39,14 +39,6 @@ ROOT = Path(__file__).resolve().parents[2]
 N_STATES = 20  # the states of _grid's evaluation
 
 
-@pytest.fixture
-def stub_env(tmp_path, monkeypatch):
-    monkeypatch.setenv("STUB_LOG", str(tmp_path / "stub.log"))
-    monkeypatch.delenv("STUB_FAIL", raising=False)
-    monkeypatch.delenv("STUB_STEP_S", raising=False)
-    return tmp_path
-
-
 def _sweep(path: Path, **kw) -> object:
     return run_sweep(load_grid(path), progress_bar=False, tools=TOOLS, check_settings=False, **kw)
 

@@ -54,6 +54,24 @@ def queue_minutes(run: Path) -> str:
     return f"{minutes:.1f}"
 
 
+def _status_minutes(status: dict) -> str:
+    """relay-train's wall clock of the run (status.json's ``elapsed_s``), in minutes."""
+    elapsed = status.get("elapsed_s")
+    return f"{elapsed / 60:.1f}" if isinstance(elapsed, (int, float)) and elapsed > 0 else ""
+
+
+def repo_relative(argv: list[str]) -> list[str]:
+    """``argv`` with every argument that is a path inside the repository made relative to it
+    (a sweep's ``--out`` is absolute; models.csv's commands are run from the repository)."""
+    out = []
+    for arg in argv:
+        path = Path(arg)
+        if path.is_absolute() and path.resolve().is_relative_to(REPO):
+            arg = str(path.resolve().relative_to(REPO))
+        out.append(arg)
+    return out
+
+
 def _metadata_minutes(meta: dict) -> str:
     """The training wall clock the SB3 trainer records in the metadata (``extra.wall_s``)."""
     wall = (meta.get("extra") or {}).get("wall_s")
@@ -100,7 +118,7 @@ def ship(run: Path, name: str) -> dict[str, str]:
     shutil.copyfile(model, target)
     shutil.copyfile(meta_file, MODELS / f"{name}.meta.json")
     settings = config["settings"]
-    command = shlex.join(config["command"])
+    command = shlex.join(repo_relative(config["command"]))
     try:
         how = row_recipe(command, meta)
     except ValueError as exc:
@@ -114,7 +132,7 @@ def ship(run: Path, name: str) -> dict[str, str]:
         "observation": meta["observation"],
         "action_type": meta["action_type"],
         "train_steps": str(status["game_steps"]),
-        "train_minutes": queue_minutes(run) or _metadata_minutes(meta),
+        "train_minutes": queue_minutes(run) or _status_minutes(status) or _metadata_minutes(meta),
         "seed": str(settings["seed"]),
         "recipe": how,
         "command": command,

@@ -583,7 +583,7 @@ def render_study() -> str:
         f"{met} of {len(results)} landed cells meet their bar. Data: "
         "`study/scratch/report/report.csv` and `cells.csv` (relay-sweep report over the "
         "landed cells); the first 1,000 fixed states, C_time = 1.5, no fallback. Minutes: "
-        "relay-train's wall clock with two cells training at once on two cores."
+        "relay-train's wall clock, two cells training at once."
     )
     return "\n\n".join([
         _commands_block(STUDY_COMMANDS),

@@ -13,8 +13,8 @@ description: >-
   PPO (slot view) in iso at K = 1, 3, 5 from their defaults.
 cost: >-
   MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario, 92M in
-  all (the issue's cap for the MAPPO column is 45M: not met by per-K runs). relay-sweep
-  report's Cost table gives what each finished cell took.
+  all, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be.
+  relay-sweep report's Cost table gives what each finished cell took.
 out: study/scratch
 algorithms:
   - mappo

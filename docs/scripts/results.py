@@ -411,10 +411,6 @@ def render_sweep_report(folder: str, commands: list[str]) -> str:
     with open(REPO / "docs" / folder / "report.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
 
-    def ci(r: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
-        v, lo, hi = (float(r[k]) * scale for k in (key, f"{key}_lo", f"{key}_hi"))
-        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
     first = [
         [
             r["algorithm"],
@@ -422,9 +418,9 @@ def render_sweep_report(folder: str, commands: list[str]) -> str:
             r["K"],
             r["n_seeds"],
             r["n_states"],
-            ci(r, "success", 100.0, 1),
-            ci(r, "V_mean"),
-            ci(r, "V_iqm"),
+            _ci(r, "success", 1, 100.0),
+            _ci(r, "V_mean", 3),
+            _ci(r, "V_iqm", 3),
         ]
         for r in rows
     ]
@@ -434,8 +430,8 @@ def render_sweep_report(folder: str, commands: list[str]) -> str:
             r["scenario"],
             r["K"],
             f"{float(r['V_base']):.3f}",
-            ci(r, "V_ratio"),
-            ci(r, "prob_improvement"),
+            _ci(r, "V_ratio", 3),
+            _ci(r, "prob_improvement", 3),
         ]
         for r in rows
     ]
@@ -564,10 +560,6 @@ def render_study() -> str:
     with open(report / "cells.csv", newline="") as fh:
         cells = [c for c in csv.DictReader(fh) if c["state"] == "finished"]
 
-    def ci(r: dict, key: str, scale: float = 1.0, digits: int = 3) -> str:
-        v, lo, hi = (float(r[k]) * scale for k in (key, f"{key}_lo", f"{key}_hi"))
-        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
     results, met = [], 0
     for r in rows:
         least, v_min, what = cell_target(algo[r["algorithm"]], r["scenario"], int(r["K"]),
@@ -575,8 +567,8 @@ def render_study() -> str:
         ok = float(r["success"]) * 100 >= least and float(r["V_mean"]) >= v_min
         met += ok
         results.append([r["algorithm"], r["scenario"], r["K"], r["n_seeds"],
-                        ci(r, "success", 100.0, 1), ci(r, "V_mean"), f"{float(r['V_ratio']):.3f}",
-                        what, "yes" if ok else "**no**"])  # fmt: skip
+                        _ci(r, "success", 1, 100.0), _ci(r, "V_mean", 3),
+                        f"{float(r['V_ratio']):.3f}", what, "yes" if ok else "**no**"])  # fmt: skip
     cost = [[c["algorithm"], c["scenario"], c["K"], c["seed"], f"{int(c['game_steps']):,}",
              c["train_minutes"]] for c in cells]  # fmt: skip
     note = (

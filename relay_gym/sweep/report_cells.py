@@ -13,6 +13,7 @@ import os
 from pathlib import Path
 
 from relay_gym.evaluation.results import read_results
+from relay_gym.models.run_folder import read_status
 from relay_gym.sweep.cell_state import inspect, read_record
 from relay_gym.sweep.cells import Cell
 from relay_gym.sweep.settings_check import FROM_SCRATCH, recipe
@@ -95,21 +96,14 @@ def _n_states(cell: Cell) -> str:
     return " ".join(f"{K}:{int((mine & (table['K'] == K)).sum())}" for K in ks)
 
 
-def _status_field(cell: Cell, key: str) -> object:
-    try:
-        return json.loads((cell.run_dir / "status.json").read_text())[key]
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-
-
-def _game_steps(cell: Cell) -> str:
-    steps = _status_field(cell, "game_steps")
+def _game_steps(status: dict) -> str:
+    steps = status.get("game_steps")
     return "" if steps is None else str(steps)
 
 
-def _train_minutes(cell: Cell) -> str:
+def _train_minutes(status: dict) -> str:
     """relay-train's wall clock (status.json ``elapsed_s``) in minutes, one decimal."""
-    elapsed = _status_field(cell, "elapsed_s")
+    elapsed = status.get("elapsed_s")
     return f"{float(elapsed) / 60:.1f}" if isinstance(elapsed, (int, float)) else ""
 
 
@@ -118,7 +112,7 @@ def cell_states(cells: list[Cell], sweep_running: bool) -> list[dict]:
     docstring), the reason when it is not finished, what its files hold."""
     rows = []
     for cell in cells:
-        found = inspect(cell)
+        found, status = inspect(cell), read_status(cell.run_dir)
         record = read_record(cell)
         kept = record.get("state")
         reason = found.reason
@@ -141,8 +135,8 @@ def cell_states(cells: list[Cell], sweep_running: bool) -> list[dict]:
             reason = reason or f"not finished ({found.state})"
         rows.append({"algorithm": cell.name, "scenario": cell.scenario, "K": cell.agents,
                      "seed": cell.seed, "state": state, "reason": reason,
-                     "n_states": _n_states(cell), "game_steps": _game_steps(cell),
-                     "train_minutes": _train_minutes(cell),
+                     "n_states": _n_states(cell), "game_steps": _game_steps(status),
+                     "train_minutes": _train_minutes(status),
                      "recipe": run_recipe(cell.run_dir)})  # fmt: skip
     return rows
 

@@ -119,7 +119,7 @@ def iter_cells(grid: Grid, out: str | os.PathLike | None = None) -> Iterator[Cel
     root = Path(out if out is not None else grid.out).resolve()
     for a in grid.algorithms:
         for s in grid.scenarios_of(a):
-            for K in grid.agents_of(a):
+            for K in grid.agents_of(a, s):
                 for seed in grid.seeds:
                     yield _cell(grid, root, a, s, K, seed)
 

@@ -16,8 +16,10 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
 ``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``,
-``warm_start``: so one algorithm can appear twice with different settings (``{name: ppo_game,
-algo: ppo, view: game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
+``warm_start``, ``scenarios`` and ``agents`` (the entry's own; ``agents`` may be a mapping by
+scenario naming each of them, ``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``): so one
+algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view:
+game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
 base`` (the algorithm's base entry of the defaults table alone, the first round's defaults;
 default ``tuned``). ``warm_start: planner`` (or ``baseline``) trains them with relay-train's
 ``--warm-start planner``: the recipe, said in the command and in the report's labels.
@@ -123,7 +125,9 @@ class Algorithm:
     scenarios: tuple[str, ...] = ()
     """The entry's own scenarios (empty: the grid's)."""
     agents: tuple[int, ...] = ()
-    """The entry's own K (empty: the grid's)."""
+    """The entry's own K (empty: the grid's); with ``agents_by_scenario``, every K it names."""
+    agents_by_scenario: tuple[tuple[str, tuple[int, ...]], ...] = ()
+    """(scenario, K) pairs when the entry's ``agents`` was a mapping by scenario."""
     warm_start: str | None = None
     """relay-train's ``--warm-start`` expert (None: not given)."""
 
@@ -154,15 +158,18 @@ class Grid:
         """The scenarios of ``a``'s cells: its own, else the grid's."""
         return a.scenarios or self.scenarios
 
-    def agents_of(self, a: Algorithm) -> tuple[int, ...]:
-        """The K of ``a``'s cells: its own, else the grid's."""
+    def agents_of(self, a: Algorithm, scenario: str | None = None) -> tuple[int, ...]:
+        """The K of ``a``'s cells in ``scenario`` (None: in any of its scenarios): its own,
+        else the grid's."""
+        if scenario is not None and a.agents_by_scenario:
+            return dict(a.agents_by_scenario)[scenario]
         return a.agents or self.agents
 
     @property
     def n_cells(self) -> int:
-        """Runs in the grid: per algorithm, its scenarios x K x seeds."""
-        return sum(len(self.scenarios_of(a)) * len(self.agents_of(a)) for a in self.algorithms
-                   ) * len(self.seeds)  # fmt: skip
+        """Runs in the grid: per algorithm and scenario, its K x seeds."""
+        return sum(len(self.agents_of(a, s)) for a in self.algorithms
+                   for s in self.scenarios_of(a)) * len(self.seeds)  # fmt: skip
 
 
 def _per_algorithm(path: Path, data: Mapping, key: str, names: list[str]) -> dict[str, Any]:
@@ -212,7 +219,8 @@ def _choice(path: Path, key: str, value: Any, allowed: tuple[str, ...]) -> str |
     return value
 
 
-def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Algorithm, ...]:
+def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...], scenarios: tuple[str, ...]
+                ) -> tuple[Algorithm, ...]:  # fmt: skip
     entries = data["algorithms"]
     if not isinstance(entries, list) or not entries:
         raise fail(path, "algorithms", "must be a non-empty list")
@@ -263,8 +271,13 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
             key, value = "steps", steps_top
         own_scenarios = () if e.get("scenarios") is None else scenario_list(
             path, f"{w}.scenarios", e["scenarios"], SCENARIOS)  # fmt: skip
-        own_agents = () if e.get("agents") is None else int_list(
-            path, f"{w}.agents", e["agents"], 1)  # fmt: skip
+        by_scenario = _agents_by_scenario(path, f"{w}.agents", e.get("agents"),
+                                          own_scenarios or scenarios)  # fmt: skip
+        if by_scenario:
+            own_agents = tuple(dict.fromkeys(K for _, ks in by_scenario for K in ks))
+        else:
+            own_agents = () if e.get("agents") is None else int_list(
+                path, f"{w}.agents", e["agents"], 1)  # fmt: skip
         steps, per_k = steps_value(path, key, value, own_agents or agents)
         out.append(
             Algorithm(
@@ -287,9 +300,22 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...]) -> tuple[Alg
                 warm_start=_choice(path, f"{w}.warm_start", e.get("warm_start"), EXPERTS),
                 scenarios=own_scenarios,
                 agents=own_agents,
+                agents_by_scenario=by_scenario,
             )
         )
     return tuple(out)
+
+
+def _agents_by_scenario(path: Path, key: str, value: Any, scenarios: tuple[str, ...]
+                        ) -> tuple[tuple[str, tuple[int, ...]], ...]:  # fmt: skip
+    """An entry's ``agents`` given per scenario (``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``):
+    one key for each of the entry's scenarios; () when ``agents`` is not a mapping."""
+    if not isinstance(value, Mapping):
+        return ()
+    if set(value) != set(scenarios):
+        raise fail(path, key, f"a mapping by scenario names each of the entry's scenarios "
+                   f"({', '.join(scenarios)}) once; got {', '.join(map(str, value))}")  # fmt: skip
+    return tuple((s, int_list(path, f"{key}.{s}", value[s], 1)) for s in scenarios)
 
 
 def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
@@ -325,7 +351,7 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
     return Grid(
         path=path,
         out=Path(out),
-        algorithms=_algorithms(path, data, agents),
+        algorithms=_algorithms(path, data, agents, scenarios),
         scenarios=scenarios,
         agents=agents,
         seeds=seeds(path, data["seeds"]),

@@ -153,7 +153,9 @@ def grid_plan(grid: Grid) -> dict:
         "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps_record(),
                         "eval_agents": list(a.eval_agents),
                         "scenarios": list(grid.scenarios_of(a)),
-                        "agents": list(grid.agents_of(a))} for a in grid.algorithms],
+                        "agents": list(grid.agents_of(a)),
+                        "agents_by_scenario": {s: list(ks) for s, ks in a.agents_by_scenario}}
+                       for a in grid.algorithms],
         "scenarios": list(grid.scenarios),
         "agents": list(grid.agents),
         "seeds": list(grid.seeds),

@@ -36,7 +36,7 @@ def _train_args(a: Algorithm, scenario: str, K: int, seed: int) -> Any:
 def _entries(grid: Grid) -> Iterator[tuple[Algorithm, str, int]]:
     for a in grid.algorithms:
         for scenario in grid.scenarios_of(a):
-            for K in grid.agents_of(a):
+            for K in grid.agents_of(a, scenario):
                 yield a, scenario, K
 
 

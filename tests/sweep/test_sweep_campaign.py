@@ -187,6 +187,38 @@ def test_an_entry_may_have_its_own_scenarios_and_k(tmp_path) -> None:
     assert parse_only(["K=5"], grid) is not None
 
 
+def test_an_entrys_k_may_differ_by_scenario(tmp_path) -> None:
+    # maddpg at K = 1, 3, 5 in iso and K = 1 in dir: 3 + 1 cells, each with its K's steps
+    algos = [{"algo": "maddpg", "scenarios": ["iso", "dir"],
+              "agents": {"iso": [1, 3, 5], "dir": [1]}, "steps": {1: 10, 3: 30, 5: 50}}]
+    grid = load_grid(_grid(tmp_path, algorithms=algos, agents=[2], seeds=[0]))
+    cells = expand(grid)
+    assert grid.n_cells == len(cells) == 4
+    assert sorted((c.scenario, c.agents, c.steps) for c in cells) == [
+        ("dir", 1, 10), ("iso", 1, 10), ("iso", 3, 30), ("iso", 5, 50)]
+    plan = json.loads(json.dumps(grid_plan(grid)))
+    assert sorted(c.key for c in plan_cells(tmp_path / "out", plan)) == sorted(
+        c.key for c in cells)  # fmt: skip
+    # K = 3 is a K of the entry (in iso), so --only K=3 is allowed; K = 2 (the grid's) is not
+    assert parse_only(["K=3"], grid) is not None
+    with pytest.raises(GridError, match="K=2"):
+        parse_only(["K=2"], grid)
+
+
+@pytest.mark.parametrize(
+    "agents,message",
+    [
+        ({"iso": [1]}, "names each of the entry's scenarios \\(iso, dir\\) once; got iso"),
+        ({"iso": [1], "dir": [1], "dir-jam": [1]}, "once; got iso, dir, dir-jam"),
+        ({"iso": [1], "dir": []}, "algorithms\\[maddpg\\].agents.dir: is empty"),
+    ],
+)  # fmt: skip
+def test_k_by_scenario_names_each_scenario_once(tmp_path, agents, message) -> None:
+    entry = {"algo": "maddpg", "scenarios": ["iso", "dir"], "agents": agents}
+    with pytest.raises(GridError, match=message):
+        load_grid(_grid(tmp_path, algorithms=[entry]))
+
+
 @pytest.mark.parametrize(
     "entry,message",
     [

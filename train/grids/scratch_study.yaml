@@ -8,9 +8,10 @@
 description: >-
   MAPPO in the four scenarios at K = 1, 3, 5, 7, 9 from relay-train's defaults (the learner
   alone: the paper's aids counted in episodes of each game, defaults.yaml mappo.*.1-9);
-  MADDPG in iso and iso-jam at K = 1, 3, 5 with train/scratch/maddpg_iso.yaml (the tuned
-  iso K = 1 and 3 entries: 250 updates per batch, the curriculum without the bonus); SAC and
-  PPO (slot view) in iso at K = 1, 3, 5 from their defaults.
+  MADDPG in iso at K = 1, 3, 5, 7, 9 and in iso-jam at K = 1, 3, 5 with
+  train/scratch/maddpg_iso.yaml (the tuned iso K = 1 and 3 entries: 250 updates per batch,
+  the curriculum without the bonus); SAC and PPO (slot view) in iso at K = 1, 3, 5 from their
+  defaults.
 cost: >-
   MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario, 92M in
   all, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be.
@@ -21,7 +22,7 @@ algorithms:
   - name: maddpg
     algo: maddpg
     scenarios: [iso, iso-jam]
-    agents: [1, 3, 5]
+    agents: {iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}   # the paper's MADDPG cells
     hyperparams: ../scratch/maddpg_iso.yaml
   - name: sac
     algo: sac
@@ -37,7 +38,7 @@ agents: [1, 3, 5, 7, 9]
 seeds: [0]
 steps:                                     # game steps per K
   mappo: {1: 1000000, 3: 4000000, 5: 6000000, 7: 6000000, 9: 6000000}
-  maddpg: {1: 480000, 3: 1440000, 5: 2400000}
+  maddpg: {1: 480000, 3: 1440000, 5: 2400000, 7: 3360000, 9: 4320000}   # 480,000 x K
   sac: {1: 30000, 3: 200000, 5: 300000}
   ppo_slot: {1: 1500000, 3: 10000000, 5: 10000000}
 eval:

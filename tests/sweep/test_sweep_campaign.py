@@ -189,13 +189,14 @@ def test_an_entry_may_have_its_own_scenarios_and_k(tmp_path) -> None:
 
 def test_an_entrys_k_may_differ_by_scenario(tmp_path) -> None:
     # maddpg at K = 1, 3, 5 in iso and K = 1 in dir: 3 + 1 cells, each with its K's steps
-    algos = [{"algo": "maddpg", "scenarios": ["iso", "dir"],
-              "agents": {"iso": [1, 3, 5], "dir": [1]}, "steps": {1: 10, 3: 30, 5: 50}}]
+    agents = {"iso": [1, 3, 5], "dir": [1]}
+    algos = [{"algo": "maddpg", "scenarios": ["iso", "dir"], "agents": agents,
+              "steps": {1: 10, 3: 30, 5: 50}}]  # fmt: skip
     grid = load_grid(_grid(tmp_path, algorithms=algos, agents=[2], seeds=[0]))
     cells = expand(grid)
     assert grid.n_cells == len(cells) == 4
     assert sorted((c.scenario, c.agents, c.steps) for c in cells) == [
-        ("dir", 1, 10), ("iso", 1, 10), ("iso", 3, 30), ("iso", 5, 50)]
+        ("dir", 1, 10), ("iso", 1, 10), ("iso", 3, 30), ("iso", 5, 50)]  # fmt: skip
     plan = json.loads(json.dumps(grid_plan(grid)))
     assert sorted(c.key for c in plan_cells(tmp_path / "out", plan)) == sorted(
         c.key for c in cells)  # fmt: skip

@@ -162,14 +162,13 @@ def main(argv: list[str] | None = None) -> int:
     from pathlib import Path
 
     from relay_gym.sweep.cells import iter_cells
-    from relay_gym.sweep.run import NOT_SELECTED, SweepInterrupted, plan_lines, run_sweep
+    from relay_gym.sweep.run import SweepInterrupted, plan_lines, run_sweep
 
     if args.dry_run:
-        selected = 0
         for line in plan_lines(iter_cells(grid, args.out), settings, only):
-            selected += line.startswith("# ") and not line.endswith(NOT_SELECTED)
             print(line)
         root = Path(args.out if args.out is not None else grid.out).resolve()
+        selected = 0 if only is None else sum(map(only, iter_cells(grid, args.out)))
         chosen = "" if only is None else f", {selected} selected by {only.describe()}"
         print(f"relay-sweep: {grid.n_cells} cells in {root}{chosen} (dry run: nothing started)")
         return 0

@@ -149,7 +149,10 @@ mappo:
       # baseline's at 2.5M; dir K = 5 0 % until 1.0M, 97.5 % at 1.25M, 85 to 93 % and V 0.6 to
       # 0.7 x up to 2.25M. The same onset as the share-based windows (dir K = 5 at 6M game
       # steps: 96 % at 1.35M, 98.7 % and V 2.992 at the end, models/mappo_dir_K5.pt): V keeps
-      # rising long after the aids end, so K >= 5 wants 6M game steps (train/grids/scratch_study.yaml)
+      # rising long after the aids end, so K >= 5 wants 6M game steps (train/grids/scratch_study.yaml).
+      # iso K = 3 (relay-train --algo mappo --scenario iso --agents 3 --steps 6000000 --seed 0,
+      # 845 s on 2 cores shared with a second run): 99.4 % and V 1.631 on 1,000 held-out states
+      # (seed 777; the baseline 1.712); at 4M, 99.5 % and 1.608
       "1-9":
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}

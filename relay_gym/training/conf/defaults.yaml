@@ -151,8 +151,9 @@ mappo:
       # steps: 96 % at 1.35M, 98.7 % and V 2.992 at the end, models/mappo_dir_K5.pt): V keeps
       # rising long after the aids end, so K >= 5 wants 6M game steps (train/grids/scratch_study.yaml).
       # iso K = 3 (relay-train --algo mappo --scenario iso --agents 3 --steps 6000000 --seed 0,
-      # 845 s on 2 cores shared with a second run): 99.4 % and V 1.631 on 1,000 held-out states
-      # (seed 777; the baseline 1.712); at 4M, 99.5 % and 1.608
+      # 845 s and, run again, 870 s on 2 cores shared with a second run; the same curve and the
+      # same final model both times): 99.4 % and V 1.631 on 1,000 held-out states (seed 777; the
+      # baseline 1.712); at 4M, 99.5 % and 1.608
       "1-9":
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}

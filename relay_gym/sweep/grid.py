@@ -65,6 +65,7 @@ from relay_gym.sweep.grid_values import (
     seeds,
     steps_value,
 )
+from relay_gym.sweep.strict_yaml import DuplicateKey, StrictLoader
 from relay_gym.training.algorithms import algorithm_names
 from relay_gym.training.setting_values import EXPERTS
 from relay_gym.training.settings import DEFAULTS_CHOICES
@@ -361,29 +362,6 @@ def parse_grid(data: Any, path: str | os.PathLike = "<grid>") -> Grid:
     )
 
 
-class _DuplicateKey(yaml.YAMLError):
-    """A key written twice in one mapping of a grid file."""
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader that refuses a key written twice in one mapping."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: set = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            try:
-                twice = key in seen
-            except TypeError:  # an unhashable key: PyYAML's own error says so below
-                break
-            if twice:
-                line = key_node.start_mark.line + 1
-                raise _DuplicateKey(f"line {line}: key {key!r} appears twice in one mapping; "
-                                    "keep one (YAML would silently use the last)")  # fmt: skip
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
 def load_grid(path: str | os.PathLike) -> Grid:
     """Read and check the grid file ``path`` (:class:`GridError` on any problem, also for a
     file that is not UTF-8 and for a key written twice)."""
@@ -398,8 +376,8 @@ def load_grid(path: str | os.PathLike) -> Grid:
         raise GridError(f"grid {str(path)!r}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
                         f"offset {exc.start}); save it as UTF-8") from None  # fmt: skip
     try:
-        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
-    except _DuplicateKey as exc:
+        data = yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except DuplicateKey as exc:
         raise GridError(f"grid {str(path)!r}: {exc}") from None
     except yaml.YAMLError as exc:
         msg = str(exc).replace("\n", " ")

@@ -41,8 +41,9 @@ ppo:
       # from scratch with the paper's aids (train/ppo_slot_iso_K3_big.yaml, models/
       # ppo_slot_iso_K3_aids.zip): with --steps 10000000, 97.5 % and V 0.931 x the baseline's on
       # 200 held-out states (15.2 min); with --steps 5000000, 100 % but V 0.895 x (the aids and
-      # the learning rate are shares of --steps)
-      3:
+      # the learning rate are shares of --steps). K = 5 uses it unchanged, chosen before its
+      # first run (the study's cell, train/grids/scratch_study.yaml, is that run)
+      "3-5":
         critic: local
         observation: local
         n_games: 64

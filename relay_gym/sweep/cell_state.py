@@ -92,9 +92,6 @@ def has_checkpoint(cell: Cell) -> bool:
     return ckpt.is_dir() and any(CHECKPOINT.match(p.name) for p in ckpt.iterdir())
 
 
-def train_finished(cell: Cell) -> bool:
-    """relay-train wrote status ``finished`` for the run."""
-    return _train_status(cell)[0].get("state") == "finished"
 
 
 def final_model(cell: Cell) -> Path | None:
@@ -221,10 +218,6 @@ def _eval_state(cell: Cell, model: Path) -> CellState:
     return CellState("finished")
 
 
-def eval_finished(cell: Cell) -> bool:
-    """relay-eval finished the evaluation of the run's final model on the grid's states."""
-    model = final_model(cell)
-    return model is not None and eval_state(cell, model).state == "finished"
 
 
 def _trained_steps(cell: Cell) -> int | None:

@@ -9,7 +9,6 @@ stays as it was.
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 from pathlib import Path
@@ -30,9 +29,6 @@ def describe_os_error(exc: OSError) -> str:
     return str(exc).replace("\n", " ")
 
 
-def is_disk_full(exc: BaseException) -> bool:
-    """Whether ``exc`` is a full disk or an exceeded quota."""
-    return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
 def write_json(path: Path, doc: Any) -> None:

@@ -13,8 +13,8 @@ description: >-
   the curriculum without the bonus); SAC and PPO (slot view) in iso at K = 1, 3, 5 from their
   defaults.
 cost: >-
-  MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario, 92M in
-  all, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be.
+  MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario and
+  seed, 92M per seed, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be.
   relay-sweep report's Cost table gives what each finished cell took.
 out: study/scratch
 algorithms:
@@ -35,7 +35,7 @@ algorithms:
     agents: [1, 3, 5]
 scenarios: [iso, iso-jam, dir, dir-jam]
 agents: [1, 3, 5, 7, 9]
-seeds: [0]
+seeds: [0, 1, 2]                          # seed 0 of every cell first, then 1 and 2 where the budget allows
 steps:                                     # game steps per K
   mappo: {1: 1000000, 3: 4000000, 5: 6000000, 7: 6000000, 9: 6000000}
   maddpg: {1: 480000, 3: 1440000, 5: 2400000, 7: 3360000, 9: 4320000}   # 480,000 x K

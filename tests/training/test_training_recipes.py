@@ -79,6 +79,27 @@ def test_each_queue_line_trains_what_it_trained(where, line) -> None:
     assert ("--warm-start" in argv) == (settings["warm_start"] is not None)
 
 
+#: Grid cells trained from the defaults that a later tuned entry changed on purpose, with what
+#: that entry sets (merged over the old settings, the rest unchanged): defaults.yaml sac.iso.3-5,
+#: SAC's K = 1 entry carried to K = 3 and 5 (issue 32's from-scratch SAC).
+RETUNED = {
+    "paper_full.yaml:sac/iso/3": {
+        "hyperparams": {"gradient_steps": 8, "ent_coef": 0.005,
+                        "policy_kwargs": {"net_arch": [64, 64]}},
+        "eval": {"every": 25000},
+        "checkpoint_every": 25000,
+    },
+}
+
+
+def _merged(before: dict, change: dict) -> dict:
+    out = dict(before)
+    for key, value in change.items():
+        out[key] = _merged(before[key], value) if isinstance(value, dict) and key in before \
+            and key != "policy_kwargs" else value
+    return out
+
+
 @pytest.mark.parametrize("grid_name", ["reduced_iso.yaml", "paper_full.yaml"])
 def test_the_shipped_grids_cells_train_what_they_trained(grid_name) -> None:
     grid = load_grid(ROOT / "train" / "grids" / grid_name)
@@ -89,7 +110,7 @@ def test_the_shipped_grids_cells_train_what_they_trained(grid_name) -> None:
             continue
         argv = train_command(cell)[1:]
         settings = _resolved(argv)
-        assert settings == BEFORE[key], key
+        assert settings == _merged(BEFORE[key], RETUNED.get(key, {})), key
         # the warm start is the grid's explicit choice, said in the cell's command (issue 30)
         assert ("--warm-start" in argv) == (settings["warm_start"] is not None), key
         assert not any(o.startswith("warm_start") for o in cell.overrides), key

@@ -39,7 +39,7 @@ seeds: [0, 1, 2]                          # seed 0 of every cell first, then 1 a
 steps:                                     # game steps per K
   mappo: {1: 1000000, 3: 4000000, 5: 6000000, 7: 6000000, 9: 6000000}
   maddpg: {1: 480000, 3: 1440000, 5: 2400000, 7: 3360000, 9: 4320000}   # 480,000 x K
-  sac: {1: 30000, 3: 200000, 5: 300000}
+  sac: {1: 30000, 3: 400000, 5: 600000}        # SAC K = 3: 99 % at 200,000 but V rising (defaults.yaml sac.iso.3-5)
   ppo_slot: {1: 1500000, 3: 10000000, 5: 10000000}
 eval:
   n_states: 1000

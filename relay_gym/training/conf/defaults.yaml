@@ -115,6 +115,15 @@ sac:
         hyperparams: {gradient_steps: 8, ent_coef: 0.005, policy_kwargs: {net_arch: [64, 64]}}
         eval: {every: 10000}
         checkpoint_every: 10000
+      # the K = 1 entry at K = 3 (relay-train --algo sac --scenario iso --agents 3 --steps 200000
+      # --seed 0 --hyperparams train/defaults/sac_iso_K1.yaml): 0 % until 150,000 game steps,
+      # then 98 % at 175,000 and 99 %, V 0.673 x the baseline's at 200,000 on 200 held-out
+      # states (the base entry: 0 % at 200,000); K = 5 takes it unchanged, chosen before its
+      # first run (the study's cell)
+      "3-5":
+        hyperparams: {gradient_steps: 8, ent_coef: 0.005, policy_kwargs: {net_arch: [64, 64]}}
+        eval: {every: 25000}
+        checkpoint_every: 25000
 
 td3:
   base: *off_policy

@@ -189,7 +189,7 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     # MAPPO: the paper's aids in every scenario at K = 1-9, counted in episodes of each game
     # (bonus in the first 150, curriculum from 0.5 to 2.0 over the first 250), the base's
     # discrete actions, lr 3e-4 and entropy 0.01
-    for scenario, k in (("iso", 1), ("iso", 3), ("dir", 5), ("iso-jam", 7), ("dir-jam", 9)):
+    for scenario, k in (("iso", 1), ("iso", 3), ("dir", 7), ("iso-jam", 9), ("dir-jam", 5)):
         m, sources = load_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
         assert sources["defaults"] == ["defaults.yaml mappo.base", "defaults.yaml mappo.*.1-9"]
         assert m.aids.bonus is not None and m.aids.bonus.share is None
@@ -197,6 +197,15 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
         assert (m.aids.curriculum.start, m.aids.curriculum.end) == (0.5, 2.0)
         assert (m.action_type, m.eval.every, m.n_games) == ("discrete", 250_000, 120)
         assert m.hyperparams["experiment"]["lr"] == 3e-4
+        assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
+    # in dir-jam at K = 7 to 9 and dir at K = 9 the reference code's longer windows: 417 episodes
+    # per game for the bonus and the curriculum, the rest as above
+    for scenario, k, entry in (("dir-jam", 7, "dir-jam.7-9"), ("dir-jam", 9, "dir-jam.7-9"),
+                               ("dir", 9, "dir.9")):
+        m, sources = load_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
+        assert sources["defaults"][-1] == f"defaults.yaml mappo.{entry}"
+        assert (m.aids.bonus.episodes, m.aids.curriculum.episodes) == (417, 417)
+        assert (m.aids.bonus.deliver, m.aids.curriculum.end) == (1.0, 2.0)
         assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
     m = resolve_settings(TrainArgs(algo="mappo", scenario="iso", agents=10))
     assert m.aids.bonus is None and m.aids.curriculum is None

@@ -169,6 +169,22 @@ mappo:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}
           curriculum: {share: null, episodes: 250, start: 0.5, end: 2.0}
         eval: {every: 250000}
+    dir-jam:
+      # the windows of the reference code (417 episodes per game, 50,040 in all; train/
+      # aids_episodes.yaml): relay-train --algo mappo --scenario dir-jam --agents 7 --steps
+      # 6000000 --seed 0 --set aids.bonus.episodes=417 aids.curriculum.episodes=417, stopped at
+      # 3.1M: 0 % until 2.5M game steps, then 83.5 % at 2.75M and 97 %, V 0.51 x the baseline's
+      # at 3.0M on 200 held-out states; with the "*" windows (150, 250) K = 7 and 9 stood still
+      # (0 % at every evaluation through 6M). K = 9 takes it unchanged, chosen before its first
+      # run (the study's cell)
+      "7-9": &long_aid_windows
+        aids:
+          bonus: {episodes: 417}
+          curriculum: {episodes: 417}
+    dir:
+      # dir-jam's K = 7 entry, chosen before the first run with it (the study's dir K = 9 cell;
+      # with the "*" windows: 0 % through 2.9M game steps)
+      9: *long_aid_windows
   warm_start:
     # --warm-start: a continuous actor that imitated the expert, then a cautious PPO fine-tune,
     # no aids (with the planner: docs/probes.md, W1 to W5: iso K = 3 at 100 % and V 1.72 on

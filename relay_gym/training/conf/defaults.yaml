@@ -118,8 +118,10 @@ sac:
       # the K = 1 entry at K = 3 (relay-train --algo sac --scenario iso --agents 3 --steps 200000
       # --seed 0 --hyperparams train/defaults/sac_iso_K1.yaml): 0 % until 150,000 game steps,
       # then 98 % at 175,000 and 99 %, V 0.673 x the baseline's at 200,000 on 200 held-out
-      # states (the base entry: 0 % at 200,000); K = 5 takes it unchanged, chosen before its
-      # first run (the study's cell)
+      # states (the base entry: 0 % at 200,000). K = 5 takes it unchanged, chosen before its
+      # first run. The study's runs (relay-train --algo sac --scenario iso --agents 3 --steps
+      # 400000 --seed 0; --agents 5 --steps 600000), on 1,000 held-out states (seed 777): K = 3
+      # 99.9 %, V 0.987 x the baseline's; K = 5 100 %, V 0.784 x (models/sac_iso_K3.zip, K5.zip)
       "3-5":
         hyperparams: {gradient_steps: 8, ent_coef: 0.005, policy_kwargs: {net_arch: [64, 64]}}
         eval: {every: 25000}

@@ -177,15 +177,19 @@ mappo:
       # 6000000 --seed 0 --set aids.bonus.episodes=417 aids.curriculum.episodes=417, stopped at
       # 3.1M: 0 % until 2.5M game steps, then 83.5 % at 2.75M and 97 %, V 0.51 x the baseline's
       # at 3.0M on 200 held-out states; with the "*" windows (150, 250) K = 7 and 9 stood still
-      # (0 % at every evaluation through 6M). K = 9 takes it unchanged, chosen before its first
-      # run (the study's cell)
+      # (0 % at every evaluation through 6M). The study's run of K = 7 (the same command without
+      # --set: the same curve), on 1,000 held-out states (seed 777): 99.2 %, V 0.758 x the
+      # baseline's (models/mappo_dir-jam_K7.pt). K = 9 takes it unchanged, chosen before its
+      # first run (the study's cell)
       "7-9": &long_aid_windows
         aids:
           bonus: {episodes: 417}
           curriculum: {episodes: 417}
     dir:
-      # dir-jam's K = 7 entry, chosen before the first run with it (the study's dir K = 9 cell;
-      # with the "*" windows: 0 % through 2.9M game steps)
+      # dir-jam's K = 7 entry, chosen before the first run with it (with the "*" windows: 0 %
+      # through 2.9M game steps). relay-train --algo mappo --scenario dir --agents 9 --steps
+      # 6000000 --seed 0: 99 % at 2.5M on 200 held-out states; the final model on 1,000 of seed
+      # 777 98.3 %, V 0.849 x the baseline's (models/mappo_dir_K9.pt)
       9: *long_aid_windows
   warm_start:
     # --warm-start: a continuous actor that imitated the expert, then a cautious PPO fine-tune,

@@ -180,7 +180,9 @@ mappo:
       # (0 % at every evaluation through 6M). The study's run of K = 7 (the same command without
       # --set: the same curve), on 1,000 held-out states (seed 777): 99.2 %, V 0.758 x the
       # baseline's (models/mappo_dir-jam_K7.pt). K = 9 takes it unchanged, chosen before its
-      # first run (the study's cell)
+      # first run (the study's cell, --steps 6000000: 0 % until 2.25M, 95.5 % at 3.0M on 200
+      # held-out states; the final model on 1,000 of seed 777 99.1 %, V 0.752 x the
+      # baseline's, models/mappo_dir-jam_K9.pt)
       "7-9": &long_aid_windows
         aids:
           bonus: {episodes: 417}

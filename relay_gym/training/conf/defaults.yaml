@@ -42,7 +42,9 @@ ppo:
       # ppo_slot_iso_K3_aids.zip): with --steps 10000000, 97.5 % and V 0.931 x the baseline's on
       # 200 held-out states (15.2 min); with --steps 5000000, 100 % but V 0.895 x (the aids and
       # the learning rate are shares of --steps). K = 5 uses it unchanged, chosen before its
-      # first run (the study's cell, train/grids/scratch_study.yaml, is that run)
+      # first run (the study's cell, train/grids/scratch_study.yaml, --steps 10000000: 0.86 x
+      # at 2.2M, 0.93 x at 4M on 200 held-out states; the final model on 1,000 of seed 777
+      # 99.8 %, V 0.950 x the baseline's, models/ppo_slot_iso_K5.zip)
       "3-5":
         critic: local
         observation: local

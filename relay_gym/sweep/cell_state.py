@@ -92,8 +92,6 @@ def has_checkpoint(cell: Cell) -> bool:
     return ckpt.is_dir() and any(CHECKPOINT.match(p.name) for p in ckpt.iterdir())
 
 
-
-
 def final_model(cell: Cell) -> Path | None:
     """The run's final model file (:data:`FINAL_MODELS`), None when there is none."""
     for name in FINAL_MODELS:
@@ -216,8 +214,6 @@ def _eval_state(cell: Cell, model: Path) -> CellState:
         return CellState("evaluate", f"{ev / EVAL_SUMMARY} is missing or does not agree with "
                          f"{results.name}")  # fmt: skip
     return CellState("finished")
-
-
 
 
 def _trained_steps(cell: Cell) -> int | None:

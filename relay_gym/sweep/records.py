@@ -29,8 +29,6 @@ def describe_os_error(exc: OSError) -> str:
     return str(exc).replace("\n", " ")
 
 
-
-
 def write_json(path: Path, doc: Any) -> None:
     """Write ``doc`` as JSON to ``path`` atomically (module docstring); :class:`RecordError`
     when it cannot be written, with nothing half-written left behind."""

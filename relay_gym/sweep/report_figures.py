@@ -66,6 +66,13 @@ def ratio_series(rows: list[dict], scenario: str) -> list[tuple[str, list[dict]]
     return lines
 
 
+def series_colors(rows: list[dict], scenarios: list[str], cycle: list[str]) -> dict[str, str]:
+    """One colour per line label of :func:`ratio_series` over all ``scenarios`` (the same
+    learner has the same colour in every panel), taken from ``cycle`` in order of first use."""
+    labels = dict.fromkeys(label for s in scenarios for label, _ in ratio_series(rows, s))
+    return {label: cycle[i % len(cycle)] for i, label in enumerate(labels)}
+
+
 def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
     """V / baseline V against K: a panel per scenario, a line and band per
     :func:`ratio_series` (filled markers at trained K, open ones at zero-shot K), paper
@@ -78,11 +85,12 @@ def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
     scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in rows)]
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.6),
                              squeeze=False, sharey=True)  # fmt: skip
+    colors = series_colors(rows, scenarios, plt.rcParams["axes.prop_cycle"].by_key()["color"])
     for ax, scenario in zip(axes[0], scenarios, strict=True):
         for label, sel in ratio_series(rows, scenario):
             K = [r["K"] for r in sel]
-            line = ax.plot(K, [r["V_ratio"] for r in sel], label=label)[0]
-            color = line.get_color()
+            color = colors[label]
+            ax.plot(K, [r["V_ratio"] for r in sel], label=label, color=color)
             ax.fill_between(K, [r["V_ratio_lo"] for r in sel], [r["V_ratio_hi"] for r in sel],
                             color=color, alpha=0.2, linewidth=0)  # fmt: skip
             for zero_shot in (False, True):
@@ -104,7 +112,11 @@ def plot_ratio_vs_k(rows: list[dict], path: Path) -> None:
         ax.set_xlabel("K (drones)")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("V / baseline V")
-    axes[0][-1].legend(fontsize=8)
+    handles: dict[str, object] = {}  # every panel's lines, once each, in the last panel
+    for ax in axes[0]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    axes[0][-1].legend(list(handles.values()), list(handles), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -188,6 +188,37 @@ def test_ratio_series_keeps_a_per_k_learner_on_one_line():
     assert report.ratio_series(rows, "dir") == []
 
 
+def test_ratio_figure_colours_a_learner_alike_and_lists_every_panel_s_learners(
+    tmp_path, monkeypatch
+):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
+
+    from relay_gym.sweep import report_figures
+
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)
+    # iso has mappo and sac, dir has sac only: sac is the second colour in both panels, and
+    # the legend (drawn in the dir panel) still names mappo
+    rows = [{"algorithm": a, "scenario": s, "cell_K": 1, "K": 1, "trained_K": "1",
+             "zero_shot": "no", "V_ratio": 0.9, "V_ratio_lo": 0.8, "V_ratio_hi": 1.0}
+            for a, s in (("mappo", "iso"), ("sac", "iso"), ("sac", "dir"))]  # fmt: skip
+    report_figures.plot_ratio_vs_k(rows, tmp_path / "ratio.png")
+    (fig,) = figures
+    iso, dir_ = fig.axes[:2]
+
+    def colour(ax, label):
+        (line,) = [ln for ln in ax.get_lines() if ln.get_label() == label]
+        return to_rgba(line.get_color())
+
+    assert colour(iso, "sac") == colour(dir_, "sac") != colour(iso, "mappo")
+    legend = [t.get_text() for t in dir_.get_legend().get_texts()]
+    assert "mappo" in legend and "sac" in legend and legend.count("the baseline (1.0)") == 1
+
+
 #: A grid of one ppo cell, K = 1, seeds 0 and 1: seed 0 finished, seed 1 evaluated but without
 #: its final model (unfinished), with values that would show if it entered the export.
 PPO_PLAN = {"algorithms": [{"name": "ppo", "algo": "ppo", "steps": 32, "eval_agents": []}],

@@ -84,8 +84,11 @@ def test_each_queue_line_trains_what_it_trained(where, line) -> None:
 #: SAC's K = 1 entry carried to K = 3 and 5 (issue 32's from-scratch SAC).
 RETUNED = {
     "paper_full.yaml:sac/iso/3": {
-        "hyperparams": {"gradient_steps": 8, "ent_coef": 0.005,
-                        "policy_kwargs": {"net_arch": [64, 64]}},
+        "hyperparams": {
+            "gradient_steps": 8,
+            "ent_coef": 0.005,
+            "policy_kwargs": {"net_arch": [64, 64]},
+        },
         "eval": {"every": 25000},
         "checkpoint_every": 25000,
     },
@@ -95,8 +98,11 @@ RETUNED = {
 def _merged(before: dict, change: dict) -> dict:
     out = dict(before)
     for key, value in change.items():
-        out[key] = _merged(before[key], value) if isinstance(value, dict) and key in before \
-            and key != "policy_kwargs" else value
+        out[key] = (
+            _merged(before[key], value)
+            if isinstance(value, dict) and key in before and key != "policy_kwargs"
+            else value
+        )
     return out
 
 

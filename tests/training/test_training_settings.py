@@ -200,8 +200,11 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
         assert m.hyperparams["algorithm"] == {"entropy_coef": 0.01}
     # in dir-jam at K = 7 to 9 and dir at K = 9 the reference code's longer windows: 417 episodes
     # per game for the bonus and the curriculum, the rest as above
-    for scenario, k, entry in (("dir-jam", 7, "dir-jam.7-9"), ("dir-jam", 9, "dir-jam.7-9"),
-                               ("dir", 9, "dir.9")):
+    for scenario, k, entry in (
+        ("dir-jam", 7, "dir-jam.7-9"),
+        ("dir-jam", 9, "dir-jam.7-9"),
+        ("dir", 9, "dir.9"),
+    ):
         m, sources = load_settings(TrainArgs(algo="mappo", scenario=scenario, agents=k))
         assert sources["defaults"][-1] == f"defaults.yaml mappo.{entry}"
         assert (m.aids.bonus.episodes, m.aids.curriculum.episodes) == (417, 417)

@@ -14,11 +14,15 @@ description: >-
   defaults.
 cost: >-
   MAPPO 1M game steps at K = 1, 4M at K = 3, 6M at K = 5, 7 and 9: 23M per scenario and
-  seed, 92M per seed, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be.
+  seed, 92M per seed, twice the 45M game steps that a quarter of the paper's 20 runs x 9M frames would be;
+  mappo_9M adds 9M for each of the 11 cells still short after them (99M per seed).
   relay-sweep report's Cost table gives what each finished cell took.
 out: study/scratch
 algorithms:
   - mappo
+  - name: mappo_9M                         # the MAPPO cells short of their bar after 1M-6M game
+    algo: mappo                            # steps, trained again for the paper's 9M (same defaults)
+    agents: {iso: [1, 3, 5, 7], iso-jam: [5, 7], dir: [1, 9], dir-jam: [3, 5, 7]}
   - name: maddpg
     algo: maddpg
     scenarios: [iso, iso-jam]
@@ -38,6 +42,7 @@ agents: [1, 3, 5, 7, 9]
 seeds: [0, 1, 2]                          # seed 0 of every cell first, then 1 and 2 where the budget allows
 steps:                                     # game steps per K
   mappo: {1: 1000000, 3: 4000000, 5: 6000000, 7: 6000000, 9: 6000000}
+  mappo_9M: 9000000
   maddpg: {1: 480000, 3: 1440000, 5: 2400000, 7: 3360000, 9: 4320000}   # 480,000 x K
   sac: {1: 30000, 3: 400000, 5: 600000}        # SAC K = 3: 99 % at 200,000 but V rising (defaults.yaml sac.iso.3-5)
   ppo_slot: {1: 1500000, 3: 10000000, 5: 10000000}

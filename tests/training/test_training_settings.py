@@ -179,13 +179,20 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     assert ppo.hyperparams["policy_kwargs"] == {"net_arch": [64, 64]}
     a2c = resolve_settings(TrainArgs(algo="a2c", agents=1))
     assert (a2c.action_type, a2c.hyperparams) == ("discrete", {"n_steps": 8})
-    # PPO at iso K = 1: entropy 0.01, lr 3e-4, 128 x 128; at iso K = 3: the paper's aids
+    # PPO at iso K = 1: entropy 0.01, lr 3e-4, 128 x 128; at iso K = 3 the paper's aids counted
+    # in episodes of each game (bonus 3,140, curriculum 4,690) at a constant lr 3e-4, so no
+    # setting depends on --steps; at K = 5 the aids and a linearly falling lr as shares of it
     p1 = resolve_settings(TrainArgs(algo="ppo", agents=1))
     assert (p1.hyperparams["ent_coef"], p1.hyperparams["learning_rate"]) == (0.01, 3e-4)
     assert p1.aids.bonus is None and p1.warm_start is None
     p3 = resolve_settings(TrainArgs(algo="ppo", agents=3))
-    assert p3.aids.bonus is not None and p3.hyperparams["learning_rate"] == "lin_3e-4"
+    assert p3.hyperparams["learning_rate"] == 3e-4
+    assert (p3.aids.bonus.share, p3.aids.bonus.episodes) == (None, 3140)
+    assert (p3.aids.curriculum.share, p3.aids.curriculum.episodes) == (None, 4690)
     assert p3.warm_start is None and p3.action_type == "discrete"
+    p5 = resolve_settings(TrainArgs(algo="ppo", agents=5))
+    assert p5.hyperparams["learning_rate"] == "lin_3e-4"
+    assert (p5.aids.bonus.share, p5.aids.curriculum.share) == (pytest.approx(1 / 3), 0.5)
     # MAPPO: the paper's aids in every scenario at K = 1-9, counted in episodes of each game
     # (bonus in the first 150, curriculum from 0.5 to 2.0 over the first 250), the base's
     # discrete actions, lr 3e-4 and entropy 0.01

@@ -63,6 +63,20 @@ ppo:
           curriculum: {share: 0.5, start: 0.5, end: 2.0}
         eval: {every: 100000}
         checkpoint_every: 100000
+      # K = 3: the same, with the aids counted in episodes of each game (the windows that 1/3
+      # and 1/2 of 10M game steps gave, from the run's episode lengths) and a constant learning
+      # rate, so nothing depends on --steps. relay-train --algo ppo --view slot --scenario iso
+      # --agents 3 --steps 10000000 --seed 0 --set aids.bonus.share=null aids.bonus.episodes=3140
+      # aids.curriculum.share=null aids.curriculum.episodes=4690 hyperparams.learning_rate=0.0003
+      # (stopped at 6.96M and resumed; 30 min on 2 cores shared with a second run): 200 held-out
+      # states 0.888 x the baseline's at 3M, 0.896 x at 6.5M, 100 % and 0.90 x from 9M on; the
+      # final model on 1,000 of seed 777 99.2 %, V 0.893 x (models/ppo_slot_iso_K3.zip). The
+      # "3-5" entry alone, the study's cell: 0.885 x at 10M (200 states), 0.880 x (seed 777)
+      3:
+        hyperparams: {learning_rate: 0.0003}
+        aids:
+          bonus: {share: null, episodes: 3140}
+          curriculum: {share: null, episodes: 4690}
   warm_start:
     # --warm-start: imitating the expert's training episodes, then a cautious fine-tune
     # (train/ppo_bc_slot.yaml's settings: the shipped ppo_pl_* models with --warm-start

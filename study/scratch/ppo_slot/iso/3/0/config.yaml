@@ -21,7 +21,7 @@ settings:
       net_arch:
       - 128
       - 128
-    learning_rate: lin_3e-4
+    learning_rate: 0.0003
     gae_lambda: 0.95
     clip_range: 0.2
     ent_coef: 0.0
@@ -34,12 +34,12 @@ settings:
       receive: 0.25
       passed: 0.25
       deliver: 1.0
-      share: 0.3333333333333333
-      episodes: null
+      share: null
+      episodes: 3140
       credit: team
     curriculum:
-      share: 0.5
-      episodes: null
+      share: null
+      episodes: 4690
       start: 0.5
       end: 2.0
   warm_start: null
@@ -47,34 +47,38 @@ framework: sb3
 sources:
   defaults:
   - defaults.yaml ppo.base
-  - defaults.yaml ppo.iso.3
+  - defaults.yaml ppo.iso.3-5
   set_by:
     action_type: defaults.yaml ppo.base
-    hyperparams.n_steps: defaults.yaml ppo.iso.3
-    hyperparams.n_epochs: defaults.yaml ppo.iso.3
-    hyperparams.batch_size: defaults.yaml ppo.iso.3
-    hyperparams.policy_kwargs.net_arch: defaults.yaml ppo.iso.3
-    critic: defaults.yaml ppo.iso.3
-    observation: defaults.yaml ppo.iso.3
-    n_games: defaults.yaml ppo.iso.3
-    hyperparams.learning_rate: defaults.yaml ppo.iso.3
-    hyperparams.gae_lambda: defaults.yaml ppo.iso.3
-    hyperparams.clip_range: defaults.yaml ppo.iso.3
-    hyperparams.ent_coef: defaults.yaml ppo.iso.3
-    aids.bonus.receive: defaults.yaml ppo.iso.3
-    aids.bonus.passed: defaults.yaml ppo.iso.3
-    aids.bonus.deliver: defaults.yaml ppo.iso.3
-    aids.bonus.share: defaults.yaml ppo.iso.3
-    aids.curriculum.share: defaults.yaml ppo.iso.3
-    aids.curriculum.start: defaults.yaml ppo.iso.3
-    aids.curriculum.end: defaults.yaml ppo.iso.3
-    eval.every: defaults.yaml ppo.iso.3
-    checkpoint_every: defaults.yaml ppo.iso.3
+    hyperparams.n_steps: defaults.yaml ppo.iso.3-5
+    hyperparams.n_epochs: defaults.yaml ppo.iso.3-5
+    hyperparams.batch_size: defaults.yaml ppo.iso.3-5
+    hyperparams.policy_kwargs.net_arch: defaults.yaml ppo.iso.3-5
+    critic: defaults.yaml ppo.iso.3-5
+    observation: defaults.yaml ppo.iso.3-5
+    n_games: defaults.yaml ppo.iso.3-5
+    hyperparams.learning_rate: --set hyperparams.learning_rate=0.0003
+    hyperparams.gae_lambda: defaults.yaml ppo.iso.3-5
+    hyperparams.clip_range: defaults.yaml ppo.iso.3-5
+    hyperparams.ent_coef: defaults.yaml ppo.iso.3-5
+    aids.bonus.receive: defaults.yaml ppo.iso.3-5
+    aids.bonus.passed: defaults.yaml ppo.iso.3-5
+    aids.bonus.deliver: defaults.yaml ppo.iso.3-5
+    aids.bonus.share: --set aids.bonus.share=null
+    aids.curriculum.share: --set aids.curriculum.share=null
+    aids.curriculum.start: defaults.yaml ppo.iso.3-5
+    aids.curriculum.end: defaults.yaml ppo.iso.3-5
+    eval.every: defaults.yaml ppo.iso.3-5
+    checkpoint_every: defaults.yaml ppo.iso.3-5
     view: command line
+    aids.bonus.episodes: --set aids.bonus.episodes=3140
+    aids.curriculum.episodes: --set aids.curriculum.episodes=4690
 command:
 - relay-train
 - --algo
 - ppo
+- --view
+- slot
 - --scenario
 - iso
 - --agents
@@ -84,9 +88,13 @@ command:
 - --seed
 - '0'
 - --out
-- /work/main/study/scratch/ppo_slot/iso/3/0
-- --view
-- slot
+- /tmp/probe_eplr
+- --set
+- aids.bonus.share=null
+- aids.bonus.episodes=3140
+- aids.curriculum.share=null
+- aids.curriculum.episodes=4690
+- hyperparams.learning_rate=0.0003
 - --no-progress
 versions:
   python: 3.11.7
@@ -99,7 +107,21 @@ versions:
   gymnasium: 1.4.0
   torchrl: 0.11.1
   benchmarl: 1.5.2
-resumes: []
+resumes:
+- command:
+  - relay-train
+  - --algo
+  - ppo
+  - --view
+  - slot
+  - --resume
+  - --out
+  - /tmp/probe_eplr
+  - --steps
+  - '10000000'
+  - --no-progress
+  steps: 10000000
+  device: cpu
 recipe:
   label: from scratch
   warm_start: null

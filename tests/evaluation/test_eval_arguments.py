@@ -130,6 +130,9 @@ def _copy_model(tmp_path: Path, name: str, warm_start: object) -> Path:
     model = tmp_path / f"{name}.pt"
     shutil.copyfile(MODEL_K5, model)
     meta = json.loads(MODEL_K5.with_suffix(".meta.json").read_text())
+    # the shipped model's own record (relay-train writes it under "extra") is dropped, so
+    # "absent" stands for a model saved before the field existed
+    (meta.get("extra") or {}).pop("warm_start", None)
     if warm_start != "absent":
         meta["warm_start"] = warm_start
     model.with_suffix(".meta.json").write_text(json.dumps(meta))

@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING
 
 from relay_gym.evaluation.options import CommandParser
 from relay_gym.sweep.grid import MAX_CELLS, GridError, check_size, load_grid
 
 if TYPE_CHECKING:
+    from relay_gym.sweep.cells import Cell
     from relay_gym.sweep.run import SweepSummary
 
 
@@ -172,6 +174,8 @@ def main(argv: list[str] | None = None) -> int:
         chosen = "" if only is None else f", {selected} selected by {only.describe()}"
         print(f"relay-sweep: {grid.n_cells} cells in {root}{chosen} (dry run: nothing started)")
         return 0
+    for line in drift_warnings(iter_cells(grid, args.out), settings, only):
+        print(line, file=sys.stderr)
     try:
         summary = run_sweep(grid, backend=args.backend, address=args.address,
                             max_concurrent=args.max_concurrent, cpus_per_run=args.cpus_per_run,
@@ -202,6 +206,21 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(summary_line(summary) + timing)
     return 1 if failed else 0
+
+
+def drift_warnings(cells: Iterable[Cell], settings: Mapping[tuple, object],
+                   only: Callable[[Cell], bool] | None) -> Iterator[str]:  # fmt: skip
+    """A warning line for every selected cell whose run folder was trained with other settings
+    than the grid resolves now (:func:`~relay_gym.sweep.settings_check.settings_drift`); the
+    sweep keeps such a cell as it is (resumed with its own settings, or skipped when finished)."""
+    from relay_gym.sweep.settings_check import drift_note, settings_drift
+
+    for cell in cells:
+        if only is not None and not only(cell):
+            continue
+        drift = settings_drift(cell, settings)
+        if drift:
+            yield f"relay-sweep: warning: cell {cell.rel}: {drift_note(drift)}"
 
 
 def summary_line(summary: SweepSummary) -> str:

@@ -30,7 +30,7 @@ from relay_gym.sweep.cells import Cell, eval_command, expand, train_command
 from relay_gym.sweep.execute import Tools, default_tools
 from relay_gym.sweep.grid import Grid
 from relay_gym.sweep.records import RecordError, describe_os_error, write_json
-from relay_gym.sweep.settings_check import labelled, recipe
+from relay_gym.sweep.settings_check import drift_note, labelled, recipe, settings_drift
 
 BACKENDS = ("local", "ray")
 SWEEP_RECORD = "sweep.json"
@@ -127,7 +127,9 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
     """The commands a sweep would run next, one cell per line group (``--dry-run``), cell by
     cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
     -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
-    labels each cell with its recipe (``mappo (warm start from planner)``); a cell ``only`` (the
+    labels each cell with its recipe (``mappo (warm start from planner)``) and names a started
+    cell trained with other settings than those (:func:`~relay_gym.sweep.settings_check.
+    settings_drift`); a cell ``only`` (the
     ``--only`` selection) leaves out gets one line, :data:`NOT_SELECTED`."""
     for cell in cells:
         label = cell.label()
@@ -139,7 +141,11 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
             continue
         found = inspect(cell)
         state = found.state
-        yield f"# {label}: {state}" + (f" ({found.reason})" if found.reason else "")
+        notes = [found.reason] if found.reason else []
+        if settings is not None and state not in ("new", "restart"):
+            drift = settings_drift(cell, settings)
+            notes += [drift_note(drift)] if drift else []
+        yield f"# {label}: {state}" + "".join(f" ({n})" for n in notes)
         if state in ("finished", "broken"):
             continue
         if state in ("new", "resume", "restart"):

@@ -19,6 +19,7 @@ from relay_gym.sweep.grid import GridError, load_grid
 from relay_gym.sweep.report_cells import plan_cells
 from relay_gym.sweep.run import grid_plan, run_sweep
 from relay_gym.sweep.selection import parse_only
+from relay_gym.sweep.settings_check import resolve_grid_settings
 from tests.sweep.test_sweep import TOOLS, _grid, _launches
 
 
@@ -233,3 +234,28 @@ def test_k_by_scenario_names_each_scenario_once(tmp_path, agents, message) -> No
 def test_an_entrys_own_lists_are_checked(tmp_path, entry, message) -> None:
     with pytest.raises(GridError, match=message.replace("[", r"\[").replace("]", r"\]")):
         load_grid(_grid(tmp_path, algorithms=[entry]))
+
+
+# ------------------------------------------------------------ settings that drifted
+def test_a_cell_trained_with_other_settings_is_named_and_kept(stub_env, capsys) -> None:
+    grid = load_grid(_grid(stub_env, seeds=[0], set={"ppo": ["n_games=32"]}))
+    (cell,) = expand(grid)
+    assert run_sweep(grid, progress_bar=False, tools=TOOLS).count("finished") == 1
+    # what relay-train writes: the settings it trained with (here n_games 32, seed 0)
+    trained = resolve_grid_settings(grid, framework_checks=False)[("ppo", "iso", 1)]
+    assert (trained.n_games, trained.seed) == (32, 0)
+    (cell.run_dir / "config.yaml").write_text(json.dumps({"settings": trained.to_dict()}))
+    path = _grid(stub_env, seeds=[0], set={"ppo": ["n_games=32"]})
+    assert sweep_main([str(path), "--dry-run"]) == 0
+    assert "other settings" not in capsys.readouterr().out  # the same settings: nothing said
+    # the grid now asks for 48 games (and 2 threads, which is not a different cell)
+    path = _grid(stub_env, seeds=[0], set={"ppo": ["n_games=48", "threads=2"]})
+    assert sweep_main([str(path), "--dry-run"]) == 0
+    (line,) = [s for s in capsys.readouterr().out.splitlines() if s.startswith("# ppo")]
+    assert line.startswith("# ppo iso K=1 seed=0: finished (trained with other settings than "
+                           "the grid resolves now (n_games: 32 -> 48); kept as it is")  # fmt: skip
+    before = len(_launches(stub_env))
+    assert sweep_main([str(path), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "relay-sweep: warning: cell ppo/iso/1/0: trained with other settings" in err
+    assert len(_launches(stub_env)) == before  # the finished cell is kept, nothing retrained

@@ -184,8 +184,9 @@ mappo:
       # baseline 1.712); at 4M, 99.5 % and 1.608. With --steps 9000000 (the study's mappo_9M
       # cells, seed 0; at iso K = 3 and 5 their curves repeat the shorter runs' up to their end):
       # on 1,000 of seed 777 iso K = 1 100 %, V 0.856; K = 3 99.7 %, 1.641; K = 5 99.9 %,
-      # 3.120; K = 7 98.5 %, 5.053; iso-jam K = 5 98.6 %, 0.903 x the baseline's; dir K = 1
-      # 99.8 %, 0.984 x; dir-jam K = 3 98.8 %, V 1.333 (models/mappo_*.pt)
+      # 3.120; K = 7 98.5 %, 5.053; iso-jam K = 5 98.6 %, 0.903 x the baseline's; K = 7
+      # 97.2 %, 0.829 x; dir K = 1 99.8 %, 0.984 x; dir-jam K = 3 98.8 %, V 1.333
+      # (models/mappo_*.pt)
       "1-9":
         aids:
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}

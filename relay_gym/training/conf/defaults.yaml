@@ -212,7 +212,8 @@ mappo:
       # dir-jam's K = 7 entry, chosen before the first run with it (with the "*" windows: 0 %
       # through 2.9M game steps). relay-train --algo mappo --scenario dir --agents 9 --steps
       # 6000000 --seed 0: 99 % at 2.5M on 200 held-out states; the final model on 1,000 of seed
-      # 777 98.3 %, V 0.849 x the baseline's (models/mappo_dir_K9.pt)
+      # 777 98.3 %, V 0.849 x the baseline's; with --steps 9000000 (the study's mappo_9M cell)
+      # 98.6 %, V 0.897 x (models/mappo_dir_K9.pt)
       9: *long_aid_windows
   warm_start:
     # --warm-start: a continuous actor that imitated the expert, then a cautious PPO fine-tune,

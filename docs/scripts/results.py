@@ -547,8 +547,10 @@ STUDY_COMMANDS = [
 
 def render_study() -> str:
     """The from-scratch study's landed cells (``study/scratch/report/``): each cell against
-    its bar (:func:`relay_gym.evaluation.paper_results.cell_target`), then what it cost."""
-    from relay_gym.evaluation.paper_results import cell_target
+    its bar (:func:`relay_gym.evaluation.paper_results.cell_target`; at a K a team-size-invariant
+    policy never trained on, :func:`~relay_gym.evaluation.paper_results.zero_shot_target`),
+    then what it cost."""
+    from relay_gym.evaluation.paper_results import cell_target, zero_shot_target
     from relay_gym.sweep.grid import load_grid
 
     report = REPO / "study" / "scratch" / "report"
@@ -556,17 +558,21 @@ def render_study() -> str:
         return "No cell of the study has landed yet."
     algo = {a.name: a.algo for a in load_grid(REPO / "train/grids/scratch_study.yaml").algorithms}
     with open(report / "report.csv", newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if r["zero_shot"] == "no"]
+        rows = list(csv.DictReader(fh))
     with open(report / "cells.csv", newline="") as fh:
         cells = [c for c in csv.DictReader(fh) if c["state"] == "finished"]
 
     results, met = [], 0
     for r in rows:
-        least, v_min, what = cell_target(algo[r["algorithm"]], r["scenario"], int(r["K"]),
-                                         float(r["V_base"]))  # fmt: skip
+        if r["zero_shot"] == "yes":  # a K the team-size-invariant policy never trained on
+            least, v_min, what = zero_shot_target(float(r["V_base"]))
+        else:
+            least, v_min, what = cell_target(algo[r["algorithm"]], r["scenario"], int(r["K"]),
+                                             float(r["V_base"]))  # fmt: skip
         ok = float(r["success"]) * 100 >= least and float(r["V_mean"]) >= v_min
         met += ok
-        results.append([r["algorithm"], r["scenario"], r["K"], r["n_seeds"],
+        K_text = r["K"] + (" (zero-shot)" if r["zero_shot"] == "yes" else "")
+        results.append([r["algorithm"], r["scenario"], K_text, r["n_seeds"],
                         _ci(r, "success", 1, 100.0), _ci(r, "V_mean", 3),
                         f"{float(r['V_ratio']):.3f}", what, "yes" if ok else "**no**"])  # fmt: skip
     cost = [[c["algorithm"], c["scenario"], c["K"], c["seed"], f"{int(c['game_steps']):,}",

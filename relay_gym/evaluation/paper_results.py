@@ -57,12 +57,21 @@ NO_FIGURE_SUCCESS = {"sac": 95.0, "ppo": 95.0}
 NO_FIGURE_V_RATIO = 0.85
 
 
+#: The paper's learner whose figures a from-scratch algorithm's cells are held to: set-mappo,
+#: one team-size-invariant MAPPO policy for several K, is held to MAPPO's at each trained K.
+PAPER_LEARNER = {"mappo": "MAPPO", "set-mappo": "MAPPO", "maddpg": "MADDPG"}
+#: The bar of a team-size-invariant policy at a K it never trained on: success in % and this
+#: share of the baseline's V on the same states.
+ZERO_SHOT_SUCCESS = 95.0
+ZERO_SHOT_V_RATIO = 0.8
+
+
 def cell_target(algo: str, scenario: str, K: int, baseline_V: float) -> tuple[float, float, str]:
-    """(the least success in %, the least V, what they are) for a from-scratch ``algo`` cell:
-    with the paper's figure for MAPPO or MADDPG, its V and its success (98 % where it is above
-    98 %); without one, 98 % (SAC and PPO 95 %) and 0.85 x ``baseline_V``, the baseline's V on
-    the same states."""
-    learner = {"mappo": "MAPPO", "maddpg": "MADDPG"}.get(algo)
+    """(the least success in %, the least V, what they are) for a from-scratch ``algo`` cell at
+    a K it trained on: with the paper's figure for its learner (:data:`PAPER_LEARNER`), that V
+    and that success (98 % where it is above 98 %); without one, 98 % (SAC and PPO 95 %) and
+    0.85 x ``baseline_V``, the baseline's V on the same states."""
+    learner = PAPER_LEARNER.get(algo)
     figure = PAPER_RESULTS.get(scenario, {}).get(learner or "", {}).get(K)
     if figure is not None:
         v, success = figure
@@ -71,3 +80,12 @@ def cell_target(algo: str, scenario: str, K: int, baseline_V: float) -> tuple[fl
     least = NO_FIGURE_SUCCESS.get(algo, 98.0)
     v = NO_FIGURE_V_RATIO * baseline_V
     return least, v, f"{least:g} %, V >= {NO_FIGURE_V_RATIO} x the baseline's ({v:.3f})"
+
+
+def zero_shot_target(baseline_V: float) -> tuple[float, float, str]:
+    """(the least success in %, the least V, what they are) of a team-size-invariant policy at
+    a K it never trained on: :data:`ZERO_SHOT_SUCCESS` and :data:`ZERO_SHOT_V_RATIO` x
+    ``baseline_V``, the baseline's V on the same states."""
+    v = ZERO_SHOT_V_RATIO * baseline_V
+    return ZERO_SHOT_SUCCESS, v, (f"zero-shot: {ZERO_SHOT_SUCCESS:g} %, V >= "
+                                  f"{ZERO_SHOT_V_RATIO} x the baseline's ({v:.3f})")  # fmt: skip

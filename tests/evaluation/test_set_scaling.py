@@ -92,7 +92,7 @@ def test_relay_eval_plays_a_set_model_at_unseen_k(tmp_path, monkeypatch) -> None
 
 
 def test_study_cell_targets_from_the_published_table() -> None:
-    from relay_gym.evaluation.paper_results import cell_target
+    from relay_gym.evaluation.paper_results import cell_target, zero_shot_target
 
     # MAPPO iso K = 3: the paper's V 1.650 and its 99.2 % capped at 98 %
     assert cell_target("mappo", "iso", 3, 1.7)[:2] == (98.0, 1.650)
@@ -105,3 +105,8 @@ def test_study_cell_targets_from_the_published_table() -> None:
     assert (least, v) == (98.0, pytest.approx(1.23675))
     assert cell_target("sac", "iso", 1, 0.9)[:2] == (95.0, pytest.approx(0.765))
     assert cell_target("ppo", "iso", 3, 2.0)[0] == 95.0
+    # one team-size-invariant MAPPO policy is held to MAPPO's figure at each K it trained on
+    assert cell_target("set-mappo", "iso", 7, 5.7)[:2] == (98.0, 5.335)
+    assert cell_target("set-mappo", "dir", 9, 8.8)[:2] == (98.0, pytest.approx(0.85 * 8.8))
+    # and, at a K it never trained on, to 95 % and 0.8 x the baseline's V
+    assert zero_shot_target(10.0)[:2] == (95.0, pytest.approx(8.0))

@@ -222,9 +222,16 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     # IPPO: the aids at iso K = 3 only
     assert resolve_settings(TrainArgs(algo="ippo", agents=3)).aids.bonus is not None
     assert resolve_settings(TrainArgs(algo="ippo", agents=5)).aids.bonus is None
-    # set-mappo: discrete, 50,000 game steps per stage
-    sm = resolve_settings(TrainArgs(algo="set-mappo", agents=3))
-    assert (sm.action_type, dict(sm.hyperparams)) == ("discrete", {"stage_steps": 50_000})
+    # set-mappo: discrete, 50,000 game steps per stage, MAPPO's aids in episodes (150, 250);
+    # with the warm start no aids
+    sm = resolve_settings(TrainArgs(algo="set-mappo", stage_agents=[1, 3, 5]))
+    assert (sm.action_type, dict(sm.hyperparams)) == (
+        "discrete", {"stage_steps": 50_000, "stage_agents": [1, 3, 5]})  # fmt: skip
+    assert (sm.aids.bonus.share, sm.aids.bonus.episodes) == (None, 150)
+    assert (sm.aids.curriculum.share, sm.aids.curriculum.episodes) == (None, 250)
+    assert (sm.aids.curriculum.start, sm.aids.curriculum.end) == (0.5, 2.0)
+    sw = resolve_settings(TrainArgs(algo="set-mappo", stage_agents=[1, 3], warm_start="planner"))
+    assert sw.aids.bonus is None and sw.aids.curriculum is None
 
 
 def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:

@@ -308,16 +308,28 @@ masac:
 
 set-mappo:
   base:
-    # the K of the stages: --agents 1-9 (a list or a range; hyperparams.stage_agents); from
-    # scratch the set actor's V stays near half the baseline's (docs/scaling.md)
+    # the K of the stages: --agents 1-9 (a list or a range; hyperparams.stage_agents). From
+    # scratch with MAPPO's aids in episodes (its "*" entry; not probed without them): relay-train
+    # --algo set-mappo --scenario iso --agents 1 3 5 --steps 9000000 --seed 0 --set
+    # 'hyperparams.eval_agents=[7,9]' eval.every=500000 (39 min beside a second run; docs/
+    # scaling.md, F1): its best model (6.0M game steps, 2M per K) on 1,000 held-out states (seed
+    # 777) 100 %, V 0.853 at K = 1; 99.4 %, 1.627 at K = 3; 99.6 %, 3.118 at K = 5; never
+    # trained on, 97.5 %, 5.036 at K = 7 and 91.7 %, 6.925 at K = 9 (per-K MAPPO after 9M game
+    # steps each: 0.856, 1.641, 3.120, 5.053). The held-out V swings between stages (the stage's
+    # K pulls the policy): with all of K = 1 to 9 in stages of 50,000, the K >= 6 fell to 34 to
+    # 78 % success at 2M after the small-K stages (F2)
     action_type: discrete
     hyperparams: {stage_steps: 50000}
+    aids:
+      bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}
+      curriculum: {share: null, episodes: 250, start: 0.5, end: 2.0}
   warm_start:
     # --warm-start: a continuous actor that imitated the expert at every stage K, then a
     # cautious PPO fine-tune (with the planner: the recipe of the shipped set models;
     # docs/scaling.md, S1 to S4)
     base:
       action_type: continuous
+      aids: null
       warm_start: {n_states: 1500, epochs: 4, batch_size: 512}
       hyperparams: {lr: 0.00003, clip: 0.1, ent_coef: 0.0}
       eval: {every: 225000, n_states: 100}

@@ -316,8 +316,11 @@ set-mappo:
     # 777) 100 %, V 0.853 at K = 1; 99.4 %, 1.627 at K = 3; 99.6 %, 3.118 at K = 5; never
     # trained on, 97.5 %, 5.036 at K = 7 and 91.7 %, 6.925 at K = 9 (per-K MAPPO after 9M game
     # steps each: 0.856, 1.641, 3.120, 5.053). The held-out V swings between stages (the stage's
-    # K pulls the policy): with all of K = 1 to 9 in stages of 50,000, the K >= 6 fell to 34 to
-    # 78 % success at 2M after the small-K stages (F2)
+    # K pulls the policy): with --agents 1-9 --steps 11000000 (F2, stopped at 8M) the K >= 6 fell
+    # to 34 to 78 % success at 2M after the small-K stages and K = 9 to 81.5 % at 8M, while its
+    # best model (6.0M) on 1,000 of seed 777 gave 99.6 to 100 % and V 0.881 to 0.958 x the
+    # baseline's at every K = 1 to 9 (V 5.353 at K = 7, 8.269 at K = 9) and, never trained on,
+    # 99.1 %, 0.913 x at K = 12; 91.0 %, 0.774 x at K = 15; 42.9 % at K = 20
     action_type: discrete
     hyperparams: {stage_steps: 50000}
     aids:

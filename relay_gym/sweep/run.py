@@ -128,9 +128,9 @@ def plan_lines(cells: Iterable[Cell], settings: Mapping[tuple, object] | None = 
     cell (a generator: a large grid is never held in memory). ``settings`` ((name, scenario, K)
     -> resolved RunSettings, :func:`relay_gym.sweep.settings_check.resolve_grid_settings`)
     labels each cell with its recipe (``mappo (warm start from planner)``) and names a started
-    cell trained with other settings than those (:func:`~relay_gym.sweep.settings_check.
-    settings_drift`); a cell ``only`` (the
-    ``--only`` selection) leaves out gets one line, :data:`NOT_SELECTED`."""
+    cell trained with other settings than those
+    (:func:`~relay_gym.sweep.settings_check.settings_drift`); a cell ``only`` (the ``--only``
+    selection) leaves out gets one line, :data:`NOT_SELECTED`."""
     for cell in cells:
         label = cell.label()
         if settings is not None and (cell.name, cell.scenario, cell.agents) in settings:

@@ -188,7 +188,7 @@ mappo:
       # 97.2 %, 0.829 x; dir K = 1 99.8 %, 0.984 x; dir-jam K = 3 98.8 %, V 1.333
       # (models/mappo_*.pt)
       "1-9":
-        aids:
+        aids: &aids_in_episodes
           bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}
           curriculum: {share: null, episodes: 250, start: 0.5, end: 2.0}
         eval: {every: 250000}
@@ -323,9 +323,7 @@ set-mappo:
     # 99.1 %, 0.913 x at K = 12; 91.0 %, 0.774 x at K = 15; 42.9 % at K = 20
     action_type: discrete
     hyperparams: {stage_steps: 50000}
-    aids:
-      bonus: {receive: 0.25, passed: 0.25, deliver: 1.0, share: null, episodes: 150}
-      curriculum: {share: null, episodes: 250, start: 0.5, end: 2.0}
+    aids: *aids_in_episodes
   warm_start:
     # --warm-start: a continuous actor that imitated the expert at every stage K, then a
     # cautious PPO fine-tune (with the planner: the recipe of the shipped set models;

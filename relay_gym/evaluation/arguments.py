@@ -72,6 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument(
+        "--run-model",
+        choices=["final", "best"],
+        help=(
+            "play each relay-train run folder among --policy by this model: final_model, or "
+            "best_model (the best by the run's own held-out evaluations); an error for a "
+            "folder without it (default: the final model, else the best, else the newest "
+            "checkpoint)"
+        ),
+    )
+    parser.add_argument(
         "--stochastic",
         action="store_true",
         help=(

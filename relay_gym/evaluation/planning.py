@@ -45,9 +45,11 @@ def _unique(items: list) -> list:
     return list(dict.fromkeys(items))
 
 
-def policy_spec(name: str) -> tuple[dict, str]:
+def policy_spec(name: str, run_model: str | None = None) -> tuple[dict, str]:
     """What a ``--policy`` name stands for (recorded in ``run.json``: a label may not change its
-    meaning within a run folder) and the name its policy is made from in the workers.
+    meaning within a run folder) and the name its policy is made from in the workers; a
+    relay-train run folder is played by its ``run_model`` when given (``final_model`` or
+    ``best_model``: ``ValueError`` when the folder has none).
 
     A model file: its absolute path and the sha256 of the ``.zip`` and of its metadata file (a
     retrained or edited model is another policy); an entry point: its ``module:callable``; a
@@ -59,7 +61,9 @@ def policy_spec(name: str) -> tuple[dict, str]:
                          "or line breaks (it is the label in the results)")  # fmt: skip
     kind = policy_kind(name)
     if kind in MODEL_KINDS:
-        found = find_model(name)  # a run folder not played by its final model says so
+        found = find_model(name, run_model=run_model)  # not its final model: it says so
+        if found is None:
+            raise ValueError(f"--run-model: run folder {name!r} has no {run_model}")
         path = found.format.model_file(found.path).resolve()
         if not path.exists():
             raise ValueError(f"--policy: model file {name!r} does not exist")
@@ -81,13 +85,22 @@ def policy_spec(name: str) -> tuple[dict, str]:
     return {"kind": "registered", "name": name}, name
 
 
-def model_games(policies: list[str]) -> dict[str, tuple[str, int | None]]:
+def run_model_stem(args: argparse.Namespace) -> str | None:
+    """relay-eval ``--run-model`` (``final`` or ``best``) as the run folder's model name
+    (``final_model``, ``best_model``); None when not given."""
+    choice = getattr(args, "run_model", None)
+    return f"{choice}_model" if choice else None
+
+
+def model_games(
+    policies: list[str], run_model: str | None = None
+) -> dict[str, tuple[str, int | None]]:
     """(scenario, K: None when team-size invariant) of each model among ``policies``, from its
-    metadata."""
+    metadata (a run folder's ``run_model`` when given)."""
     games = {}
     for name in policies:
         if policy_kind(name) in MODEL_KINDS:
-            meta = model_metadata(name)
+            meta = model_metadata(name, run_model)
             k = None if meta.get("team_size_invariant") else int(meta["n_agents"])
             games[name] = (meta["scenario"], k)
     return games
@@ -98,7 +111,7 @@ def _games(args: argparse.Namespace, policies: list[str]) -> tuple[list[str], li
     the models' own (:func:`model_games`: when every model names the same), else all four
     scenarios and K = 3. ``ValueError`` in one line for a given scenario or K that a model was
     not trained on, and for models of different games without --scenario / --agents."""
-    games = model_games(policies)
+    games = model_games(policies, run_model_stem(args))
     scenarios = None
     if args.scenario is not None:
         scenarios = list(SCENARIOS) if "all" in args.scenario else _unique(args.scenario)
@@ -142,7 +155,7 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
     policies = _unique([results_label(name) for name in args.policy or ["baseline"]])
     if BASELINE not in policies and not args.no_baseline:
         policies.insert(0, BASELINE)  # every policy is paired with the baseline
-    specs = {name: policy_spec(name) for name in policies}
+    specs = {name: policy_spec(name, run_model_stem(args)) for name in policies}
     scenarios, given_agents = _games(args, policies)
     if args.states:
         path = Path(args.states)

@@ -155,11 +155,14 @@ def _metadata_reads(path: Path) -> bool:
         return False
 
 
-def run_folder_model(path: str | Path, announce: bool = True) -> FoundModel | None:
+def run_folder_model(
+    path: str | Path, announce: bool = True, model: str | None = None
+) -> FoundModel | None:
     """The model a relay-train run folder is played by
-    (:func:`relay_gym.models.run_folder.resolve_run_folder` over every format), or None."""
+    (:func:`relay_gym.models.run_folder.resolve_run_folder` over every format; ``model``:
+    ``final_model`` or ``best_model`` alone), or None."""
     suffixes = tuple(f.suffix for f in FORMATS)  # read at call time: a registered format counts
-    found = run_folder.resolve_run_folder(path, suffixes, _metadata_reads, announce)
+    found = run_folder.resolve_run_folder(path, suffixes, _metadata_reads, announce, model)
     if found is None:
         return None
     fmt = format_of_file(found[0])
@@ -167,10 +170,13 @@ def run_folder_model(path: str | Path, announce: bool = True) -> FoundModel | No
     return FoundModel(found[0], fmt, found[1])
 
 
-def find_model(name: str | Path, announce: bool = True) -> FoundModel | None:
+def find_model(
+    name: str | Path, announce: bool = True, run_model: str | None = None
+) -> FoundModel | None:
     """The model a ``--policy`` name denotes: a file with a format's suffix (it need not
-    exist yet: loading says so), a relay-train run folder (:func:`run_folder_model`), or an
-    rl-zoo3 run folder (SB3); None for anything else."""
+    exist yet: loading says so), a relay-train run folder (:func:`run_folder_model`, its
+    ``run_model`` when given: ``final_model`` or ``best_model``), or an rl-zoo3 run folder
+    (SB3); None for anything else."""
     from relay_gym.models.zoo import is_zoo_run_folder, zoo_model_file
 
     text = str(name)
@@ -182,7 +188,7 @@ def find_model(name: str | Path, announce: bool = True) -> FoundModel | None:
         return None
     if is_zoo_run_folder(p):
         return FoundModel(zoo_model_file(p), format_named("sb3 model"), "rl-zoo3")
-    return run_folder_model(p, announce)
+    return run_folder_model(p, announce, run_model)
 
 
 def load_model(
@@ -195,10 +201,10 @@ def load_model(
     return found.format.load(found.path, config, deterministic, seed)
 
 
-def model_metadata(name: str | Path) -> dict[str, Any]:
-    """The checked metadata of the model ``name`` denotes (``ValueError``); for an rl-zoo3 run
-    folder, the fields the harness reads from its files."""
-    found = find_model(name, announce=False)
+def model_metadata(name: str | Path, run_model: str | None = None) -> dict[str, Any]:
+    """The checked metadata of the model ``name`` denotes (:func:`find_model`; ``ValueError``);
+    for an rl-zoo3 run folder, the fields the harness reads from its files."""
+    found = find_model(name, announce=False, run_model=run_model)
     if found is None:
         raise ValueError(f"{str(name)!r} is not a model file or a run folder with a model")
     if found.which == "rl-zoo3":

@@ -7,7 +7,8 @@ A run folder (:mod:`relay_gym.training.run`) is played by the first of
 2. ``best_model.<suffix>`` (the best by held-out V so far: an interrupted or unfinished run),
 3. the newest checkpoint ``checkpoints/step_<N>.<suffix>`` that loads (its metadata reads),
 
-for the suffixes of the model formats (:data:`relay_gym.models.formats.SUFFIXES`). When it is not
+for the suffixes of the model formats (:data:`relay_gym.models.formats.SUFFIXES`), or by the one
+model asked for (``final_model`` or ``best_model``: relay-eval ``--run-model``). When it is not
 the final model, :func:`resolve_run_folder` says which file on stderr, once per folder and process
 (``relay-eval: RUN: no final model (run interrupted at N game steps); playing best_model.zip``).
 The trainers write these names (:data:`RUN_MODEL_STEMS`, :func:`checkpoint_name`). It is also
@@ -71,21 +72,27 @@ def resolve_run_folder(
     suffixes: tuple[str, ...],
     loads: Callable[[Path], bool],
     announce: bool = True,
+    model: str | None = None,
 ) -> tuple[Path, str] | None:
     """(model file, which: ``final_model`` | ``best_model`` | ``checkpoint``) that plays the
     run folder (module docstring), among files with ``suffixes``; a checkpoint counts when
-    ``loads(file)``. None when there is none; ``announce`` prints the one line when it is not
-    the final model."""
+    ``loads(file)``. ``model`` (one of :data:`RUN_MODEL_STEMS`) asks for that model alone.
+    None when there is none; ``announce`` prints the one line when the first found is not the
+    final model."""
+    if model is not None and model not in RUN_MODEL_STEMS:
+        raise ValueError(f"run folder model: got {model!r}; allowed: {', '.join(RUN_MODEL_STEMS)}")
     p = Path(folder)
     if not p.is_dir():
         return None
-    for stem in RUN_MODEL_STEMS:
+    for stem in RUN_MODEL_STEMS if model is None else (model,):
         for suffix in suffixes:
             if (p / f"{stem}{suffix}").is_file():
                 found = (p / f"{stem}{suffix}", stem)
-                if announce and stem != "final_model":
+                if announce and model is None and stem != "final_model":
                     _announce(p, found[0])
                 return found
+    if model is not None:
+        return None
     steps = []
     if (p / CHECKPOINTS).is_dir():
         for f in (p / CHECKPOINTS).iterdir():

@@ -10,7 +10,8 @@ a cell counts as done (:func:`inspect`):
     is ``resume``, relay-train continues the run to the longer ``--steps``; more is ``broken``),
     the final model (``final_model.zip``, ``.pt`` or ``.set.pt``;
     never a stand-in) is there, ``eval/run.json`` says the evaluation played that file (its
-    sha256), ``eval/results.csv`` holds exactly the grid's states (idx 0 .. n_states - 1) for the
+    sha256; with the entry's ``play: best``, the run's ``best_model.*``),
+    ``eval/results.csv`` holds exactly the grid's states (idx 0 .. n_states - 1) for the
     cell's model and the baseline at every evaluated K and nothing else, and ``summary.csv``
     agrees (a row per (scenario, K, policy) with those n states).
 ``evaluate``
@@ -52,6 +53,8 @@ CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt|set\.pt)$")
 PROGRESS = ("finished", "evaluate", "reevaluate", "resume", "restart", "new", "broken")
 #: The final model of a finished relay-train run, by format (SB3, BenchMARL actor, set actor).
 FINAL_MODELS = ("final_model.zip", "final_model.set.pt", "final_model.pt")
+#: The best model by the run's held-out evaluations, by format (played with ``play: best``).
+BEST_MODELS = tuple(name.replace("final_model", "best_model") for name in FINAL_MODELS)
 #: relay-train's states in status.json (relay_gym.training.run.STATES).
 TRAIN_STATES = ("running", "interrupted", "failed", "finished")
 #: The baseline's label in the evaluation.
@@ -94,9 +97,19 @@ def has_checkpoint(cell: Cell) -> bool:
 
 def final_model(cell: Cell) -> Path | None:
     """The run's final model file (:data:`FINAL_MODELS`), None when there is none."""
-    for name in FINAL_MODELS:
-        if (cell.run_dir / name).is_file():
-            return cell.run_dir / name
+    return _first_file(cell.run_dir, FINAL_MODELS)
+
+
+def played_model(cell: Cell) -> Path | None:
+    """The model file the cell's evaluation plays: the final one, or with ``play: best`` the
+    best one (:data:`BEST_MODELS`); None when there is none."""
+    return final_model(cell) if cell.play == "final" else _first_file(cell.run_dir, BEST_MODELS)
+
+
+def _first_file(folder: Path, names: tuple[str, ...]) -> Path | None:
+    for name in names:
+        if (folder / name).is_file():
+            return folder / name
     return None
 
 
@@ -187,7 +200,7 @@ def _eval_state(cell: Cell, model: Path) -> CellState:
     if spec is not None:
         played = Path(str(spec.get("path", ""))).name
         if played != model.name:
-            return CellState("reevaluate", f"{ev} played {played}, not the final model "
+            return CellState("reevaluate", f"{ev} played {played}, not the {cell.play} model "
                              f"{model.name}")  # fmt: skip
         if spec.get("sha256") != file_sha256(model):
             return CellState("reevaluate", f"{ev} played another {model.name} (its sha256 "
@@ -247,7 +260,13 @@ def inspect(cell: Cell) -> CellState:
             return CellState("broken", f"{cell.run_dir / 'final_model.*'} is missing: "
                              "status.json says finished but the final model is gone; restore it "
                              "or move the run folder aside to train the cell again")  # fmt: skip
-        return eval_state(cell, model)
+        played = played_model(cell)
+        if played is None:
+            return CellState("broken", f"{cell.run_dir / 'best_model.*'} is missing: the grid "
+                             "plays the run's best model (play: best), which only a run with "
+                             "held-out evaluations writes; give the entry play: final or train "
+                             "the cell again with evaluations")  # fmt: skip
+        return eval_state(cell, played)
     run = cell.run_dir
     if (run / "config.yaml").is_file() and has_checkpoint(cell):
         return CellState("resume")

@@ -52,6 +52,8 @@ class Cell:
     """relay-train's ``--defaults`` (None: not given)."""
     warm_start: str | None = None
     """relay-train's ``--warm-start`` expert (None: not given)."""
+    play: str = "final"
+    """Which model of the run relay-eval plays: ``final`` or ``best``."""
 
     @property
     def key(self) -> tuple[str, str, int, int]:
@@ -109,6 +111,7 @@ def _cell(grid: Grid, out: Path, a: Algorithm, scenario: str, K: int, seed: int)
         eval_agents=a.eval_agents,
         defaults=a.defaults,
         warm_start=a.warm_start,
+        play=a.play,
     )
 
 
@@ -149,11 +152,12 @@ def train_command(cell: Cell, resume: bool = False) -> list[str]:
 
 
 def eval_command(cell: Cell, workers: int = 1) -> list[str]:
-    """The ``relay-eval`` command line of the cell, run in ``cell.out``: the final model of its
-    run folder and the baseline on the grid's first ``eval_n_states`` fixed states of K (of
-    every K of ``eval_agents`` when given)."""
+    """The ``relay-eval`` command line of the cell, run in ``cell.out``: the model of its run
+    folder that ``play`` names (the final or the best) and the baseline on the grid's first
+    ``eval_n_states`` fixed states of K (of every K of ``eval_agents`` when given)."""
     agents = [str(k) for k in (cell.eval_agents or (cell.agents,))]
-    return ["relay-eval", "--policy", cell.rel, "--scenario", cell.scenario,
-            "--agents", *agents, "--n-states", str(cell.eval_n_states),
-            "--seed", str(cell.eval_seed), "--out", f"{cell.rel}/eval", "--workers",
-            str(max(1, workers)), "--no-progress"]  # fmt: skip
+    return ["relay-eval", "--policy", cell.rel, "--run-model", cell.play,
+            "--scenario", cell.scenario, "--agents", *agents,
+            "--n-states", str(cell.eval_n_states), "--seed", str(cell.eval_seed),
+            "--out", f"{cell.rel}/eval", "--workers", str(max(1, workers)),
+            "--no-progress"]  # fmt: skip

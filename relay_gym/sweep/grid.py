@@ -15,14 +15,16 @@ Keys (``algorithms``, ``scenarios``, ``agents``, ``seeds`` and ``steps`` are req
 
 An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with ``name`` (the
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
-``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``defaults``,
-``warm_start``, ``scenarios`` and ``agents`` (the entry's own; ``agents`` may be a mapping by
-scenario naming each of them, ``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``): so one
+``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``play``,
+``defaults``, ``warm_start``, ``scenarios`` and ``agents`` (the entry's own; ``agents`` may be
+a mapping by scenario naming each of them, ``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``): so one
 algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view:
 game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
 base`` (the algorithm's base entry of the defaults table alone, the first round's defaults;
 default ``tuned``). ``warm_start: planner`` (or ``baseline``) trains them with relay-train's
 ``--warm-start planner``: the recipe, said in the command and in the report's labels.
+``play: best`` has relay-eval play each run's best model (by its own held-out evaluations,
+relay-eval ``--run-model best``) instead of its final one (``play: final``, the default).
 ``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
 cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
 ``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
@@ -89,7 +91,10 @@ GRID_KEYS = (
 REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 #: Keys of a mapping entry of ``algorithms``.
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
-                  "eval_agents", "defaults", "scenarios", "agents", "warm_start")  # fmt: skip
+                  "eval_agents", "play", "defaults", "scenarios", "agents",
+                  "warm_start")  # fmt: skip
+#: The models of a run an entry's ``play`` may name.
+PLAY_CHOICES = ("final", "best")
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}
@@ -131,6 +136,8 @@ class Algorithm:
     """(scenario, K) pairs when the entry's ``agents`` was a mapping by scenario."""
     warm_start: str | None = None
     """relay-train's ``--warm-start`` expert (None: not given)."""
+    play: str = "final"
+    """Which model of each run relay-eval plays (:data:`PLAY_CHOICES`)."""
 
     def steps_at(self, K: int) -> int:
         """Game steps of the runs at K."""
@@ -302,6 +309,7 @@ def _algorithms(path: Path, data: Mapping, agents: tuple[int, ...], scenarios: t
                 scenarios=own_scenarios,
                 agents=own_agents,
                 agents_by_scenario=by_scenario,
+                play=_choice(path, f"{w}.play", e.get("play"), PLAY_CHOICES) or "final",
             )
         )
     return tuple(out)

@@ -65,7 +65,8 @@ def plan_cells(out: str | os.PathLike, plan: dict) -> list[Cell]:
     ev = plan["eval"]
     return [Cell(out=root, name=a["name"], algo=a["algo"], scenario=s, agents=K, seed=seed,
                  steps=_plan_steps(a["steps"], K), eval_n_states=ev["n_states"],
-                 eval_seed=ev["seed"], eval_agents=tuple(a.get("eval_agents") or ()))
+                 eval_seed=ev["seed"], eval_agents=tuple(a.get("eval_agents") or ()),
+                 play=a.get("play", "final"))
             for a in plan["algorithms"] for s in a.get("scenarios", plan["scenarios"])
             for K in (a.get("agents_by_scenario") or {}).get(s, a.get("agents", plan["agents"]))
             for seed in plan["seeds"]]  # fmt: skip

@@ -27,7 +27,7 @@ from relay_gym.sweep.settings_check import FROM_SCRATCH
 REPORT_COLUMNS = ["algorithm", "scenario", "cell_K", "K", "trained_K", "zero_shot", "n_seeds",
                   "n_states", "V_base"] + [
     f"{name}{suffix}" for name in RUN_STATE_STATISTICS for suffix in ("", "_lo", "_hi")
-] + ["recipe"]  # fmt: skip
+] + ["recipe", "played"]  # fmt: skip
 BASELINE = "baseline"
 
 
@@ -53,6 +53,8 @@ class Group:
     V_base: np.ndarray  # (N,)
     recipe: str = FROM_SCRATCH
     """How the seeds' models started (:func:`run_recipe`; several joined by ``; ``)."""
+    played: str = "final"
+    """Which model of each run the evaluation played (the grid entry's ``play``)."""
 
 
 def trained_agents(run: Path, cell_K: int) -> tuple[int, ...]:
@@ -64,10 +66,10 @@ def trained_agents(run: Path, cell_K: int) -> tuple[int, ...]:
     return (cell_K,)
 
 
-def _cell_groups(name: str, scenario: str, cell_K: int, runs: list[tuple[int, Path]]
-                 ) -> list[Group]:  # fmt: skip
+def _cell_groups(name: str, scenario: str, cell_K: int, runs: list[tuple[int, Path]],
+                 played: str = "final") -> list[Group]:  # fmt: skip
     """The groups of the finished seeds ``runs`` ((seed, run folder)) of one cell
-    ``<name>/<scenario>/<K>``, one per evaluated K."""
+    ``<name>/<scenario>/<K>``, one per evaluated K (``played``: the model of each run)."""
     per_k: dict[int, tuple[list[int], list[Path], list[dict], dict]] = {}
     trained: set[int] = set()
     recipes: dict[str, None] = {}
@@ -98,7 +100,7 @@ def _cell_groups(name: str, scenario: str, cell_K: int, runs: list[tuple[int, Pa
             V=np.array([[rows[i][1] for i in idx] for rows in per_seed]),
             success=np.array([[rows[i][2] for i in idx] for rows in per_seed], float),
             V_base=np.array([base[i][1] for i in idx]),
-            recipe="; ".join(recipes) or FROM_SCRATCH,
+            recipe="; ".join(recipes) or FROM_SCRATCH, played=played,
         ))  # fmt: skip
     return groups
 
@@ -111,15 +113,15 @@ def collect(
     plan = load_plan(out) if plan is None else plan
     cells = plan_cells(out, plan)
     states = cell_states(cells, sweep_running)
-    finished: dict[tuple[str, str, int], list[tuple[int, Path]]] = {}
+    finished: dict[tuple[str, str, int, str], list[tuple[int, Path]]] = {}
     for cell, row in zip(cells, states, strict=True):
         if row["state"] == "finished":
-            finished.setdefault((cell.name, cell.scenario, cell.agents), []).append(
+            finished.setdefault((cell.name, cell.scenario, cell.agents, cell.play), []).append(
                 (cell.seed, cell.run_dir)
             )
     groups = []
-    for (name, scenario, cell_K), runs in finished.items():
-        groups += _cell_groups(name, scenario, cell_K, runs)
+    for (name, scenario, cell_K, played), runs in finished.items():
+        groups += _cell_groups(name, scenario, cell_K, runs, played)
     return groups, states
 
 
@@ -134,7 +136,8 @@ def summarize(
         row = {"algorithm": g.name, "scenario": g.scenario, "cell_K": g.cell_K, "K": g.K,
                "trained_K": " ".join(map(str, g.trained_K)),
                "zero_shot": "no" if g.K in g.trained_K else "yes",
-               "n_seeds": s.pop("n_runs"), "recipe": g.recipe, **s}  # fmt: skip
+               "n_seeds": s.pop("n_runs"), "recipe": g.recipe, "played": g.played,
+               **s}  # fmt: skip
         rows.append({c: row[c] for c in REPORT_COLUMNS})
     return rows
 

@@ -52,7 +52,8 @@ def cost_lines(states: list[dict]) -> list[str]:
 
 
 def _label(row: dict) -> str:
-    return "; ".join(labelled(row["algorithm"], r) for r in row["recipe"].split("; "))
+    label = "; ".join(labelled(row["algorithm"], r) for r in row["recipe"].split("; "))
+    return f"{label} (best model)" if row.get("played") == "best" else label
 
 
 def format_markdown(rows: list[dict], states: list[dict] | None = None,
@@ -83,7 +84,9 @@ def format_markdown(rows: list[dict], states: list[dict] | None = None,
         "state beats the baseline's in the same state (ties count 1/2). K: the K played; "
         "trained K: the K the models were trained on; zero-shot: K is not one of them. "
         "states: per seed (every finished seed holds exactly the grid's states). An algorithm "
-        "warm-started from an expert says so in brackets; cells.csv lists every cell.",
+        "warm-started from an expert says so in brackets, and so does one played by each "
+        "run's best model by its own held-out evaluations (the grid's play: best) instead of "
+        "its final one; cells.csv lists every cell.",
     ]
     steps: dict[tuple, set[str]] = {}
     for r in states:

@@ -157,7 +157,7 @@ def grid_plan(grid: Grid) -> dict:
     """What of the grid defines its cells and their evaluations (sweep.json's ``plan``)."""
     return {
         "algorithms": [{"name": a.name, "algo": a.algo, "steps": a.steps_record(),
-                        "eval_agents": list(a.eval_agents),
+                        "eval_agents": list(a.eval_agents), "play": a.play,
                         "scenarios": list(grid.scenarios_of(a)),
                         "agents": list(grid.agents_of(a)),
                         "agents_by_scenario": {s: list(ks) for s, ks in a.agents_by_scenario}}

@@ -30,6 +30,33 @@ def _touch(path, meta: dict | None | str = "sb3") -> None:  # noqa: ANN001
         model_formats.meta_path(path).write_text(text)
 
 
+def test_a_run_folder_can_be_asked_for_its_final_or_its_best_model_alone(
+    tmp_path, capsys, monkeypatch
+) -> None:
+    monkeypatch.setattr(run_models, "_ANNOUNCED", set())
+    run = tmp_path / "run"
+    _touch(run / "checkpoints" / "step_000000000200.zip")
+    _touch(run / "best_model.zip")
+    found = model_formats.find_model(run, run_model="best_model")
+    assert (found.path, found.which) == (run / "best_model.zip", "best_model")
+    assert capsys.readouterr().err == ""  # asked for by name: no line about a missing final
+    # asked for the final model, an unfinished run has none: no fallback to best or checkpoint
+    assert model_formats.find_model(run, run_model="final_model") is None
+    _touch(run / "final_model.zip")
+    assert model_formats.find_model(run, run_model="final_model").path == run / "final_model.zip"
+    assert model_formats.find_model(run, run_model="best_model").path == run / "best_model.zip"
+    with pytest.raises(ValueError, match=r"got 'newest'; allowed: final_model, best_model"):
+        model_formats.find_model(run, run_model="newest")
+    # relay-eval --run-model: what run.json records is the file asked for; a missing one fails
+    from relay_gym.evaluation.planning import policy_spec
+
+    spec, source = policy_spec(str(run), "best_model")
+    assert spec["path"] == source == str((run / "best_model.zip").resolve())
+    (run / "final_model.zip").unlink()
+    with pytest.raises(ValueError, match=r"--run-model: run folder .* has no final_model"):
+        policy_spec(str(run), "final_model")
+
+
 def test_unfinished_run_folders_play_their_best_model_then_their_newest_checkpoint(
     tmp_path, capsys, monkeypatch
 ) -> None:

@@ -139,8 +139,9 @@ def test_report_files_hold_the_zero_shot_rows(tree, tmp_path, monkeypatch):
         ["ppo", "iso", "1", "1", "1", "no"], ["set_12", "iso", "2", "1", "1 2", "no"],
         ["set_12", "iso", "2", "2", "1 2", "no"], ["set_12", "iso", "2", "3", "1 2", "yes"],
     ]  # fmt: skip
-    assert [line.split(",")[-1] for line in text[1:]] == ["from scratch"] + [
+    assert [line.split(",")[-2] for line in text[1:]] == ["from scratch"] + [
         "warm start from planner"] * 3  # fmt: skip
+    assert [line.split(",")[-1] for line in text[1:]] == ["final"] * 4  # no entry plays "best"
     md = (dest / "report.md").read_text()
     assert md.splitlines()[0].startswith("**Partial report**: 3 of 8 cells of the grid finished "
                                          "(0 failed, 0 running, 0 interrupted, 0 unfinished, "

@@ -10,7 +10,7 @@ import json
 import pytest
 
 from relay_gym.evaluation.results import read_results
-from relay_gym.sweep.cell_state import has_checkpoint, progress
+from relay_gym.sweep.cell_state import has_checkpoint, inspect, progress
 from relay_gym.sweep.cells import eval_command, expand
 from relay_gym.sweep.cli import main as sweep_main
 from relay_gym.sweep.grid import GridError, load_grid, parse_grid
@@ -84,3 +84,43 @@ def test_local_sweep_trains_set_mappo_and_evaluates_it_at_several_k(tmp_path) ->
     ]
     # the zero-shot row's V mean is the model's mean V at K = 3 in the cell's results
     assert float(rows[2]["V_mean"]) == pytest.approx(table["V"][mine & (table["K"] == 3)].mean())
+
+
+def test_play_best_evaluates_each_runs_best_model_and_the_report_says_so(tmp_path) -> None:
+    pytest.importorskip("torch")
+    pytest.importorskip("tensorboard")
+    with pytest.raises(GridError, match=r"play: got 'newest'; allowed: final, best"):
+        parse_grid(_grid(tmp_path / "o", play="newest"), tmp_path / "g.yaml")
+    path = tmp_path / "grid.yaml"
+    # held-out evaluations every 16 game steps: a best model is written during the run
+    path.write_text(json.dumps(_grid(tmp_path / "out", play="best", set=[*TINY, "eval.every=16"])))
+    grid = load_grid(path)
+    (cell,) = expand(grid)
+    ev = eval_command(cell)
+    assert ev[ev.index("--run-model") + 1] == "best"
+    summary = run_sweep(grid, backend="local", max_concurrent=1, progress_bar=False)
+    assert summary.count("finished") == 1, summary.results
+    best = cell.run_dir / "best_model.set.pt"
+    assert best.is_file() and (cell.run_dir / "final_model.set.pt").is_file()
+    played = json.loads((cell.eval_dir / "run.json").read_text())["policies"][cell.rel]
+    assert played["path"] == str(best.resolve())
+    assert progress(cell) == "finished"
+    report = tmp_path / "report"
+    assert sweep_main(["report", str(grid.out), "--report-dir", str(report),
+                       "--bootstrap", "50"]) == 0  # fmt: skip
+    with open(report / "report.csv") as fh:
+        assert [r["played"] for r in csv.DictReader(fh)] == ["best"]
+    assert "| set-mappo (best model) | iso | 2 |" in (report / "report.md").read_text()
+    # the same run under play: final is an evaluation of another file: evaluated anew
+    (final_cell,) = expand(load_grid_text(tmp_path, _grid(tmp_path / "out")))
+    assert progress(final_cell) == "reevaluate"
+    # a finished run without a best model cannot be played by it: one line, not a guess
+    best.rename(best.with_name("kept.set.pt"))
+    state = inspect(cell)
+    assert state.state == "broken" and "best_model.* is missing" in state.reason
+
+
+def load_grid_text(folder, data: dict):  # noqa: ANN001, ANN201 - a Path, a Grid
+    path = folder / "grid_final.yaml"
+    path.write_text(json.dumps(data))
+    return load_grid(path)

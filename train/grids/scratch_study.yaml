@@ -31,8 +31,9 @@ algorithms:
     agents: [9]                            # K = 1..9 (docs/scaling.md, F2), played at every K
     eval_agents: [1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 15, 20]   # 12, 15, 20: zero-shot
     set: ["hyperparams.stage_agents=[1,2,3,4,5,6,7,8,9]", "hyperparams.eval_agents=[12,15,20]",
-          "eval.every=1000000"]              # not run yet: its final model swings with the last
-                                           # stage's K (F2), and relay-sweep plays the final one
+          "eval.every=1000000"]
+    play: best                             # its final model swings with the last stage's K (F2):
+                                           # played by the best of its held-out evaluations (seed 31415)
   - name: maddpg
     algo: maddpg
     scenarios: [iso, iso-jam]

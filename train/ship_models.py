@@ -1,18 +1,21 @@
 """Ship the final models of finished relay-train runs into models/ and list them in models.csv.
 
-    .venv/bin/python train/ship_models.py runs/ppo_bc_iso_K3 runs/mappo_iso_K3[:NAME] ...
+    .venv/bin/python train/ship_models.py runs/ppo_bc_iso_K3 runs/mappo_iso_K3[:NAME[:best]] ...
 
 For each run folder: its final model (``final_model.zip`` for SB3, ``final_model.pt`` for
-TorchRL/BenchMARL) and the metadata beside it are copied to ``models/<NAME>.<ext>`` (NAME: the
-run folder's name unless given after a colon), and
+TorchRL/BenchMARL, ``final_model.set.pt`` for a set actor; with ``:best``, its ``best_model``
+by the run's own held-out evaluations) and the metadata beside it are copied to
+``models/<NAME>.<ext>`` (NAME: the run folder's name unless given after a colon), and
 ``models/models.csv`` gets (or replaces) the run's row: ``file`` (what ``relay-eval --policy
 models/<file>`` plays), ``algorithm``, ``framework``, ``scenario``, ``K``, ``observation``,
 ``action_type``, ``train_steps`` (game steps = frames), ``train_minutes`` (wall clock of the run
 as the queue log of ``train/run_queue.sh`` recorded it, else the SB3 trainer's ``wall_s``),
 ``seed``, ``recipe`` (``from scratch`` or ``warm start from EXPERT``: the command's
 ``--warm-start``, checked against the metadata's ``warm_start`` where it has one) and ``command``
-(the relay-train command of ``config.yaml``); ``eval_K`` stays empty
-(the K of a set model's evaluation, filled by hand). Unfinished runs are refused; the table is
+(the relay-train command of ``config.yaml``; a best model adds ``# best_model at N game steps``).
+``train_steps`` and ``train_minutes`` are the whole run's: choosing the best took all of it.
+A set model's ``K`` is the K it was trained on; ``eval_K`` (the K of its evaluation) is
+filled by hand. Unfinished runs are refused; the table is
 written whole and then moved into place.
 """
 
@@ -102,23 +105,43 @@ def row_recipe(command: str, meta: dict) -> str:
     return text
 
 
-def ship(run: Path, name: str) -> dict[str, str]:
-    """Copy the run's final model into models/ as ``name`` and return its models.csv row."""
+#: A run's model files by suffix, and the metadata file beside each.
+SUFFIXES = {".zip": ".meta.json", ".pt": ".meta.json", ".set.pt": ".set.meta.json"}
+
+
+def trained_agents(meta: dict) -> str:
+    """models.csv's ``K``: the metadata's ``n_agents``; for a set model the K it was trained on
+    (``1-9`` for a contiguous range, else the K separated by spaces)."""
+    if "n_agents" in meta:
+        return str(meta["n_agents"])
+    seen = sorted(int(k) for k in meta["n_agents_seen"])
+    if seen == list(range(seen[0], seen[-1] + 1)) and len(seen) > 2:
+        return f"{seen[0]}-{seen[-1]}"
+    return " ".join(map(str, seen))
+
+
+def ship(run: Path, name: str, which: str = "final") -> dict[str, str]:
+    """Copy the run's final (or best) model into models/ as ``name`` and return its models.csv
+    row."""
     status = json.loads((run / "status.json").read_text())
     if status.get("state") != "finished":
         raise SystemExit(f"ship_models: {run} is not finished ({status.get('state')!r})")
+    if which not in ("final", "best"):
+        raise SystemExit(f"ship_models: {run}: got {which!r} after the name; allowed: best")
     config = yaml.safe_load((run / "config.yaml").read_text())
-    model = next((run / f"final_model{ext}" for ext in (".zip", ".pt")
-                  if (run / f"final_model{ext}").exists()), None)  # fmt: skip
-    if model is None:
-        raise SystemExit(f"ship_models: {run} has no final model")
-    meta_file = run / "final_model.meta.json"
+    suffix = next((ext for ext in SUFFIXES if (run / f"{which}_model{ext}").exists()), None)
+    if suffix is None:
+        raise SystemExit(f"ship_models: {run} has no {which} model")
+    model = run / f"{which}_model{suffix}"
+    meta_file = run / f"{which}_model{SUFFIXES[suffix]}"
     meta = json.loads(meta_file.read_text())
-    target = MODELS / f"{name}{model.suffix}"
+    target = MODELS / f"{name}{suffix}"
     shutil.copyfile(model, target)
-    shutil.copyfile(meta_file, MODELS / f"{name}.meta.json")
+    shutil.copyfile(meta_file, MODELS / f"{name}{SUFFIXES[suffix]}")
     settings = config["settings"]
     command = shlex.join(repo_relative(config["command"]))
+    if which == "best":
+        command += f"  # best_model at {(meta.get('extra') or {})['game_steps']} game steps"
     try:
         how = row_recipe(command, meta)
     except ValueError as exc:
@@ -128,7 +151,7 @@ def ship(run: Path, name: str) -> dict[str, str]:
         "algorithm": settings["algo"],
         "framework": meta.get("framework", "sb3"),
         "scenario": meta["scenario"],
-        "K": str(meta["n_agents"]),
+        "K": trained_agents(meta),
         "observation": meta["observation"],
         "action_type": meta["action_type"],
         "train_steps": str(status["game_steps"]),
@@ -149,8 +172,9 @@ def main(argv: list[str]) -> int:
         with open(table, newline="") as fh:
             rows = {r["file"]: r for r in csv.DictReader(fh)}
     for arg in argv:
-        folder, _, name = arg.partition(":")
-        row = ship(Path(folder), name or Path(folder).name)
+        folder, _, rest = arg.partition(":")
+        name, _, which = rest.partition(":")
+        row = ship(Path(folder), name or Path(folder).name, which or "final")
         rows[row["file"]] = row
         print(f"ship_models: {folder} -> models/{row['file']}")
     tmp = table.with_name(table.name + ".partial")

@@ -57,3 +57,16 @@ def test_each_row_recipe_matches_its_command_name_and_metadata(row: dict[str, st
     recorded = meta.get("warm_start", (meta.get("extra") or {}).get("warm_start", "absent"))
     if recorded != "absent":
         assert (recorded or {}).get("expert") == expert
+
+
+@pytest.mark.parametrize(
+    ("meta", "expected"),
+    [
+        ({"n_agents": 5}, "5"),
+        ({"n_agents_seen": [3, 1, 2, 4, 5, 6, 7, 8, 9]}, "1-9"),  # a set model's stage K
+        ({"n_agents_seen": [1, 3, 5, 7, 9]}, "1 3 5 7 9"),
+        ({"n_agents_seen": [1, 2]}, "1 2"),
+    ],
+)
+def test_the_k_column_names_what_the_model_was_trained_on(meta: dict, expected: str) -> None:
+    assert ship_models.trained_agents(meta) == expected

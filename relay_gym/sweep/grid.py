@@ -17,28 +17,22 @@ An entry of ``algorithms`` is a relay-train ``--algo`` name, or a mapping with `
 label in the tree and the report; default: ``algo``), ``algo`` and optional ``hyperparams``,
 ``set``, ``steps``, ``view``, ``critic``, ``action_type``, ``eval_agents``, ``play``,
 ``defaults``, ``warm_start``, ``scenarios`` and ``agents`` (the entry's own; ``agents`` may be
-a mapping by scenario naming each of them, ``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``): so one
-algorithm can appear twice with different settings (``{name: ppo_game, algo: ppo, view:
-game}``). ``defaults: base`` trains the cells with relay-train's ``--defaults
-base`` (the algorithm's base entry of the defaults table alone, the first round's defaults;
-default ``tuned``). ``warm_start: planner`` (or ``baseline``) trains them with relay-train's
-``--warm-start planner``: the recipe, said in the command and in the report's labels.
-``play: best`` has relay-eval play each run's best model (by its own held-out evaluations,
-relay-eval ``--run-model best``) instead of its final one (``play: final``, the default).
+a mapping by scenario, ``{iso: [1, 3, 5, 7, 9], iso-jam: [1, 3, 5]}``): so one algorithm can
+appear twice with different settings (``{name: ppo_game, algo: ppo, view: game}``).
+``defaults: base`` and ``warm_start: planner`` (or ``baseline``) pass relay-train's
+``--defaults base`` (the algorithm's base entry alone) and ``--warm-start planner`` (the recipe,
+said in the command and in the report's labels). ``play: best`` has relay-eval play each run's
+best model by its own held-out evaluations (``--run-model best``), not its final one.
 ``eval_agents`` (a list of K) has relay-eval play each cell's model at those K instead of the
-cell's K alone: for a team-size-invariant model (``set-mappo``, its stage K in
-``set: [hyperparams.stage_agents=[1,3,5]]``), e.g. ``eval_agents: [1, 3, 5, 7, 9, 12]``. The
-report's rows stay those of the cell's K; the other K's rows are in each cell's
-``eval/results.csv`` (``relay-eval plot scaling --results`` draws them). The top-level ``steps``,
-``hyperparams`` and ``set`` mappings are keyed by that name; an entry's own keys win.
-Hyperparameter files are read relative to the grid file's folder. Anything else (an unknown key,
-a wrong type, an unknown scenario or algorithm, a duplicate, a missing file) is a
-:class:`GridError` naming the key and what is allowed. So are: a file that is not UTF-8 text, a
-key written twice in one mapping (YAML would keep the last one silently), a name that is not
-path-safe (:data:`NAME_PATTERN`) or is one of :data:`RESERVED_NAMES` (files of the tree's top
-level), ``seeds`` given as one number (``seeds: 3`` would be seed 3 alone: write ``[3]``, or
-``[0, 1, 2]`` for three seeds), and an ``eval`` that is given but empty (leave it out for the
-defaults).
+cell's K alone, for a team-size-invariant model (``set-mappo``, its stage K in
+``set: [hyperparams.stage_agents=[1,3,5]]``): the report gets a row per K played. The top-level
+``steps``, ``hyperparams`` and ``set`` mappings are keyed by that name; an entry's own keys win.
+Hyperparameter files are relative to the grid file. Anything else (an unknown key, a wrong
+type, scenario or algorithm, a duplicate, a missing file) is a :class:`GridError` naming the key.
+So are: a file that is not UTF-8 text, a key written twice in one mapping (YAML would keep the
+last one silently), a name that is not path-safe (:data:`NAME_PATTERN`) or is one of
+:data:`RESERVED_NAMES`, ``seeds`` given as one number (``seeds: 3`` would be seed 3 alone: write
+``[3]``), and an empty ``eval``.
 
 Size: :func:`check_size` refuses a grid of more than :data:`MAX_CELLS` cells unless forced
 (``relay-sweep --force``), and warns above :data:`WARN_CELLS`.
@@ -93,8 +87,7 @@ REQUIRED_KEYS = ("algorithms", "scenarios", "agents", "seeds", "steps")
 ALGORITHM_KEYS = ("name", "algo", "hyperparams", "set", "steps", "view", "critic", "action_type",
                   "eval_agents", "play", "defaults", "scenarios", "agents",
                   "warm_start")  # fmt: skip
-#: The models of a run an entry's ``play`` may name.
-PLAY_CHOICES = ("final", "best")
+PLAY_CHOICES = ("final", "best")  #: The models of a run an entry's ``play`` may name.
 EVAL_KEYS = ("n_states", "seed")
 #: ``eval`` when not given: the paper's 10,000 fixed states per K.
 DEFAULT_EVAL = {"n_states": 10_000, "seed": EVAL_BASE_SEED}

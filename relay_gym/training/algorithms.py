@@ -215,6 +215,9 @@ class SetMappoHyperparams(Hyperparams):
 
     stage_agents: list[int] | None = _at_least_one("the K of the stages (--agents with several K)")
     stage_steps: int | None = _at_least_one("game steps per stage")
+    stage_grow: int | None = field(
+        default=None, metadata=_doc("stages per added K (0: every K from the first stage)", 0)
+    )
     n_steps: int | None = _at_least_one("steps per game and iteration")
     epochs: int | None = _at_least_one()
     minibatches: int | None = _at_least_one()

@@ -1,7 +1,8 @@
 """``relay-train --algo set-mappo``: one team-size-invariant policy trained across several K, in
 stages cycling K, with the PPO update of :mod:`relay_gym.training.set_ppo`.
 
-Stages: stage s trains at K = ``stage_agents[s % len(stage_agents)]`` for ``stage_steps`` game
+Stages: stage s trains at K = ``stage_agents[s % len(stage_agents)]`` (with ``stage_grow`` G > 0,
+over the first ``1 + s // G`` of them: :func:`stage_agent`) for ``stage_steps`` game
 steps (one step of one game, all K drones), rounded up to whole iterations of ``n_games *
 n_steps`` game steps, until ``--steps`` game steps in all. The actor, the critic and their Adam
 state are the same modules in every stage (their weights do not depend on K); each stage builds
@@ -57,9 +58,18 @@ from relay_gym.training.settings import RunSettings
 #: The set trainer's values of the ``hyperparams`` not given (:class:`SetMappoHyperparams`'s
 #: None); the PPO ones are :class:`~relay_gym.training.set_ppo.PPOSettings`'.
 SET_DEFAULTS: dict[str, Any] = {
-    "stage_agents": [], "stage_steps": 50_000, "eval_agents": [], "best_min_success": 0.98,
+    "stage_agents": [], "stage_steps": 50_000, "stage_grow": 0, "eval_agents": [],
+    "best_min_success": 0.98,
     "hidden": 64, "embed": 64, "lr": 3e-4, **dataclasses.asdict(PPOSettings()),
 }  # fmt: skip
+
+
+def stage_agent(agents: list[int], stage: int, grow: int = 0) -> int:
+    """The K of stage ``stage`` (0-based): ``agents`` in turn; with ``grow`` > 0 a curriculum
+    over team size, the turn taken over the first ``1 + stage // grow`` of them only (the
+    first K alone for ``grow`` stages, then the first two, ...)."""
+    n = len(agents) if grow <= 0 else min(len(agents), 1 + stage // grow)
+    return agents[stage % n]
 
 
 def set_hyperparams(settings: RunSettings) -> SetMappoHyperparams:
@@ -205,7 +215,7 @@ class SetAdapter:
         s, hp = self.settings, self.hp
         per_iter = self.iteration_steps()
         while self.steps < s.steps:
-            K = self.agents[self.stage % len(self.agents)]
+            K = stage_agent(self.agents, self.stage, hp.stage_grow)
             st = self._stage = Stage(self.config(K), s.n_games, s.action_type, s.aids,
                                      s.seed * 1000 + self.stage, self.episodes.get(K))  # fmt: skip
             print(f"relay-train: stage {self.stage}: K = {K} from {self.steps:,} game steps",

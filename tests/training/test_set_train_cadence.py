@@ -84,3 +84,14 @@ def test_the_set_trainers_own_eval_keys_are_refused_before_the_folder(
     err = capsys.readouterr().err
     assert f"hyperparams.{key}" in err and instead in err
     assert not out.exists()
+
+
+def test_stage_grow_adds_one_k_every_grow_stages() -> None:
+    from relay_gym.training.set_train import stage_agent
+
+    # worked by hand: grow 2 over K = 1, 2, 3 -> K = 1 alone for stages 0, 1; then 1, 2 in turn
+    # (stage 2: 2 % 2 = 0 -> 1; stage 3 -> 2); from stage 4 all three (4 % 3 = 1 -> 2, 5 -> 3,
+    # 6 -> 1)
+    assert [stage_agent([1, 2, 3], s, 2) for s in range(8)] == [1, 1, 1, 2, 2, 3, 1, 2]
+    assert [stage_agent([1, 2, 3], s) for s in range(4)] == [1, 2, 3, 1]  # 0: every K in turn
+    assert [stage_agent([5], s, 3) for s in range(3)] == [5, 5, 5]

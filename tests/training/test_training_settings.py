@@ -232,6 +232,11 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     assert (sm.aids.curriculum.start, sm.aids.curriculum.end) == (0.5, 2.0)
     sw = resolve_settings(TrainArgs(algo="set-mappo", stage_agents=[1, 3], warm_start="planner"))
     assert sw.aids.bonus is None and sw.aids.curriculum is None
+    # iso-jam adds the curriculum over team size: a K more every 4 stages
+    sj = resolve_settings(TrainArgs(algo="set-mappo", scenario="iso-jam", agents=9,
+                                    stage_agents=[1, 2, 3]))  # fmt: skip
+    assert dict(sj.hyperparams) == {"stage_steps": 50_000, "stage_grow": 4,
+                                    "stage_agents": [1, 2, 3]}  # fmt: skip
 
 
 def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:

@@ -324,6 +324,21 @@ set-mappo:
     action_type: discrete
     hyperparams: {stage_steps: 50000}
     aids: *aids_in_episodes
+  scenarios:
+    iso-jam:
+      # a curriculum over team size: K = 1 alone for 4 stages, then one more K every 4 stages
+      # (all nine from stage 32, 1.6M game steps). Without it (the base, the study's cell,
+      # seed 0) every K stood still: 0 to 1 % on 200 held-out states at 1M and 2M game steps
+      # (K = 1 alone learns in 150,000 game steps: the K >= 2 stages that never deliver pull the
+      # shared policy to standing still). With it (relay-train --algo set-mappo --scenario
+      # iso-jam --agents 1-9 --steps 3000000 --seed 0 --set hyperparams.stage_grow=4
+      # eval.every=250000 eval.n_states=100, stopped at 1.75M; docs/scaling.md, G4): at 1.0M
+      # 93 to 100 % and V 0.72 to 0.97 x the baseline's at every K = 1 to 9 on 100 held-out
+      # states; at 1.5M 95 to 99 % at K >= 2, K = 1 at 73 %; at 1.75M K = 1 and 2 at 67 and
+      # 83 %, K >= 3 at 94 to 100 % (the large K's stages pull the small K's play: the swings of
+      # F2 stay, the best model is played)
+      "1-9":
+        hyperparams: {stage_grow: 4}
   warm_start:
     # --warm-start: a continuous actor that imitated the expert at every stage K, then a
     # cautious PPO fine-tune (with the planner: the recipe of the shipped set models;

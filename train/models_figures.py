@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     pairs = []  # (label, run folder of the command that trained it)
     for m in shown:
-        words = shlex.split(m["command"])
+        words = shlex.split(m["command"], comments=True)
         run = REPO / words[words.index("--out") + 1]
         if (run / "tb").is_dir():
             pairs.append((Path(m["file"]).stem, run))

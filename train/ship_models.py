@@ -84,7 +84,7 @@ def _metadata_minutes(meta: dict) -> str:
 def command_recipe(command: str) -> str:
     """How the relay-train ``command`` trains: ``warm start from EXPERT`` where it has
     ``--warm-start EXPERT`` (or ``--warm-start=EXPERT``), else ``from scratch``."""
-    argv = shlex.split(command)
+    argv = shlex.split(command, comments=True)
     for i, arg in enumerate(argv):
         if arg.startswith("--warm-start="):
             return recipe_label(arg.partition("=")[2])

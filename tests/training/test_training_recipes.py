@@ -58,7 +58,7 @@ def _expert_by_name(file: str) -> str | None:
 
 @pytest.mark.parametrize("row", MODELS, ids=[r["file"] for r in MODELS])
 def test_each_models_csv_command_trains_what_its_model_was_trained_with(row) -> None:
-    argv = shlex.split(row["command"])
+    argv = shlex.split(row["command"], comments=True)  # a best model's "# best_model at N"
     assert argv[0] == "relay-train"
     settings = _resolved(argv[1:])
     assert settings == BEFORE[f"models.csv:{row['file']}"]

@@ -349,3 +349,7 @@ set-mappo:
       warm_start: {n_states: 1500, epochs: 4, batch_size: 512}
       hyperparams: {lr: 0.00003, clip: 0.1, ent_coef: 0.0}
       eval: {every: 225000, n_states: 100}
+    scenarios:
+      iso-jam:
+        "1-9":  # the imitation gives every K at once: no curriculum over team size
+          hyperparams: {stage_grow: 0}

@@ -72,6 +72,14 @@ def test_headline_from_scratch_columns_hold_no_warm_started_model(results) -> No
     assert MODELS["mappo_iso_K3.pt"]["recipe"] == "from scratch"
     expected = f"{float(own['V_mean']):.3f} ({100 * float(own['success_rate']):.1f} %)"
     assert next(r for r in rows if r[0] == "3")[mappo] == expected
+    # the from-scratch set-mappo model's column: its own summary row at each K
+    one = head.index("ours: one set-mappo model for every K")
+    summary = REPO / "docs" / "data" / "models" / "20250101" / "mappo_set_iso.set.csv"
+    own = next(r for r in csv.DictReader(summary.open())
+               if r["policy"] == "models/mappo_set_iso.set.pt" and r["K"] == "7")  # fmt: skip
+    assert MODELS["mappo_set_iso.set.pt"]["recipe"] == "from scratch"
+    expected = f"{float(own['V_mean']):.3f} ({100 * float(own['success_rate']):.1f} %)"
+    assert next(r for r in rows if r[0] == "7")[one] == expected
     warm_head, *warm = sections["Warm-started from the planner"]
     teacher = warm_head.index("teacher: the planner")
     assert next(r for r in warm if r[0] == "5")[teacher] == _planner_v_success(20250101, "iso", 5)

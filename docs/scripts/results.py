@@ -95,6 +95,7 @@ EVAL_TABLES: dict[str, EvalTable] = {
 
 #: The iso team-size-invariant model (models/models.csv), a column of the headline table.
 SET_ISO = "set_iso.set.pt"
+SCRATCH_SET_ISO = "mappo_set_iso.set.pt"  # one set-mappo model from scratch, its best model
 MODELS_COMMANDS = {
     FIXED_SEED: ["python train/models_table.py"],
     HELD_OUT_SEED: [f"python train/models_table.py --seed {HELD_OUT_SEED}"],
@@ -338,11 +339,12 @@ def render_paper_side_by_side() -> str:
         iso = [v for f, v in s.items() if f.endswith(f"iso_K{K}.pt") or f == SET_ISO]
         return _v_success(next((v[(K, "baseline")] for v in iso if (K, "baseline") in v), None))
 
-    def one_for_all(K: int) -> str:  # the team-size-invariant model, one file for every K
-        return _v_success(s.get(SET_ISO, {}).get((K, f"models/{SET_ISO}")))
+    def one_for_all(K: int, file: str = SET_ISO) -> str:  # a team-size-invariant model
+        return _v_success(s.get(file, {}).get((K, f"models/{file}")))
 
     scratch_head = ["K", "paper: baseline", "paper: MAPPO", "paper: MADDPG", "ours: baseline",
-                    "ours: MAPPO", "ours: MADDPG"]  # fmt: skip
+                    "ours: MAPPO", "ours: MADDPG",
+                    "ours: one set-mappo model for every K"]  # fmt: skip
     warm_head = ["K", "ours: baseline", "teacher: the planner", "PPO, planner warm start",
                  "MAPPO, planner warm start",
                  "one set model for every K (planner warm start)"]  # fmt: skip
@@ -351,7 +353,8 @@ def render_paper_side_by_side() -> str:
         v, succ = PAPER_RESULTS["iso"]["MAPPO"][K]
         scratch.append([str(K), f"{PAPER_BASELINE['iso'][K]:.3f}", f"{v:.3f} ({succ} %)",
                         f"{PAPER_RESULTS['iso']['MADDPG'][K][0]:.3f}", base(K),
-                        ours("mappo", K), ours("maddpg", K)])  # fmt: skip
+                        ours("mappo", K), ours("maddpg", K),
+                        one_for_all(K, SCRATCH_SET_ISO)])  # fmt: skip
         warm.append([str(K), base(K), _v_success(planner.get(("iso", K))),
                      ours("ppo", K, from_planner), ours("mappo", K, from_planner),
                      one_for_all(K)])  # fmt: skip
@@ -572,7 +575,8 @@ def render_study() -> str:
         ok = float(r["success"]) * 100 >= least and float(r["V_mean"]) >= v_min
         met += ok
         K_text = r["K"] + (" (zero-shot)" if r["zero_shot"] == "yes" else "")
-        results.append([r["algorithm"], r["scenario"], K_text, r["n_seeds"],
+        learner = r["algorithm"] + (" (best model)" if r.get("played") == "best" else "")
+        results.append([learner, r["scenario"], K_text, r["n_seeds"],
                         _ci(r, "success", 1, 100.0), _ci(r, "V_mean", 3),
                         f"{float(r['V_ratio']):.3f}", what, "yes" if ok else "**no**"])  # fmt: skip
     cost = [[c["algorithm"], c["scenario"], c["K"], c["seed"], f"{int(c['game_steps']):,}",
@@ -580,8 +584,10 @@ def render_study() -> str:
     note = (
         f"{met} of {len(results)} landed cells meet their bar. Data: "
         "`study/scratch/report/report.csv` and `cells.csv` (relay-sweep report over the "
-        "landed cells); the first 1,000 fixed states, C_time = 1.5, no fallback. Minutes: "
-        "relay-train's wall clock, two cells training at once."
+        'landed cells); the first 1,000 fixed states, C_time = 1.5, no fallback. "best '
+        'model": each run played by its best model on its own held-out evaluations (seed '
+        "31415), its cost the whole run's. Minutes: relay-train's wall clock, two cells "
+        "training at once."
     )
     return "\n\n".join([
         _commands_block(STUDY_COMMANDS),

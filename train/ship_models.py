@@ -33,6 +33,7 @@ from pathlib import Path
 import yaml
 
 from relay_gym.models.envelope import FROM_SCRATCH, UNKNOWN_RECIPE, recipe, recipe_label
+from relay_gym.models.formats import SUFFIXES, meta_path
 
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "models"
@@ -105,10 +106,6 @@ def row_recipe(command: str, meta: dict) -> str:
     return text
 
 
-#: A run's model files by suffix, and the metadata file beside each.
-SUFFIXES = {".zip": ".meta.json", ".pt": ".meta.json", ".set.pt": ".set.meta.json"}
-
-
 def trained_agents(meta: dict) -> str:
     """models.csv's ``K``: the metadata's ``n_agents``; for a set model the K it was trained on
     (``1-9`` for a contiguous range, else the K separated by spaces)."""
@@ -133,11 +130,11 @@ def ship(run: Path, name: str, which: str = "final") -> dict[str, str]:
     if suffix is None:
         raise SystemExit(f"ship_models: {run} has no {which} model")
     model = run / f"{which}_model{suffix}"
-    meta_file = run / f"{which}_model{SUFFIXES[suffix]}"
+    meta_file = meta_path(model)
     meta = json.loads(meta_file.read_text())
     target = MODELS / f"{name}{suffix}"
     shutil.copyfile(model, target)
-    shutil.copyfile(meta_file, MODELS / f"{name}{SUFFIXES[suffix]}")
+    shutil.copyfile(meta_file, meta_path(target))
     settings = config["settings"]
     command = shlex.join(repo_relative(config["command"]))
     if which == "best":

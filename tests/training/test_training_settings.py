@@ -237,6 +237,12 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
                                     stage_agents=[1, 2, 3]))  # fmt: skip
     assert dict(sj.hyperparams) == {"stage_steps": 50_000, "stage_grow": 4,
                                     "stage_agents": [1, 2, 3]}  # fmt: skip
+    dj = resolve_settings(TrainArgs(algo="set-mappo", scenario="dir-jam", agents=9,
+                                    stage_agents=[1, 2]))  # fmt: skip
+    assert dict(dj.hyperparams)["stage_grow"] == 4
+    djw = resolve_settings(TrainArgs(algo="set-mappo", scenario="dir-jam", agents=9,
+                                     stage_agents=[1, 2], warm_start="planner"))  # fmt: skip
+    assert dict(djw.hyperparams)["stage_grow"] == 0
 
 
 def test_the_warm_start_option_brings_its_fine_tune_settings() -> None:

@@ -339,6 +339,15 @@ set-mappo:
       # F2 stay, the best model is played)
       "1-9":
         hyperparams: {stage_grow: 4}
+    dir-jam:
+      # the same curriculum over team size. Without it (the study's cell, seed 0) every K stood
+      # still: 0 to 1.5 % on 200 held-out states through 2.1M game steps (docs/scaling.md, G0).
+      # With it (relay-train --algo set-mappo --scenario dir-jam --agents 1-9 --steps 3000000
+      # --seed 0 --set hyperparams.stage_grow=4 eval.every=250000 eval.n_states=100, stopped at
+      # 1.25M; docs/scaling.md, G4): at 1.0M 90 to 100 % at every K = 2 to 9 and V 0.58 to
+      # 0.73 x the baseline's on 100 held-out states, K = 1 at 57 % after 97 % at 0.5M
+      "1-9":
+        hyperparams: {stage_grow: 4}
   warm_start:
     # --warm-start: a continuous actor that imitated the expert at every stage K, then a
     # cautious PPO fine-tune (with the planner: the recipe of the shipped set models;
@@ -352,4 +361,7 @@ set-mappo:
     scenarios:
       iso-jam:
         "1-9":  # the imitation gives every K at once: no curriculum over team size
+          hyperparams: {stage_grow: 0}
+      dir-jam:
+        "1-9":
           hyperparams: {stage_grow: 0}

@@ -240,6 +240,9 @@ def test_the_from_scratch_entries_of_mappo_ppo_and_ippo() -> None:
     dj = resolve_settings(TrainArgs(algo="set-mappo", scenario="dir-jam", agents=9,
                                     stage_agents=[1, 2]))  # fmt: skip
     assert dict(dj.hyperparams)["stage_grow"] == 4
+    dd = resolve_settings(TrainArgs(algo="set-mappo", scenario="dir", agents=9,
+                                    stage_agents=[1, 2]))  # fmt: skip
+    assert dict(dd.hyperparams)["stage_grow"] == 4
     djw = resolve_settings(TrainArgs(algo="set-mappo", scenario="dir-jam", agents=9,
                                      stage_agents=[1, 2], warm_start="planner"))  # fmt: skip
     assert dict(djw.hyperparams)["stage_grow"] == 0

@@ -339,6 +339,15 @@ set-mappo:
       # F2 stay, the best model is played)
       "1-9":
         hyperparams: {stage_grow: 4}
+    dir:
+      # the same curriculum over team size. Probes on 100 held-out states, seed 0 (relay-train
+      # --algo set-mappo --scenario dir --agents 1-9 --steps 3000000 --seed 0 --set
+      # hyperparams.stage_grow=4 eval.every=250000 eval.n_states=100, stopped at 1.25M; and the
+      # same without stage_grow, stopped at 0.75M; docs/scaling.md, G4 and G0): at 0.75M game
+      # steps 100 % at every K and V 0.57 to 0.96 x the baseline's with it, 40 to 90 % and V
+      # 0.05 to 0.73 x without it
+      "1-9":
+        hyperparams: {stage_grow: 4}
     dir-jam:
       # the same curriculum over team size. Without it (the study's cell, seed 0) every K stood
       # still: 0 to 1.5 % on 200 held-out states through 2.1M game steps (docs/scaling.md, G0).
@@ -361,6 +370,9 @@ set-mappo:
     scenarios:
       iso-jam:
         "1-9":  # the imitation gives every K at once: no curriculum over team size
+          hyperparams: {stage_grow: 0}
+      dir:
+        "1-9":
           hyperparams: {stage_grow: 0}
       dir-jam:
         "1-9":

@@ -42,19 +42,20 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from relay_gym.models.formats import SUFFIXES
 from relay_gym.sweep.cells import Cell
 
 #: The relay-eval summary whose presence means the evaluation finished.
 EVAL_SUMMARY = "summary.csv"
-#: A finished relay-train checkpoint (not a ``step_<n>.partial.zip`` still being written):
-#: an SB3 model, a BenchMARL actor or a set actor (``step_<n>.set.pt``).
-CHECKPOINT = re.compile(r"^step_\d+\.(?:zip|pt|set\.pt)$")
+#: A finished relay-train checkpoint in a model format of :data:`SUFFIXES` (not a
+#: ``step_<n>.partial.zip`` still being written).
+CHECKPOINT = re.compile(r"^step_\d+(?:" + "|".join(re.escape(s) for s in SUFFIXES) + ")$")
 #: What :func:`progress` returns.
 PROGRESS = ("finished", "evaluate", "reevaluate", "resume", "restart", "new", "broken")
-#: The final model of a finished relay-train run, by format (SB3, BenchMARL actor, set actor).
-FINAL_MODELS = ("final_model.zip", "final_model.set.pt", "final_model.pt")
-#: The best model by the run's held-out evaluations, by format (played with ``play: best``).
-BEST_MODELS = tuple(name.replace("final_model", "best_model") for name in FINAL_MODELS)
+#: The final model of a finished relay-train run, one name per model format.
+FINAL_MODELS = tuple(f"final_model{suffix}" for suffix in SUFFIXES)
+#: The best model by the run's held-out evaluations (played with ``play: best``).
+BEST_MODELS = tuple(f"best_model{suffix}" for suffix in SUFFIXES)
 #: relay-train's states in status.json (relay_gym.training.run.STATES).
 TRAIN_STATES = ("running", "interrupted", "failed", "finished")
 #: The baseline's label in the evaluation.

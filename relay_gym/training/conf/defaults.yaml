@@ -345,7 +345,10 @@ set-mappo:
       # hyperparams.stage_grow=4 eval.every=250000 eval.n_states=100, stopped at 1.25M; and the
       # same without stage_grow, stopped at 0.75M; docs/scaling.md, G4 and G0): at 0.75M game
       # steps 100 % at every K and V 0.57 to 0.96 x the baseline's with it, 40 to 90 % and V
-      # 0.05 to 0.73 x without it
+      # 0.05 to 0.73 x without it. The study's cell (train/grids/scratch_study.yaml, 11M game
+      # steps, its best model the last, models/mappo_set_dir.set.pt) on 1,000 states of seed
+      # 777: 97.7 to 100 % and V 0.962 to 1.067 x at K = 1 to 9; never trained on, K = 12, 15, 20
+      # at 98.6 to 100 % and 1.089 to 1.120 x
       "1-9":
         hyperparams: {stage_grow: 4}
     dir-jam:
@@ -354,7 +357,10 @@ set-mappo:
       # With it (relay-train --algo set-mappo --scenario dir-jam --agents 1-9 --steps 3000000
       # --seed 0 --set hyperparams.stage_grow=4 eval.every=250000 eval.n_states=100, stopped at
       # 1.25M; docs/scaling.md, G4): at 1.0M 90 to 100 % at every K = 2 to 9 and V 0.58 to
-      # 0.73 x the baseline's on 100 held-out states, K = 1 at 57 % after 97 % at 0.5M
+      # 0.73 x the baseline's on 100 held-out states, K = 1 at 57 % after 97 % at 0.5M. The
+      # study's cell (11M game steps, its best model at 9.0M, models/mappo_set_dir-jam.set.pt) on
+      # 1,000 states of seed 777: 98.4 to 100 % and V 0.895 to 0.979 x at K = 1 to 9; K = 12,
+      # 15, 20 at 98.6, 95.8, 90.3 % and 0.841, 0.777, 0.644 x
       "1-9":
         hyperparams: {stage_grow: 4}
   warm_start:

@@ -5,7 +5,6 @@
 from __future__ import annotations
 
 import argparse
-import hashlib
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -18,7 +17,7 @@ from relay_gym.evaluation.policies import policy_names
 from relay_gym.evaluation.runner import CHUNK_SIZE, Job
 from relay_gym.evaluation.states import check_state_file, evaluation_states, load_states
 from relay_gym.models.envelope import recipe
-from relay_gym.models.formats import MODEL_KINDS, find_model, model_metadata
+from relay_gym.models.formats import MODEL_KINDS, file_sha256, find_model, model_metadata
 
 #: Game parameters fixed for the whole run folder (the rest of RelayConfig is per job).
 _PER_JOB_FIELDS = ("n_agents", "directional", "jammer", "horizon_factor", "budget")
@@ -29,10 +28,6 @@ BASELINE = "baseline"
 def states_tag(args: argparse.Namespace) -> str:
     """The name of the state source in the default run folder (the file's stem, or seed<S>)."""
     return Path(args.states).stem if args.states else f"seed{args.seed}"
-
-
-def _file_digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _game_params(extra: dict[str, float]) -> dict:
@@ -68,8 +63,8 @@ def policy_spec(name: str, run_model: str | None = None) -> tuple[dict, str]:
         if not path.exists():
             raise ValueError(f"--policy: model file {name!r} does not exist")
         meta = found.format.meta_path(path) if found.which != "rl-zoo3" else None
-        spec = {"kind": kind, "path": str(path), "sha256": _file_digest(path),
-                "meta_sha256": _file_digest(meta) if meta and meta.exists() else None}  # fmt: skip
+        spec = {"kind": kind, "path": str(path), "sha256": file_sha256(path),
+                "meta_sha256": file_sha256(meta) if meta and meta.exists() else None}  # fmt: skip
         return spec, str(path)
     if kind == "entry point":
         if not is_entry_point(name):
@@ -166,7 +161,7 @@ def plan(args: argparse.Namespace) -> tuple[list[Job], dict, dict]:
         source = {
             "source": "file",
             "path": str(path.resolve()),
-            "sha256": _file_digest(path),
+            "sha256": file_sha256(path),
             "format": state_file.format,
         }
         n_states = len(state_file.idx)

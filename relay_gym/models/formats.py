@@ -22,6 +22,7 @@ rl-zoo3 run folder.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -111,6 +112,16 @@ def meta_path(path: str | Path) -> Path:
     if format_of_file(p) is not None:
         return p.with_name(p.name[: -len(p.suffix)] + ".meta.json")
     return p.with_name(p.name + ".meta.json")
+
+
+def file_sha256(path: str | Path) -> str:
+    """The sha256 (hex) of a file's bytes: the identity relay-eval records for a model file and
+    its metadata, and that relay-sweep checks an evaluation against."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def run_model_files() -> tuple[str, ...]:

@@ -36,13 +36,13 @@ a cell counts as done (:func:`inspect`):
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from relay_gym.models.formats import SUFFIXES
+from relay_gym.models.formats import SUFFIXES, file_sha256
+from relay_gym.models.run_folder import CHECKPOINTS, RUN_MODEL_STEMS
 from relay_gym.sweep.cells import Cell
 
 #: The relay-eval summary whose presence means the evaluation finished.
@@ -52,10 +52,11 @@ EVAL_SUMMARY = "summary.csv"
 CHECKPOINT = re.compile(r"^step_\d+(?:" + "|".join(re.escape(s) for s in SUFFIXES) + ")$")
 #: What :func:`progress` returns.
 PROGRESS = ("finished", "evaluate", "reevaluate", "resume", "restart", "new", "broken")
+_FINAL, _BEST = RUN_MODEL_STEMS  # final_model, best_model
 #: The final model of a finished relay-train run, one name per model format.
-FINAL_MODELS = tuple(f"final_model{suffix}" for suffix in SUFFIXES)
+FINAL_MODELS = tuple(f"{_FINAL}{suffix}" for suffix in SUFFIXES)
 #: The best model by the run's held-out evaluations (played with ``play: best``).
-BEST_MODELS = tuple(f"best_model{suffix}" for suffix in SUFFIXES)
+BEST_MODELS = tuple(f"{_BEST}{suffix}" for suffix in SUFFIXES)
 #: relay-train's states in status.json (relay_gym.training.run.STATES).
 TRAIN_STATES = ("running", "interrupted", "failed", "finished")
 #: The baseline's label in the evaluation.
@@ -91,8 +92,8 @@ def _train_status(cell: Cell) -> tuple[dict, str]:
 
 def has_checkpoint(cell: Cell) -> bool:
     """True when the run folder holds a finished relay-train checkpoint
-    (``checkpoints/step_<n>.zip`` or ``.pt``)."""
-    ckpt = cell.run_dir / "checkpoints"
+    (``checkpoints/step_<n>`` with a model suffix, :data:`CHECKPOINT`)."""
+    ckpt = cell.run_dir / CHECKPOINTS
     return ckpt.is_dir() and any(CHECKPOINT.match(p.name) for p in ckpt.iterdir())
 
 
@@ -112,15 +113,6 @@ def _first_file(folder: Path, names: tuple[str, ...]) -> Path | None:
         if (folder / name).is_file():
             return folder / name
     return None
-
-
-def file_sha256(path: Path) -> str:
-    """The sha256 of a file's bytes (hex)."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def expected_keys(cell: Cell) -> set[tuple[str, int, str, int]]:
